@@ -1,0 +1,49 @@
+//! `exoglove`: the command-line tool. Arguments are parsed into plain
+//! structs first (clap), then each subcommand builds the real objects.
+//! This is the edge: degrees are parsed and printed here, and only here.
+
+mod cmd;
+mod exit;
+mod out;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Software for exoskeleton force-feedback data gloves: measurement model,
+/// calibration, live glove, force feedback and design analysis.
+#[derive(Debug, Parser)]
+#[command(name = "exoglove", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Evaluate the four-bar measurement model of one joint (theta, alpha, k, torque).
+    Model(cmd::model::ModelArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if e.use_stderr() => {
+            // One line: clap's first line already names the bad argument.
+            let text = e.render().to_string();
+            eprintln!(
+                "{} (see --help)",
+                text.lines().next().unwrap_or("error: bad arguments")
+            );
+            return ExitCode::from(2);
+        }
+        Err(e) => {
+            // --help and --version
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+    };
+    let result = match cli.command {
+        Command::Model(args) => cmd::model::run(&args),
+    };
+    exit::report(result)
+}
