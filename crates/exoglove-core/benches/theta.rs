@@ -18,7 +18,10 @@ fn bench_theta(c: &mut Criterion) {
     g.bench_with_input(BenchmarkId::new("batch", n), &alphas, |b, a| {
         b.iter(|| pip.theta_batch(black_box(a), &mut out).expect("in range"))
     });
-    g.bench_function("single", |b| {
+    g.finish();
+    let mut g = c.benchmark_group("theta_from_alpha_single");
+    g.throughput(Throughput::Elements(1));
+    g.bench_function("checked", |b| {
         b.iter(|| {
             pip.theta(black_box(Angle::from_deg(58.34)))
                 .expect("in range")
