@@ -1,0 +1,33 @@
+//! Unit tests of the layout bounds and the CRC.
+
+use super::*;
+use crate::wire::serialize;
+
+fn largest_sample() -> Sample {
+    let mut s = Sample {
+        seq: u32::MAX,
+        device_time_us: u64::MAX,
+        ..Sample::default()
+    };
+    s.angle_counts.extend(core::iter::repeat_n(u16::MAX, MAX_ANGLE_CHANNELS));
+    s.force_counts.extend(core::iter::repeat_n(-1, MAX_FORCE_CHANNELS));
+    s.pressures.extend(core::iter::repeat_n(Pressure::MAX, MAX_PRESSURE_CHANNELS));
+    s
+}
+
+#[test]
+fn largest_frames_fit() {
+    let sample = Frame::Sample(largest_sample());
+    assert_eq!(serialize(&sample).as_bytes().len(), MAX_FRAME_LEN);
+    assert!(encoded_len(&sample) <= MAX_ENCODED_LEN);
+    let mut a = Actuate::default();
+    a.pressures.extend(core::iter::repeat_n(Pressure::MAX, MAX_MUSCLE_CHANNELS));
+    let act = Frame::Command(Command { seq: 1, body: CommandBody::Actuate(a) });
+    assert!(serialize(&act).as_bytes().len() <= MAX_FRAME_LEN);
+}
+
+#[test]
+fn crc_is_crc32c() {
+    // The catalogue check value of CRC-32C.
+    assert_eq!(crc32c(b"123456789"), 0xE306_9283);
+}
