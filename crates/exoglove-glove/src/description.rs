@@ -1,0 +1,423 @@
+//! The glove description: a TOML file at the edge, validated into typed,
+//! radian-based structs here.
+
+use crate::GloveError;
+use exoglove_core::{Angle, Geometry};
+use serde::Deserialize;
+use std::fmt;
+
+/// The default description shipped with exoglove (`config/glove.toml`).
+pub const DEFAULT_GLOVE_TOML: &str = include_str!("../../../config/glove.toml");
+
+/// Which hand the glove is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Handedness {
+    /// Right hand.
+    Right,
+    /// Left hand.
+    Left,
+}
+
+/// A finger joint kind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum FingerJoint {
+    /// Metacarpophalangeal.
+    Mp,
+    /// Proximal interphalangeal.
+    Pip,
+    /// Distal interphalangeal.
+    Dip,
+}
+
+impl FingerJoint {
+    /// `mp`, `pip` or `dip`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FingerJoint::Mp => "mp",
+            FingerJoint::Pip => "pip",
+            FingerJoint::Dip => "dip",
+        }
+    }
+}
+
+/// A joint name `finger.joint` in lower case, e.g. `index.pip`.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct JointName {
+    finger: String,
+    joint: FingerJoint,
+}
+
+/// Finger names exoglove knows.
+pub const FINGERS: [&str; 5] = ["thumb", "index", "middle", "ring", "little"];
+
+impl JointName {
+    /// Parses `finger.joint` (lower case; finger one of [`FINGERS`], joint `mp|pip|dip`).
+    pub fn parse(s: &str) -> Option<JointName> {
+        let (finger, joint) = s.split_once('.')?;
+        if !FINGERS.contains(&finger) {
+            return None;
+        }
+        let joint = match joint {
+            "mp" => FingerJoint::Mp,
+            "pip" => FingerJoint::Pip,
+            "dip" => FingerJoint::Dip,
+            _ => return None,
+        };
+        Some(JointName {
+            finger: finger.to_owned(),
+            joint,
+        })
+    }
+
+    /// The finger (`index`).
+    pub fn finger(&self) -> &str {
+        &self.finger
+    }
+
+    /// The joint kind.
+    pub fn joint(&self) -> FingerJoint {
+        self.joint
+    }
+}
+
+impl fmt::Display for JointName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}.{}", self.finger, self.joint.as_str())
+    }
+}
+
+/// The magnetoresistive angle sensor of one joint:
+/// `alpha = offset + direction * gain * counts`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AngleSensor {
+    /// Index of this sensor in a sample frame's angle channels.
+    pub channel: usize,
+    /// alpha at zero counts.
+    pub offset: Angle,
+    /// Angle per count.
+    pub gain_per_count: Angle,
+    /// +1 or -1.
+    pub direction: i8,
+    /// ADC resolution; counts run `0 ..= 2^bits - 1`.
+    pub resolution_bits: u8,
+}
+
+impl AngleSensor {
+    /// Largest valid count.
+    pub fn max_counts(&self) -> u32 {
+        (1u32 << self.resolution_bits) - 1
+    }
+
+    /// alpha from raw counts. `joint` names the joint in the error.
+    pub fn alpha(&self, joint: &str, counts: u32) -> Result<Angle, GloveError> {
+        if counts > self.max_counts() {
+            return Err(GloveError::CountsOutOfRange {
+                joint: joint.to_owned(),
+                counts,
+                resolution_bits: self.resolution_bits,
+            });
+        }
+        Ok(self.alpha_unchecked(counts))
+    }
+
+    #[inline]
+    pub(crate) fn alpha_unchecked(&self, counts: u32) -> Angle {
+        self.offset + self.gain_per_count * (f64::from(self.direction) * f64::from(counts))
+    }
+
+    /// The counts a perfect sensor reports for `alpha` (rounded to the
+    /// nearest count): the simulator's side of the conversion.
+    pub fn counts(&self, alpha: Angle) -> Result<u32, GloveError> {
+        let c = ((alpha - self.offset).rad()
+            / (f64::from(self.direction) * self.gain_per_count.rad()))
+        .round();
+        if !(c.is_finite() && c >= 0.0 && c <= f64::from(self.max_counts())) {
+            return Err(GloveError::AngleNotRepresentable {
+                joint: format!("channel {}", self.channel),
+                alpha,
+            });
+        }
+        // In range 0..=2^bits-1 by the check above.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        Ok(c as u32)
+    }
+}
+
+/// A force sensor: `force = gain * (counts - offset)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForceSensor {
+    /// Index in a sample frame's force channels.
+    pub channel: usize,
+    /// Newtons per count.
+    pub gain_n_per_count: f64,
+    /// Counts at zero force.
+    pub offset_counts: i32,
+}
+
+impl ForceSensor {
+    /// Force in newtons from raw counts.
+    pub fn force_n(&self, counts: i32) -> f64 {
+        self.gain_n_per_count * f64::from(counts - self.offset_counts)
+    }
+}
+
+/// One joint of the glove.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointSpec {
+    /// `finger.joint`.
+    pub name: JointName,
+    /// Link length and ruler geometry, used until a calibration replaces it.
+    pub nominal: Geometry,
+    /// Angle sensor.
+    pub sensor: AngleSensor,
+    /// Pneumatic muscle (and brake chamber) channel.
+    pub muscle_channel: usize,
+    /// Largest pressure the muscle may be commanded, kPa.
+    pub max_pressure_kpa: f64,
+    /// Force sensor on this joint's tendon.
+    pub force: ForceSensor,
+}
+
+/// A validated glove description.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GloveDescription {
+    /// Free-form name.
+    pub name: String,
+    /// Which hand.
+    pub handedness: Handedness,
+    /// Joints in file order.
+    pub joints: Vec<JointSpec>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileDto {
+    name: String,
+    handedness: Handedness,
+    #[serde(default)]
+    sensor_defaults: SensorDto,
+    #[serde(default)]
+    muscle_defaults: MuscleDto,
+    #[serde(default)]
+    force_sensor_defaults: ForceDto,
+    joint: Vec<JointDto>,
+}
+
+#[derive(Debug, Default, Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+struct SensorDto {
+    resolution_bits: Option<u8>,
+    gain_deg_per_count: Option<f64>,
+    offset_deg: Option<f64>,
+    direction: Option<i8>,
+}
+
+#[derive(Debug, Default, Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+struct MuscleDto {
+    max_pressure_kpa: Option<f64>,
+}
+
+#[derive(Debug, Default, Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+struct ForceDto {
+    gain_n_per_count: Option<f64>,
+    offset_counts: Option<i32>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JointDto {
+    name: String,
+    l1_mm: f64,
+    nominal_h_mm: [f64; 4],
+    channel: usize,
+    #[serde(default)]
+    sensor: SensorDto,
+    muscle_channel: Option<usize>,
+    force_channel: Option<usize>,
+    max_pressure_kpa: Option<f64>,
+    #[serde(default)]
+    force_sensor: ForceDto,
+}
+
+impl GloveDescription {
+    /// The description shipped with exoglove.
+    pub fn default_glove() -> GloveDescription {
+        #[allow(clippy::expect_used, reason = "the shipped file is tested to parse")]
+        GloveDescription::from_toml_str(DEFAULT_GLOVE_TOML).expect("config/glove.toml parses")
+    }
+
+    /// Parses and validates a description.
+    pub fn from_toml_str(text: &str) -> Result<GloveDescription, GloveError> {
+        let dto: FileDto = toml::from_str(text).map_err(|e| GloveError::Parse {
+            message: e.to_string().replace('\n', " "),
+        })?;
+        let mut joints = Vec::with_capacity(dto.joint.len());
+        for j in &dto.joint {
+            let location = format!("joint {}", j.name);
+            let invalid = |field, value: String, reason| GloveError::Invalid {
+                location: location.clone(),
+                field,
+                value,
+                reason,
+            };
+            let name = JointName::parse(&j.name).ok_or_else(|| {
+                invalid(
+                    "name",
+                    j.name.clone(),
+                    "must be finger.joint in lower case (thumb|index|middle|ring|little . mp|pip|dip)",
+                )
+            })?;
+            let nominal = Geometry::new(j.l1_mm, j.nominal_h_mm);
+            exoglove_core::JointModel::new(j.name.clone(), &nominal)?;
+            let s = SensorDto {
+                resolution_bits: j
+                    .sensor
+                    .resolution_bits
+                    .or(dto.sensor_defaults.resolution_bits),
+                gain_deg_per_count: j
+                    .sensor
+                    .gain_deg_per_count
+                    .or(dto.sensor_defaults.gain_deg_per_count),
+                offset_deg: j.sensor.offset_deg.or(dto.sensor_defaults.offset_deg),
+                direction: j.sensor.direction.or(dto.sensor_defaults.direction),
+            };
+            let bits = s.resolution_bits.unwrap_or(12);
+            if !(1..=24).contains(&bits) {
+                return Err(invalid(
+                    "resolution_bits",
+                    bits.to_string(),
+                    "must be 1..=24",
+                ));
+            }
+            let gain = s.gain_deg_per_count.unwrap_or(360.0 / 4096.0);
+            if !(gain.is_finite() && gain > 0.0) {
+                return Err(invalid(
+                    "gain_deg_per_count",
+                    gain.to_string(),
+                    "must be > 0",
+                ));
+            }
+            let offset = s.offset_deg.unwrap_or(0.0);
+            if !offset.is_finite() {
+                return Err(invalid("offset_deg", offset.to_string(), "must be finite"));
+            }
+            let direction = s.direction.unwrap_or(1);
+            if direction != 1 && direction != -1 {
+                return Err(invalid(
+                    "direction",
+                    direction.to_string(),
+                    "must be 1 or -1",
+                ));
+            }
+            let max_pressure_kpa = j
+                .max_pressure_kpa
+                .or(dto.muscle_defaults.max_pressure_kpa)
+                .unwrap_or(400.0);
+            if !(max_pressure_kpa.is_finite() && max_pressure_kpa > 0.0) {
+                return Err(invalid(
+                    "max_pressure_kpa",
+                    max_pressure_kpa.to_string(),
+                    "must be > 0",
+                ));
+            }
+            let gain_n = j
+                .force_sensor
+                .gain_n_per_count
+                .or(dto.force_sensor_defaults.gain_n_per_count)
+                .unwrap_or(0.01);
+            if !(gain_n.is_finite() && gain_n > 0.0) {
+                return Err(invalid(
+                    "gain_n_per_count",
+                    gain_n.to_string(),
+                    "must be > 0",
+                ));
+            }
+            joints.push(JointSpec {
+                name,
+                nominal,
+                sensor: AngleSensor {
+                    channel: j.channel,
+                    offset: Angle::from_deg(offset),
+                    gain_per_count: Angle::from_deg(gain),
+                    direction,
+                    resolution_bits: bits,
+                },
+                muscle_channel: j.muscle_channel.unwrap_or(j.channel),
+                max_pressure_kpa,
+                force: ForceSensor {
+                    channel: j.force_channel.unwrap_or(j.channel),
+                    gain_n_per_count: gain_n,
+                    offset_counts: j
+                        .force_sensor
+                        .offset_counts
+                        .or(dto.force_sensor_defaults.offset_counts)
+                        .unwrap_or(0),
+                },
+            });
+        }
+        for (i, a) in joints.iter().enumerate() {
+            for b in &joints[..i] {
+                if a.name == b.name {
+                    return Err(GloveError::Duplicate {
+                        what: "joint name",
+                        value: a.name.to_string(),
+                    });
+                }
+                if a.sensor.channel == b.sensor.channel {
+                    return Err(GloveError::Duplicate {
+                        what: "angle channel",
+                        value: a.sensor.channel.to_string(),
+                    });
+                }
+            }
+        }
+        if joints.is_empty() {
+            return Err(GloveError::Invalid {
+                location: "file".into(),
+                field: "joint",
+                value: "[]".into(),
+                reason: "needs at least one [[joint]]",
+            });
+        }
+        Ok(GloveDescription {
+            name: dto.name,
+            handedness: dto.handedness,
+            joints,
+        })
+    }
+
+    /// The joint called `name`.
+    pub fn joint(&self, name: &str) -> Option<&JointSpec> {
+        self.joints.iter().find(|j| j.name.to_string() == name)
+    }
+
+    /// Number of angle channels a sample frame must carry.
+    pub fn angle_channels(&self) -> usize {
+        self.joints
+            .iter()
+            .map(|j| j.sensor.channel + 1)
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// Number of muscle channels.
+    pub fn muscle_channels(&self) -> usize {
+        self.joints
+            .iter()
+            .map(|j| j.muscle_channel + 1)
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// Number of force channels.
+    pub fn force_channels(&self) -> usize {
+        self.joints
+            .iter()
+            .map(|j| j.force.channel + 1)
+            .max()
+            .unwrap_or(0)
+    }
+}
