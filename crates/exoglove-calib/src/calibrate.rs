@@ -1,0 +1,331 @@
+//! [`calibrate_joint`]: the entry point that ties the methods together.
+
+use crate::bnb::{self, BnbOutcome};
+use crate::error::CalibError;
+use crate::family;
+use crate::ga;
+use crate::lp;
+use crate::problem::{JointProblem, Method, Objective, Options, Prepared};
+use crate::report::{Certificate, CertificateKind, GaStats, JointCalibration};
+use exoglove_core::{Angle, Geometry, JointModel};
+
+/// Calibrates one joint.
+///
+/// * [`Method::Optimal`]: the global optimum of the objective inside bounds,
+///   relations and Eqs 7-10, with a [`Certificate`].
+/// * [`Method::Ga`]: the paper's genetic algorithm (reproducible from its seed).
+/// * [`Method::TwoPosture`]: the earlier baseline.
+///
+/// Errors name the joint and the field at fault. A result that breaks a
+/// bound, relation or Eq 7-10 is never returned.
+pub fn calibrate_joint(
+    problem: &JointProblem,
+    method: &Method,
+    options: &Options,
+) -> Result<JointCalibration, CalibError> {
+    let p = problem.prepare(options)?;
+    match method {
+        Method::Optimal => optimal(&p, options),
+        Method::Ga(o) => {
+            need_postures(&p, "ga", 3)?;
+            let r = ga::run(&p, options.objective, o);
+            if !r.value.is_finite() {
+                return Err(CalibError::Infeasible {
+                    joint: p.name.clone(),
+                    field: "bounds_mm",
+                    detail: format!(
+                        "the GA found no feasible h in {} evaluations (seed {})",
+                        r.evaluations, o.seed
+                    ),
+                });
+            }
+            let h = r.h_mm;
+            let r1 = h[0].hypot(h[1]);
+            let r2 = h[2].hypot(h[3]);
+            let phi = h[0].atan2(h[1]) + h[2].atan2(h[3]);
+            let stats = GaStats {
+                seed: o.seed,
+                generations: r.generations,
+                evaluations: r.evaluations,
+            };
+            match family::choose(&p, r1, r2, phi) {
+                Some(c) => finish(&p, "ga", options.objective, c, None, Some(stats)),
+                None => {
+                    // The GA's own point sits within rounding of a boundary:
+                    // return it only if it passes the strict check itself.
+                    if let Some(v) = family::strict_violation(&p, &h) {
+                        return Err(CalibError::ResultViolates {
+                            joint: p.name.clone(),
+                            method: "ga",
+                            h_mm: h,
+                            violated: v,
+                        });
+                    }
+                    let c = family::Choice {
+                        h_mm: h,
+                        r1,
+                        r2,
+                        phi,
+                        h_range_mm: h.map(|x| (x, x)),
+                    };
+                    finish(&p, "ga", options.objective, c, None, Some(stats))
+                }
+            }
+        }
+        Method::TwoPosture => two_posture(&p, options),
+    }
+}
+
+fn need_postures(p: &Prepared, method: &'static str, needed: usize) -> Result<(), CalibError> {
+    if p.t.len() < needed {
+        return Err(CalibError::TooFewPostures {
+            joint: p.name.clone(),
+            field: "posture",
+            method,
+            needed,
+            got: p.t.len(),
+        });
+    }
+    Ok(())
+}
+
+/// Linear least squares of Eq 11 in `(A, B, C)` (normal equations, 3x3).
+fn linear_fit(p: &Prepared) -> Option<(f64, f64)> {
+    let mut m = [[0.0f64; 4]; 3];
+    for (t, d) in p.t.iter().zip(&p.d) {
+        let row = [1.0, t.cos(), t.sin()];
+        for i in 0..3 {
+            for k in 0..3 {
+                m[i][k] += row[i] * row[k];
+            }
+            m[i][3] += row[i] * d;
+        }
+    }
+    // Gaussian elimination with partial pivoting.
+    for c in 0..3 {
+        let piv = (c..3).max_by(|&a, &b| m[a][c].abs().total_cmp(&m[b][c].abs()))?;
+        m.swap(c, piv);
+        if m[c][c].abs() < 1e-12 {
+            return None;
+        }
+        for r in 0..3 {
+            if r != c {
+                let f = m[r][c] / m[c][c];
+                for k in c..4 {
+                    m[r][k] -= f * m[c][k];
+                }
+            }
+        }
+    }
+    let lf = exoglove_core::LinearForm {
+        a_mm2: m[0][3] / m[0][0],
+        b_mm2: m[1][3] / m[1][1],
+        c_mm2: m[2][3] / m[2][2],
+    };
+    let id = lf.identifiable(&p.name, p.l1_mm).ok()?;
+    Some((id.r1_mm, id.r2_mm))
+}
+
+fn optimal(p: &Prepared, o: &Options) -> Result<JointCalibration, CalibError> {
+    need_postures(p, "optimal", 3)?;
+    let obj = o.objective;
+    let mut start: Vec<(f64, f64)> = Vec::new();
+    if obj == Objective::Minimax
+        && let Some(r) = lp::unconstrained_minimax(p)
+    {
+        if r.lower > 0.0 || r.e_max <= 1e-12 {
+            if let Some(c) = family::choose(p, r.r1, r.r2, r.phi) {
+                let cert = Certificate {
+                    kind: CertificateKind::LinearProgram,
+                    lower_bound: Angle::from_rad(r.lower),
+                    gap: Angle::from_rad((r.e_max - r.lower).max(0.0)),
+                    closed: r.e_max - r.lower <= o.gap_tol.rad(),
+                    boxes: 0,
+                };
+                return finish(p, "optimal", obj, c, Some(cert), None);
+            }
+        }
+        start.push((r.r1, r.r2));
+        start.push((r.r2, r.r1));
+    }
+    if let Some((a, b)) = linear_fit(p) {
+        start.push((a, b));
+        start.push((b, a));
+    }
+    // Minimax: gap in E_max; least squares: gap in the RMS error (bnb::solve converts).
+    let tol = o.gap_tol.rad();
+    match bnb::solve(p, obj, tol, o.max_boxes, &start) {
+        BnbOutcome::Found(r) => {
+            let c = family::choose(p, r.r1, r.r2, r.phi).ok_or_else(|| CalibError::Infeasible {
+                joint: p.name.clone(),
+                field: "bounds_mm",
+                detail: "internal: the incumbent lost feasibility".into(),
+            })?;
+            let n = p.t.len() as f64;
+            let (lower, value) = match obj {
+                Objective::Minimax => (r.lower, r.value),
+                Objective::LeastSquares => ((r.lower / n).sqrt(), (r.value / n).sqrt()),
+            };
+            let cert = Certificate {
+                kind: CertificateKind::BranchAndBound,
+                lower_bound: Angle::from_rad(lower),
+                gap: Angle::from_rad((value - lower).max(0.0)),
+                closed: value - lower <= tol,
+                boxes: r.boxes,
+            };
+            finish(p, "optimal", obj, c, Some(cert), None)
+        }
+        BnbOutcome::Infeasible { boxes } => Err(CalibError::Infeasible {
+            joint: p.name.clone(),
+            field: "bounds_mm",
+            detail: format!(
+                "proven by branch and bound over {boxes} boxes; widen bounds_mm or drop a relation"
+            ),
+        }),
+        BnbOutcome::NoneFound { boxes } => Err(CalibError::Infeasible {
+            joint: p.name.clone(),
+            field: "bounds_mm",
+            detail: format!(
+                "no feasible h found within the budget of {boxes} boxes (not proven empty)"
+            ),
+        }),
+    }
+}
+
+/// Builds the report from the chosen member, computing the residuals of the
+/// returned `h` with the core measurement model itself.
+fn finish(
+    p: &Prepared,
+    method: &'static str,
+    objective: Objective,
+    c: family::Choice,
+    certificate: Option<Certificate>,
+    ga: Option<GaStats>,
+) -> Result<JointCalibration, CalibError> {
+    if let Some(v) = family::strict_violation(p, &c.h_mm) {
+        return Err(CalibError::ResultViolates {
+            joint: p.name.clone(),
+            method,
+            h_mm: c.h_mm,
+            violated: v,
+        });
+    }
+    let geometry = Geometry::new(p.l1_mm, c.h_mm);
+    let model = JointModel::new(p.name.clone(), &geometry)?;
+    let mut residuals = Vec::with_capacity(p.postures.len());
+    for q in &p.postures {
+        residuals.push(model.theta(q.alpha)? - q.theta);
+    }
+    let e_max = residuals.iter().fold(Angle::ZERO, |m, r| m.max(r.abs()));
+    let e_rms = Angle::from_rad(
+        (residuals.iter().map(|r| r.rad() * r.rad()).sum::<f64>() / residuals.len() as f64).sqrt(),
+    );
+    let certificate = certificate.map(|mut cert| {
+        let value = match objective {
+            Objective::Minimax => e_max,
+            Objective::LeastSquares => e_rms,
+        };
+        if cert.kind == CertificateKind::LinearProgram {
+            cert.gap = Angle::from_rad((value - cert.lower_bound).rad().max(0.0));
+        }
+        cert
+    });
+    Ok(JointCalibration {
+        name: p.name.clone(),
+        method,
+        objective,
+        geometry,
+        identifiable: model.identifiable(),
+        postures: p.postures.clone(),
+        residuals,
+        e_max,
+        e_rms,
+        h_range_mm: c.h_range_mm,
+        constraints: geometry.constraints(),
+        certificate,
+        ga,
+    })
+}
+
+/// The earlier two-posture method: `h1, h3` given (ruler), `h2, h4` from the
+/// postures at 0 and 90 deg. At 0 deg Eq 11 reads `(h1 - h3)^2 + (h2 + h4)^2 = AC_0^2`,
+/// at 90 deg `(h1 + h4)^2 + (h2 + h3)^2 = AC_90^2`: a quadratic in `h4`.
+fn two_posture(p: &Prepared, o: &Options) -> Result<JointCalibration, CalibError> {
+    let Some(n) = p.nominal_mm else {
+        return Err(CalibError::MissingInput {
+            joint: p.name.clone(),
+            field: "nominal_mm",
+            method: "two-posture",
+            reason: "h1 and h3 are taken from the ruler values",
+        });
+    };
+    let find = |deg: f64| {
+        p.t.iter()
+            .position(|t| (t - deg.to_radians()).abs() < 1e-9)
+            .ok_or(CalibError::MissingInput {
+                joint: p.name.clone(),
+                field: "posture",
+                method: "two-posture",
+                reason: "needs postures at theta_deg = 0 and 90",
+            })
+    };
+    let (i0, i90) = (find(0.0)?, find(90.0)?);
+    let (h1, h3) = (n[0], n[2]);
+    let s2 = p.d[i0] - (h1 - h3) * (h1 - h3);
+    let fail = |why: String| CalibError::ResultViolates {
+        joint: p.name.clone(),
+        method: "two-posture",
+        h_mm: [h1, f64::NAN, h3, f64::NAN],
+        violated: why,
+    };
+    if s2 <= 0.0 {
+        return Err(fail("Eq 11 at 0 deg (|h1 - h3| exceeds |AC|)".into()));
+    }
+    let s = s2.sqrt();
+    // 2 h4^2 + 2 (h1 - s - h3) h4 + h1^2 + (s + h3)^2 - AC_90^2 = 0
+    let (qa, qb, qc) = (
+        2.0,
+        2.0 * (h1 - s - h3),
+        h1 * h1 + (s + h3) * (s + h3) - p.d[i90],
+    );
+    let disc = qb * qb - 4.0 * qa * qc;
+    if disc < 0.0 {
+        return Err(fail("Eq 11 at 90 deg (no real h4)".into()));
+    }
+    let roots = [
+        (-qb + disc.sqrt()) / (2.0 * qa),
+        (-qb - disc.sqrt()) / (2.0 * qa),
+    ];
+    let mut cands: Vec<[f64; 4]> = roots
+        .iter()
+        .map(|&h4| [h1, s - h4, h3, h4])
+        .filter(|h| h[1] >= 0.0 && h[3] >= 0.0)
+        .collect();
+    cands.sort_by(|a, b| {
+        let da = (a[1] - n[1]).hypot(a[3] - n[3]);
+        let db = (b[1] - n[1]).hypot(b[3] - n[3]);
+        da.total_cmp(&db)
+    });
+    let mut why = String::from("h2, h4 >= 0");
+    for h in cands {
+        match family::strict_violation(p, &h) {
+            None => {
+                let r1 = h[0].hypot(h[1]);
+                let r2 = h[2].hypot(h[3]);
+                let phi = h[0].atan2(h[1]) + h[2].atan2(h[3]);
+                let range = family::choose(p, r1, r2, phi)
+                    .map_or(h.map(|x| (x, x)), |c| c.h_range_mm);
+                let c = family::Choice {
+                    h_mm: h,
+                    r1,
+                    r2,
+                    phi,
+                    h_range_mm: range,
+                };
+                return finish(p, "two-posture", o.objective, c, None, None);
+            }
+            Some(v) => why = format!("{v} (h = {h:?})"),
+        }
+    }
+    Err(fail(why))
+}

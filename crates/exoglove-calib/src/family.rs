@@ -1,0 +1,349 @@
+//! The one-parameter family of equally good `h` for a given `(r1, r2, phi)`,
+//! and the exact set of its members that satisfy the bounds, the relations
+//! and Eqs 7-10.
+//!
+//! Every member is `h1 = r1 sin b, h2 = r1 cos b, h3 = r2 sin(phi - b),
+//! h4 = r2 cos(phi - b)` for `b = beta2`. Each bound, relation and Eq 7 is
+//! `u cos b + v sin b + s >= 0`: a sinusoid in `b`, whose super-level set is
+//! found from its roots in closed form. Eq 10 is a union of two such sets;
+//! Eqs 8 and 9 depend on `(r1, r2, phi)` only. So the feasible `b` form a
+//! finite union of intervals, computed exactly, which gives both the exact
+//! feasibility test and the identifiability report (the range of each `h`).
+
+use crate::problem::{Prepared, STRICT_MARGIN_MM};
+use exoglove_core::Geometry;
+use core::f64::consts::FRAC_PI_2;
+
+/// A sorted list of disjoint closed intervals.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct IntervalSet(pub Vec<(f64, f64)>);
+
+impl IntervalSet {
+    pub fn single(lo: f64, hi: f64) -> Self {
+        if lo <= hi {
+            IntervalSet(vec![(lo, hi)])
+        } else {
+            IntervalSet(Vec::new())
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    pub fn intersect(&self, o: &IntervalSet) -> IntervalSet {
+        let mut out = Vec::new();
+        let (mut i, mut k) = (0, 0);
+        while i < self.0.len() && k < o.0.len() {
+            let (a, b) = self.0[i];
+            let (c, d) = o.0[k];
+            let lo = a.max(c);
+            let hi = b.min(d);
+            if lo <= hi {
+                out.push((lo, hi));
+            }
+            if b < d {
+                i += 1;
+            } else {
+                k += 1;
+            }
+        }
+        IntervalSet(out)
+    }
+
+    pub fn union(&self, o: &IntervalSet) -> IntervalSet {
+        let mut all: Vec<(f64, f64)> = self.0.iter().chain(o.0.iter()).copied().collect();
+        all.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let mut out: Vec<(f64, f64)> = Vec::with_capacity(all.len());
+        for (lo, hi) in all {
+            match out.last_mut() {
+                Some(last) if lo <= last.1 => last.1 = last.1.max(hi),
+                _ => out.push((lo, hi)),
+            }
+        }
+        IntervalSet(out)
+    }
+
+}
+
+/// `{b in [dom.0, dom.1] : u cos b + v sin b + s >= 0}`, exactly (up to rounding
+/// of the roots).
+pub(crate) fn superlevel(u: f64, v: f64, s: f64, dom: (f64, f64)) -> IntervalSet {
+    let f = |b: f64| u * b.cos() + v * b.sin() + s;
+    let r = u.hypot(v);
+    if r <= 0.0 || s >= r {
+        return if s >= 0.0 || s >= r {
+            IntervalSet::single(dom.0, dom.1)
+        } else {
+            IntervalSet::default()
+        };
+    }
+    if s < -r {
+        return IntervalSet::default();
+    }
+    // Roots of r cos(b - psi) = -s.
+    let psi = v.atan2(u);
+    let w = (-s / r).clamp(-1.0, 1.0).acos();
+    let mut pts = vec![dom.0, dom.1];
+    for base in [psi + w, psi - w] {
+        for k in -2..=2 {
+            let b = base + f64::from(k) * 2.0 * core::f64::consts::PI;
+            if b > dom.0 && b < dom.1 {
+                pts.push(b);
+            }
+        }
+    }
+    pts.sort_by(f64::total_cmp);
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    for win in pts.windows(2) {
+        let (a, b) = (win[0], win[1]);
+        if b <= a {
+            continue;
+        }
+        if f(0.5 * (a + b)) >= 0.0 {
+            match out.last_mut() {
+                Some(last) if last.1 >= a => last.1 = b,
+                _ => out.push((a, b)),
+            }
+        }
+    }
+    if out.is_empty() && dom.0 == dom.1 && f(dom.0) >= 0.0 {
+        out.push(dom);
+    }
+    IntervalSet(out)
+}
+
+/// `(u_k, v_k)` with `h_k(b) = u_k cos b + v_k sin b`.
+fn coefficients(r1: f64, r2: f64, phi: f64) -> [(f64, f64); 4] {
+    let (sp, cp) = phi.sin_cos();
+    [
+        (0.0, r1),
+        (r1, 0.0),
+        (r2 * sp, -r2 * cp),
+        (r2 * cp, r2 * sp),
+    ]
+}
+
+/// The family member at `b`.
+pub(crate) fn member(r1: f64, r2: f64, phi: f64, b: f64) -> [f64; 4] {
+    let c = coefficients(r1, r2, phi);
+    let (sb, cb) = b.sin_cos();
+    c.map(|(u, v)| u * cb + v * sb)
+}
+
+/// Eqs 8 and 9, which depend on `(r1, r2, phi)` only, with margin `m`.
+pub(crate) fn eq8_eq9_hold(l1: f64, r1: f64, r2: f64, phi: f64, m: f64) -> bool {
+    let ac90 = (r1 * r1 + r2 * r2 + 2.0 * r1 * r2 * phi.sin()).max(0.0).sqrt();
+    2.0 * l1 - ac90 >= m && r1 + r2 - ac90 >= m
+}
+
+/// The exact set of `b in [0, 90 deg]` whose family member satisfies the
+/// bounds, the relations and Eqs 7-10, each with margin `m` (mm).
+pub(crate) fn feasible_b(p: &Prepared, r1: f64, r2: f64, phi: f64, m: f64) -> IntervalSet {
+    if !(r1 > 0.0 && r2 > 0.0 && phi.is_finite()) || !eq8_eq9_hold(p.l1_mm, r1, r2, phi, m) {
+        return IntervalSet::default();
+    }
+    let dom = (0.0, FRAC_PI_2);
+    let c = coefficients(r1, r2, phi);
+    let mut set = IntervalSet::single(dom.0, dom.1);
+    for (k, (lo, hi)) in p.bounds.h_mm.iter().enumerate() {
+        let (u, v) = c[k];
+        set = set.intersect(&superlevel(u, v, -(lo + m), dom));
+        if set.is_empty() {
+            return set;
+        }
+        set = set.intersect(&superlevel(-u, -v, hi - m, dom));
+        if set.is_empty() {
+            return set;
+        }
+    }
+    for rel in &p.relations {
+        let (ua, va) = c[rel.lhs.index()];
+        let (ub, vb) = c[rel.rhs.index()];
+        set = set.intersect(&superlevel(ub - ua, vb - va, -m, dom));
+        if set.is_empty() {
+            return set;
+        }
+    }
+    // Eq 7: 2 l1 - h2 - h4 >= m.
+    set = set.intersect(&superlevel(
+        -c[1].0 - c[3].0,
+        -c[1].1 - c[3].1,
+        2.0 * p.l1_mm - m,
+        dom,
+    ));
+    if set.is_empty() {
+        return set;
+    }
+    // Eq 10: h1 - h2 >= m or h3 - h4 >= m.
+    let e10 = superlevel(c[0].0 - c[1].0, c[0].1 - c[1].1, -m, dom)
+        .union(&superlevel(c[2].0 - c[3].0, c[2].1 - c[3].1, -m, dom));
+    set.intersect(&e10)
+}
+
+/// Whether any family member of `(r1, r2, phi)` is feasible.
+pub(crate) fn is_feasible(p: &Prepared, r1: f64, r2: f64, phi: f64) -> bool {
+    !feasible_b(p, r1, r2, phi, STRICT_MARGIN_MM).is_empty()
+}
+
+/// The strict check every returned `h` passes: inside the closed bounds,
+/// every relation and each of Eqs 7-10 strictly true (core's tolerance).
+/// Returns what fails.
+pub(crate) fn strict_violation(p: &Prepared, h: &[f64; 4]) -> Option<String> {
+    if h.iter().any(|v| !v.is_finite()) {
+        return Some("finiteness".into());
+    }
+    for (k, (lo, hi)) in p.bounds.h_mm.iter().enumerate() {
+        if !(*lo <= h[k] && h[k] <= *hi) {
+            return Some(format!(
+                "bounds_mm.h{}: {} not in [{lo}, {hi}]",
+                k + 1,
+                h[k]
+            ));
+        }
+    }
+    for r in &p.relations {
+        if r.margin_mm(h) <= exoglove_core::constraints::MARGIN_TOLERANCE_MM {
+            return Some(format!("relation {r}"));
+        }
+    }
+    let g = Geometry::new(p.l1_mm, *h);
+    if let Some((c, margin)) = g.constraints().violations().next() {
+        return Some(format!("{c} (margin {margin:.3e} mm)"));
+    }
+    None
+}
+
+/// The result of choosing a member of the family.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Choice {
+    /// The member returned.
+    pub h_mm: [f64; 4],
+    /// Its `(r1, r2, phi)` (in the order of the family it came from).
+    pub r1: f64,
+    /// See `r1`.
+    pub r2: f64,
+    /// See `r1`.
+    pub phi: f64,
+    /// Range of each h over every feasible member (both orders of r1, r2).
+    pub h_range_mm: [(f64, f64); 4],
+}
+
+/// Range of `u cos b + v sin b` over `[a, c]`.
+fn sinusoid_range(u: f64, v: f64, a: f64, c: f64) -> (f64, f64) {
+    let f = |b: f64| u * b.cos() + v * b.sin();
+    let (mut lo, mut hi) = (f(a).min(f(c)), f(a).max(f(c)));
+    let crit = v.atan2(u);
+    for k in -2..=2 {
+        let b = crit + f64::from(k) * core::f64::consts::PI;
+        if b > a && b < c {
+            lo = lo.min(f(b));
+            hi = hi.max(f(b));
+        }
+    }
+    (lo, hi)
+}
+
+/// Chooses the returned member among the feasible members of `(r1, r2, phi)`
+/// and of its swap `(r2, r1, phi)`: the one nearest to `nominal_mm` if given,
+/// else the middle (in `b`) of the longest feasible interval. `None` when no
+/// member is feasible. The member returned passes [`strict_violation`].
+pub(crate) fn choose(p: &Prepared, r1: f64, r2: f64, phi: f64) -> Option<Choice> {
+    let orders = [(r1, r2), (r2, r1)];
+    let sets: Vec<IntervalSet> = orders
+        .iter()
+        .map(|&(a, b)| feasible_b(p, a, b, phi, STRICT_MARGIN_MM))
+        .collect();
+    let mut range = [(f64::INFINITY, f64::NEG_INFINITY); 4];
+    // Candidate b values with their score (higher is better) and interval.
+    let mut best: Option<(f64, usize, f64, (f64, f64))> = None;
+    for (oi, (&(a, b), set)) in orders.iter().zip(&sets).enumerate() {
+        let c = coefficients(a, b, phi);
+        for &(lo, hi) in &set.0 {
+            for (k, (u, v)) in c.iter().enumerate() {
+                let (x, y) = sinusoid_range(*u, *v, lo, hi);
+                range[k].0 = range[k].0.min(x);
+                range[k].1 = range[k].1.max(y);
+            }
+            let mut consider = |score: f64, bb: f64| {
+                if best.is_none_or(|(s, ..)| score > s) {
+                    best = Some((score, oi, bb, (lo, hi)));
+                }
+            };
+            match p.nominal_mm {
+                Some(n) => {
+                    // |h(b) - n|^2 = r1^2 + r2^2 + |n|^2 - 2 (P cos b + Q sin b).
+                    let pp: f64 = c.iter().zip(&n).map(|((u, _), nk)| u * nk).sum();
+                    let qq: f64 = c.iter().zip(&n).map(|((_, v), nk)| v * nk).sum();
+                    let score = |bb: f64| pp * bb.cos() + qq * bb.sin();
+                    let bstar = qq.atan2(pp);
+                    if bstar >= lo && bstar <= hi {
+                        consider(score(bstar), bstar);
+                    }
+                    consider(score(lo), lo);
+                    consider(score(hi), hi);
+                }
+                None => consider(hi - lo, 0.5 * (lo + hi)),
+            }
+        }
+    }
+    let (_, oi, b0, (lo, hi)) = best?;
+    let (a, b) = orders[oi];
+    let mid = 0.5 * (lo + hi);
+    for f in [0.0, 1e-9, 1e-6, 1e-3, 0.5] {
+        let bb = b0 + (mid - b0) * f;
+        let h = member(a, b, phi, bb);
+        if strict_violation(p, &h).is_none() {
+            for (k, hk) in h.iter().enumerate() {
+                range[k].0 = range[k].0.min(*hk);
+                range[k].1 = range[k].1.max(*hk);
+            }
+            return Some(Choice {
+                h_mm: h,
+                r1: a,
+                r2: b,
+                phi,
+                h_range_mm: range,
+            });
+        }
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn superlevel_matches_sampling() {
+        for (u, v, s) in [
+            (1.0, 0.5, -0.3),
+            (-2.0, 1.0, 0.5),
+            (0.3, -1.0, 0.9),
+            (1.0, 1.0, -2.0),
+            (1.0, 1.0, 2.0),
+            (-0.2, 0.1, 0.0),
+        ] {
+            let set = superlevel(u, v, s, (0.0, FRAC_PI_2));
+            for i in 0..=1000 {
+                let b = FRAC_PI_2 * f64::from(i) / 1000.0;
+                let val = u * b.cos() + v * b.sin() + s;
+                let inside = set.0.iter().any(|(lo, hi)| b >= *lo - 1e-12 && b <= *hi + 1e-12);
+                if val > 1e-9 {
+                    assert!(inside, "{u} {v} {s} b={b}");
+                }
+                if val < -1e-9 {
+                    assert!(!inside, "{u} {v} {s} b={b}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn interval_set_algebra() {
+        let a = IntervalSet(vec![(0.0, 1.0), (2.0, 3.0)]);
+        let b = IntervalSet(vec![(0.5, 2.5)]);
+        assert_eq!(a.intersect(&b).0, vec![(0.5, 1.0), (2.0, 2.5)]);
+        assert_eq!(a.union(&b).0, vec![(0.0, 3.0)]);
+    }
+}

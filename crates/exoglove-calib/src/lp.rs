@@ -1,0 +1,228 @@
+//! The unconstrained minimax fit, exactly: bisection on `eps` over a linear
+//! feasibility problem.
+//!
+//! On the branch `theta in [phi - 180 deg, phi]`, `AC^2(theta) = A + B cos theta + C sin theta`
+//! is increasing in theta, so `|theta_model_i - theta_i| <= eps` is
+//!
+//! ```text
+//! A + B cos(theta_i - eps) + C sin(theta_i - eps) <= AC_i^2 <= A + B cos(theta_i + eps) + C sin(theta_i + eps)
+//! ```
+//!
+//! as long as `[theta_i - eps, theta_i + eps]` stays on the branch, which holds for
+//! every posture when `phi` lies in the window `W = [theta_max + eps, theta_min - eps + 180 deg]`
+//! (two half-planes in `(B, C)`). For fixed `eps` that is linear in `(A, B, C)`.
+//! Eliminating `A` (Fourier-Motzkin: every lower row against every upper row)
+//! leaves `N^2` half-planes in `(B, C)` plus the window.
+//!
+//! Every linkage with `E_max <= eps` has `phi` in `[theta_max - eps, theta_min + eps + 180 deg]`
+//! (the model's theta never leaves its branch), which is `W` plus two slivers of
+//! width `2 eps` at the ends. On each sliver the constraints that stay valid there
+//! form a relaxation; when `W` and both relaxations are infeasible at `eps_lo`,
+//! no linkage at all fits better than `eps_lo`: that is the certificate.
+//!
+//! Why a hand-written 2-variable LP: after eliminating `A` the problem has two
+//! variables and about `N^2 + 6` half-planes (22 for four postures). Checking every
+//! pairwise vertex is exact, has no tolerances to tune beyond rounding, no pivoting
+//! rules and no dependency; an LP crate (simplex or interior point) would add all
+//! three for a problem this small.
+
+use crate::problem::Prepared;
+use crate::residual;
+use core::f64::consts::PI;
+use exoglove_core::LinearForm;
+
+/// Box on `|B|, |C|` (mm^2) so that a non-empty feasible set always has a vertex:
+/// `2 r1 r2 <= 1e9 mm^2` is far beyond any finger (r <= 22 m).
+const BC_BOX_MM2: f64 = 1e9;
+
+/// Result of the unconstrained minimax fit.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LpResult {
+    /// `r1 >= r2`, mm.
+    pub r1: f64,
+    /// mm.
+    pub r2: f64,
+    /// rad, on the branch of the postures.
+    pub phi: f64,
+    /// Exact `E_max` of `(r1, r2, phi)`, rad.
+    pub e_max: f64,
+    /// Proven lower bound of `E_max` over every linkage, rad (`0` if not proven).
+    pub lower: f64,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Region {
+    Window,
+    High,
+    Low,
+}
+
+struct Rows {
+    cons: Vec<(f64, f64, f64)>,
+    /// Rows with both a valid lower and upper constraint (else A is free on a side).
+    paired: bool,
+}
+
+fn rows(p: &Prepared, eps: f64, region: Region, tmin: f64, tmax: f64) -> Rows {
+    let (pa, pb) = match region {
+        Region::Window => (tmax + eps, tmin - eps + PI),
+        Region::High => (tmax - eps, tmax + eps),
+        Region::Low => (tmin + PI - eps, tmin + PI + eps),
+    };
+    // Lower row i valid when theta_i - eps >= phi - pi for every phi in the region,
+    // upper row j valid when theta_j + eps <= phi.
+    let lower: Vec<usize> = (0..p.t.len())
+        .filter(|&i| p.t[i] - eps >= pb - PI - 1e-15)
+        .collect();
+    let upper: Vec<usize> = (0..p.t.len())
+        .filter(|&j| p.t[j] + eps <= pa + 1e-15)
+        .collect();
+    let mut cons = Vec::with_capacity(lower.len() * upper.len() + 6);
+    for &i in &lower {
+        let (sl, cl) = (p.t[i] - eps).sin_cos();
+        for &j in &upper {
+            let (su, cu) = (p.t[j] + eps).sin_cos();
+            cons.push((cl - cu, sl - su, p.d[i] - p.d[j]));
+        }
+    }
+    let (sa, ca) = pa.sin_cos();
+    let (sb, cb) = pb.sin_cos();
+    cons.push((sa, -ca, 0.0));
+    cons.push((-sb, cb, 0.0));
+    cons.push((1.0, 0.0, BC_BOX_MM2));
+    cons.push((-1.0, 0.0, BC_BOX_MM2));
+    cons.push((0.0, 1.0, BC_BOX_MM2));
+    cons.push((0.0, -1.0, BC_BOX_MM2));
+    Rows {
+        cons,
+        paired: !lower.is_empty() && !upper.is_empty(),
+    }
+}
+
+fn satisfies(cons: &[(f64, f64, f64)], x: f64, y: f64) -> bool {
+    cons.iter().all(|&(a, b, c)| {
+        let lhs = a * x + b * y;
+        lhs - c <= 1e-11 * (lhs.abs() + c.abs() + 1.0)
+    })
+}
+
+/// A point of `{a x + b y <= c}` (bounded by the box), or `None` if empty.
+fn feasible_point(cons: &[(f64, f64, f64)], hint: Option<(usize, usize)>) -> Option<(f64, f64, (usize, usize))> {
+    let vertex = |k: usize, l: usize| -> Option<(f64, f64)> {
+        let (a1, b1, c1) = cons[k];
+        let (a2, b2, c2) = cons[l];
+        let det = a1 * b2 - a2 * b1;
+        let scale = a1.hypot(b1) * a2.hypot(b2);
+        if det.abs() <= 1e-13 * scale || scale == 0.0 {
+            return None;
+        }
+        Some(((c1 * b2 - c2 * b1) / det, (a1 * c2 - a2 * c1) / det))
+    };
+    if let Some((k, l)) = hint
+        && k < cons.len()
+        && l < cons.len()
+        && let Some((x, y)) = vertex(k, l)
+        && satisfies(cons, x, y)
+    {
+        return Some((x, y, (k, l)));
+    }
+    for k in 0..cons.len() {
+        for l in k + 1..cons.len() {
+            if let Some((x, y)) = vertex(k, l)
+                && satisfies(cons, x, y)
+            {
+                return Some((x, y, (k, l)));
+            }
+        }
+    }
+    None
+}
+
+/// Solves the unconstrained minimax problem; `None` when the structure does
+/// not apply (fewer than 3 postures, postures spanning nearly 180 deg, or a
+/// best fit that is no real linkage), in which case the branch and bound is used.
+pub(crate) fn unconstrained_minimax(p: &Prepared) -> Option<LpResult> {
+    if p.t.len() < 3 {
+        return None;
+    }
+    let (tmin, tmax) = residual::minmax(&p.t);
+    let cap = 0.45 * (PI - (tmax - tmin));
+    if cap <= 0.0 {
+        return None;
+    }
+    let feas = |eps: f64, hint| {
+        let r = rows(p, eps, Region::Window, tmin, tmax);
+        feasible_point(&r.cons, hint)
+    };
+    // Invariant: W(lo) infeasible (or lo = 0), W(hi) feasible.
+    let mut lo = 0.0;
+    let mut hi = 1e-3_f64.min(cap);
+    let mut best = loop {
+        if let Some(v) = feas(hi, None) {
+            break v;
+        }
+        if hi >= cap {
+            return None;
+        }
+        lo = hi;
+        hi = (hi * 4.0).min(cap);
+    };
+    let mut hint = Some(best.2);
+    while hi - lo > 1e-11 {
+        let mid = 0.5 * (lo + hi);
+        match feas(mid, hint) {
+            Some(v) => {
+                hi = mid;
+                hint = Some(v.2);
+                best = v;
+            }
+            None => lo = mid,
+        }
+    }
+    let (b, c, _) = best;
+    // A from the eliminated rows: [max_j (d_j - B cu_j - C su_j), min_i (d_i - B cl_i - C sl_i)].
+    let (mut alo, mut ahi) = (f64::NEG_INFINITY, f64::INFINITY);
+    for (t, d) in p.t.iter().zip(&p.d) {
+        let (sl, cl) = (t - hi).sin_cos();
+        let (su, cu) = (t + hi).sin_cos();
+        ahi = ahi.min(d - b * cl - c * sl);
+        alo = alo.max(d - b * cu - c * su);
+    }
+    let a = 0.5 * (alo + ahi);
+    let lf = LinearForm {
+        a_mm2: a,
+        b_mm2: b,
+        c_mm2: c,
+    };
+    let id = lf.identifiable(&p.name, p.l1_mm).ok()?;
+    // phi on the branch of the window (atan2 gives (-180, 180] deg).
+    let centre = 0.5 * (tmax + tmin + PI);
+    let mut phi = id.phi.rad();
+    while phi > centre + PI {
+        phi -= 2.0 * PI;
+    }
+    while phi <= centre - PI {
+        phi += 2.0 * PI;
+    }
+    let res = residual::residuals(p, id.r1_mm, id.r2_mm, phi)?;
+    let e_max = res.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    let lower = if lo <= 0.0 {
+        0.0
+    } else {
+        let high = rows(p, lo, Region::High, tmin, tmax);
+        let low = rows(p, lo, Region::Low, tmin, tmax);
+        let proven = feas(lo, None).is_none()
+            && high.paired
+            && low.paired
+            && feasible_point(&high.cons, None).is_none()
+            && feasible_point(&low.cons, None).is_none();
+        if proven { lo } else { 0.0 }
+    };
+    Some(LpResult {
+        r1: id.r1_mm,
+        r2: id.r2_mm,
+        phi,
+        e_max,
+        lower,
+    })
+}

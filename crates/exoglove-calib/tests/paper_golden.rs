@@ -1,0 +1,116 @@
+//! Golden checks on the paper's own data (Fig 8, Eqs 12-15, Table 1).
+
+use exoglove_calib::{
+    Bounds, CertificateKind, GaOptions, HParam, JointCalibration, JointProblem, Method, Objective,
+    Options, Posture, Relation, calibrate_joint,
+};
+use exoglove_core::Angle;
+
+fn postures(p: &[(f64, f64)]) -> Vec<Posture> {
+    p.iter()
+        .map(|&(t, a)| Posture {
+            theta: Angle::from_deg(t),
+            alpha_samples: vec![Angle::from_deg(a)],
+        })
+        .collect()
+}
+
+fn rel(a: HParam, b: HParam) -> Relation {
+    Relation { lhs: a, rhs: b }
+}
+
+/// The paper's index PIP case.
+pub fn pip() -> JointProblem {
+    JointProblem {
+        name: "index.pip".into(),
+        l1_mm: 30.0,
+        postures: postures(&[(0.0, 34.43), (30.0, 58.34), (60.0, 81.04), (90.0, 100.01)]),
+        bounds: Bounds::PAPER_INDEX_PIP,
+        relations: vec![rel(HParam::H1, HParam::H3), rel(HParam::H2, HParam::H4)],
+        nominal_mm: None,
+    }
+}
+
+/// The paper's index MP case.
+pub fn mp() -> JointProblem {
+    JointProblem {
+        name: "index.mp".into(),
+        l1_mm: 35.0,
+        postures: postures(&[(0.0, 60.08), (30.0, 85.41), (60.0, 109.3), (90.0, 128.4)]),
+        bounds: Bounds::PAPER_INDEX_MP,
+        relations: vec![rel(HParam::H1, HParam::H3), rel(HParam::H4, HParam::H2)],
+        nominal_mm: None,
+    }
+}
+
+fn assert_inside(p: &JointProblem, c: &JointCalibration) {
+    let h = c.geometry.h_mm;
+    assert!(p.bounds.contains(&h), "{h:?} outside bounds");
+    for r in &p.relations {
+        assert!(r.margin_mm(&h) > 0.0, "{r} fails for {h:?}");
+    }
+    assert!(c.constraints.all_hold(), "{:?}", c.constraints);
+    for (k, (lo, hi)) in c.h_range_mm.iter().enumerate() {
+        assert!(*lo <= h[k] && h[k] <= *hi, "h{} = {} not in its range", k + 1, h[k]);
+    }
+}
+
+#[test]
+fn optimal_pip_beats_the_paper_and_is_certified() {
+    let p = pip();
+    let c = calibrate_joint(&p, &Method::Optimal, &Options::default()).unwrap();
+    println!("{c:#?}");
+    assert!(c.e_max.deg() <= 0.1195, "E_max {}", c.e_max.deg());
+    let cert = c.certificate.unwrap();
+    assert_eq!(cert.kind, CertificateKind::LinearProgram);
+    assert!(cert.closed);
+    assert!(cert.lower_bound.deg() >= 0.1191, "{cert:?}");
+    assert_inside(&p, &c);
+    // h4 is not determined by the data: the notes give about 8.7 .. 12.7 mm.
+    let (lo, hi) = c.h_range_mm[3];
+    assert!((lo - 8.7).abs() < 0.1 && (hi - 12.7).abs() < 0.1, "h4 range {lo}..{hi}");
+}
+
+#[test]
+fn optimal_mp_beats_the_paper_with_bounds_binding() {
+    let p = mp();
+    let c = calibrate_joint(&p, &Method::Optimal, &Options::default()).unwrap();
+    println!("{c:#?}");
+    assert!(c.e_max.deg() <= 0.345, "E_max {}", c.e_max.deg());
+    let cert = c.certificate.unwrap();
+    assert_eq!(cert.kind, CertificateKind::BranchAndBound);
+    assert!(cert.closed, "{cert:?}");
+    assert!(cert.lower_bound.deg() >= 0.3440, "{cert:?}");
+    assert_inside(&p, &c);
+    // h1 and h4 sit on their bounds (h1 = 26, h4 = 10), and the family is
+    // pinned there: the data and bounds leave no freedom.
+    let h = c.geometry.h_mm;
+    assert!((h[0] - 26.0).abs() < 1e-4 && (h[3] - 10.0).abs() < 1e-4, "{h:?}");
+    for (lo, hi) in c.h_range_mm {
+        assert!(hi - lo < 1e-4, "{:?}", c.h_range_mm);
+    }
+}
+
+#[test]
+fn ga_default_seed_no_worse_than_table_1() {
+    for (p, paper) in [(pip(), 0.3), (mp(), 1.0)] {
+        let c = calibrate_joint(&p, &Method::Ga(GaOptions::default()), &Options::default()).unwrap();
+        println!("{}: ga E_max {} deg, {:?}", p.name, c.e_max.deg(), c.ga);
+        assert!(c.e_max.deg() <= paper, "{}: {}", p.name, c.e_max.deg());
+        assert_inside(&p, &c);
+    }
+}
+
+#[test]
+fn least_squares_objective_is_certified_too() {
+    for p in [pip(), mp()] {
+        let o = Options {
+            objective: Objective::LeastSquares,
+            ..Options::default()
+        };
+        let c = calibrate_joint(&p, &Method::Optimal, &o).unwrap();
+        let cert = c.certificate.unwrap();
+        println!("{}: lsq rms {} deg, e_max {}, {cert:?}", p.name, c.e_rms.deg(), c.e_max.deg());
+        assert_inside(&p, &c);
+    }
+}
