@@ -1,0 +1,116 @@
+//! The live stream's messages, as every client sees them (WebSocket JSON,
+//! JSON lines over UDP, the CSV columns, the OSC values). Units are in every
+//! key; times are nanoseconds since the Unix epoch (`_ns`) or device
+//! microseconds (`_us`); angles are radians on the wire (`_rad`).
+//!
+//! Each message has a `"type"` tag: `hello` (once per connection), `sample`
+//! (every frame), `status` (about once a second).
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Current schema version, in `hello`.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// One joint's live value.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct JointValue {
+    /// Flexion angle, radians (meaningful when `ok`).
+    pub theta_rad: f64,
+    /// Link angle from the sensor, radians.
+    pub alpha_rad: f64,
+    /// False when the reading is invalid (sensor fault, out of the linkage's reach).
+    pub ok: bool,
+}
+
+/// One published sample.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SampleMsg {
+    /// Device sequence number.
+    pub seq: u32,
+    /// Device timestamp, microseconds since the device started.
+    pub device_time_us: u64,
+    /// When the host received the frame's last byte, ns since the Unix epoch.
+    pub capture_ns: u64,
+    /// When the host published the sample, ns since the Unix epoch.
+    pub publish_ns: u64,
+    /// Joint values by name (`index.pip`), in name order.
+    pub joints: BTreeMap<String, JointValue>,
+    /// Force-sensor readings, newtons, by channel.
+    pub forces_n: Vec<f64>,
+}
+
+/// Static description of one joint for drawing the hand and the linkage.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JointInfo {
+    /// `finger.joint`.
+    pub name: String,
+    /// Link length, mm.
+    pub l1_mm: f64,
+    /// h1..h4 in use, mm.
+    pub h_mm: [f64; 4],
+    /// True when h comes from a calibration, false for nominal values.
+    pub calibrated: bool,
+    /// E_max of that calibration, degrees (display value), if calibrated.
+    pub e_max_deg: Option<f64>,
+}
+
+/// Sent once when a client connects, and again when the calibration changes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HelloMsg {
+    /// [`SCHEMA_VERSION`].
+    pub schema_version: u32,
+    /// exoglove's version.
+    pub software_version: String,
+    /// Device id as reported by the handshake (hex), if connected.
+    pub device_id: Option<String>,
+    /// Device firmware `major.minor.patch`, if connected.
+    pub firmware: Option<String>,
+    /// The joints, in description order.
+    pub joints: Vec<JointInfo>,
+    /// Phalanx lengths by finger and phalanx (`{"index": {"mp": 42.9, ...}}`), mm.
+    pub phalanx_mm: BTreeMap<String, BTreeMap<String, f64>>,
+}
+
+/// Pipeline health, about once a second.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StatusMsg {
+    /// Whether the device link is up.
+    pub connected: bool,
+    /// Frames per second over the last interval.
+    pub rate_hz: f64,
+    /// Frames lost (sequence gaps) since start.
+    pub drops: u64,
+    /// Frames that failed their integrity check since start.
+    pub corrupt_frames: u64,
+    /// Capture-to-publish latency percentiles over the last interval, microseconds.
+    pub latency_p50_us: f64,
+    /// 99th percentile.
+    pub latency_p99_us: f64,
+    /// Maximum.
+    pub latency_max_us: f64,
+    /// Reconnections since start.
+    pub reconnects: u64,
+    /// A human-readable note (e.g. "device gone, retrying in 1.0 s").
+    pub note: Option<String>,
+}
+
+/// Any message, tagged by `"type"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "lowercase")]
+pub enum Message {
+    /// See [`HelloMsg`].
+    Hello(HelloMsg),
+    /// See [`SampleMsg`].
+    Sample(SampleMsg),
+    /// See [`StatusMsg`].
+    Status(StatusMsg),
+}
+
+impl Message {
+    /// One line of JSON.
+    pub fn to_json(&self) -> String {
+        // Serialising these plain structs cannot fail (no maps with non-string keys).
+        serde_json::to_string(self).unwrap_or_default()
+    }
+}
