@@ -47,25 +47,31 @@ fn bench_decode(c: &mut Criterion) {
         })
     });
     // 64-byte reads (USB CDC packet size): frames split across pushes.
-    g.bench_with_input(BenchmarkId::new("chunks_64", frame_len), &line, |b, line| {
-        b.iter(|| {
-            let mut dec = Decoder::new();
-            let mut ok = 0u32;
-            for chunk in black_box(line).chunks(64) {
-                for e in dec.push(chunk) {
-                    ok += u32::from(e.is_ok());
+    g.bench_with_input(
+        BenchmarkId::new("chunks_64", frame_len),
+        &line,
+        |b, line| {
+            b.iter(|| {
+                let mut dec = Decoder::new();
+                let mut ok = 0u32;
+                for chunk in black_box(line).chunks(64) {
+                    for e in dec.push(chunk) {
+                        ok += u32::from(e.is_ok());
+                    }
                 }
-            }
-            assert_eq!(ok, N);
-        })
-    });
+                assert_eq!(ok, N);
+            })
+        },
+    );
     g.finish();
 
     let mut g = c.benchmark_group("encode_samples");
     g.throughput(Throughput::Elements(1));
     let frame = sample(12345);
     let mut enc = Encoder::new();
-    g.bench_function("encoder", |b| b.iter(|| black_box(enc.encode(black_box(&frame))).len()));
+    g.bench_function("encoder", |b| {
+        b.iter(|| black_box(enc.encode(black_box(&frame))).len())
+    });
     g.finish();
 }
 

@@ -81,7 +81,9 @@ pub enum DecodeError {
         min_len: usize,
     },
     /// The CRC-32C over the frame does not match the frame's CRC.
-    #[error("CRC mismatch in a {len}-byte frame: frame says {received:#010x}, bytes give {computed:#010x}")]
+    #[error(
+        "CRC mismatch in a {len}-byte frame: frame says {received:#010x}, bytes give {computed:#010x}"
+    )]
     Crc {
         /// Decoded length, CRC included.
         len: usize,

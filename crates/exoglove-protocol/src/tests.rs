@@ -9,9 +9,12 @@ fn largest_sample() -> Sample {
         device_time_us: u64::MAX,
         ..Sample::default()
     };
-    s.angle_counts.extend(core::iter::repeat_n(u16::MAX, MAX_ANGLE_CHANNELS));
-    s.force_counts.extend(core::iter::repeat_n(-1, MAX_FORCE_CHANNELS));
-    s.pressures.extend(core::iter::repeat_n(Pressure::MAX, MAX_PRESSURE_CHANNELS));
+    s.angle_counts
+        .extend(core::iter::repeat_n(u16::MAX, MAX_ANGLE_CHANNELS));
+    s.force_counts
+        .extend(core::iter::repeat_n(-1, MAX_FORCE_CHANNELS));
+    s.pressures
+        .extend(core::iter::repeat_n(Pressure::MAX, MAX_PRESSURE_CHANNELS));
     s
 }
 
@@ -21,8 +24,12 @@ fn largest_frames_fit() {
     assert_eq!(serialize(&sample).as_bytes().len(), MAX_FRAME_LEN);
     assert!(encoded_len(&sample) <= MAX_ENCODED_LEN);
     let mut a = Actuate::default();
-    a.pressures.extend(core::iter::repeat_n(Pressure::MAX, MAX_MUSCLE_CHANNELS));
-    let act = Frame::Command(Command { seq: 1, body: CommandBody::Actuate(a) });
+    a.pressures
+        .extend(core::iter::repeat_n(Pressure::MAX, MAX_MUSCLE_CHANNELS));
+    let act = Frame::Command(Command {
+        seq: 1,
+        body: CommandBody::Actuate(a),
+    });
     assert!(serialize(&act).as_bytes().len() <= MAX_FRAME_LEN);
 }
 

@@ -98,7 +98,9 @@ impl ChannelMask {
     ///
     /// # Errors
     /// [`ValueError::ChannelOutOfRange`] for a channel `>= 32`.
-    pub fn from_channels(channels: impl IntoIterator<Item = usize>) -> Result<ChannelMask, ValueError> {
+    pub fn from_channels(
+        channels: impl IntoIterator<Item = usize>,
+    ) -> Result<ChannelMask, ValueError> {
         let mut m = ChannelMask::EMPTY;
         for ch in channels {
             m = m.with(ch)?;

@@ -14,9 +14,8 @@ use crate::frame::{
     Sample,
 };
 use crate::limits::{
-    CRC_LEN, HEADER_LEN, MAX_ANGLE_CHANNELS, MAX_BRAKE_CHANNELS, MAX_FORCE_CHANNELS,
-    MAX_FRAME_LEN, MAX_MODEL_LEN, MAX_MUSCLE_CHANNELS, MAX_PRESSURE_CHANNELS, MIN_FRAME_LEN,
-    PROTOCOL_VERSION,
+    CRC_LEN, HEADER_LEN, MAX_ANGLE_CHANNELS, MAX_BRAKE_CHANNELS, MAX_FORCE_CHANNELS, MAX_FRAME_LEN,
+    MAX_MODEL_LEN, MAX_MUSCLE_CHANNELS, MAX_PRESSURE_CHANNELS, MIN_FRAME_LEN, PROTOCOL_VERSION,
 };
 use crate::types::{ChannelCounts, ChannelMask, FirmwareVersion, Pressure, StatusFlags};
 
@@ -396,7 +395,8 @@ impl<'a> Reader<'a> {
         let bytes = self.take(n)?;
         let text = core::str::from_utf8(bytes)
             .map_err(|e| self.invalid("model", e.valid_up_to() as u64))?;
-        let model = ArrayString::from(text).map_err(|_| self.too_many("model_len", n, MAX_MODEL_LEN))?;
+        let model =
+            ArrayString::from(text).map_err(|_| self.too_many("model_len", n, MAX_MODEL_LEN))?;
         Ok(DeviceInfo {
             ack_seq,
             device_id,
@@ -418,7 +418,8 @@ impl<'a> Reader<'a> {
             .and_then(CommandKind::new)
             .ok_or_else(|| self.invalid("command", u64::from(code)))?;
         let rc = self.u8()?;
-        let result = AckResult::from_code(rc).ok_or_else(|| self.invalid("result", u64::from(rc)))?;
+        let result =
+            AckResult::from_code(rc).ok_or_else(|| self.invalid("result", u64::from(rc)))?;
         Ok(Ack {
             seq,
             command,
