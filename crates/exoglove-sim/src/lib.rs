@@ -9,6 +9,8 @@
 //! **Pure: time is an argument, randomness a caller-seeded ChaCha8.** The
 //! runner that puts it on a pseudo-terminal or a UDP port is an edge crate.
 
+pub mod device;
 pub mod hand;
 
+pub use device::{SimDevice, WatchdogTrip};
 pub use hand::{NoiseModel, Script, VirtualHand, default_truth};

@@ -1,0 +1,179 @@
+//! The simulated firmware: handshake, streaming, commands, watchdog.
+
+use core::num::{NonZeroU16, NonZeroU32};
+use exoglove_core::Angle;
+use exoglove_glove::GloveDescription;
+use exoglove_protocol::{
+    AckResult, Actuate, ArrayVec, ChannelMask, Command, CommandBody, Frame, Pressure, StatusFlags,
+};
+use exoglove_sim::{NoiseModel, Script, SimDevice, VirtualHand};
+
+fn device() -> SimDevice {
+    let d = GloveDescription::default_glove();
+    let hand = VirtualHand::new(
+        &d,
+        |_| None,
+        Script::Hold {
+            theta: Angle::from_deg(20.0),
+        },
+        NoiseModel::default(),
+        1,
+    )
+    .unwrap();
+    SimDevice::new(hand, &d, 0xE60)
+}
+
+fn cmd(seq: u32, body: CommandBody) -> Frame {
+    Frame::Command(Command { seq, body })
+}
+
+#[test]
+fn identify_answers_with_device_info() {
+    let mut dev = device();
+    let mut out = Vec::new();
+    dev.handle(&cmd(1, CommandBody::Identify), 0, &mut out);
+    let [Frame::DeviceInfo(info)] = out.as_slice() else {
+        panic!("{out:?}")
+    };
+    assert_eq!(info.device_id, 0xE60);
+    assert_eq!(info.channels.angle(), 8);
+    assert_eq!(info.ack_seq, 1);
+}
+
+#[test]
+fn streams_at_the_configured_rate_with_consecutive_sequence_numbers() {
+    let mut dev = device();
+    let mut out = Vec::new();
+    dev.handle(
+        &cmd(
+            1,
+            CommandBody::SetSampleRate {
+                rate_hz: NonZeroU32::new(2000).unwrap(),
+            },
+        ),
+        0,
+        &mut out,
+    );
+    dev.handle(&cmd(2, CommandBody::StartStreaming), 0, &mut out);
+    out.clear();
+    for t in (0..=100_000).step_by(1000) {
+        dev.poll(t, &mut out, 64);
+    }
+    let samples: Vec<_> = out
+        .iter()
+        .filter_map(|f| {
+            if let Frame::Sample(s) = f {
+                Some(s)
+            } else {
+                None
+            }
+        })
+        .collect();
+    assert_eq!(samples.len(), 201, "2 kHz over 100 ms inclusive");
+    for w in samples.windows(2) {
+        assert_eq!(w[1].seq, w[0].seq.wrapping_add(1));
+        assert_eq!(w[1].device_time_us - w[0].device_time_us, 500);
+    }
+    assert!(samples[0].status.contains(StatusFlags::STREAMING));
+    assert_eq!(samples[0].angle_counts.len(), 8);
+}
+
+#[test]
+fn a_rate_above_the_maximum_is_refused() {
+    let mut dev = device();
+    let mut out = Vec::new();
+    dev.handle(
+        &cmd(
+            5,
+            CommandBody::SetSampleRate {
+                rate_hz: NonZeroU32::new(50_000).unwrap(),
+            },
+        ),
+        0,
+        &mut out,
+    );
+    let [Frame::Ack(a)] = out.as_slice() else {
+        panic!("{out:?}")
+    };
+    assert_eq!(a.result, AckResult::OutOfRange);
+    assert_eq!(dev.rate_hz(), 1000);
+}
+
+#[test]
+fn watchdog_vents_within_its_timeout_when_the_host_goes_silent() {
+    let mut dev = device();
+    let mut out = Vec::new();
+    dev.handle(
+        &cmd(
+            1,
+            CommandBody::SetWatchdog {
+                timeout_ms: NonZeroU16::new(50).unwrap(),
+            },
+        ),
+        0,
+        &mut out,
+    );
+    let mut pressures = ArrayVec::new();
+    pressures.push(Pressure::from_kpa(200.0).unwrap());
+    let act = Actuate {
+        brakes: ChannelMask::from_channels([0]).unwrap(),
+        pressures,
+    };
+    dev.handle(&cmd(2, CommandBody::Actuate(act)), 10_000, &mut out);
+    // Heartbeats keep it alive.
+    for t in (10_000..200_000).step_by(20_000) {
+        dev.handle(&cmd(3, CommandBody::Heartbeat), t, &mut out);
+        dev.poll(t, &mut out, 16);
+    }
+    assert!(dev.watchdog_trips().is_empty());
+    assert!(dev.pressures_kpa()[0] > 150.0);
+    // Silence: polled every millisecond, it vents in (50, 51] ms.
+    let last = 190_000;
+    let mut t = last;
+    while dev.watchdog_trips().is_empty() {
+        t += 1000;
+        dev.poll(t, &mut out, 16);
+        assert!(t < last + 200_000, "never tripped");
+    }
+    let trip = dev.watchdog_trips()[0];
+    let after_ms = (trip.vented_at_us - trip.last_host_frame_us) as f64 / 1000.0;
+    assert!(
+        after_ms > 50.0 && after_ms <= 51.0,
+        "vented after {after_ms} ms"
+    );
+    assert!(
+        dev.status()
+            .contains(StatusFlags::VENTED | StatusFlags::WATCHDOG_TRIPPED)
+    );
+    // Pressure then decays towards zero.
+    for k in 1..=300 {
+        dev.poll(t + k * 1000, &mut out, 16);
+    }
+    assert!(dev.pressures_kpa()[0] < 1.0);
+}
+
+#[test]
+fn a_stalled_caller_shows_up_as_a_sequence_gap_and_overrun() {
+    let mut dev = device();
+    let mut out = Vec::new();
+    dev.handle(&cmd(2, CommandBody::StartStreaming), 0, &mut out);
+    out.clear();
+    dev.poll(0, &mut out, 8);
+    dev.poll(100_000, &mut out, 8); // 100 samples due, 8 allowed
+    dev.poll(101_000, &mut out, 8);
+    let seqs: Vec<u32> = out
+        .iter()
+        .filter_map(|f| {
+            if let Frame::Sample(s) = f {
+                Some(s.seq)
+            } else {
+                None
+            }
+        })
+        .collect();
+    assert!(seqs.windows(2).any(|w| w[1] - w[0] > 1), "{seqs:?}");
+    let Some(Frame::Sample(last)) = out.last() else {
+        panic!()
+    };
+    assert!(last.status.contains(StatusFlags::OVERRUN));
+}
