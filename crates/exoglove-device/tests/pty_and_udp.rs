@@ -1,0 +1,131 @@
+//! The simulated glove over a real pseudo-terminal and over UDP loopback,
+//! read by the host session: handshake, streaming, decoded counts.
+
+use exoglove_core::Angle;
+use exoglove_device::{GloveSession, SerialLink, SessionConfig, SimEndpoint, SimRunner, UdpLink};
+use exoglove_glove::{GloveDescription, HandModel, ReadingStatus};
+use exoglove_sim::{NoiseModel, Script, SimDevice, VirtualHand};
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+fn sim_device() -> SimDevice {
+    let d = GloveDescription::default_glove();
+    let hand = VirtualHand::new(
+        &d,
+        |_| None,
+        Script::Hold {
+            theta: Angle::from_deg(40.0),
+        },
+        NoiseModel {
+            sensor_sd: Angle::ZERO,
+            placement_sd: Angle::ZERO,
+            tremor: Angle::ZERO,
+        },
+        5,
+    )
+    .unwrap();
+    SimDevice::new(hand, &d, 0xC0FFEE)
+}
+
+fn stream_for(session: &mut GloveSession, dur: Duration) -> Vec<exoglove_device::Captured> {
+    let mut got = Vec::new();
+    let t = Instant::now();
+    while t.elapsed() < dur {
+        session.poll(&mut got).unwrap();
+    }
+    got
+}
+
+fn check_stream(
+    got: &[exoglove_device::Captured],
+    truth_from: &SimDevice,
+    rate_hz: f64,
+    secs: f64,
+) {
+    let d = GloveDescription::default_glove();
+    let hand = HandModel::with_geometry(&d, |n| truth_from.hand().truth(n)).unwrap();
+    assert!(
+        got.len() as f64 > 0.6 * rate_hz * secs,
+        "only {} samples in {secs} s at {rate_hz} Hz",
+        got.len()
+    );
+    for w in got.windows(2) {
+        assert_eq!(
+            w[1].sample.seq,
+            w[0].sample.seq.wrapping_add(1),
+            "gap on a clean line"
+        );
+    }
+    let mut readings = Vec::new();
+    let counts: Vec<u32> = got[0]
+        .sample
+        .angle_counts
+        .iter()
+        .map(|&c| u32::from(c))
+        .collect();
+    hand.evaluate(&counts, &mut readings).unwrap();
+    let pip = hand.joint_names().position(|n| n == "index.pip").unwrap();
+    assert_eq!(readings[pip].status, ReadingStatus::Ok);
+    assert!(
+        (readings[pip].theta.deg() - 40.0).abs() < 0.1,
+        "{}",
+        readings[pip].theta.deg()
+    );
+}
+
+#[test]
+fn sim_on_a_pseudo_terminal_streams_to_the_host() {
+    let sim = SimRunner::start(sim_device(), SimEndpoint::Pty { link: None }).unwrap();
+    assert!(sim.address().starts_with("/dev/pts/"), "{}", sim.address());
+    let link = SerialLink::open(Path::new(sim.address()), Duration::from_millis(20)).unwrap();
+    let cfg = SessionConfig {
+        rate_hz: 1000,
+        need_angle_channels: 8,
+        ..SessionConfig::default()
+    };
+    let mut session = GloveSession::open(Box::new(link), &cfg).unwrap();
+    assert_eq!(session.info().device_id, 0xC0FFEE);
+    let got = stream_for(&mut session, Duration::from_millis(500));
+    check_stream(&got, &sim.device(), 1000.0, 0.5);
+    assert_eq!(session.stats().corrupt_frames, 0);
+    session.close();
+    sim.stop().unwrap();
+}
+
+#[test]
+fn sim_on_udp_streams_to_the_host() {
+    let sim = SimRunner::start(
+        sim_device(),
+        SimEndpoint::Udp {
+            bind: "127.0.0.1:0".parse().unwrap(),
+        },
+    )
+    .unwrap();
+    let link = UdpLink::connect(sim.address(), Duration::from_millis(20)).unwrap();
+    let cfg = SessionConfig {
+        rate_hz: 2000,
+        need_angle_channels: 8,
+        ..SessionConfig::default()
+    };
+    let mut session = GloveSession::open(Box::new(link), &cfg).unwrap();
+    let got = stream_for(&mut session, Duration::from_millis(500));
+    check_stream(&got, &sim.device(), 2000.0, 0.5);
+    session.close();
+}
+
+#[test]
+fn a_silent_port_fails_the_handshake_with_a_clear_error() {
+    // A UDP port nobody answers on.
+    let quiet = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let addr = quiet.local_addr().unwrap().to_string();
+    let link = UdpLink::connect(&addr, Duration::from_millis(20)).unwrap();
+    let cfg = SessionConfig {
+        handshake_timeout: Duration::from_millis(300),
+        ..SessionConfig::default()
+    };
+    let err = GloveSession::open(Box::new(link), &cfg)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(err.contains("handshake") && err.contains(&addr), "{err}");
+}
