@@ -2,10 +2,44 @@
 //!
 //! The schema of the live stream ([`message`]) and the [`Publisher`] trait
 //! the pipeline fans samples out through. Edge crate: publishers do I/O.
+//!
+//! Publishers here (the WebSocket one lives in `exoglove-server`):
+//!
+//! | publisher | constructor | what goes out |
+//! |---|---|---|
+//! | [`OscPublisher`] | [`OscPublisher::new`]`(target)` | one OSC bundle per sample over UDP (address space below) |
+//! | [`UdpJsonPublisher`] | [`UdpJsonPublisher::new`]`(target)` | one JSON line per datagram (`sample`, and `hello`/`status` when the pipeline passes them on) |
+//! | [`CsvRecorder`] | [`CsvRecorder::create`]`(path)` | a CSV recording, whole rows only; [`replay`] reads it back |
+//!
+//! ## OSC address space
+//!
+//! Every sample becomes **one bundle** (one UDP datagram) whose time tag is
+//! the sample's capture time (`capture_ns`, as an NTP time tag), holding:
+//!
+//! | address | type tags | value |
+//! |---|---|---|
+//! | `/exoglove/frame` | `hhh` | `seq`, `device_time_us`, `capture_ns` (int64) |
+//! | `/exoglove/<finger>/<joint>` | `f` | flexion theta, **radians** (float32); only when the reading is valid |
+//! | `/exoglove/<finger>/<joint>/alpha` | `f` | link angle alpha from the sensor, radians |
+//! | `/exoglove/<finger>/<joint>/ok` | `T` or `F` | whether theta is valid this sample |
+//! | `/exoglove/force/<channel>` | `f` | force-sensor reading, newtons |
+//!
+//! `<finger>/<joint>` is the joint name with the dot turned into a slash
+//! (`index.pip` -> `/exoglove/index/pip`). A joint whose reading is invalid
+//! sends no theta that sample (so a client mapping the address to a value keeps
+//! its last good one) and `ok F`.
 
+pub mod csv;
 pub mod message;
+pub mod osc;
+pub mod replay;
+pub mod udp_json;
 
-pub use message::{HelloMsg, JointInfo, JointValue, SampleMsg, StatusMsg};
+pub use crate::csv::{CsvRecorder, RecordingError, read_recording};
+pub use message::{HelloMsg, JointInfo, JointValue, Message, SampleMsg, StatusMsg};
+pub use osc::OscPublisher;
+pub use replay::{Recording, ReplayClock, ReplayError};
+pub use udp_json::UdpJsonPublisher;
 
 /// A sink for published samples. The pipeline thread calls every publisher
 /// in turn for every sample, so `publish` must not block for long (a UDP
@@ -13,12 +47,37 @@ pub use message::{HelloMsg, JointInfo, JointValue, SampleMsg, StatusMsg};
 pub trait Publisher: Send {
     /// Short name for status lines (`osc`, `udp-json`, `csv`, `websocket`).
     fn name(&self) -> &str;
-    /// Publishes one sample. `json` is `sample` already serialised (one line,
-    /// no trailing newline), so JSON sinks need not serialise again.
+    /// Publishes one sample. `json` is `sample` already serialised as the
+    /// tagged [`Message::Sample`] (`{"type":"sample",...}`, one line, no
+    /// trailing newline; [`message::sample_json`] makes it), so JSON sinks
+    /// need not serialise again.
     fn publish(&mut self, sample: &SampleMsg, json: &str) -> Result<(), PublishError>;
     /// Flushes buffered output (called on shutdown and about once a second).
     fn flush(&mut self) -> Result<(), PublishError> {
         Ok(())
+    }
+    /// Passes on a `hello` (at start and when the calibration changes).
+    /// `json` is the whole tagged [`Message::Hello`] as one line. Most
+    /// publishers ignore it (the default).
+    fn hello(&mut self, hello: &HelloMsg, json: &str) -> Result<(), PublishError> {
+        let _ = (hello, json);
+        Ok(())
+    }
+    /// Passes on a `status` (about once a second). `json` is the whole
+    /// tagged [`Message::Status`] as one line. Ignored by default.
+    fn status(&mut self, status: &StatusMsg, json: &str) -> Result<(), PublishError> {
+        let _ = (status, json);
+        Ok(())
+    }
+}
+
+impl PublishError {
+    /// An I/O error of `publisher`.
+    pub fn io(publisher: &str, source: std::io::Error) -> PublishError {
+        PublishError::Io {
+            publisher: publisher.to_owned(),
+            source,
+        }
     }
 }
 

@@ -114,3 +114,35 @@ impl Message {
         serde_json::to_string(self).unwrap_or_default()
     }
 }
+
+/// Borrowed form of [`Message`], so that a message serialises without a clone.
+#[derive(Serialize)]
+#[serde(tag = "type", rename_all = "lowercase")]
+enum MessageRef<'a> {
+    Hello(&'a HelloMsg),
+    Sample(&'a SampleMsg),
+    Status(&'a StatusMsg),
+}
+
+impl MessageRef<'_> {
+    fn to_json(&self) -> String {
+        // As for `Message::to_json`: these plain structs always serialise.
+        serde_json::to_string(self).unwrap_or_default()
+    }
+}
+
+/// `sample` as one line of tagged JSON (`{"type":"sample",...}`), the form
+/// [`Publisher::publish`](crate::Publisher::publish) receives.
+pub fn sample_json(sample: &SampleMsg) -> String {
+    MessageRef::Sample(sample).to_json()
+}
+
+/// `hello` as one line of tagged JSON (`{"type":"hello",...}`).
+pub fn hello_json(hello: &HelloMsg) -> String {
+    MessageRef::Hello(hello).to_json()
+}
+
+/// `status` as one line of tagged JSON (`{"type":"status",...}`).
+pub fn status_json(status: &StatusMsg) -> String {
+    MessageRef::Status(status).to_json()
+}

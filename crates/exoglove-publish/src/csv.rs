@@ -1,0 +1,384 @@
+//! The CSV recording (`--record FILE`) and its reader.
+//!
+//! ## Format
+//!
+//! One header line, then one row per sample. Columns, all unit-suffixed:
+//!
+//! ```text
+//! seq,device_time_us,capture_ns,publish_ns,<joint>.theta_rad,<joint>.alpha_rad,<joint>.ok,...,force0_n,force1_n,...
+//! ```
+//!
+//! The joints come in name order (as in [`SampleMsg::joints`]), three columns
+//! each; `ok` is `1` or `0`; forces come last, by channel. The joint set and
+//! the number of force channels are fixed by the first sample: a later sample
+//! with other joints is an error, not a silently different file. Numbers are
+//! written in Rust's shortest round-trip form, so a replay reproduces the
+//! recorded values bit for bit.
+//!
+//! ## Kill safety
+//!
+//! Rows are formatted whole into a batch buffer and the batch goes to the
+//! file in **one write of complete lines**, at [`Publisher::flush`] (the
+//! pipeline calls it about once a second) or when the batch passes 64 KiB.
+//! A process killed at any moment therefore leaves a file of whole rows, and
+//! loses at most the batch not yet written. Should a write still be cut short
+//! (disk full, power loss, or a kill landing inside the `write(2)` itself,
+//! which Linux may end early), the reader drops the trailing partial line:
+//! [`read_recording`] returns only whole rows and says how many bytes it
+//! skipped.
+
+use crate::replay::Recording;
+use crate::{JointValue, PublishError, Publisher, SampleMsg};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::fs::File;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+const NAME: &str = "csv";
+/// A batch is written once it holds this many bytes (or at the next flush).
+const BATCH_BYTES: usize = 64 * 1024;
+/// The fixed leading columns.
+const FIXED: [&str; 4] = ["seq", "device_time_us", "capture_ns", "publish_ns"];
+
+/// Writes a CSV recording, whole rows only (see the [module docs](self)).
+#[derive(Debug)]
+pub struct CsvRecorder {
+    file: File,
+    path: PathBuf,
+    /// Joint names and force channel count, fixed by the first sample.
+    layout: Option<(Vec<String>, usize)>,
+    batch: String,
+    rows: u64,
+}
+
+impl CsvRecorder {
+    /// Creates (or truncates) the recording at `path`. The header is written
+    /// with the first batch, from the first sample's joints.
+    pub fn create(path: impl AsRef<Path>) -> Result<CsvRecorder, PublishError> {
+        let path = path.as_ref().to_path_buf();
+        let file = File::create(&path).map_err(|source| PublishError::Io {
+            publisher: format!("{NAME} {}", path.display()),
+            source,
+        })?;
+        Ok(CsvRecorder {
+            file,
+            path,
+            layout: None,
+            batch: String::with_capacity(BATCH_BYTES + 4096),
+            rows: 0,
+        })
+    }
+
+    /// The file being written.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Rows accepted so far (written or still in the batch).
+    pub fn rows(&self) -> u64 {
+        self.rows
+    }
+
+    fn other(&self, message: String) -> PublishError {
+        PublishError::Other {
+            publisher: format!("{NAME} {}", self.path.display()),
+            message,
+        }
+    }
+
+    fn start(&mut self, sample: &SampleMsg) -> Result<(), PublishError> {
+        let mut header = FIXED.join(",");
+        for name in sample.joints.keys() {
+            if name.is_empty() || name.contains([',', '"', '\n', '\r']) {
+                return Err(self.other(format!(
+                    "joint name {name:?} cannot be a CSV column (empty, or holds a comma, quote or line break)"
+                )));
+            }
+            for suffix in ["theta_rad", "alpha_rad", "ok"] {
+                let _ = write!(header, ",{name}.{suffix}");
+            }
+        }
+        for i in 0..sample.forces_n.len() {
+            let _ = write!(header, ",force{i}_n");
+        }
+        header.push('\n');
+        self.batch.push_str(&header);
+        self.layout = Some((
+            sample.joints.keys().cloned().collect(),
+            sample.forces_n.len(),
+        ));
+        Ok(())
+    }
+
+    fn write_batch(&mut self) -> Result<(), PublishError> {
+        if self.batch.is_empty() {
+            return Ok(());
+        }
+        // One write of complete lines: the kill-safety of the format.
+        let result = self.file.write_all(self.batch.as_bytes());
+        self.batch.clear();
+        result.map_err(|source| PublishError::Io {
+            publisher: format!("{NAME} {}", self.path.display()),
+            source,
+        })
+    }
+}
+
+impl Publisher for CsvRecorder {
+    fn name(&self) -> &str {
+        NAME
+    }
+
+    fn publish(&mut self, sample: &SampleMsg, _json: &str) -> Result<(), PublishError> {
+        match &self.layout {
+            None => self.start(sample)?,
+            Some((joints, forces)) => {
+                if *forces != sample.forces_n.len()
+                    || joints.len() != sample.joints.len()
+                    || !joints.iter().zip(sample.joints.keys()).all(|(a, b)| a == b)
+                {
+                    return Err(self.other(format!(
+                        "sample {} has joints {:?} and {} force channels; the recording's header has {:?} and {}",
+                        sample.seq,
+                        sample.joints.keys().collect::<Vec<_>>(),
+                        sample.forces_n.len(),
+                        joints,
+                        forces
+                    )));
+                }
+            }
+        }
+        let b = &mut self.batch;
+        let _ = write!(
+            b,
+            "{},{},{},{}",
+            sample.seq, sample.device_time_us, sample.capture_ns, sample.publish_ns
+        );
+        for v in sample.joints.values() {
+            let _ = write!(
+                b,
+                ",{},{},{}",
+                v.theta_rad,
+                v.alpha_rad,
+                if v.ok { 1 } else { 0 }
+            );
+        }
+        for f in &sample.forces_n {
+            let _ = write!(b, ",{f}");
+        }
+        b.push('\n');
+        self.rows += 1;
+        if self.batch.len() >= BATCH_BYTES {
+            self.write_batch()?;
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self) -> Result<(), PublishError> {
+        self.write_batch()?;
+        self.file.flush().map_err(|source| PublishError::Io {
+            publisher: format!("{NAME} {}", self.path.display()),
+            source,
+        })
+    }
+}
+
+impl Drop for CsvRecorder {
+    fn drop(&mut self) {
+        // Best effort on a normal exit; nothing to report to at this point.
+        let _ = self.write_batch();
+    }
+}
+
+/// A recording that cannot be read.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RecordingError {
+    /// The file cannot be read.
+    #[error("recording {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The header is not an exoglove recording's.
+    #[error("recording header: column {column} is {found:?}, expected {expected}")]
+    Header {
+        /// Column number, from 1.
+        column: usize,
+        /// What the header says.
+        found: String,
+        /// What it should say.
+        expected: String,
+    },
+    /// A row does not parse.
+    #[error("recording line {line}: column {column:?} = {value:?}: {reason}")]
+    Row {
+        /// Line number in the file, from 1.
+        line: u64,
+        /// Column name.
+        column: String,
+        /// The field as written.
+        value: String,
+        /// Why it is invalid.
+        reason: String,
+    },
+    /// The CSV structure is broken (e.g. a row with the wrong number of fields).
+    #[error("recording line {line}: {message}")]
+    Csv {
+        /// Line number in the file, from 1 (0 if unknown).
+        line: u64,
+        /// What the CSV parser said.
+        message: String,
+    },
+}
+
+/// Reads the recording at `path` (see [`parse_recording`]).
+pub fn read_recording(path: impl AsRef<Path>) -> Result<Recording, RecordingError> {
+    let path = path.as_ref();
+    let bytes = std::fs::read(path).map_err(|source| RecordingError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_recording(&bytes)
+}
+
+/// Parses a recording: the header, then every **whole** row. A trailing line
+/// without its `\n` (a write cut short) is skipped and counted in
+/// [`Recording::skipped_partial_bytes`]; anything malformed before it is an
+/// error naming the line and column.
+pub fn parse_recording(bytes: &[u8]) -> Result<Recording, RecordingError> {
+    let whole = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let skipped_partial_bytes = bytes.len() - whole;
+    let mut reader = ::csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_reader(&bytes[..whole]);
+    let headers = reader.headers().map_err(csv_error)?.clone();
+    if headers.is_empty() || whole == 0 {
+        return Ok(Recording {
+            joints: Vec::new(),
+            force_channels: 0,
+            samples: Vec::new(),
+            skipped_partial_bytes,
+        });
+    }
+    let (joints, force_channels) = parse_header(&headers)?;
+    let mut samples = Vec::new();
+    for record in reader.records() {
+        let record = record.map_err(csv_error)?;
+        let line = record.position().map_or(0, |p| p.line());
+        let field = |i: usize| (headers.get(i).unwrap_or(""), record.get(i).unwrap_or(""));
+        let int = |i: usize| -> Result<u64, RecordingError> {
+            let (column, value) = field(i);
+            value.parse::<u64>().map_err(|e| RecordingError::Row {
+                line,
+                column: column.to_owned(),
+                value: value.to_owned(),
+                reason: e.to_string(),
+            })
+        };
+        let float = |i: usize| -> Result<f64, RecordingError> {
+            let (column, value) = field(i);
+            value.parse::<f64>().map_err(|e| RecordingError::Row {
+                line,
+                column: column.to_owned(),
+                value: value.to_owned(),
+                reason: e.to_string(),
+            })
+        };
+        let seq = u32::try_from(int(0)?).map_err(|e| RecordingError::Row {
+            line,
+            column: "seq".into(),
+            value: record.get(0).unwrap_or("").to_owned(),
+            reason: e.to_string(),
+        })?;
+        let mut joint_values = BTreeMap::new();
+        for (j, name) in joints.iter().enumerate() {
+            let base = FIXED.len() + 3 * j;
+            let (column, value) = field(base + 2);
+            let ok = match value {
+                "1" | "true" => true,
+                "0" | "false" => false,
+                _ => {
+                    return Err(RecordingError::Row {
+                        line,
+                        column: column.to_owned(),
+                        value: value.to_owned(),
+                        reason: "expected 1 or 0".into(),
+                    });
+                }
+            };
+            joint_values.insert(
+                name.clone(),
+                JointValue {
+                    theta_rad: float(base)?,
+                    alpha_rad: float(base + 1)?,
+                    ok,
+                },
+            );
+        }
+        let first_force = FIXED.len() + 3 * joints.len();
+        let forces_n = (0..force_channels)
+            .map(|i| float(first_force + i))
+            .collect::<Result<Vec<_>, _>>()?;
+        samples.push(SampleMsg {
+            seq,
+            device_time_us: int(1)?,
+            capture_ns: int(2)?,
+            publish_ns: int(3)?,
+            joints: joint_values,
+            forces_n,
+        });
+    }
+    Ok(Recording {
+        joints,
+        force_channels,
+        samples,
+        skipped_partial_bytes,
+    })
+}
+
+fn csv_error(e: ::csv::Error) -> RecordingError {
+    RecordingError::Csv {
+        line: e.position().map_or(0, |p| p.line()),
+        message: e.to_string(),
+    }
+}
+
+fn parse_header(headers: &::csv::StringRecord) -> Result<(Vec<String>, usize), RecordingError> {
+    let bad = |column: usize, expected: String| RecordingError::Header {
+        column: column + 1,
+        found: headers.get(column).unwrap_or("").to_owned(),
+        expected,
+    };
+    for (i, want) in FIXED.iter().enumerate() {
+        if headers.get(i) != Some(want) {
+            return Err(bad(i, (*want).to_owned()));
+        }
+    }
+    let mut joints = Vec::new();
+    let mut i = FIXED.len();
+    while let Some(name) = headers.get(i).and_then(|h| h.strip_suffix(".theta_rad")) {
+        for (k, suffix) in [(1, "alpha_rad"), (2, "ok")] {
+            let want = format!("{name}.{suffix}");
+            if headers.get(i + k) != Some(want.as_str()) {
+                return Err(bad(i + k, want));
+            }
+        }
+        joints.push(name.to_owned());
+        i += 3;
+    }
+    let mut forces = 0;
+    while i < headers.len() {
+        let want = format!("force{forces}_n");
+        if headers.get(i) != Some(want.as_str()) {
+            return Err(bad(i, format!("<joint>.theta_rad or {want}")));
+        }
+        forces += 1;
+        i += 1;
+    }
+    Ok((joints, forces))
+}

@@ -1,0 +1,181 @@
+//! OSC over UDP: one bundle per sample (the address space is in the
+//! [crate docs](crate#osc-address-space)). Encoding is the `rosc` crate's.
+
+use crate::{PublishError, Publisher, SampleMsg};
+use rosc::{OscBundle, OscMessage, OscPacket, OscTime, OscType};
+use std::collections::HashMap;
+use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
+use std::time::{Duration, UNIX_EPOCH};
+
+const NAME: &str = "osc";
+
+/// The OSC addresses of one joint, built once per joint name.
+#[derive(Debug, Clone)]
+struct JointAddrs {
+    theta: String,
+    alpha: String,
+    ok: String,
+}
+
+impl JointAddrs {
+    fn of(joint: &str) -> JointAddrs {
+        let path = joint.replace('.', "/");
+        JointAddrs {
+            theta: format!("/exoglove/{path}"),
+            alpha: format!("/exoglove/{path}/alpha"),
+            ok: format!("/exoglove/{path}/ok"),
+        }
+    }
+}
+
+/// Sends every sample as one OSC bundle to a UDP target.
+#[derive(Debug)]
+pub struct OscPublisher {
+    socket: UdpSocket,
+    target: SocketAddr,
+    addrs: HashMap<String, JointAddrs>,
+    buf: Vec<u8>,
+}
+
+impl OscPublisher {
+    /// A publisher sending to `target` (`HOST:PORT`; the first address it
+    /// resolves to). The local socket binds an ephemeral port of the same
+    /// address family. The socket is not connected, so a target that is not
+    /// listening is not an error (UDP has no receiver to refuse).
+    pub fn new(target: &str) -> Result<OscPublisher, PublishError> {
+        let (socket, target) = udp_to(NAME, target)?;
+        Ok(OscPublisher {
+            socket,
+            target,
+            addrs: HashMap::new(),
+            buf: Vec::with_capacity(1024),
+        })
+    }
+
+    /// Where the bundles go.
+    pub fn target(&self) -> SocketAddr {
+        self.target
+    }
+
+    /// The bundle for `sample` (what [`Publisher::publish`] sends).
+    pub fn bundle(&mut self, sample: &SampleMsg) -> OscPacket {
+        let mut content = Vec::with_capacity(1 + 3 * sample.joints.len() + sample.forces_n.len());
+        content.push(message(
+            "/exoglove/frame".to_owned(),
+            vec![
+                OscType::Long(i64::from(sample.seq)),
+                OscType::Long(i64::try_from(sample.device_time_us).unwrap_or(i64::MAX)),
+                OscType::Long(i64::try_from(sample.capture_ns).unwrap_or(i64::MAX)),
+            ],
+        ));
+        for (name, value) in &sample.joints {
+            let addrs = self
+                .addrs
+                .entry(name.clone())
+                .or_insert_with(|| JointAddrs::of(name));
+            // OSC floats are 32-bit: the narrowing is the format's.
+            #[allow(clippy::cast_possible_truncation)]
+            if value.ok {
+                content.push(message(
+                    addrs.theta.clone(),
+                    vec![OscType::Float(value.theta_rad as f32)],
+                ));
+            }
+            #[allow(clippy::cast_possible_truncation)]
+            content.push(message(
+                addrs.alpha.clone(),
+                vec![OscType::Float(value.alpha_rad as f32)],
+            ));
+            content.push(message(addrs.ok.clone(), vec![OscType::Bool(value.ok)]));
+        }
+        for (i, f) in sample.forces_n.iter().enumerate() {
+            #[allow(clippy::cast_possible_truncation)]
+            content.push(message(
+                format!("/exoglove/force/{i}"),
+                vec![OscType::Float(*f as f32)],
+            ));
+        }
+        OscPacket::Bundle(OscBundle {
+            timetag: time_tag(sample.capture_ns),
+            content,
+        })
+    }
+}
+
+fn message(addr: String, args: Vec<OscType>) -> OscPacket {
+    OscPacket::Message(OscMessage { addr, args })
+}
+
+/// The NTP time tag of `ns` since the Unix epoch; "immediately" (0, 1) if
+/// it cannot be represented (before 1900 or after 2036).
+fn time_tag(ns: u64) -> OscTime {
+    OscTime::try_from(UNIX_EPOCH + Duration::from_nanos(ns)).unwrap_or(OscTime {
+        seconds: 0,
+        fractional: 1,
+    })
+}
+
+impl Publisher for OscPublisher {
+    fn name(&self) -> &str {
+        NAME
+    }
+
+    fn publish(&mut self, sample: &SampleMsg, _json: &str) -> Result<(), PublishError> {
+        let packet = self.bundle(sample);
+        self.buf.clear();
+        rosc::encoder::encode_into(&packet, &mut self.buf).map_err(|e| PublishError::Other {
+            publisher: NAME.to_owned(),
+            message: format!("OSC encoding failed: {e}"),
+        })?;
+        send(&self.socket, &self.buf, self.target, NAME)
+    }
+}
+
+/// A UDP socket for sending to `target` (`HOST:PORT`), bound to an
+/// ephemeral port of the target's address family.
+pub(crate) fn udp_to(
+    publisher: &str,
+    target: &str,
+) -> Result<(UdpSocket, SocketAddr), PublishError> {
+    let addr = target
+        .to_socket_addrs()
+        .map_err(|e| PublishError::Other {
+            publisher: publisher.to_owned(),
+            message: format!("cannot resolve target {target:?} (want HOST:PORT): {e}"),
+        })?
+        .next()
+        .ok_or_else(|| PublishError::Other {
+            publisher: publisher.to_owned(),
+            message: format!("target {target:?} resolves to no address"),
+        })?;
+    let local: SocketAddr = if addr.is_ipv4() {
+        ([0, 0, 0, 0], 0).into()
+    } else {
+        (std::net::Ipv6Addr::UNSPECIFIED, 0).into()
+    };
+    let socket = UdpSocket::bind(local).map_err(|e| PublishError::io(publisher, e))?;
+    Ok((socket, addr))
+}
+
+/// Sends one datagram. Errors a datagram-based send can report transiently
+/// (a full buffer, an ICMP refusal from an earlier send) are not failures of
+/// the publisher: UDP is lossy by contract and the pipeline must go on.
+pub(crate) fn send(
+    socket: &UdpSocket,
+    buf: &[u8],
+    target: SocketAddr,
+    publisher: &str,
+) -> Result<(), PublishError> {
+    match socket.send_to(buf, target) {
+        Ok(_) => Ok(()),
+        Err(e)
+            if matches!(
+                e.kind(),
+                std::io::ErrorKind::ConnectionRefused | std::io::ErrorKind::WouldBlock
+            ) =>
+        {
+            Ok(())
+        }
+        Err(e) => Err(PublishError::io(publisher, e)),
+    }
+}
