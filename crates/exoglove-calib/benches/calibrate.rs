@@ -1,1 +1,81 @@
-fn main() {}
+//! Calibration of one joint: `optimal` (minimax and least squares) and `ga`
+//! on the paper's index PIP and MP cases.
+#![allow(missing_docs)]
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use exoglove_calib::{
+    Bounds, GaOptions, HParam, JointProblem, Method, Objective, Options, Posture, Relation,
+    calibrate_joint,
+};
+use exoglove_core::Angle;
+use std::hint::black_box;
+
+fn problem(
+    name: &str,
+    l1: f64,
+    p: &[(f64, f64)],
+    bounds: Bounds,
+    rels: &[(HParam, HParam)],
+) -> JointProblem {
+    JointProblem {
+        name: name.into(),
+        l1_mm: l1,
+        postures: p
+            .iter()
+            .map(|&(t, a)| Posture {
+                theta: Angle::from_deg(t),
+                alpha_samples: vec![Angle::from_deg(a)],
+            })
+            .collect(),
+        bounds,
+        relations: rels
+            .iter()
+            .map(|&(lhs, rhs)| Relation { lhs, rhs })
+            .collect(),
+        nominal_mm: None,
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let pip = problem(
+        "index.pip",
+        30.0,
+        &[(0.0, 34.43), (30.0, 58.34), (60.0, 81.04), (90.0, 100.01)],
+        Bounds::PAPER_INDEX_PIP,
+        &[(HParam::H1, HParam::H3), (HParam::H2, HParam::H4)],
+    );
+    let mp = problem(
+        "index.mp",
+        35.0,
+        &[(0.0, 60.08), (30.0, 85.41), (60.0, 109.3), (90.0, 128.4)],
+        Bounds::PAPER_INDEX_MP,
+        &[(HParam::H1, HParam::H3), (HParam::H4, HParam::H2)],
+    );
+    let minimax = Options::default();
+    let lsq = Options {
+        objective: Objective::LeastSquares,
+        ..Options::default()
+    };
+    let mut g = c.benchmark_group("calibrate_joint");
+    for (name, p) in [("pip", &pip), ("mp", &mp)] {
+        g.bench_function(format!("optimal_minimax_{name}"), |b| {
+            b.iter(|| calibrate_joint(black_box(p), &Method::Optimal, &minimax).expect("solves"))
+        });
+        g.bench_function(format!("optimal_lsq_{name}"), |b| {
+            b.iter(|| calibrate_joint(black_box(p), &Method::Optimal, &lsq).expect("solves"))
+        });
+    }
+    g.sample_size(10);
+    for (name, p) in [("pip", &pip), ("mp", &mp)] {
+        g.bench_function(format!("ga_default_{name}"), |b| {
+            b.iter(|| {
+                calibrate_joint(black_box(p), &Method::Ga(GaOptions::default()), &minimax)
+                    .expect("solves")
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

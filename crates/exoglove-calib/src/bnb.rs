@@ -124,7 +124,150 @@ struct Solver<'a> {
     buf: Vec<f64>,
     lo_a: Vec<f64>,
     hi_a: Vec<f64>,
+    g_rng: Vec<(f64, f64)>,
     best: Option<(f64, f64, f64, f64)>,
+}
+
+/// Postures up to which the centred least-squares bound is used.
+const MAX_CENTRED: usize = 32;
+
+fn ineg(a: (f64, f64)) -> (f64, f64) {
+    (-a.1, -a.0)
+}
+
+/// Interval quotient, `b` strictly positive.
+fn idiv(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    let c = [a.0 / b.0, a.0 / b.1, a.1 / b.0, a.1 / b.1];
+    (
+        c.iter().fold(f64::INFINITY, |m, x| m.min(*x)),
+        c.iter().fold(f64::NEG_INFINITY, |m, x| m.max(*x)),
+    )
+}
+
+fn imul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    let c = [a.0 * b.0, a.0 * b.1, a.1 * b.0, a.1 * b.1];
+    (
+        c.iter().fold(f64::INFINITY, |m, x| m.min(*x)),
+        c.iter().fold(f64::NEG_INFINITY, |m, x| m.max(*x)),
+    )
+}
+
+/// Exact minimum over the box `[lo, hi]` of `sum_i (r_i0 + r_i1 x1 + r_i2 x2 + r_i3 x3)^2`.
+///
+/// A convex quadratic attains its minimum over a box in the relative interior
+/// of some face, where it is the face's stationary point: trying the 27 faces
+/// (each variable at its lower end, upper end or free) finds it. Faces whose
+/// reduced Hessian is singular are skipped; the minimum is then attained on
+/// a smaller face as well.
+fn box_qp_min(rows: &[[f64; 4]], lo: [f64; 3], hi: [f64; 3]) -> f64 {
+    // H = sum m m^T, g = sum r0 m, c = sum r0^2 with m = (r1, r2, r3).
+    let mut h = [[0.0f64; 3]; 3];
+    let mut g = [0.0f64; 3];
+    let mut c = 0.0;
+    for r in rows {
+        for a in 0..3 {
+            for b in 0..3 {
+                h[a][b] += r[a + 1] * r[b + 1];
+            }
+            g[a] += r[0] * r[a + 1];
+        }
+        c += r[0] * r[0];
+    }
+    let f = |x: &[f64; 3]| -> f64 {
+        let mut v = c;
+        for a in 0..3 {
+            v += 2.0 * g[a] * x[a];
+            for b in 0..3 {
+                v += h[a][b] * x[a] * x[b];
+            }
+        }
+        v
+    };
+    let mut best = f64::INFINITY;
+    for code in 0..27u32 {
+        let state = [code % 3, (code / 3) % 3, code / 9];
+        let mut x = [0.0; 3];
+        let mut free = [0usize; 3];
+        let mut nf = 0;
+        for a in 0..3 {
+            match state[a] {
+                0 => x[a] = lo[a],
+                1 => x[a] = hi[a],
+                _ => {
+                    free[nf] = a;
+                    nf += 1;
+                }
+            }
+        }
+        if nf > 0 {
+            // Solve H_FF x_F = -(g_F + H_F,fixed x_fixed).
+            let mut m = [[0.0f64; 4]; 3];
+            for (i, &a) in free[..nf].iter().enumerate() {
+                let mut rhs = -g[a];
+                for b in 0..3 {
+                    if !free[..nf].contains(&b) {
+                        rhs -= h[a][b] * x[b];
+                    }
+                }
+                for (k, &b) in free[..nf].iter().enumerate() {
+                    m[i][k] = h[a][b];
+                }
+                m[i][3] = rhs;
+            }
+            let Some(sol) = solve_small(&mut m, nf) else {
+                continue;
+            };
+            let mut inside = true;
+            for (i, &a) in free[..nf].iter().enumerate() {
+                let span = (hi[a] - lo[a]).abs() + 1.0;
+                if sol[i] < lo[a] - 1e-12 * span || sol[i] > hi[a] + 1e-12 * span {
+                    inside = false;
+                }
+                x[a] = sol[i].clamp(lo[a], hi[a]);
+            }
+            if !inside {
+                continue;
+            }
+        }
+        best = best.min(f(&x));
+    }
+    best.max(0.0)
+}
+
+/// Gaussian elimination with partial pivoting on an `n x (n+1)` system (n <= 3).
+fn solve_small(m: &mut [[f64; 4]; 3], n: usize) -> Option<[f64; 3]> {
+    let scale = (0..n)
+        .map(|i| m[i][i].abs())
+        .fold(0.0, f64::max)
+        .max(1e-300);
+    for c in 0..n {
+        let piv = (c..n).max_by(|&a, &b| m[a][c].abs().total_cmp(&m[b][c].abs()))?;
+        m.swap(c, piv);
+        if m[c][c].abs() <= 1e-12 * scale {
+            return None;
+        }
+        for r in 0..n {
+            if r != c {
+                let f = m[r][c] / m[c][c];
+                let pivot = m[c];
+                for (x, y) in m[r].iter_mut().zip(pivot).skip(c) {
+                    *x -= f * y;
+                }
+            }
+        }
+    }
+    let mut x = [0.0; 3];
+    for i in 0..n {
+        x[i] = m[i][3] / m[i][i];
+    }
+    Some(x)
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum CellState {
+    Nowhere,
+    Maybe,
+    Everywhere,
 }
 
 /// Grid resolution for the relation / Eq 7-10 check on a box.
@@ -133,7 +276,10 @@ const GRID: usize = 6;
 impl<'a> Solver<'a> {
     fn betas(&self) -> [(f64, f64, f64, f64); 2] {
         let b = &self.p.bounds.h_mm;
-        [(b[0].0, b[0].1, b[1].0, b[1].1), (b[2].0, b[2].1, b[3].0, b[3].1)]
+        [
+            (b[0].0, b[0].1, b[1].0, b[1].1),
+            (b[2].0, b[2].1, b[3].0, b[3].1),
+        ]
     }
 
     /// The lower bound of the objective on a box, or `None` if it is infeasible.
@@ -141,6 +287,7 @@ impl<'a> Solver<'a> {
         let p = self.p;
         self.lo_a.clear();
         self.hi_a.clear();
+        self.g_rng.clear();
         for (t, d) in p.t.iter().zip(&p.d) {
             let g = |x: f64, y: f64| (x * x + y * y - d) / (2.0 * x * y);
             let mut gmin = f64::INFINITY;
@@ -171,6 +318,7 @@ impl<'a> Solver<'a> {
             }
             self.lo_a.push(gmax.min(1.0).acos() - PI - t - slack);
             self.hi_a.push(gmin.max(-1.0).acos() - PI - t + slack);
+            self.g_rng.push((gmin, gmax));
         }
         let [c2, c3] = self.betas();
         let b2 = beta_hull(r1.0, r1.1, c2.0, c2.1, c2.2, c2.3);
@@ -179,7 +327,74 @@ impl<'a> Solver<'a> {
             return None;
         }
         let (plo, phi_hi) = self.grid_phi(r1, r2, b2, b3)?;
-        Some(self.relaxed_min(plo, phi_hi))
+        let lb = self.relaxed_min(plo, phi_hi);
+        Some(match self.obj {
+            Objective::LeastSquares => lb.max(self.centred_lsq(r1, r2, plo, phi_hi)),
+            Objective::Minimax => lb,
+        })
+    }
+
+    /// A second-order lower bound of the least-squares objective on a box
+    /// (the interval bound above is only first order, so it cannot close the
+    /// gap at a smooth minimum). Mean-value form: with `c` the box centre and
+    /// `[D_i]` an interval enclosure of the gradient of `a_i` over the box,
+    /// `a_i(r) = a_i(c) + grad a_i(c) . (r - c) + e_i`, `|e_i| <= w_i = |[D_i] - grad a_i(c)| . |r - c|`.
+    /// With `L_i` the affine part, `sum (L_i + e_i)^2 >= G - 2 |w| sqrt(G)` where
+    /// `G` is the minimum over the box of the convex quadratic `sum L_i^2`,
+    /// found exactly by enumerating the 27 faces of the box.
+    fn centred_lsq(&self, r1: (f64, f64), r2: (f64, f64), plo: f64, phi_hi: f64) -> f64 {
+        let p = self.p;
+        let (c1, c2) = (0.5 * (r1.0 + r1.1), 0.5 * (r2.0 + r2.1));
+        let (h1, h2) = (0.5 * (r1.1 - r1.0), 0.5 * (r2.1 - r2.0));
+        let mut rows: [[f64; 4]; MAX_CENTRED] = [[0.0; 4]; MAX_CENTRED];
+        let n = p.t.len();
+        if n > MAX_CENTRED {
+            return 0.0;
+        }
+        let mut w2 = 0.0;
+        for (i, row) in rows.iter_mut().enumerate().take(n) {
+            let (d, t) = (p.d[i], p.t[i]);
+            let (gmin, gmax) = self.g_rng[i];
+            let gsq_max = gmin.abs().max(gmax.abs());
+            if gsq_max >= 1.0 - 1e-9 {
+                return 0.0; // near the reach limit the derivative is unbounded
+            }
+            // 1/sqrt(1 - g^2) over the box.
+            let gsq_min = if gmin <= 0.0 && gmax >= 0.0 {
+                0.0
+            } else {
+                gmin.abs().min(gmax.abs())
+            };
+            let k = (
+                1.0 / (1.0 - gsq_min * gsq_min).sqrt(),
+                1.0 / (1.0 - gsq_max * gsq_max).sqrt(),
+            );
+            // dg/dr1 = (r1^2 - r2^2 + d) / (2 r1^2 r2), dg/dr2 = (r2^2 - r1^2 + d) / (2 r1 r2^2).
+            let n1 = (r1.0 * r1.0 - r2.1 * r2.1 + d, r1.1 * r1.1 - r2.0 * r2.0 + d);
+            let q1 = (2.0 * r1.0 * r1.0 * r2.0, 2.0 * r1.1 * r1.1 * r2.1);
+            let n2 = (r2.0 * r2.0 - r1.1 * r1.1 + d, r2.1 * r2.1 - r1.0 * r1.0 + d);
+            let q2 = (2.0 * r1.0 * r2.0 * r2.0, 2.0 * r1.1 * r2.1 * r2.1);
+            let da1 = imul(ineg(idiv(n1, q1)), k);
+            let da2 = imul(ineg(idiv(n2, q2)), k);
+            // Values at the centre.
+            let g = (c1 * c1 + c2 * c2 - d) / (2.0 * c1 * c2);
+            if g.abs() >= 1.0 {
+                return 0.0;
+            }
+            let kc = 1.0 / (1.0 - g * g).sqrt();
+            let g1 = (c1 * c1 - c2 * c2 + d) / (2.0 * c1 * c1 * c2);
+            let g2 = (c2 * c2 - c1 * c1 + d) / (2.0 * c1 * c2 * c2);
+            let (d1, d2) = (-g1 * kc, -g2 * kc);
+            let w = (da1.1 - d1).max(d1 - da1.0).max(0.0) * h1
+                + (da2.1 - d2).max(d2 - da2.0).max(0.0) * h2;
+            w2 += w * w;
+            *row = [g.acos() - PI - t, d1, d2, 1.0];
+        }
+        let lo = [-h1, -h2, plo];
+        let hi = [h1, h2, phi_hi];
+        let gmin = box_qp_min(&rows[..n], lo, hi);
+        let wn = w2.sqrt() * (1.0 + 1e-9) + 1e-15;
+        (gmin - 2.0 * wn * gmin.sqrt()).max(0.0) * (1.0 - 1e-9)
     }
 
     /// The `phi` range of the `(beta2, beta3)` cells that may hold a feasible
@@ -191,61 +406,112 @@ impl<'a> Solver<'a> {
         b2: (f64, f64),
         b3: (f64, f64),
     ) -> Option<(f64, f64)> {
-        let p = self.p;
-        let bnd = &p.bounds.h_mm;
-        let l1 = p.l1_mm;
+        let b2 = (b2.0, b2.1.min(FRAC_PI_2));
+        let b3 = (b3.0, b3.1.min(FRAC_PI_2));
+        let whole = ((b2.0.sin(), b2.1.sin()), (b2.0.cos(), b2.1.cos()));
+        let whole3 = ((b3.0.sin(), b3.1.sin()), (b3.0.cos(), b3.1.cos()));
+        match self.cell(r1, r2, b2, whole, b3, whole3) {
+            CellState::Everywhere => return Some((b2.0 + b3.0, b2.1 + b3.1)),
+            CellState::Nowhere => return None,
+            CellState::Maybe => {}
+        }
+        let grid = |b: (f64, f64)| -> [(f64, f64, f64); GRID + 1] {
+            core::array::from_fn(|k| {
+                let x = b.0 + (b.1 - b.0) * k as f64 / GRID as f64;
+                let (s, c) = x.sin_cos();
+                (x, s, c)
+            })
+        };
+        let (g2, g3) = (grid(b2), grid(b3));
         let (mut plo, mut phi) = (f64::INFINITY, f64::NEG_INFINITY);
-        let w2 = (b2.1 - b2.0) / GRID as f64;
-        let w3 = (b3.1 - b3.0) / GRID as f64;
-        let tol = 1e-9;
         for i in 0..GRID {
-            let (x0, x1) = (b2.0 + w2 * i as f64, b2.0 + w2 * (i + 1) as f64);
-            let x1 = x1.min(FRAC_PI_2);
-            let h1 = (r1.0 * x0.sin(), r1.1 * x1.sin());
-            let h2 = (r1.0 * x1.cos(), r1.1 * x0.cos());
-            if h1.1 < bnd[0].0 - tol || h1.0 > bnd[0].1 + tol {
-                continue;
-            }
-            if h2.1 < bnd[1].0 - tol || h2.0 > bnd[1].1 + tol {
-                continue;
-            }
+            let (x0, sx0, cx0) = g2[i];
+            let (x1, sx1, cx1) = g2[i + 1];
             for k in 0..GRID {
-                let (y0, y1) = (b3.0 + w3 * k as f64, b3.0 + w3 * (k + 1) as f64);
-                let y1 = y1.min(FRAC_PI_2);
-                let h3 = (r2.0 * y0.sin(), r2.1 * y1.sin());
-                let h4 = (r2.0 * y1.cos(), r2.1 * y0.cos());
-                if h3.1 < bnd[2].0 - tol || h3.0 > bnd[2].1 + tol {
-                    continue;
+                let (y0, sy0, cy0) = g3[k];
+                let (y1, sy1, cy1) = g3[k + 1];
+                let st = self.cell(
+                    r1,
+                    r2,
+                    (x0, x1),
+                    ((sx0, sx1), (cx0, cx1)),
+                    (y0, y1),
+                    ((sy0, sy1), (cy0, cy1)),
+                );
+                if st != CellState::Nowhere {
+                    plo = plo.min(x0 + y0);
+                    phi = phi.max(x1 + y1);
                 }
-                if h4.1 < bnd[3].0 - tol || h4.0 > bnd[3].1 + tol {
-                    continue;
-                }
-                let h = [h1, h2, h3, h4];
-                if p
-                    .relations
-                    .iter()
-                    .any(|r| h[r.lhs.index()].0 >= h[r.rhs.index()].1 + tol)
-                {
-                    continue;
-                }
-                // Eq 7: 2 l1 > h2 + h4.
-                if h2.0 + h4.0 >= 2.0 * l1 + tol {
-                    continue;
-                }
-                // Eq 10: h1 > h2 or h3 > h4.
-                if h1.1 + tol <= h2.0 && h3.1 + tol <= h4.0 {
-                    continue;
-                }
-                // Eq 8: r1^2 + r2^2 + 2 r1 r2 sin(phi) < 4 l1^2, phi = beta2 + beta3 in [0, pi].
-                let smin = (x0 + y0).sin().min((x1 + y1).sin()).max(0.0);
-                if r1.0 * r1.0 + r2.0 * r2.0 + 2.0 * r1.0 * r2.0 * smin >= 4.0 * l1 * l1 + tol {
-                    continue;
-                }
-                plo = plo.min(x0 + y0);
-                phi = phi.max(x1 + y1);
             }
         }
         (plo <= phi).then_some((plo, phi))
+    }
+
+    /// Whether the constraints can hold somewhere / hold everywhere on a cell
+    /// of `(r1, r2, beta2, beta3)`; `beta`s in `[0, 90 deg]` with their sines and
+    /// cosines at the ends given (sin increasing, cos decreasing there).
+    fn cell(
+        &self,
+        r1: (f64, f64),
+        r2: (f64, f64),
+        x: (f64, f64),
+        (sx, cx): ((f64, f64), (f64, f64)),
+        y: (f64, f64),
+        (sy, cy): ((f64, f64), (f64, f64)),
+    ) -> CellState {
+        let p = self.p;
+        let bnd = &p.bounds.h_mm;
+        let l1 = p.l1_mm;
+        let tol = 1e-9;
+        let h = [
+            (r1.0 * sx.0, r1.1 * sx.1),
+            (r1.0 * cx.1, r1.1 * cx.0),
+            (r2.0 * sy.0, r2.1 * sy.1),
+            (r2.0 * cy.1, r2.1 * cy.0),
+        ];
+        // The bounds are already in the beta hulls (and so in the Minkowski
+        // range of phi); here they can only rule a cell out, so they do not
+        // decide `everywhere`.
+        let mut everywhere = true;
+        for k in 0..4 {
+            if h[k].1 < bnd[k].0 - tol || h[k].0 > bnd[k].1 + tol {
+                return CellState::Nowhere;
+            }
+        }
+        for r in &p.relations {
+            let (a, b) = (h[r.lhs.index()], h[r.rhs.index()]);
+            if a.0 >= b.1 + tol {
+                return CellState::Nowhere;
+            }
+            everywhere &= a.1 < b.0;
+        }
+        // Eq 7: 2 l1 > h2 + h4.
+        if h[1].0 + h[3].0 >= 2.0 * l1 + tol {
+            return CellState::Nowhere;
+        }
+        everywhere &= h[1].1 + h[3].1 < 2.0 * l1;
+        // Eq 10: h1 > h2 or h3 > h4.
+        if h[0].1 + tol <= h[1].0 && h[2].1 + tol <= h[3].0 {
+            return CellState::Nowhere;
+        }
+        everywhere &= h[0].0 > h[1].1 || h[2].0 > h[3].1;
+        // Eq 8: r1^2 + r2^2 + 2 r1 r2 sin(phi) < 4 l1^2, phi = beta2 + beta3 in [0, 180 deg].
+        let (s0, s1) = (sx.0 * cy.0 + cx.0 * sy.0, sx.1 * cy.1 + cx.1 * sy.1);
+        let smin = s0.min(s1).max(0.0);
+        let smax = if x.0 + y.0 <= FRAC_PI_2 && x.1 + y.1 >= FRAC_PI_2 {
+            1.0
+        } else {
+            s0.max(s1)
+        };
+        if r1.0 * r1.0 + r2.0 * r2.0 + 2.0 * r1.0 * r2.0 * smin >= 4.0 * l1 * l1 + tol {
+            return CellState::Nowhere;
+        }
+        everywhere &= r1.1 * r1.1 + r2.1 * r2.1 + 2.0 * r1.1 * r2.1 * smax < 4.0 * l1 * l1;
+        if everywhere {
+            CellState::Everywhere
+        } else {
+            CellState::Maybe
+        }
     }
 
     /// `min over phi in [plo, phi_hi]` of the objective with every `a_i` free in its interval.
@@ -316,8 +582,14 @@ impl<'a> Solver<'a> {
                 None
             } else {
                 let phi0 = residual::best_phi(&a, self.obj).clamp(plo, phi_hi);
-                self.best_feasible_phi(&a, r1, r2, phi0, plo, phi_hi)
-                    .map(|phi| (phi, residual::objective(&a, phi, self.obj)))
+                // No feasible phi does better than phi0: skip hopeless points.
+                let floor = residual::objective(&a, phi0, self.obj);
+                if self.best.is_some_and(|(.., bv)| floor >= bv) {
+                    None
+                } else {
+                    self.best_feasible_phi(&a, r1, r2, phi0, plo, phi_hi)
+                        .map(|phi| (phi, residual::objective(&a, phi, self.obj)))
+                }
             }
         } else {
             None
@@ -342,7 +614,7 @@ impl<'a> Solver<'a> {
         phi_hi: f64,
     ) -> Option<f64> {
         let p = self.p;
-        if family::is_feasible(p, r1, r2, phi0) {
+        if family::quick_feasible(p, r1, r2, phi0) || family::is_feasible(p, r1, r2, phi0) {
             return Some(phi0);
         }
         // A relation or Eq 7-10 cuts phi0: scan, then refine towards phi0.
@@ -390,6 +662,7 @@ pub(crate) fn solve(
         buf: Vec::new(),
         lo_a: Vec::new(),
         hi_a: Vec::new(),
+        g_rng: Vec::new(),
         best: None,
     };
     for &(x, y) in start {
@@ -442,7 +715,9 @@ pub(crate) fn solve(
             let Some(lb) = s.lower_bound(c1, c2) else {
                 continue;
             };
-            s.try_point(0.5 * (c1.0 + c1.1), 0.5 * (c2.0 + c2.1));
+            if s.best.is_none_or(|(.., u)| lb < u) {
+                s.try_point(0.5 * (c1.0 + c1.1), 0.5 * (c2.0 + c2.1));
+            }
             match s.best {
                 Some((.., u)) if gap(&s, u, lb) <= tol => {
                     dropped_floor = dropped_floor.min(lb);

@@ -111,8 +111,9 @@ fn linear_fit(p: &Prepared) -> Option<(f64, f64)> {
         for r in 0..3 {
             if r != c {
                 let f = m[r][c] / m[c][c];
-                for k in c..4 {
-                    m[r][k] -= f * m[c][k];
+                let pivot = m[c];
+                for (x, y) in m[r].iter_mut().zip(pivot).skip(c) {
+                    *x -= f * y;
                 }
             }
         }
@@ -133,17 +134,19 @@ fn optimal(p: &Prepared, o: &Options) -> Result<JointCalibration, CalibError> {
     if obj == Objective::Minimax
         && let Some(r) = lp::unconstrained_minimax(p)
     {
-        if r.lower > 0.0 || r.e_max <= 1e-12 {
-            if let Some(c) = family::choose(p, r.r1, r.r2, r.phi) {
-                let cert = Certificate {
-                    kind: CertificateKind::LinearProgram,
-                    lower_bound: Angle::from_rad(r.lower),
-                    gap: Angle::from_rad((r.e_max - r.lower).max(0.0)),
-                    closed: r.e_max - r.lower <= o.gap_tol.rad(),
-                    boxes: 0,
-                };
-                return finish(p, "optimal", obj, c, Some(cert), None);
-            }
+        if (r.lower > 0.0 || r.e_max <= 1e-12)
+            && let Some(c) = family::choose(p, r.r1, r.r2, r.phi)
+        {
+            // The unconstrained optimum, with its certificate, has a feasible
+            // member: nothing inside the constraints can do better.
+            let cert = Certificate {
+                kind: CertificateKind::LinearProgram,
+                lower_bound: Angle::from_rad(r.lower),
+                gap: Angle::from_rad((r.e_max - r.lower).max(0.0)),
+                closed: r.e_max - r.lower <= o.gap_tol.rad(),
+                boxes: 0,
+            };
+            return finish(p, "optimal", obj, c, Some(cert), None);
         }
         start.push((r.r1, r.r2));
         start.push((r.r2, r.r1));
@@ -313,8 +316,8 @@ fn two_posture(p: &Prepared, o: &Options) -> Result<JointCalibration, CalibError
                 let r1 = h[0].hypot(h[1]);
                 let r2 = h[2].hypot(h[3]);
                 let phi = h[0].atan2(h[1]) + h[2].atan2(h[3]);
-                let range = family::choose(p, r1, r2, phi)
-                    .map_or(h.map(|x| (x, x)), |c| c.h_range_mm);
+                let range =
+                    family::choose(p, r1, r2, phi).map_or(h.map(|x| (x, x)), |c| c.h_range_mm);
                 let c = family::Choice {
                     h_mm: h,
                     r1,

@@ -11,8 +11,8 @@
 //! feasibility test and the identifiability report (the range of each `h`).
 
 use crate::problem::{Prepared, STRICT_MARGIN_MM};
-use exoglove_core::Geometry;
 use core::f64::consts::FRAC_PI_2;
+use exoglove_core::Geometry;
 
 /// A sorted list of disjoint closed intervals.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -63,7 +63,6 @@ impl IntervalSet {
         }
         IntervalSet(out)
     }
-
 }
 
 /// `{b in [dom.0, dom.1] : u cos b + v sin b + s >= 0}`, exactly (up to rounding
@@ -107,7 +106,7 @@ pub(crate) fn superlevel(u: f64, v: f64, s: f64, dom: (f64, f64)) -> IntervalSet
             }
         }
     }
-    if out.is_empty() && dom.0 == dom.1 && f(dom.0) >= 0.0 {
+    if out.is_empty() && dom.0 >= dom.1 && f(dom.0) >= 0.0 {
         out.push(dom);
     }
     IntervalSet(out)
@@ -133,14 +132,16 @@ pub(crate) fn member(r1: f64, r2: f64, phi: f64, b: f64) -> [f64; 4] {
 
 /// Eqs 8 and 9, which depend on `(r1, r2, phi)` only, with margin `m`.
 pub(crate) fn eq8_eq9_hold(l1: f64, r1: f64, r2: f64, phi: f64, m: f64) -> bool {
-    let ac90 = (r1 * r1 + r2 * r2 + 2.0 * r1 * r2 * phi.sin()).max(0.0).sqrt();
+    let ac90 = (r1 * r1 + r2 * r2 + 2.0 * r1 * r2 * phi.sin())
+        .max(0.0)
+        .sqrt();
     2.0 * l1 - ac90 >= m && r1 + r2 - ac90 >= m
 }
 
 /// The exact set of `b in [0, 90 deg]` whose family member satisfies the
 /// bounds, the relations and Eqs 7-10, each with margin `m` (mm).
 pub(crate) fn feasible_b(p: &Prepared, r1: f64, r2: f64, phi: f64, m: f64) -> IntervalSet {
-    if !(r1 > 0.0 && r2 > 0.0 && phi.is_finite()) || !eq8_eq9_hold(p.l1_mm, r1, r2, phi, m) {
+    if !(r1 > 0.0 && r2 > 0.0 && phi.is_finite() && eq8_eq9_hold(p.l1_mm, r1, r2, phi, m)) {
         return IntervalSet::default();
     }
     let dom = (0.0, FRAC_PI_2);
@@ -176,9 +177,44 @@ pub(crate) fn feasible_b(p: &Prepared, r1: f64, r2: f64, phi: f64, m: f64) -> In
         return set;
     }
     // Eq 10: h1 - h2 >= m or h3 - h4 >= m.
-    let e10 = superlevel(c[0].0 - c[1].0, c[0].1 - c[1].1, -m, dom)
-        .union(&superlevel(c[2].0 - c[3].0, c[2].1 - c[3].1, -m, dom));
+    let e10 = superlevel(c[0].0 - c[1].0, c[0].1 - c[1].1, -m, dom).union(&superlevel(
+        c[2].0 - c[3].0,
+        c[2].1 - c[3].1,
+        -m,
+        dom,
+    ));
     set.intersect(&e10)
+}
+
+/// A sufficient test, cheaper than [`is_feasible`]: the member in the middle
+/// of the `b` interval allowed by the bounds passes every constraint with margin.
+pub(crate) fn quick_feasible(p: &Prepared, r1: f64, r2: f64, phi: f64) -> bool {
+    let m = STRICT_MARGIN_MM;
+    if !eq8_eq9_hold(p.l1_mm, r1, r2, phi, m) {
+        return false;
+    }
+    let b = &p.bounds.h_mm;
+    let asin = |x: f64| x.clamp(-1.0, 1.0).asin();
+    let acos = |x: f64| x.clamp(-1.0, 1.0).acos();
+    // beta2 from h1, h2 bounds; beta3 = phi - beta2 from h3, h4 bounds.
+    let lo = asin((b[0].0 + m) / r1)
+        .max(acos((b[1].1 - m) / r1))
+        .max(phi - asin((b[2].1 - m) / r2).min(acos((b[3].0 + m) / r2)));
+    let hi = asin((b[0].1 - m) / r1)
+        .min(acos((b[1].0 + m) / r1))
+        .min(phi - asin((b[2].0 + m) / r2).max(acos((b[3].1 - m) / r2)));
+    if lo.is_nan() || hi.is_nan() || lo > hi {
+        return false;
+    }
+    let h = member(r1, r2, phi, 0.5 * (lo + hi));
+    let ok_bounds = h
+        .iter()
+        .zip(b)
+        .all(|(x, (l, u))| *x >= l + 0.5 * m && *x <= u - 0.5 * m);
+    ok_bounds
+        && p.relations.iter().all(|r| r.margin_mm(&h) >= m)
+        && 2.0 * p.l1_mm - h[1] - h[3] >= m
+        && (h[0] - h[1] >= m || h[2] - h[3] >= m)
 }
 
 /// Whether any family member of `(r1, r2, phi)` is feasible.
@@ -328,7 +364,10 @@ mod tests {
             for i in 0..=1000 {
                 let b = FRAC_PI_2 * f64::from(i) / 1000.0;
                 let val = u * b.cos() + v * b.sin() + s;
-                let inside = set.0.iter().any(|(lo, hi)| b >= *lo - 1e-12 && b <= *hi + 1e-12);
+                let inside = set
+                    .0
+                    .iter()
+                    .any(|(lo, hi)| b >= *lo - 1e-12 && b <= *hi + 1e-12);
                 if val > 1e-9 {
                     assert!(inside, "{u} {v} {s} b={b}");
                 }

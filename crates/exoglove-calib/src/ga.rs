@@ -58,14 +58,13 @@ fn evaluate(p: &Prepared, obj: Objective, h: [f64; 4], buf: &mut Vec<f64>) -> In
         residual::objective(buf, phi, obj)
     } else {
         // Out of reach at some posture: measure how far (mm of |AC|).
-        let reach: f64 = p
-            .d
-            .iter()
-            .map(|d| {
-                let ac = d.sqrt();
-                (ac - (r1 + r2)).max(0.0) + ((r1 - r2).abs() - ac).max(0.0)
-            })
-            .sum();
+        let reach: f64 =
+            p.d.iter()
+                .map(|d| {
+                    let ac = d.sqrt();
+                    (ac - (r1 + r2)).max(0.0) + ((r1 - r2).abs() - ac).max(0.0)
+                })
+                .sum();
         violation += reach.max(m);
         f64::INFINITY
     };

@@ -21,10 +21,11 @@
 //! no linkage at all fits better than `eps_lo`: that is the certificate.
 //!
 //! Why a hand-written 2-variable LP: after eliminating `A` the problem has two
-//! variables and about `N^2 + 6` half-planes (22 for four postures). Checking every
-//! pairwise vertex is exact, has no tolerances to tune beyond rounding, no pivoting
-//! rules and no dependency; an LP crate (simplex or interior point) would add all
-//! three for a problem this small.
+//! variables and about `N^2 + 6` half-planes (22 for four postures). Clipping a
+//! box by each half-plane in turn (the intersection of half-planes is a convex
+//! polygon) decides feasibility exactly in `O(m)` steps of a few flops, with no
+//! pivoting rules, no tolerances beyond rounding and no dependency; an LP crate
+//! (simplex or interior point) would add all three for a problem this small.
 
 use crate::problem::Prepared;
 use crate::residual;
@@ -99,43 +100,37 @@ fn rows(p: &Prepared, eps: f64, region: Region, tmin: f64, tmax: f64) -> Rows {
     }
 }
 
-fn satisfies(cons: &[(f64, f64, f64)], x: f64, y: f64) -> bool {
-    cons.iter().all(|&(a, b, c)| {
-        let lhs = a * x + b * y;
-        lhs - c <= 1e-11 * (lhs.abs() + c.abs() + 1.0)
-    })
-}
-
-/// A point of `{a x + b y <= c}` (bounded by the box), or `None` if empty.
-fn feasible_point(cons: &[(f64, f64, f64)], hint: Option<(usize, usize)>) -> Option<(f64, f64, (usize, usize))> {
-    let vertex = |k: usize, l: usize| -> Option<(f64, f64)> {
-        let (a1, b1, c1) = cons[k];
-        let (a2, b2, c2) = cons[l];
-        let det = a1 * b2 - a2 * b1;
-        let scale = a1.hypot(b1) * a2.hypot(b2);
-        if det.abs() <= 1e-13 * scale || scale == 0.0 {
-            return None;
-        }
-        Some(((c1 * b2 - c2 * b1) / det, (a1 * c2 - a2 * c1) / det))
-    };
-    if let Some((k, l)) = hint
-        && k < cons.len()
-        && l < cons.len()
-        && let Some((x, y)) = vertex(k, l)
-        && satisfies(cons, x, y)
-    {
-        return Some((x, y, (k, l)));
-    }
-    for k in 0..cons.len() {
-        for l in k + 1..cons.len() {
-            if let Some((x, y)) = vertex(k, l)
-                && satisfies(cons, x, y)
-            {
-                return Some((x, y, (k, l)));
+/// A point of `{a x + b y <= c}` (bounded by the box), or `None` if empty:
+/// the box is clipped by each half-plane in turn (a convex polygon stays
+/// convex), and the average of the remaining vertices is returned.
+fn feasible_point(cons: &[(f64, f64, f64)]) -> Option<(f64, f64)> {
+    let m = BC_BOX_MM2;
+    let mut poly: Vec<(f64, f64)> = vec![(-m, -m), (m, -m), (m, m), (-m, m)];
+    let mut next: Vec<(f64, f64)> = Vec::with_capacity(16);
+    for &(a, b, c) in cons {
+        let tol = 1e-12 * (a.abs() + b.abs()) * m.min(1e4) + 1e-12 * c.abs();
+        let side = |p: (f64, f64)| a * p.0 + b * p.1 - c - tol;
+        next.clear();
+        let n = poly.len();
+        for k in 0..n {
+            let (p, q) = (poly[k], poly[(k + 1) % n]);
+            let (sp, sq) = (side(p), side(q));
+            if sp <= 0.0 {
+                next.push(p);
+            }
+            if (sp < 0.0 && sq > 0.0) || (sp > 0.0 && sq < 0.0) {
+                let f = sp / (sp - sq);
+                next.push((p.0 + f * (q.0 - p.0), p.1 + f * (q.1 - p.1)));
             }
         }
+        core::mem::swap(&mut poly, &mut next);
+        if poly.is_empty() {
+            return None;
+        }
     }
-    None
+    let n = poly.len() as f64;
+    let (sx, sy) = poly.iter().fold((0.0, 0.0), |(x, y), p| (x + p.0, y + p.1));
+    Some((sx / n, sy / n))
 }
 
 /// Solves the unconstrained minimax problem; `None` when the structure does
@@ -150,15 +145,15 @@ pub(crate) fn unconstrained_minimax(p: &Prepared) -> Option<LpResult> {
     if cap <= 0.0 {
         return None;
     }
-    let feas = |eps: f64, hint| {
+    let feas = |eps: f64| {
         let r = rows(p, eps, Region::Window, tmin, tmax);
-        feasible_point(&r.cons, hint)
+        feasible_point(&r.cons)
     };
     // Invariant: W(lo) infeasible (or lo = 0), W(hi) feasible.
     let mut lo = 0.0;
     let mut hi = 1e-3_f64.min(cap);
     let mut best = loop {
-        if let Some(v) = feas(hi, None) {
+        if let Some(v) = feas(hi) {
             break v;
         }
         if hi >= cap {
@@ -167,19 +162,17 @@ pub(crate) fn unconstrained_minimax(p: &Prepared) -> Option<LpResult> {
         lo = hi;
         hi = (hi * 4.0).min(cap);
     };
-    let mut hint = Some(best.2);
     while hi - lo > 1e-11 {
         let mid = 0.5 * (lo + hi);
-        match feas(mid, hint) {
+        match feas(mid) {
             Some(v) => {
                 hi = mid;
-                hint = Some(v.2);
                 best = v;
             }
             None => lo = mid,
         }
     }
-    let (b, c, _) = best;
+    let (b, c) = best;
     // A from the eliminated rows: [max_j (d_j - B cu_j - C su_j), min_i (d_i - B cl_i - C sl_i)].
     let (mut alo, mut ahi) = (f64::NEG_INFINITY, f64::INFINITY);
     for (t, d) in p.t.iter().zip(&p.d) {
@@ -211,11 +204,11 @@ pub(crate) fn unconstrained_minimax(p: &Prepared) -> Option<LpResult> {
     } else {
         let high = rows(p, lo, Region::High, tmin, tmax);
         let low = rows(p, lo, Region::Low, tmin, tmax);
-        let proven = feas(lo, None).is_none()
+        let proven = feas(lo).is_none()
             && high.paired
             && low.paired
-            && feasible_point(&high.cons, None).is_none()
-            && feasible_point(&low.cons, None).is_none();
+            && feasible_point(&high.cons).is_none()
+            && feasible_point(&low.cons).is_none();
         if proven { lo } else { 0.0 }
     };
     Some(LpResult {

@@ -18,7 +18,7 @@ pub(crate) fn a_values(p: &Prepared, r1: f64, r2: f64, out: &mut Vec<f64>) -> bo
     let q = 2.0 * r1 * r2;
     for (t, d) in p.t.iter().zip(&p.d) {
         let g = (s - d) / q;
-        if !(g.abs() <= 1.0 + G_SLACK) {
+        if g.is_nan() || g.abs() > 1.0 + G_SLACK {
             return false;
         }
         out.push(g.clamp(-1.0, 1.0).acos() - PI - t);
@@ -40,9 +40,10 @@ pub(crate) fn best_phi(a: &[f64], obj: Objective) -> f64 {
 }
 
 pub(crate) fn minmax(a: &[f64]) -> (f64, f64) {
-    a.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
-        (lo.min(*x), hi.max(*x))
-    })
+    a.iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+            (lo.min(*x), hi.max(*x))
+        })
 }
 
 /// Objective value (rad, or rad^2 for least squares) at `phi`.

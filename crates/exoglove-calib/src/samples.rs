@@ -69,7 +69,11 @@ pub fn combine(
     dev.sort_by(f64::total_cmp);
     let mad = (1.4826 * median(&dev)).max(MAD_FLOOR_RAD);
     let limit = opts.outlier_mads * mad;
-    let kept: Vec<f64> = x.iter().copied().filter(|v| (v - m).abs() <= limit).collect();
+    let kept: Vec<f64> = x
+        .iter()
+        .copied()
+        .filter(|v| (v - m).abs() <= limit)
+        .collect();
     // The median itself is always within the limit, so `kept` is not empty.
     let lo = kept.first().copied().unwrap_or(m);
     let hi = kept.last().copied().unwrap_or(m);

@@ -51,7 +51,12 @@ fn assert_inside(p: &JointProblem, c: &JointCalibration) {
     }
     assert!(c.constraints.all_hold(), "{:?}", c.constraints);
     for (k, (lo, hi)) in c.h_range_mm.iter().enumerate() {
-        assert!(*lo <= h[k] && h[k] <= *hi, "h{} = {} not in its range", k + 1, h[k]);
+        assert!(
+            *lo <= h[k] && h[k] <= *hi,
+            "h{} = {} not in its range",
+            k + 1,
+            h[k]
+        );
     }
 }
 
@@ -68,7 +73,10 @@ fn optimal_pip_beats_the_paper_and_is_certified() {
     assert_inside(&p, &c);
     // h4 is not determined by the data: the notes give about 8.7 .. 12.7 mm.
     let (lo, hi) = c.h_range_mm[3];
-    assert!((lo - 8.7).abs() < 0.1 && (hi - 12.7).abs() < 0.1, "h4 range {lo}..{hi}");
+    assert!(
+        (lo - 8.7).abs() < 0.1 && (hi - 12.7).abs() < 0.1,
+        "h4 range {lo}..{hi}"
+    );
 }
 
 #[test]
@@ -85,7 +93,10 @@ fn optimal_mp_beats_the_paper_with_bounds_binding() {
     // h1 and h4 sit on their bounds (h1 = 26, h4 = 10), and the family is
     // pinned there: the data and bounds leave no freedom.
     let h = c.geometry.h_mm;
-    assert!((h[0] - 26.0).abs() < 1e-4 && (h[3] - 10.0).abs() < 1e-4, "{h:?}");
+    assert!(
+        (h[0] - 26.0).abs() < 1e-4 && (h[3] - 10.0).abs() < 1e-4,
+        "{h:?}"
+    );
     for (lo, hi) in c.h_range_mm {
         assert!(hi - lo < 1e-4, "{:?}", c.h_range_mm);
     }
@@ -94,7 +105,8 @@ fn optimal_mp_beats_the_paper_with_bounds_binding() {
 #[test]
 fn ga_default_seed_no_worse_than_table_1() {
     for (p, paper) in [(pip(), 0.3), (mp(), 1.0)] {
-        let c = calibrate_joint(&p, &Method::Ga(GaOptions::default()), &Options::default()).unwrap();
+        let c =
+            calibrate_joint(&p, &Method::Ga(GaOptions::default()), &Options::default()).unwrap();
         println!("{}: ga E_max {} deg, {:?}", p.name, c.e_max.deg(), c.ga);
         assert!(c.e_max.deg() <= paper, "{}: {}", p.name, c.e_max.deg());
         assert_inside(&p, &c);
@@ -110,7 +122,12 @@ fn least_squares_objective_is_certified_too() {
         };
         let c = calibrate_joint(&p, &Method::Optimal, &o).unwrap();
         let cert = c.certificate.unwrap();
-        println!("{}: lsq rms {} deg, e_max {}, {cert:?}", p.name, c.e_rms.deg(), c.e_max.deg());
+        println!(
+            "{}: lsq rms {} deg, e_max {}, {cert:?}",
+            p.name,
+            c.e_rms.deg(),
+            c.e_max.deg()
+        );
         assert_inside(&p, &c);
     }
 }
