@@ -22,6 +22,8 @@ struct Cli {
 enum Command {
     /// Evaluate the four-bar measurement model of one joint (theta, alpha, k, torque).
     Model(cmd::model::ModelArgs),
+    /// Design analysis: k and torque sweeps (the paper's Figs 4-6) and a Pareto search over l1, h1..h4.
+    Design(cmd::design::DesignArgs),
 }
 
 fn main() -> ExitCode {
@@ -44,6 +46,7 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Model(args) => cmd::model::run(&args),
+        Command::Design(args) => cmd::design::run(&args),
     };
     exit::report(result)
 }

@@ -6,9 +6,9 @@
 //! force (Eq 5) depend on l1 and h1..h4 over the flexion range, where the
 //! design constraints Eqs 7-10 fail, and which linkages are Pareto-optimal.
 //!
-//! * [`sweep`]: k(theta) and torque(theta) for a family of geometries, with
+//! * [`mod@sweep`]: k(theta) and torque(theta) for a family of geometries, with
 //!   the failing flexion ranges marked; [`Preset`] holds Figs 4, 5 and 6.
-//! * [`trend`]: over which angles k and torque grow or fall with the swept
+//! * [`mod@trend`]: over which angles k and torque grow or fall with the swept
 //!   parameter: the paper's statements checked angle by angle.
 //! * [`checks`]: Eqs 7-10 as printed (at 0 and 90 deg) and along theta.
 //! * [`optimize`]: the Pareto front of (min k, min torque per newton, size).

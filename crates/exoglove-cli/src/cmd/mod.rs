@@ -1,4 +1,5 @@
 //! One module per subcommand. Each has an `Args` struct (plain values, as
 //! parsed) and a `run` that builds the real objects from it.
 
+pub mod design;
 pub mod model;
