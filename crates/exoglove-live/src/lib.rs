@@ -1,0 +1,22 @@
+//! # exoglove-live
+//!
+//! The live glove on the host:
+//!
+//! * [`pipeline`]: decode -> counts to alpha -> theta for every joint ->
+//!   publish, at the glove's rate (1 kHz by default, 10 kHz sustained), with
+//!   reconnection and back-off when the device goes away, and status
+//!   (rate, drops, corrupt frames, capture-to-publish latency percentiles).
+//! * [`profile`]: versioned JSON calibration profiles per user and wearing,
+//!   stored atomically in the platform data directory.
+//! * [`guided`]: guided calibration on a live device: the block postures,
+//!   stillness detection, capture, the calibration engine, the profile.
+//!
+//! Edge crate: it does I/O and reads the clock. The math is in the pure
+//! crates it calls (`exoglove-core`, `exoglove-calib`, `exoglove-glove`).
+
+pub mod guided;
+pub mod pipeline;
+pub mod profile;
+
+pub use pipeline::{Connector, Pipeline, PipelineConfig, PipelineReport, Smoothing};
+pub use profile::{Profile, ProfileError, ProfileStore};

@@ -1,0 +1,385 @@
+//! The live pipeline: decode -> counts to alpha -> theta for every joint ->
+//! publish, with reconnection and status.
+//!
+//! One thread does it all, synchronously: read what the link has, decode,
+//! evaluate the hand model, serialise once, and hand the sample to every
+//! publisher in turn. Publishers must not block (UDP sends, buffered writes,
+//! channel sends), so the capture-to-publish latency is the time to do the
+//! arithmetic, not the time any client takes.
+
+use exoglove_core::Angle;
+use exoglove_device::{Captured, GloveSession, Link, LinkError, SessionConfig, unix_ns};
+use exoglove_glove::{HandModel, OneEuro, ReadingStatus};
+use exoglove_publish::message::Message;
+use exoglove_publish::{JointValue, Publisher, SampleMsg, StatusMsg};
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, RwLock};
+use std::time::{Duration, Instant};
+
+/// Opens a link to the device; called again for every reconnection.
+pub type Connector = Box<dyn FnMut() -> Result<Box<dyn Link>, LinkError> + Send>;
+
+/// Optional per-joint smoothing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Smoothing {
+    /// One Euro cutoff at rest, Hz.
+    pub min_cutoff_hz: f64,
+    /// One Euro speed coefficient, per (rad/s).
+    pub beta: f64,
+}
+
+impl Smoothing {
+    /// The filter's lag for slow motion, seconds.
+    pub fn slow_motion_lag_s(&self) -> f64 {
+        OneEuro::new(self.min_cutoff_hz, self.beta, 1.0).slow_motion_lag_s()
+    }
+}
+
+/// Settings of the pipeline.
+#[derive(Debug, Clone, Copy)]
+pub struct PipelineConfig {
+    /// Session settings (rate, watchdog, handshake).
+    pub session: SessionConfig,
+    /// Smoothing, off by default.
+    pub smoothing: Option<Smoothing>,
+    /// How often to emit a status message.
+    pub status_interval: Duration,
+    /// Stop after this long (for scripts); `None` runs until stopped.
+    pub duration: Option<Duration>,
+    /// A link silent for this long counts as gone.
+    pub silence_timeout: Duration,
+    /// First reconnection delay; doubles up to `max_backoff`.
+    pub min_backoff: Duration,
+    /// Longest reconnection delay.
+    pub max_backoff: Duration,
+}
+
+impl Default for PipelineConfig {
+    fn default() -> Self {
+        PipelineConfig {
+            session: SessionConfig::default(),
+            smoothing: None,
+            status_interval: Duration::from_secs(1),
+            duration: None,
+            silence_timeout: Duration::from_millis(1000),
+            min_backoff: Duration::from_millis(200),
+            max_backoff: Duration::from_secs(4),
+        }
+    }
+}
+
+/// What a run did, for the final summary and benchmarks.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PipelineReport {
+    /// Samples published.
+    pub published: u64,
+    /// Samples lost (sequence gaps).
+    pub drops: u64,
+    /// Corrupt frames.
+    pub corrupt_frames: u64,
+    /// Reconnections.
+    pub reconnects: u64,
+    /// Capture-to-publish latency percentiles over the whole run, microseconds.
+    pub latency_p50_us: f64,
+    /// 99th percentile.
+    pub latency_p99_us: f64,
+    /// Maximum.
+    pub latency_max_us: f64,
+    /// Publisher errors (counted, not fatal).
+    pub publish_errors: u64,
+}
+
+/// Callbacks for events the caller may want (a terminal status line, the
+/// dashboard's hello when the device changes).
+pub trait Observer: Send {
+    /// Every status interval.
+    fn status(&mut self, _status: &StatusMsg) {}
+    /// After a successful handshake.
+    fn connected(&mut self, _device_id: u64, _firmware: &str, _link: &str) {}
+    /// When the link fails or a connection attempt does.
+    fn disconnected(&mut self, _why: &str) {}
+}
+
+impl Observer for () {}
+
+/// The pipeline.
+pub struct Pipeline {
+    hand: Arc<RwLock<HandModel>>,
+    publishers: Vec<Box<dyn Publisher>>,
+    observer: Box<dyn Observer>,
+    config: PipelineConfig,
+}
+
+fn percentile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return 0.0;
+    }
+    // Nearest-rank percentile.
+    #[allow(
+        clippy::cast_possible_truncation,
+        clippy::cast_sign_loss,
+        reason = "0 < q <= 1: the rank is in 1..=len"
+    )]
+    let rank = (q * sorted.len() as f64).ceil().max(1.0) as usize;
+    sorted[rank.min(sorted.len()) - 1]
+}
+
+struct Stats {
+    interval_start: Instant,
+    interval_samples: u64,
+    interval_latency_us: Vec<f64>,
+    all_latency_us: Vec<f64>,
+}
+
+impl Pipeline {
+    /// A pipeline measuring with `hand` (shared, so a new calibration can be
+    /// swapped in while it runs) and publishing to `publishers`.
+    pub fn new(
+        hand: Arc<RwLock<HandModel>>,
+        publishers: Vec<Box<dyn Publisher>>,
+        observer: Box<dyn Observer>,
+        config: PipelineConfig,
+    ) -> Pipeline {
+        Pipeline {
+            hand,
+            publishers,
+            observer,
+            config,
+        }
+    }
+
+    /// Runs until `stop` is set or the configured duration passes,
+    /// reconnecting with back-off whenever the device goes away.
+    pub fn run(mut self, mut connect: Connector, stop: &AtomicBool) -> PipelineReport {
+        let start = Instant::now();
+        let mut report = PipelineReport::default();
+        let mut backoff = self.config.min_backoff;
+        let mut ever_connected = false;
+        let mut stats = Stats {
+            interval_start: Instant::now(),
+            interval_samples: 0,
+            interval_latency_us: Vec::with_capacity(16_384),
+            all_latency_us: Vec::new(),
+        };
+        let mut base = (0u64, 0u64); // drops, corrupt carried over from earlier sessions
+        let duration = self.config.duration;
+        let done = |stop: &AtomicBool| {
+            stop.load(Ordering::Relaxed) || duration.is_some_and(|d| start.elapsed() >= d)
+        };
+        while !done(stop) {
+            let session = connect().map_err(|e| e.to_string()).and_then(|link| {
+                GloveSession::open(link, &self.config.session).map_err(|e| e.to_string())
+            });
+            let mut session = match session {
+                Ok(s) => s,
+                Err(why) => {
+                    self.observer.disconnected(&why);
+                    self.emit_status(
+                        &mut stats,
+                        &report,
+                        false,
+                        Some(format!("{why}; retrying in {:.1} s", backoff.as_secs_f64())),
+                    );
+                    sleep_unless(stop, backoff);
+                    backoff = (backoff * 2).min(self.config.max_backoff);
+                    continue;
+                }
+            };
+            if ever_connected {
+                report.reconnects += 1;
+            }
+            ever_connected = true;
+            backoff = self.config.min_backoff;
+            let info = session.info().clone();
+            self.observer.connected(
+                info.device_id,
+                &info.firmware.to_string(),
+                &session.describe(),
+            );
+            let why = self.stream(&mut session, &mut stats, &mut report, base, stop, start);
+            let s = session.stats();
+            base = (base.0 + s.lost, base.1 + s.corrupt_frames);
+            match why {
+                None => {
+                    session.close();
+                    break;
+                }
+                Some(why) => {
+                    self.observer.disconnected(&why);
+                    self.emit_status(&mut stats, &report, false, Some(why));
+                }
+            }
+        }
+        for p in &mut self.publishers {
+            if p.flush().is_err() {
+                report.publish_errors += 1;
+            }
+        }
+        let mut all = std::mem::take(&mut stats.all_latency_us);
+        all.sort_by(f64::total_cmp);
+        report.latency_p50_us = percentile(&all, 0.50);
+        report.latency_p99_us = percentile(&all, 0.99);
+        report.latency_max_us = all.last().copied().unwrap_or(0.0);
+        report
+    }
+
+    /// Streams one session; returns `None` when asked to stop, or why the link was lost.
+    fn stream(
+        &mut self,
+        session: &mut GloveSession,
+        stats: &mut Stats,
+        report: &mut PipelineReport,
+        base: (u64, u64),
+        stop: &AtomicBool,
+        start: Instant,
+    ) -> Option<String> {
+        let mut captured: Vec<Captured> = Vec::with_capacity(256);
+        let mut counts: Vec<u32> = Vec::with_capacity(32);
+        let mut readings = Vec::with_capacity(32);
+        let mut filters: Vec<OneEuro> = Vec::new();
+        let mut last_bytes = Instant::now();
+        let mut last_flush = Instant::now();
+        loop {
+            if stop.load(Ordering::Relaxed)
+                || self.config.duration.is_some_and(|d| start.elapsed() >= d)
+            {
+                return None;
+            }
+            captured.clear();
+            match session.poll(&mut captured) {
+                Ok(true) => last_bytes = Instant::now(),
+                Ok(false) => {
+                    if last_bytes.elapsed() > self.config.silence_timeout {
+                        return Some(format!(
+                            "{}: device silent for {:.1} s",
+                            session.describe(),
+                            last_bytes.elapsed().as_secs_f64()
+                        ));
+                    }
+                }
+                Err(e) => return Some(format!("device gone: {e}")),
+            }
+            if !captured.is_empty() {
+                // Read the model once per batch; a recalibration swaps it between batches.
+                let hand = self
+                    .hand
+                    .read()
+                    .unwrap_or_else(std::sync::PoisonError::into_inner);
+                if filters.len() != hand.len() {
+                    filters = match self.config.smoothing {
+                        Some(s) => vec![OneEuro::new(s.min_cutoff_hz, s.beta, 1.0); hand.len()],
+                        None => Vec::new(),
+                    };
+                }
+                for c in &captured {
+                    counts.clear();
+                    counts.extend(c.sample.angle_counts.iter().map(|&x| u32::from(x)));
+                    if hand.evaluate(&counts, &mut readings).is_err() {
+                        // A frame with too few channels: counted with the rejected frames.
+                        continue;
+                    }
+                    let t_s = c.sample.device_time_us as f64 * 1e-6;
+                    let mut joints = BTreeMap::new();
+                    for (i, ((spec, _), r)) in hand.joints().zip(&readings).enumerate() {
+                        let ok = r.status == ReadingStatus::Ok;
+                        let theta = match filters.get_mut(i) {
+                            Some(f) if ok => Angle::from_rad(f.filter(r.theta.rad(), t_s)),
+                            _ => r.theta,
+                        };
+                        joints.insert(
+                            spec.name.to_string(),
+                            JointValue {
+                                theta_rad: theta.rad(),
+                                alpha_rad: r.alpha.rad(),
+                                ok,
+                            },
+                        );
+                    }
+                    let forces_n = hand
+                        .joints()
+                        .map(|(spec, _)| {
+                            c.sample
+                                .force_counts
+                                .get(spec.force.channel)
+                                .map_or(0.0, |&f| spec.force.force_n(f))
+                        })
+                        .collect();
+                    let mut msg = SampleMsg {
+                        seq: c.sample.seq,
+                        device_time_us: c.sample.device_time_us,
+                        capture_ns: c.capture_ns,
+                        publish_ns: 0,
+                        joints,
+                        forces_n,
+                    };
+                    msg.publish_ns = unix_ns();
+                    let msg = Message::Sample(msg);
+                    let json = msg.to_json();
+                    let Message::Sample(msg) = msg else { continue };
+                    for p in &mut self.publishers {
+                        if p.publish(&msg, &json).is_err() {
+                            report.publish_errors += 1;
+                        }
+                    }
+                    report.published += 1;
+                    let lat_us = msg.publish_ns.saturating_sub(msg.capture_ns) as f64 / 1000.0;
+                    stats.interval_latency_us.push(lat_us);
+                    stats.interval_samples += 1;
+                }
+            }
+            let s = session.stats();
+            report.drops = base.0 + s.lost;
+            report.corrupt_frames = base.1 + s.corrupt_frames;
+            if last_flush.elapsed() >= Duration::from_secs(1) {
+                for p in &mut self.publishers {
+                    if p.flush().is_err() {
+                        report.publish_errors += 1;
+                    }
+                }
+                last_flush = Instant::now();
+            }
+            if stats.interval_start.elapsed() >= self.config.status_interval {
+                self.emit_status(stats, report, true, None);
+            }
+        }
+    }
+
+    fn emit_status(
+        &mut self,
+        stats: &mut Stats,
+        report: &PipelineReport,
+        connected: bool,
+        note: Option<String>,
+    ) {
+        let secs = stats.interval_start.elapsed().as_secs_f64().max(1e-9);
+        let lat = &mut stats.interval_latency_us;
+        lat.sort_by(f64::total_cmp);
+        let status = StatusMsg {
+            connected,
+            rate_hz: stats.interval_samples as f64 / secs,
+            drops: report.drops,
+            corrupt_frames: report.corrupt_frames,
+            latency_p50_us: percentile(lat, 0.50),
+            latency_p99_us: percentile(lat, 0.99),
+            latency_max_us: lat.last().copied().unwrap_or(0.0),
+            reconnects: report.reconnects,
+            note,
+        };
+        // Keep at most a million latencies for the run's percentiles.
+        if stats.all_latency_us.len() < 1_000_000 {
+            stats.all_latency_us.extend_from_slice(lat);
+        }
+        lat.clear();
+        stats.interval_samples = 0;
+        stats.interval_start = Instant::now();
+        self.observer.status(&status);
+    }
+}
+
+fn sleep_unless(stop: &AtomicBool, d: Duration) {
+    let until = Instant::now() + d;
+    while Instant::now() < until && !stop.load(Ordering::Relaxed) {
+        std::thread::sleep(Duration::from_millis(20).min(until - Instant::now()));
+    }
+}

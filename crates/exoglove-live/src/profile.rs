@@ -1,0 +1,313 @@
+//! Calibration profiles: one JSON file per user and wearing.
+//!
+//! A profile holds the device id and firmware it was made on, the software
+//! version, the date, and the full per-joint calibration with its fit
+//! report. Files are written atomically (temporary file in the same
+//! directory, fsync, rename), so a crash never leaves half a profile.
+
+use exoglove_calib::JointCalibration;
+use exoglove_core::Geometry;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// The profile format version this build reads and writes.
+pub const PROFILE_VERSION: u32 = 1;
+
+/// Profile errors: each names the file.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ProfileError {
+    /// Reading or writing failed.
+    #[error("profile {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What failed.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Not valid profile JSON.
+    #[error("profile {path}: not a valid profile: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// What the parser said.
+        message: String,
+    },
+    /// Written by a format version this build does not know.
+    #[error(
+        "profile {path}: format version {found} is not supported (this build reads version {supported})"
+    )]
+    Version {
+        /// The file.
+        path: PathBuf,
+        /// Its version.
+        found: u32,
+        /// Ours.
+        supported: u32,
+    },
+    /// Made on another device.
+    #[error(
+        "profile {path} was made on device {profile_device}, but the connected device is {device}"
+    )]
+    WrongDevice {
+        /// The file.
+        path: PathBuf,
+        /// Device in the profile.
+        profile_device: String,
+        /// Connected device.
+        device: String,
+    },
+    /// No profile for this user.
+    #[error("no profile for user {user:?} in {dir}")]
+    NotFound {
+        /// The user.
+        user: String,
+        /// Where we looked.
+        dir: PathBuf,
+    },
+    /// A user name that cannot be a file name.
+    #[error("user name {0:?} must be 1-64 characters of letters, digits, '-', '_' or '.'")]
+    BadUser(String),
+}
+
+/// One joint's calibration as stored (degrees and millimetres: a file is an edge).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointProfile {
+    /// `finger.joint`.
+    pub name: String,
+    /// Method used (`optimal`, `ga`, `two-posture`).
+    pub method: String,
+    /// Link length, mm.
+    pub l1_mm: f64,
+    /// h1..h4, mm.
+    pub h_mm: [f64; 4],
+    /// r1, mm.
+    pub r1_mm: f64,
+    /// r2, mm.
+    pub r2_mm: f64,
+    /// phi, degrees.
+    pub phi_deg: f64,
+    /// E_max over the postures, degrees.
+    pub e_max_deg: f64,
+    /// RMS over the postures, degrees.
+    pub e_rms_deg: f64,
+    /// One residual per posture, degrees.
+    pub residuals_deg: Vec<f64>,
+    /// Block angles of the postures, degrees.
+    pub postures_theta_deg: Vec<f64>,
+    /// Combined alpha of each posture, degrees.
+    pub postures_alpha_deg: Vec<f64>,
+    /// Range of each h that fits equally well, mm.
+    pub h_range_mm: [(f64, f64); 4],
+    /// Certified optimality gap, degrees (`optimal` only).
+    pub certified_gap_deg: Option<f64>,
+}
+
+impl JointProfile {
+    /// From the calibration engine's report.
+    pub fn from_calibration(c: &JointCalibration) -> JointProfile {
+        JointProfile {
+            name: c.name.clone(),
+            method: c.method.to_owned(),
+            l1_mm: c.geometry.l1_mm,
+            h_mm: c.geometry.h_mm,
+            r1_mm: c.identifiable.r1_mm,
+            r2_mm: c.identifiable.r2_mm,
+            phi_deg: c.identifiable.phi.deg(),
+            e_max_deg: c.e_max.deg(),
+            e_rms_deg: c.e_rms.deg(),
+            residuals_deg: c.residuals.iter().map(|r| r.deg()).collect(),
+            postures_theta_deg: c.postures.iter().map(|p| p.theta.deg()).collect(),
+            postures_alpha_deg: c.postures.iter().map(|p| p.alpha.deg()).collect(),
+            h_range_mm: c.h_range_mm,
+            certified_gap_deg: c.certificate.map(|k| k.gap.deg()),
+        }
+    }
+
+    /// The geometry to measure with.
+    pub fn geometry(&self) -> Geometry {
+        Geometry::new(self.l1_mm, self.h_mm)
+    }
+}
+
+/// A calibration profile.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Profile {
+    /// [`PROFILE_VERSION`].
+    pub profile_version: u32,
+    /// Who wore the glove.
+    pub user: String,
+    /// Device id (hex) from the handshake.
+    pub device_id: String,
+    /// Device firmware `major.minor.patch`.
+    pub firmware: String,
+    /// exoglove version that made the profile.
+    pub software_version: String,
+    /// When, RFC 3339 UTC.
+    pub created: String,
+    /// The glove description's name.
+    pub glove: String,
+    /// Per-joint calibrations, in description order.
+    pub joints: Vec<JointProfile>,
+    /// Phalanx lengths by finger and phalanx, mm, where a finger is complete.
+    pub phalanx_mm: BTreeMap<String, BTreeMap<String, f64>>,
+}
+
+/// Formats a device id as in profiles and messages.
+pub fn device_id_hex(id: u64) -> String {
+    format!("{id:016x}")
+}
+
+impl Profile {
+    /// The joint called `name`.
+    pub fn joint(&self, name: &str) -> Option<&JointProfile> {
+        self.joints.iter().find(|j| j.name == name)
+    }
+
+    /// Reads and checks a profile file (version).
+    pub fn load(path: &Path) -> Result<Profile, ProfileError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ProfileError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        // Check the version before the shape, so a future format says so.
+        let v: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| ProfileError::Parse {
+                path: path.to_owned(),
+                message: e.to_string(),
+            })?;
+        let found = v
+            .get("profile_version")
+            .and_then(serde_json::Value::as_u64)
+            .ok_or_else(|| ProfileError::Parse {
+                path: path.to_owned(),
+                message: "missing profile_version".into(),
+            })?;
+        if found != u64::from(PROFILE_VERSION) {
+            return Err(ProfileError::Version {
+                path: path.to_owned(),
+                found: u32::try_from(found).unwrap_or(u32::MAX),
+                supported: PROFILE_VERSION,
+            });
+        }
+        serde_json::from_value(v).map_err(|e| ProfileError::Parse {
+            path: path.to_owned(),
+            message: e.to_string(),
+        })
+    }
+
+    /// Errors unless the profile was made on `device_id`.
+    pub fn check_device(&self, path: &Path, device_id: u64) -> Result<(), ProfileError> {
+        let device = device_id_hex(device_id);
+        if self.device_id != device {
+            return Err(ProfileError::WrongDevice {
+                path: path.to_owned(),
+                profile_device: self.device_id.clone(),
+                device,
+            });
+        }
+        Ok(())
+    }
+
+    /// Writes the profile to `path` atomically.
+    pub fn save(&self, path: &Path) -> Result<(), ProfileError> {
+        let io = |source| ProfileError::Io {
+            path: path.to_owned(),
+            source,
+        };
+        let dir = path.parent().unwrap_or(Path::new("."));
+        std::fs::create_dir_all(dir).map_err(io)?;
+        let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(io)?;
+        let text = serde_json::to_string_pretty(self).map_err(|e| ProfileError::Parse {
+            path: path.to_owned(),
+            message: e.to_string(),
+        })?;
+        tmp.write_all(text.as_bytes()).map_err(io)?;
+        tmp.write_all(b"\n").map_err(io)?;
+        tmp.as_file().sync_all().map_err(io)?;
+        tmp.persist(path).map_err(|e| io(e.error))?;
+        Ok(())
+    }
+}
+
+/// Where profiles live: `<data dir>/profiles/<user>/`, one file per wearing
+/// (`<created>.json`) plus `latest.json`.
+#[derive(Debug, Clone)]
+pub struct ProfileStore {
+    root: PathBuf,
+}
+
+fn valid_user(user: &str) -> Result<(), ProfileError> {
+    let ok = !user.is_empty()
+        && user.len() <= 64
+        && user != "."
+        && user != ".."
+        && user
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'));
+    if ok {
+        Ok(())
+    } else {
+        Err(ProfileError::BadUser(user.to_owned()))
+    }
+}
+
+impl ProfileStore {
+    /// The store at `root` (a `--profile-dir`), or else `$EXOGLOVE_DATA_DIR`,
+    /// or else the platform data directory (`~/.local/share/exoglove` on Linux).
+    pub fn new(root: Option<PathBuf>) -> ProfileStore {
+        let root = root
+            .or_else(|| std::env::var_os("EXOGLOVE_DATA_DIR").map(PathBuf::from))
+            .or_else(|| {
+                directories::ProjectDirs::from("org", "exoglove", "exoglove")
+                    .map(|d| d.data_dir().to_owned())
+            })
+            .unwrap_or_else(|| PathBuf::from(".exoglove"));
+        ProfileStore { root }
+    }
+
+    /// The root directory.
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    /// Saves `profile` for its user; returns the path of the wearing's file.
+    pub fn save(&self, profile: &Profile) -> Result<PathBuf, ProfileError> {
+        valid_user(&profile.user)?;
+        let dir = self.root.join("profiles").join(&profile.user);
+        let stamp: String = profile
+            .created
+            .chars()
+            .map(|c| if c == ':' { '-' } else { c })
+            .collect();
+        let path = dir.join(format!("{stamp}.json"));
+        profile.save(&path)?;
+        profile.save(&dir.join("latest.json"))?;
+        Ok(path)
+    }
+
+    /// The latest profile of `user`.
+    pub fn latest(&self, user: &str) -> Result<(PathBuf, Profile), ProfileError> {
+        valid_user(user)?;
+        let dir = self.root.join("profiles").join(user);
+        let path = dir.join("latest.json");
+        if !path.exists() {
+            return Err(ProfileError::NotFound {
+                user: user.to_owned(),
+                dir,
+            });
+        }
+        let p = Profile::load(&path)?;
+        Ok((path, p))
+    }
+}
+
+/// Now, RFC 3339 UTC to the second.
+pub fn now_rfc3339() -> String {
+    humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string()
+}
