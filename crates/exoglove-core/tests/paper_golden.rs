@@ -17,7 +17,10 @@ fn errors_deg(g: &Geometry, postures: &[(f64, f64)]) -> Vec<f64> {
 
 fn assert_close(got: &[f64], want: &[f64], tol: f64) {
     for (i, (g, w)) in got.iter().zip(want).enumerate() {
-        assert!((g - w).abs() <= tol, "posture {i}: got {g:+.4}, want {w:+.3}");
+        assert!(
+            (g - w).abs() <= tol,
+            "posture {i}: got {g:+.4}, want {w:+.3}"
+        );
     }
 }
 
