@@ -370,3 +370,42 @@ impl AckResult {
         })
     }
 }
+
+/// Numbers the host's commands: 1, 2, 3, ..., skipping 0 on wrapping, so an
+/// `ack_seq` of 0 always means "no command yet".
+///
+/// ```
+/// use exoglove_protocol::{CommandBody, CommandSequencer, Frame};
+/// let mut cmds = CommandSequencer::new();
+/// let Frame::Command(c) = cmds.command(CommandBody::Identify) else { unreachable!() };
+/// assert_eq!(c.seq, 1);
+/// assert_eq!(cmds.last(), 1);
+/// ```
+#[derive(Debug, Clone, Default)]
+pub struct CommandSequencer {
+    pub(crate) last: u32,
+}
+
+impl CommandSequencer {
+    /// A sequencer whose first command is number 1.
+    pub const fn new() -> CommandSequencer {
+        CommandSequencer { last: 0 }
+    }
+
+    /// The next command frame with `body`.
+    pub fn command(&mut self, body: CommandBody) -> Frame {
+        self.last = match self.last.wrapping_add(1) {
+            0 => 1,
+            n => n,
+        };
+        Frame::Command(Command {
+            seq: self.last,
+            body,
+        })
+    }
+
+    /// The number of the last command made (0 before any).
+    pub const fn last(&self) -> u32 {
+        self.last
+    }
+}

@@ -55,8 +55,8 @@ pub use decode::{Decoder, DecoderStats, Events};
 pub use encode::{DELIMITER, Encoder, encode, encode_to_slice, encoded_len};
 pub use error::{DecodeError, EncodeError, ValueError};
 pub use frame::{
-    Ack, AckResult, Actuate, Command, CommandBody, CommandKind, DeviceInfo, Direction, Frame,
-    FrameKind, Sample,
+    Ack, AckResult, Actuate, Command, CommandBody, CommandKind, CommandSequencer, DeviceInfo,
+    Direction, Frame, FrameKind, Sample,
 };
 pub use limits::{
     CRC_LEN, HEADER_LEN, MAX_ANGLE_CHANNELS, MAX_BRAKE_CHANNELS, MAX_COBS_LEN, MAX_ENCODED_LEN,

@@ -38,3 +38,20 @@ fn crc_is_crc32c() {
     // The catalogue check value of CRC-32C.
     assert_eq!(crc32c(b"123456789"), 0xE306_9283);
 }
+
+#[test]
+fn command_sequencer_skips_zero() {
+    let mut s = CommandSequencer::new();
+    for _ in 0..3 {
+        s.command(CommandBody::Heartbeat);
+    }
+    assert_eq!(s.last(), 3);
+    let mut s = CommandSequencer { last: u32::MAX - 1 };
+    let seqs: Vec<u32> = (0..3)
+        .map(|_| match s.command(CommandBody::Heartbeat) {
+            Frame::Command(c) => c.seq,
+            _ => unreachable!(),
+        })
+        .collect();
+    assert_eq!(seqs, vec![u32::MAX, 1, 2]);
+}

@@ -101,8 +101,10 @@ proptest! {
         for (i, f) in frames.iter().enumerate() {
             let mut bytes = encoded(f);
             if i == victim {
-                // Strictly between the two delimiters.
-                let pos = 1 + at.index(bytes.len() - 1);
+                // Between two COBS bytes. (Zeros inserted right after the
+                // leading or before the trailing delimiter are only idle
+                // delimiters and rightly harmless.)
+                let pos = 2 + at.index(bytes.len() - 3);
                 bytes.splice(pos..pos, garbage.iter().copied());
             }
             line.extend(bytes);
@@ -113,6 +115,12 @@ proptest! {
         prop_assert_eq!(ok, expected);
         prop_assert!(!err.is_empty());
     }
+
+}
+
+proptest! {
+    // Each case decodes ~1600 damaged streams (every bit of the frame).
+    #![proptest_config(ProptestConfig::with_cases(128))]
 
     /// Flip any single bit of a frame's line encoding (delimiters included):
     /// the frame is never decoded, into itself or anything else, and its
