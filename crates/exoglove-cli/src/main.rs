@@ -24,6 +24,8 @@ enum Command {
     Model(cmd::model::ModelArgs),
     /// Design analysis: k and torque sweeps (the paper's Figs 4-6) and a Pareto search over l1, h1..h4.
     Design(cmd::design::DesignArgs),
+    /// Four-posture calibration of the joints in a TOML file (optimal, the paper's GA, two-posture).
+    Calibrate(cmd::calibrate::CalibrateArgs),
 }
 
 fn main() -> ExitCode {
@@ -47,6 +49,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Model(args) => cmd::model::run(&args),
         Command::Design(args) => cmd::design::run(&args),
+        Command::Calibrate(args) => cmd::calibrate::run(&args),
     };
     exit::report(result)
 }

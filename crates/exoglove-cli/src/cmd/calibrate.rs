@@ -1,0 +1,444 @@
+//! `exoglove calibrate FILE`: four-posture calibration of every joint in a
+//! TOML file (see `crate::calfile` and the README), with the identifiability
+//! report, optimality certificate and, for complete fingers, phalanx lengths.
+//!
+//! Everything is computed before anything is printed: an error in any joint
+//! leaves stdout empty (exit status 2).
+
+// The file format lives in `src/calfile.rs`; it is included here so that the
+// shared `main.rs` needs only this subcommand's variant and match arm.
+#[path = "../calfile.rs"]
+pub mod calfile;
+
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
+use exoglove_calib::finger::{self, JointKind, Phalanges};
+use exoglove_calib::{GaOptions, JointCalibration, Method, Objective, Options, calibrate_joint};
+use exoglove_core::Angle;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use crate::out;
+
+/// Calibration method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MethodArg {
+    /// Exact global optimum inside bounds, relations and Eqs 7-10, with a certificate.
+    Optimal,
+    /// The paper's real-coded genetic algorithm (reproducible with --seed).
+    Ga,
+    /// The earlier two-posture method (h1, h3 from nominal_mm; h2, h4 from 0 and 90 deg).
+    TwoPosture,
+}
+
+/// Objective of `optimal` and `ga`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ObjectiveArg {
+    /// The paper's E_max: the largest |theta error| over the postures.
+    Minimax,
+    /// The sum of squared theta errors.
+    Lsq,
+}
+
+/// Arguments of `exoglove calibrate`.
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// Calibration file (TOML, one or more [[joint]] tables).
+    #[arg(value_name = "FILE")]
+    pub file: PathBuf,
+    /// Calibration method.
+    #[arg(long, value_enum, default_value = "optimal")]
+    pub method: MethodArg,
+    /// What to minimise.
+    #[arg(long, value_enum, default_value = "minimax")]
+    pub objective: ObjectiveArg,
+    /// Seed of the GA's ChaCha8 generator.
+    #[arg(long, default_value_t = GaOptions::DEFAULT_SEED)]
+    pub seed: u64,
+    /// GA generations.
+    #[arg(long, default_value_t = GaOptions::default().generations)]
+    pub generations: usize,
+    /// GA population size.
+    #[arg(long, default_value_t = GaOptions::default().population)]
+    pub population: usize,
+    /// A posture whose samples spread more than this (degrees, after outlier
+    /// rejection) is rejected: the finger moved.
+    #[arg(long = "max-spread", value_name = "DEG", default_value_t = 1.0)]
+    pub max_spread_deg: f64,
+    /// Branch and bound: stop when the certified gap is below this (degrees).
+    #[arg(long = "gap-tol", value_name = "DEG", default_value_t = 1e-6)]
+    pub gap_tol_deg: f64,
+    /// Branch and bound: budget of boxes per joint.
+    #[arg(long, default_value_t = Options::default().max_boxes)]
+    pub max_boxes: usize,
+    /// Machine-readable output (unit-suffixed keys).
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Serialize)]
+struct PostureOut {
+    theta_deg: f64,
+    alpha_deg: f64,
+    samples_used: usize,
+    samples_rejected: usize,
+    spread_deg: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct CertificateOut {
+    kind: &'static str,
+    lower_bound_deg: f64,
+    certified_gap_deg: f64,
+    closed: bool,
+    boxes: usize,
+}
+
+#[derive(Debug, Serialize)]
+struct GaOut {
+    seed: u64,
+    generations: usize,
+    evaluations: usize,
+}
+
+#[derive(Debug, Serialize)]
+struct MarginsOut {
+    eq7_mm: f64,
+    eq8_mm: f64,
+    eq9_mm: f64,
+    eq10_mm: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct JointOut {
+    name: String,
+    method: &'static str,
+    objective: &'static str,
+    l1_mm: f64,
+    h_mm: [f64; 4],
+    r1_mm: f64,
+    r2_mm: f64,
+    phi_deg: f64,
+    e_max_deg: f64,
+    e_rms_deg: f64,
+    residuals_deg: Vec<f64>,
+    h_range_mm: [[f64; 2]; 4],
+    constraints_satisfied: bool,
+    constraint_margins_mm: MarginsOut,
+    postures: Vec<PostureOut>,
+    certificate: Option<CertificateOut>,
+    ga: Option<GaOut>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    phalanx_mm: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    phalanx_range_mm: Option<[f64; 2]>,
+    solve_time_us: u64,
+}
+
+#[derive(Debug, Serialize)]
+struct FingerOut {
+    finger: String,
+    phalanx_mm: BTreeMap<&'static str, f64>,
+    phalanx_range_mm: BTreeMap<&'static str, [f64; 2]>,
+}
+
+#[derive(Debug, Serialize)]
+struct Output {
+    method: &'static str,
+    objective: &'static str,
+    seed: u64,
+    joints: Vec<JointOut>,
+    fingers: Vec<FingerOut>,
+}
+
+fn method_name(m: MethodArg) -> &'static str {
+    match m {
+        MethodArg::Optimal => "optimal",
+        MethodArg::Ga => "ga",
+        MethodArg::TwoPosture => "two-posture",
+    }
+}
+
+/// Runs `exoglove calibrate`.
+pub fn run(args: &CalibrateArgs) -> Result<()> {
+    let text = std::fs::read_to_string(&args.file)
+        .with_context(|| format!("cannot read {}", args.file.display()))?;
+    let parsed = calfile::parse(&text).with_context(|| args.file.display().to_string())?;
+    let objective = match args.objective {
+        ObjectiveArg::Minimax => Objective::Minimax,
+        ObjectiveArg::Lsq => Objective::LeastSquares,
+    };
+    if !(args.gap_tol_deg.is_finite() && args.gap_tol_deg > 0.0) {
+        anyhow::bail!("--gap-tol = {} must be finite and > 0", args.gap_tol_deg);
+    }
+    let options = Options {
+        objective,
+        max_spread: Angle::from_deg(args.max_spread_deg),
+        gap_tol: Angle::from_deg(args.gap_tol_deg),
+        max_boxes: args.max_boxes.max(1),
+        ..Options::default()
+    };
+    let method = match args.method {
+        MethodArg::Optimal => Method::Optimal,
+        MethodArg::Ga => Method::Ga(GaOptions {
+            seed: args.seed,
+            generations: args.generations,
+            population: args.population,
+            ..GaOptions::default()
+        }),
+        MethodArg::TwoPosture => Method::TwoPosture,
+    };
+
+    let mut results: Vec<(JointCalibration, u64)> = Vec::with_capacity(parsed.joints.len());
+    for spec in &parsed.joints {
+        let mut problem = spec.problem.clone();
+        for c in &spec.chain {
+            let (from, _) = &results[c.from_index];
+            problem.bounds = finger::chain_bounds(
+                &problem.name,
+                problem.bounds,
+                from,
+                c.param,
+                c.to,
+                c.margin_mm,
+            )?;
+        }
+        let start = Instant::now();
+        let cal = calibrate_joint(&problem, &method, &options)?;
+        let us = u64::try_from(start.elapsed().as_micros()).unwrap_or(u64::MAX);
+        results.push((cal, us));
+    }
+
+    let fingers = complete_fingers(&results, &parsed.phalanx);
+    let mut joints: Vec<JointOut> = results.iter().map(|(c, us)| joint_out(c, *us)).collect();
+    for (fname, ph) in &fingers {
+        for j in joints.iter_mut() {
+            if let Some((f, kind)) = JointKind::of_name(&j.name)
+                && &f == fname
+            {
+                let len = match kind {
+                    JointKind::Mp => ph.mp,
+                    JointKind::Pip => Some(ph.pip),
+                    JointKind::Dip => Some(ph.dip),
+                };
+                if let Some(l) = len {
+                    j.phalanx_mm = Some(l.value_mm);
+                    j.phalanx_range_mm = Some([l.range_mm.0, l.range_mm.1]);
+                }
+            }
+        }
+    }
+    let output = Output {
+        method: method_name(args.method),
+        objective: objective.name(),
+        seed: args.seed,
+        joints,
+        fingers: fingers.iter().map(|(f, ph)| finger_out(f, ph)).collect(),
+    };
+    if args.json {
+        out::json(&output)
+    } else {
+        out::line(&human(&output, args))
+    }
+}
+
+/// Fingers with every joint present: thumb (PIP, DIP), others (MP, PIP, DIP).
+fn complete_fingers(
+    results: &[(JointCalibration, u64)],
+    o: &finger::PhalanxOptions,
+) -> Vec<(String, Phalanges)> {
+    let mut by_finger: BTreeMap<String, [Option<&JointCalibration>; 3]> = BTreeMap::new();
+    let mut order: Vec<String> = Vec::new();
+    for (c, _) in results {
+        if let Some((f, kind)) = JointKind::of_name(&c.name) {
+            let slot = match kind {
+                JointKind::Mp => 0,
+                JointKind::Pip => 1,
+                JointKind::Dip => 2,
+            };
+            if !by_finger.contains_key(&f) {
+                order.push(f.clone());
+            }
+            by_finger.entry(f).or_default()[slot] = Some(c);
+        }
+    }
+    let mut out = Vec::new();
+    for f in order {
+        let [mp, pip, dip] = by_finger[&f];
+        let thumb = f.eq_ignore_ascii_case("thumb");
+        if let (Some(pip), Some(dip)) = (pip, dip)
+            && (thumb || mp.is_some())
+        {
+            out.push((f, finger::phalanges(mp, pip, dip, o)));
+        }
+    }
+    out
+}
+
+fn joint_out(c: &JointCalibration, us: u64) -> JointOut {
+    let id = c.identifiable;
+    let m = c.constraints;
+    JointOut {
+        name: c.name.clone(),
+        method: c.method,
+        objective: c.objective.name(),
+        l1_mm: c.geometry.l1_mm,
+        h_mm: c.geometry.h_mm,
+        r1_mm: id.r1_mm,
+        r2_mm: id.r2_mm,
+        phi_deg: id.phi.deg(),
+        e_max_deg: c.e_max.deg(),
+        e_rms_deg: c.e_rms.deg(),
+        residuals_deg: c.residuals.iter().map(|r| r.deg()).collect(),
+        h_range_mm: c.h_range_mm.map(|(a, b)| [a, b]),
+        constraints_satisfied: m.all_hold(),
+        constraint_margins_mm: MarginsOut {
+            eq7_mm: m.eq7_margin_mm,
+            eq8_mm: m.eq8_margin_mm,
+            eq9_mm: m.eq9_margin_mm,
+            eq10_mm: m.eq10_margin_mm,
+        },
+        postures: c
+            .postures
+            .iter()
+            .map(|p| PostureOut {
+                theta_deg: p.theta.deg(),
+                alpha_deg: p.alpha.deg(),
+                samples_used: p.samples_used,
+                samples_rejected: p.samples_rejected,
+                spread_deg: p.spread.deg(),
+            })
+            .collect(),
+        certificate: c.certificate.map(|k| CertificateOut {
+            kind: k.kind.name(),
+            lower_bound_deg: k.lower_bound.deg(),
+            certified_gap_deg: k.gap.deg(),
+            closed: k.closed,
+            boxes: k.boxes,
+        }),
+        ga: c.ga.map(|g| GaOut {
+            seed: g.seed,
+            generations: g.generations,
+            evaluations: g.evaluations,
+        }),
+        phalanx_mm: None,
+        phalanx_range_mm: None,
+        solve_time_us: us,
+    }
+}
+
+fn finger_out(f: &str, ph: &Phalanges) -> FingerOut {
+    let mut v = BTreeMap::new();
+    let mut r = BTreeMap::new();
+    let mut put = |k: &'static str, l: finger::Length| {
+        v.insert(k, l.value_mm);
+        r.insert(k, [l.range_mm.0, l.range_mm.1]);
+    };
+    if let Some(mp) = ph.mp {
+        put("mp", mp);
+    }
+    put("pip", ph.pip);
+    put("dip", ph.dip);
+    FingerOut {
+        finger: f.to_owned(),
+        phalanx_mm: v,
+        phalanx_range_mm: r,
+    }
+}
+
+fn human(o: &Output, args: &CalibrateArgs) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = write!(
+        s,
+        "{}: method {}, objective {}",
+        args.file.display(),
+        o.method,
+        o.objective
+    );
+    if args.method == MethodArg::Ga {
+        let _ = write!(s, ", seed {}", o.seed);
+    }
+    s.push_str("\n\n");
+    let _ = writeln!(
+        s,
+        "{:<14} {:>6} {:>9} {:>9} {:>9} {:>9} {:>10} {:>10}",
+        "joint", "l1", "h1", "h2", "h3", "h4", "E_max(deg)", "E_rms(deg)"
+    );
+    for j in &o.joints {
+        let _ = writeln!(
+            s,
+            "{:<14} {:>6.1} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>10.4} {:>10.4}",
+            j.name, j.l1_mm, j.h_mm[0], j.h_mm[1], j.h_mm[2], j.h_mm[3], j.e_max_deg, j.e_rms_deg
+        );
+    }
+    for j in &o.joints {
+        let _ = writeln!(
+            s,
+            "\n{}: r1 = {:.4} mm, r2 = {:.4} mm, phi = {:.4} deg (all the postures determine)",
+            j.name, j.r1_mm, j.r2_mm, j.phi_deg
+        );
+        let res: Vec<String> = j
+            .postures
+            .iter()
+            .zip(&j.residuals_deg)
+            .map(|(p, r)| format!("{r:+.4} at {:.2}", p.theta_deg))
+            .collect();
+        let _ = writeln!(s, "  residuals (deg): {}", res.join(", "));
+        let rng: Vec<String> = j
+            .h_range_mm
+            .iter()
+            .enumerate()
+            .map(|(k, [a, b])| format!("h{} {a:.4}..{b:.4}", k + 1))
+            .collect();
+        let _ = writeln!(s, "  equally good h (mm): {}", rng.join(", "));
+        let rejected: usize = j.postures.iter().map(|p| p.samples_rejected).sum();
+        if rejected > 0 {
+            let _ = writeln!(s, "  samples rejected as outliers: {rejected}");
+        }
+        if let Some(c) = &j.certificate {
+            let state = if c.closed {
+                "proven optimal"
+            } else {
+                "NOT proven: budget exhausted"
+            };
+            let what = if o.objective == "lsq" {
+                "E_rms"
+            } else {
+                "E_max"
+            };
+            let _ = writeln!(
+                s,
+                "  certificate ({}): {what} >= {:.6} deg for every feasible h, gap {:.1e} deg, {state}, {} boxes",
+                c.kind, c.lower_bound_deg, c.certified_gap_deg, c.boxes
+            );
+        }
+        if let Some(g) = &j.ga {
+            let _ = writeln!(
+                s,
+                "  ga: seed {}, {} generations, {} evaluations",
+                g.seed, g.generations, g.evaluations
+            );
+        }
+        let m = &j.constraint_margins_mm;
+        let _ = writeln!(
+            s,
+            "  bounds, relations, Eqs 7-10 hold (margins mm: Eq7 {:.3}, Eq8 {:.3}, Eq9 {:.3}, Eq10 {:.3}); {} us",
+            m.eq7_mm, m.eq8_mm, m.eq9_mm, m.eq10_mm, j.solve_time_us
+        );
+    }
+    for f in &o.fingers {
+        let parts: Vec<String> = ["mp", "pip", "dip"]
+            .iter()
+            .filter_map(|k| {
+                let v = f.phalanx_mm.get(k)?;
+                let [a, b] = f.phalanx_range_mm.get(k)?;
+                Some(format!("{} {v:.2} mm ({a:.2}..{b:.2})", k.to_uppercase()))
+            })
+            .collect();
+        let _ = writeln!(s, "\n{} phalanges: {}", f.finger, parts.join(", "));
+    }
+    s.trim_end().to_owned()
+}
