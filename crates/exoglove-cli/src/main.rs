@@ -3,7 +3,9 @@
 //! This is the edge: degrees are parsed and printed here, and only here.
 
 mod cmd;
+mod dashboard;
 mod exit;
+mod live_common;
 mod out;
 
 use clap::{Parser, Subcommand};
@@ -26,6 +28,14 @@ enum Command {
     Design(cmd::design::DesignArgs),
     /// Four-posture calibration of the joints in a TOML file (optimal, the paper's GA, two-posture).
     Calibrate(cmd::calibrate::CalibrateArgs),
+    /// The simulated glove on a pseudo-terminal or UDP port (no hardware needed).
+    Sim(cmd::sim::SimArgs),
+    /// The live pipeline: device -> theta for every joint -> dashboard, OSC, UDP, CSV.
+    Run(cmd::run::RunArgs),
+    /// Simulated glove, calibration, and the live dashboard: one command, no hardware.
+    Demo(cmd::demo::DemoArgs),
+    /// Vent every muscle and release every brake of a glove now.
+    Stop(cmd::stop::StopArgs),
 }
 
 fn main() -> ExitCode {
@@ -49,6 +59,10 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Model(args) => cmd::model::run(&args),
         Command::Design(args) => cmd::design::run(&args),
+        Command::Sim(args) => cmd::sim::run(&args),
+        Command::Run(args) => cmd::run::run(&args),
+        Command::Demo(args) => cmd::demo::run(&args),
+        Command::Stop(args) => cmd::stop::run(&args),
         Command::Calibrate(args) => cmd::calibrate::run(&args),
     };
     exit::report(result)

@@ -69,7 +69,7 @@ pub enum ProfileError {
         dir: PathBuf,
     },
     /// A user name that cannot be a file name.
-    #[error("user name {0:?} must be 1-64 characters of letters, digits, '-', '_' or '.'")]
+    #[error("user name {0:?} must be 1-64 characters of letters, digits, space, '-', '_' or '.'")]
     BadUser(String),
 }
 
@@ -249,7 +249,7 @@ fn valid_user(user: &str) -> Result<(), ProfileError> {
         && user != ".."
         && user
             .chars()
-            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'));
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.' | ' '));
     if ok {
         Ok(())
     } else {

@@ -2,5 +2,9 @@
 //! parsed) and a `run` that builds the real objects from it.
 
 pub mod calibrate;
+pub mod demo;
 pub mod design;
 pub mod model;
+pub mod run;
+pub mod sim;
+pub mod stop;

@@ -1,0 +1,56 @@
+//! `exoglove demo`: one command, no hardware. Starts the simulated glove,
+//! calibrates every joint (the simulated user places the fingers on the
+//! block), prints the calibration table with the error against the
+//! simulator's hidden truth, then runs the live pipeline with the dashboard
+//! on http://127.0.0.1:8080 until Ctrl-C.
+
+use crate::cmd::run::{RunArgs, run as run_live};
+use anyhow::Result;
+use clap::Args;
+use std::net::IpAddr;
+
+/// Arguments of `exoglove demo`.
+#[derive(Debug, Args)]
+pub struct DemoArgs {
+    /// Stop after this many seconds (for scripts; default: until Ctrl-C).
+    #[arg(long = "duration", value_name = "SECS")]
+    pub duration_s: Option<f64>,
+    /// Dashboard port.
+    #[arg(long, default_value_t = 8080)]
+    pub port: u16,
+    /// Address the dashboard binds.
+    #[arg(long, default_value = "127.0.0.1")]
+    pub bind: IpAddr,
+    /// Seed of the simulated glove.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// Runs the demo.
+pub fn run(args: &DemoArgs) -> Result<()> {
+    eprintln!(
+        "exoglove demo: simulated glove (seed {}), calibration, live dashboard on http://{}:{}/",
+        args.seed, args.bind, args.port
+    );
+    run_live(&RunArgs {
+        device: "sim".into(),
+        glove: None,
+        profile: None,
+        user: None,
+        profile_dir: None,
+        rate_hz: 1000,
+        port: args.port,
+        bind: args.bind,
+        no_web: false,
+        osc: None,
+        udp_out: None,
+        record: None,
+        smooth: false,
+        smooth_min_cutoff_hz: 5.0,
+        smooth_beta: 0.5,
+        duration_s: args.duration_s,
+        seed: args.seed,
+        script: "open-close".into(),
+        quiet: false,
+    })
+}

@@ -1,0 +1,238 @@
+//! The glue between the live pipeline and the dashboard server: the
+//! `hello` message (geometry for drawing the hand and the linkage) and the
+//! wizard's [`Control`] (calibrate from captured postures, save a profile,
+//! place the simulated fingers).
+
+use exoglove_calib::finger::PhalanxOptions;
+use exoglove_calib::{JointCalibration, Method, Options, Posture, calibrate_joint};
+use exoglove_core::Angle;
+use exoglove_device::SimHandle;
+use exoglove_glove::{FingerJoint, GloveDescription, HandModel};
+use exoglove_live::guided::joint_problem;
+use exoglove_live::profile::{JointProfile, Profile, ProfileStore, device_id_hex, now_rfc3339};
+use exoglove_publish::{HelloMsg, JointInfo};
+use exoglove_server::Hub;
+use exoglove_server::api::{CalibrateRequest, CalibrateResponse, Control, JointFit};
+use std::collections::BTreeMap;
+use std::sync::{Arc, Mutex, RwLock};
+
+/// Bounds of a dashboard calibration: nominal h plus and minus this, mm.
+const WIZARD_BOUNDS_MARGIN_MM: f64 = 5.0;
+
+/// Device identity once connected.
+#[derive(Debug, Clone, Default)]
+pub struct DeviceIdentity {
+    /// Device id.
+    pub id: Option<u64>,
+    /// Firmware.
+    pub firmware: Option<String>,
+}
+
+/// Shared live state: what the pipeline measures with and what the dashboard shows.
+pub struct LiveState {
+    /// The glove description.
+    pub desc: GloveDescription,
+    /// The model the pipeline uses (swapped on recalibration).
+    pub hand: Arc<RwLock<HandModel>>,
+    /// Calibrations in use, by joint name.
+    pub calibrations: Mutex<BTreeMap<String, JointCalibration>>,
+    /// Who is connected.
+    pub device: Mutex<DeviceIdentity>,
+    /// The dashboard hub, when serving.
+    pub hub: Option<Hub>,
+    /// The in-process simulator, when `--device sim`.
+    pub sim: Option<Arc<SimHandle>>,
+    /// Where profiles go.
+    pub store: ProfileStore,
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+impl LiveState {
+    /// Phalanx lengths by finger from the calibrations (or the nominal
+    /// geometry where a joint is not calibrated).
+    pub fn phalanx_mm(&self) -> BTreeMap<String, BTreeMap<String, f64>> {
+        let cals = lock(&self.calibrations);
+        let o = PhalanxOptions::default();
+        let h = |finger: &str, kind: FingerJoint| -> Option<[f64; 4]> {
+            let spec = self
+                .desc
+                .joints
+                .iter()
+                .find(|j| j.name.finger() == finger && j.name.joint() == kind)?;
+            Some(
+                cals.get(&spec.name.to_string())
+                    .map_or(spec.nominal.h_mm, |c| c.geometry.h_mm),
+            )
+        };
+        let mut out = BTreeMap::new();
+        for spec in &self.desc.joints {
+            let f = spec.name.finger();
+            if out.contains_key(f) {
+                continue;
+            }
+            let (Some(pip), Some(dip)) = (h(f, FingerJoint::Pip), h(f, FingerJoint::Dip)) else {
+                continue;
+            };
+            let mut m = BTreeMap::new();
+            if let Some(mp) = h(f, FingerJoint::Mp) {
+                m.insert("mp".to_owned(), pip[3] + mp[1] + o.base_mm);
+            }
+            let pipl = dip[3] + pip[1] + o.base_mm;
+            m.insert("pip".to_owned(), pipl);
+            m.insert("dip".to_owned(), pipl * o.dip_to_pip_ratio);
+            out.insert(f.to_owned(), m);
+        }
+        out
+    }
+
+    /// The `hello` message for the current state.
+    pub fn hello(&self) -> HelloMsg {
+        let phalanx_mm = self.phalanx_mm();
+        let cals = lock(&self.calibrations);
+        let dev = lock(&self.device).clone();
+        HelloMsg {
+            schema_version: exoglove_publish::message::SCHEMA_VERSION,
+            software_version: env!("CARGO_PKG_VERSION").to_owned(),
+            device_id: dev.id.map(device_id_hex),
+            firmware: dev.firmware,
+            joints: self
+                .desc
+                .joints
+                .iter()
+                .map(|j| {
+                    let name = j.name.to_string();
+                    let cal = cals.get(&name);
+                    JointInfo {
+                        name,
+                        l1_mm: j.nominal.l1_mm,
+                        h_mm: cal.map_or(j.nominal.h_mm, |c| c.geometry.h_mm),
+                        calibrated: cal.is_some(),
+                        e_max_deg: cal.map(|c| c.e_max.deg()),
+                    }
+                })
+                .collect(),
+            phalanx_mm,
+        }
+    }
+
+    /// Installs calibrations: the pipeline measures with them from its next batch.
+    pub fn install(&self, new: Vec<JointCalibration>) -> Result<(), String> {
+        {
+            let mut cals = lock(&self.calibrations);
+            for c in new {
+                cals.insert(c.name.clone(), c);
+            }
+            let model = HandModel::with_geometry(&self.desc, |n| cals.get(n).map(|c| c.geometry))
+                .map_err(|e| e.to_string())?;
+            *self
+                .hand
+                .write()
+                .unwrap_or_else(std::sync::PoisonError::into_inner) = model;
+        }
+        if let Some(hub) = &self.hub {
+            hub.set_hello(self.hello());
+        }
+        Ok(())
+    }
+
+    /// The current calibrations as a profile of `user`.
+    pub fn profile(&self, user: &str) -> Profile {
+        let phalanx_mm = self.phalanx_mm();
+        let cals = lock(&self.calibrations);
+        let dev = lock(&self.device).clone();
+        Profile {
+            profile_version: exoglove_live::profile::PROFILE_VERSION,
+            user: user.to_owned(),
+            device_id: dev.id.map(device_id_hex).unwrap_or_default(),
+            firmware: dev.firmware.unwrap_or_default(),
+            software_version: env!("CARGO_PKG_VERSION").to_owned(),
+            created: now_rfc3339(),
+            glove: self.desc.name.clone(),
+            joints: self
+                .desc
+                .joints
+                .iter()
+                .filter_map(|j| {
+                    cals.get(&j.name.to_string())
+                        .map(JointProfile::from_calibration)
+                })
+                .collect(),
+            phalanx_mm,
+        }
+    }
+}
+
+/// The wizard's control, over the shared live state.
+pub struct LiveControl(pub Arc<LiveState>);
+
+impl Control for LiveControl {
+    fn calibrate(&self, request: CalibrateRequest) -> Result<CalibrateResponse, String> {
+        let st = &self.0;
+        let mut results = Vec::new();
+        let mut joints = BTreeMap::new();
+        for (name, postures) in &request.joints {
+            let spec = st
+                .desc
+                .joint(name)
+                .ok_or_else(|| format!("no joint named {name:?} in the glove description"))?;
+            let mut problem = joint_problem(spec, &[], WIZARD_BOUNDS_MARGIN_MM);
+            problem.postures = postures
+                .iter()
+                .map(|p| Posture {
+                    theta: Angle::from_deg(p.theta_deg),
+                    alpha_samples: p.alpha_deg.iter().map(|a| Angle::from_deg(*a)).collect(),
+                })
+                .collect();
+            let c = calibrate_joint(&problem, &Method::Optimal, &Options::default())
+                .map_err(|e| e.to_string())?;
+            joints.insert(
+                name.clone(),
+                JointFit {
+                    e_max_deg: c.e_max.deg(),
+                    residuals_deg: c.residuals.iter().map(|r| r.deg()).collect(),
+                    h_mm: c.geometry.h_mm,
+                    r1_mm: c.identifiable.r1_mm,
+                    r2_mm: c.identifiable.r2_mm,
+                    phi_deg: c.identifiable.phi.deg(),
+                },
+            );
+            results.push(c);
+        }
+        st.install(results)?;
+        Ok(CalibrateResponse { joints })
+    }
+
+    fn save_profile(&self, user: &str) -> Result<String, String> {
+        let p = self.0.profile(user);
+        if p.joints.is_empty() {
+            return Err("nothing calibrated yet".into());
+        }
+        self.0
+            .store
+            .save(&p)
+            .map(|path| path.display().to_string())
+            .map_err(|e| e.to_string())
+    }
+
+    fn sim_place(&self, block_deg: f64) -> Result<(), String> {
+        let sim = self.0.sim.as_ref().ok_or("not a simulated device")?;
+        let now = sim.now_us();
+        sim.device()
+            .hand_mut()
+            .place(Angle::from_deg(block_deg), now);
+        Ok(())
+    }
+
+    fn sim_release(&self) -> Result<(), String> {
+        let sim = self.0.sim.as_ref().ok_or("not a simulated device")?;
+        sim.device().hand_mut().release();
+        Ok(())
+    }
+
+    fn simulated(&self) -> bool {
+        self.0.sim.is_some()
+    }
+}
