@@ -310,7 +310,9 @@ fn two_posture(p: &Prepared, o: &Options) -> Result<JointCalibration, CalibError
         da.total_cmp(&db)
     });
     let mut why = String::from("h2, h4 >= 0");
+    let mut last = [h1, f64::NAN, h3, f64::NAN];
     for h in cands {
+        last = h;
         match family::strict_violation(p, &h) {
             None => {
                 let r1 = h[0].hypot(h[1]);
@@ -327,8 +329,13 @@ fn two_posture(p: &Prepared, o: &Options) -> Result<JointCalibration, CalibError
                 };
                 return finish(p, "two-posture", o.objective, c, None, None);
             }
-            Some(v) => why = format!("{v} (h = {h:?})"),
+            Some(v) => why = v,
         }
     }
-    Err(fail(why))
+    Err(CalibError::ResultViolates {
+        joint: p.name.clone(),
+        method: "two-posture",
+        h_mm: last,
+        violated: why,
+    })
 }

@@ -20,7 +20,7 @@
 //! Unknown keys are errors (`deny_unknown_fields`), and every error names the
 //! joint and the field.
 
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Result, anyhow, bail};
 use exoglove_calib::finger::{PhalanxOptions, dip_posture};
 use exoglove_calib::{Bounds, CalibError, HParam, JointProblem, Posture, Relation};
 use exoglove_core::Angle;
@@ -142,6 +142,11 @@ pub struct Parsed {
     pub phalanx: PhalanxOptions,
 }
 
+/// Error messages are printed on one line.
+fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
 fn parse_param(joint: &str, field: &str, s: &str) -> Result<HParam> {
     HParam::parse(s)
         .ok_or_else(|| anyhow!("{joint}: {field} = {s:?} names no parameter (h1, h2, h3 or h4)"))
@@ -149,7 +154,16 @@ fn parse_param(joint: &str, field: &str, s: &str) -> Result<HParam> {
 
 /// Parses and checks the text of a calibration file.
 pub fn parse(text: &str) -> Result<Parsed> {
-    let file: CalFile = toml::from_str(text).context("calibration file")?;
+    let file: CalFile = toml::from_str(text).map_err(|e| {
+        let line = e
+            .span()
+            .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
+        let msg = one_line(e.message());
+        match line {
+            Some(l) => anyhow!("line {l}: {msg}"),
+            None => anyhow!("{msg}"),
+        }
+    })?;
     let mut phalanx = PhalanxOptions::default();
     if let Some(p) = file.phalanx {
         if let Some(b) = p.base_mm {
@@ -174,7 +188,9 @@ pub fn parse(text: &str) -> Result<Parsed> {
             .get("name")
             .and_then(|v| v.as_str())
             .map_or_else(|| format!("joint[{i}]"), |n| format!("joint[{i}] ({n})"));
-        let dto: JointDto = value.try_into().with_context(|| label.clone())?;
+        let dto: JointDto = value
+            .try_into()
+            .map_err(|e: toml::de::Error| anyhow!("{label}: {}", one_line(e.message())))?;
         let name = dto.name.clone();
         if joints.iter().any(|j| j.problem.name == name) {
             bail!("{label}: name {name:?} is used by an earlier joint");
