@@ -11,4 +11,4 @@ pub mod sim_runner;
 
 pub use link::{DeviceSpec, Link, LinkError, SerialLink, UdpLink};
 pub use session::{Captured, GloveSession, SessionConfig, SessionError, SessionStats, unix_ns};
-pub use sim_runner::{SimEndpoint, SimHandle, SimRunner};
+pub use sim_runner::{LineFaults, SimEndpoint, SimHandle, SimRunner};

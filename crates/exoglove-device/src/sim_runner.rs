@@ -4,6 +4,8 @@
 
 use exoglove_protocol::{Decoder, Frame, encode};
 use exoglove_sim::SimDevice;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use serialport::TTYPort;
 use std::io::{self, Read, Write};
 use std::net::{SocketAddr, UdpSocket};
@@ -27,6 +29,18 @@ pub enum SimEndpoint {
         /// Address to bind (127.0.0.1 unless told otherwise).
         bind: SocketAddr,
     },
+}
+
+/// Faults the simulated line injects into what the glove sends, so that a
+/// test (or a user) can watch the host count and skip them.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LineFaults {
+    /// Probability that a byte is replaced by a random byte.
+    pub corrupt_probability: f64,
+    /// Probability that a byte is dropped.
+    pub drop_probability: f64,
+    /// Seed of the fault generator.
+    pub seed: u64,
 }
 
 /// Most samples sent in one burst when the loop wakes late.
@@ -140,6 +154,15 @@ impl Line {
 impl SimRunner {
     /// Starts `device` on `endpoint` in real time on a new thread.
     pub fn start(device: SimDevice, endpoint: SimEndpoint) -> io::Result<SimHandle> {
+        Self::start_with_faults(device, endpoint, LineFaults::default())
+    }
+
+    /// Like [`SimRunner::start`], with a noisy line.
+    pub fn start_with_faults(
+        device: SimDevice,
+        endpoint: SimEndpoint,
+        faults: LineFaults,
+    ) -> io::Result<SimHandle> {
         let (line, address, slave, link) = match endpoint {
             SimEndpoint::Pty { link } => {
                 let (master, slave) = TTYPort::pair().map_err(io::Error::other)?;
@@ -167,7 +190,7 @@ impl SimRunner {
             let stop = Arc::clone(&stop);
             std::thread::Builder::new()
                 .name("exoglove-sim".into())
-                .spawn(move || run_loop(line, &device, &stop, origin))?
+                .spawn(move || run_loop(line, &device, &stop, origin, faults))?
         };
         Ok(SimHandle {
             device,
@@ -197,7 +220,10 @@ fn run_loop(
     device: &Mutex<SimDevice>,
     stop: &AtomicBool,
     origin: Instant,
+    faults: LineFaults,
 ) -> io::Result<()> {
+    let mut rng = ChaCha8Rng::seed_from_u64(faults.seed);
+    let noisy = faults.corrupt_probability > 0.0 || faults.drop_probability > 0.0;
     let mut decoder = Decoder::new();
     let mut buf = vec![0u8; 4096];
     let mut frames: Vec<Frame> = Vec::with_capacity(MAX_BURST + 8);
@@ -227,6 +253,14 @@ fn run_loop(
             bytes.clear();
             for f in &frames {
                 encode(f, &mut bytes);
+            }
+            if noisy {
+                bytes.retain(|_| rng.random::<f64>() >= faults.drop_probability);
+                for b in &mut bytes {
+                    if rng.random::<f64>() < faults.corrupt_probability {
+                        *b = rng.random();
+                    }
+                }
             }
             line.write(&bytes)?;
         }

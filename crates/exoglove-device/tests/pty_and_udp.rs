@@ -129,3 +129,42 @@ fn a_silent_port_fails_the_handshake_with_a_clear_error() {
         .to_string();
     assert!(err.contains("handshake") && err.contains(&addr), "{err}");
 }
+
+#[test]
+fn corrupted_and_dropped_bytes_are_counted_and_never_decoded_into_angles() {
+    use exoglove_device::LineFaults;
+    let faults = LineFaults {
+        corrupt_probability: 2e-3,
+        drop_probability: 1e-3,
+        seed: 9,
+    };
+    let sim = SimRunner::start_with_faults(sim_device(), SimEndpoint::Pty { link: None }, faults)
+        .unwrap();
+    let link = SerialLink::open(Path::new(sim.address()), Duration::from_millis(20)).unwrap();
+    let cfg = SessionConfig {
+        rate_hz: 2000,
+        need_angle_channels: 8,
+        ..SessionConfig::default()
+    };
+    // The handshake itself may need a retry on a noisy line.
+    let mut session = GloveSession::open(Box::new(link), &cfg).unwrap();
+    let got = stream_for(&mut session, Duration::from_millis(1500));
+    let stats = session.stats();
+    // About 82 bytes per frame at 3e-3 damage per byte: a quarter of the frames are hit.
+    assert!(stats.corrupt_frames > 50, "{stats:?}");
+    assert!(stats.lost > 50, "{stats:?}");
+    assert!(got.len() > 1000, "{} good samples", got.len());
+    // Every sample that got through carries exactly what the glove sent: the
+    // hand holds still (no noise), so every count is the same as the first.
+    let first = got[0].sample.angle_counts.clone();
+    for c in &got {
+        assert_eq!(
+            c.sample.angle_counts, first,
+            "a damaged frame was decoded (seq {})",
+            c.sample.seq
+        );
+        assert_eq!(c.sample.angle_counts.len(), 8);
+    }
+    // And the decoded angles are the true ones.
+    check_stream(&got[..1], &sim.device(), 0.0, 0.0);
+}

@@ -378,17 +378,15 @@ fn spans_out(s: &[TrendSpan]) -> Vec<SpanOut> {
 }
 
 fn describe_spans(s: &[TrendSpan]) -> String {
+    // Bisected ends land within 1e-9 deg of 0; print them as 0, not -0.00.
+    let z = |v: f64| if v.abs() < 1e-6 { 0.0 } else { v };
     s.iter()
         .map(|s| {
-            if s.to.deg() - s.from.deg() < 1e-3 {
-                format!("{} at {:.1} deg", s.direction, s.from.deg())
+            let (from, to) = (z(s.from.deg()), z(s.to.deg()));
+            if to - from < 1e-3 {
+                format!("{} at {from:.1} deg", s.direction)
             } else {
-                format!(
-                    "{} on {:.2}..{:.2} deg",
-                    s.direction,
-                    s.from.deg(),
-                    s.to.deg()
-                )
+                format!("{} on {from:.2}..{to:.2} deg", s.direction)
             }
         })
         .collect::<Vec<_>>()
@@ -413,6 +411,8 @@ fn run_sweep(args: &SweepArgs) -> Result<()> {
         Angle::from_deg(args.step_deg),
     )?;
     let curves = sweep_all(&fam.members, &grid)?;
+    // todo: a sweep over l1 x h (both lists longer than one) has no single
+    // swept parameter, so no trend is reported; group it by l1 or by h.
     let trend = if fam.ordered && curves.len() > 1 {
         Some(trend(&curves)?)
     } else {

@@ -175,7 +175,12 @@ pub fn run(args: &RunArgs) -> Result<()> {
                 noise: NoiseModel::default(),
                 seed: args.seed,
             };
-            let h = live_common::start_sim(&desc, &s, SimEndpoint::Pty { link: None })?;
+            let h = live_common::start_sim(
+                &desc,
+                &s,
+                SimEndpoint::Pty { link: None },
+                exoglove_device::LineFaults::default(),
+            )?;
             if !args.quiet {
                 eprintln!(
                     "sim: simulated glove on {} (seed {})",

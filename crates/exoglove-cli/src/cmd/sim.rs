@@ -41,6 +41,12 @@ pub struct SimArgs {
     /// Seed of the simulation's random numbers.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Probability that the simulated line corrupts a byte (to watch the host cope).
+    #[arg(long = "line-corrupt", value_name = "P", default_value_t = 0.0)]
+    pub line_corrupt: f64,
+    /// Probability that the simulated line drops a byte.
+    #[arg(long = "line-drop", value_name = "P", default_value_t = 0.0)]
+    pub line_drop: f64,
     /// Stop after this many seconds (default: until Ctrl-C).
     #[arg(long = "duration", value_name = "SECS")]
     pub duration_s: Option<f64>,
@@ -54,6 +60,14 @@ pub fn run(args: &SimArgs) -> Result<()> {
     ] {
         if !(v.is_finite() && v >= 0.0) {
             bail!("{name} must be a non-negative number of degrees, got {v}");
+        }
+    }
+    for (name, p) in [
+        ("--line-corrupt", args.line_corrupt),
+        ("--line-drop", args.line_drop),
+    ] {
+        if !(0.0..=1.0).contains(&p) {
+            bail!("{name} must be a probability in [0, 1], got {p}");
         }
     }
     let desc = live_common::load_glove(args.glove.as_deref())?;
@@ -72,7 +86,12 @@ pub fn run(args: &SimArgs) -> Result<()> {
             link: args.link.clone(),
         },
     };
-    let sim = live_common::start_sim(&desc, &settings, endpoint)?;
+    let faults = exoglove_device::LineFaults {
+        corrupt_probability: args.line_corrupt,
+        drop_probability: args.line_drop,
+        seed: args.seed,
+    };
+    let sim = live_common::start_sim(&desc, &settings, endpoint, faults)?;
     let mut line = match args.udp {
         Some(_) => format!("udp:{}", sim.address()),
         None => format!("serial:{}", sim.address()),
