@@ -88,9 +88,10 @@ pub fn start_sim(
     desc: &GloveDescription,
     s: &SimSettings,
     endpoint: SimEndpoint,
+    faults: exoglove_device::LineFaults,
 ) -> Result<SimHandle> {
     let hand = VirtualHand::new(desc, |_| None, s.script.clone(), s.noise, s.seed)?;
-    SimRunner::start(SimDevice::new(hand, desc, SIM_DEVICE_ID), endpoint)
+    SimRunner::start_with_faults(SimDevice::new(hand, desc, SIM_DEVICE_ID), endpoint, faults)
         .context("cannot start the simulated glove")
 }
 
