@@ -1,0 +1,260 @@
+//! The live glove through the real CLI: `exoglove sim` as its own process on
+//! a pseudo-terminal or UDP, `exoglove run` reading it and publishing JSON
+//! lines over UDP and a CSV recording; `--device sim`; faults and kills.
+
+use exoglove_core::{Angle, Geometry, JointModel};
+use std::io::{BufRead, BufReader};
+use std::net::UdpSocket;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn exoglove() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_exoglove"))
+}
+
+/// Starts `exoglove sim ARGS` and returns it with the device string it printed.
+fn start_sim(args: &[&str]) -> (Child, String) {
+    let mut child = exoglove()
+        .arg("sim")
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let device = line.split_whitespace().next().unwrap().to_owned();
+    (child, device)
+}
+
+struct Kill(Child);
+impl Drop for Kill {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn udp_listener() -> (UdpSocket, String) {
+    let s = UdpSocket::bind("127.0.0.1:0").unwrap();
+    s.set_read_timeout(Some(Duration::from_millis(200)))
+        .unwrap();
+    let a = s.local_addr().unwrap().to_string();
+    (s, a)
+}
+
+fn receive_json(s: &UdpSocket, until: Duration, max: usize) -> Vec<serde_json::Value> {
+    let mut buf = vec![0u8; 65536];
+    let mut out = Vec::new();
+    let t = Instant::now();
+    while t.elapsed() < until && out.len() < max {
+        if let Ok(n) = s.recv(&mut buf) {
+            out.push(serde_json::from_slice(&buf[..n]).unwrap());
+        }
+    }
+    out
+}
+
+fn theta_deg(v: &serde_json::Value, joint: &str) -> f64 {
+    v["joints"][joint]["theta_rad"]
+        .as_f64()
+        .unwrap()
+        .to_degrees()
+}
+
+#[test]
+fn sim_process_on_a_pty_to_run_to_a_udp_client() {
+    let (sim, device) = start_sim(&["--script", "hold", "--theta", "40", "--duration", "30"]);
+    let _sim = Kill(sim);
+    assert!(device.starts_with("serial:/dev/pts/"), "{device}");
+    let (rx, addr) = udp_listener();
+    let run = exoglove()
+        .args([
+            "run",
+            "--device",
+            &device,
+            "--no-web",
+            "--udp-out",
+            &addr,
+            "--duration",
+            "2.5",
+            "-q",
+        ])
+        .stderr(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let _run = Kill(run);
+    let msgs = receive_json(&rx, Duration::from_secs(6), 1500);
+    assert!(msgs.len() >= 1000, "only {} samples", msgs.len());
+    // Without a profile the host measures with the nominal (ruler) geometry of
+    // config/glove.toml; the sim's hidden truth for the index is Table 1.
+    // So the expected reading is nominal_theta(true_alpha(40 deg)).
+    let truth = JointModel::new("t", &Geometry::PAPER_INDEX_PIP).unwrap();
+    let nominal = JointModel::new("n", &Geometry::new(30.0, [22.0, 7.0, 25.0, 10.5])).unwrap();
+    let want = nominal
+        .theta(truth.alpha(Angle::from_deg(40.0)).unwrap())
+        .unwrap()
+        .deg();
+    let mean: f64 = msgs.iter().map(|m| theta_deg(m, "index.pip")).sum::<f64>() / msgs.len() as f64;
+    // sensor noise 0.1 deg averaged over >1000 samples; tremor 0.03 deg; quantisation 0.044 deg
+    assert!(
+        (mean - want).abs() < 0.1,
+        "index.pip mean {mean}, want {want}"
+    );
+    for m in &msgs {
+        assert_eq!(m["type"], "sample");
+        assert!(m["publish_ns"].as_u64().unwrap() >= m["capture_ns"].as_u64().unwrap());
+        assert!(m["joints"]["index.pip"]["alpha_rad"].is_f64());
+        assert_eq!(m["joints"].as_object().unwrap().len(), 8);
+    }
+    let seqs: Vec<u64> = msgs.iter().map(|m| m["seq"].as_u64().unwrap()).collect();
+    let in_order = seqs.windows(2).filter(|w| w[1] == w[0] + 1).count();
+    assert!(
+        in_order as f64 > 0.99 * (seqs.len() - 1) as f64,
+        "sequence numbers skip"
+    );
+}
+
+#[test]
+fn sim_over_udp_recorded_to_csv() {
+    let (sim, device) = start_sim(&[
+        "--udp",
+        "127.0.0.1:0",
+        "--script",
+        "open-close",
+        "--duration",
+        "30",
+    ]);
+    let _sim = Kill(sim);
+    assert!(device.starts_with("udp:127.0.0.1:"), "{device}");
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("rec.csv");
+    let out = exoglove()
+        .args(["run", "--device", &device, "--no-web", "--record"])
+        .arg(&csv)
+        .args(["--duration", "1.5", "-q"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    assert!(
+        header.contains("index.pip.theta_rad") && header.contains("capture_ns"),
+        "{header}"
+    );
+    let rows: Vec<&str> = lines.collect();
+    assert!(rows.len() > 1000, "{} rows", rows.len());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("published") && stdout.contains("drops 0"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn run_device_sim_calibrates_itself_and_measures_within_the_calibration_error() {
+    let (rx, addr) = udp_listener();
+    let run = exoglove()
+        .args([
+            "run",
+            "--device",
+            "sim",
+            "--no-web",
+            "--script",
+            "hold",
+            "--udp-out",
+            &addr,
+            "--duration",
+            "12",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut run = Kill(run);
+    let msgs = receive_json(&rx, Duration::from_secs(20), 800);
+    let _ = run.0.kill();
+    let mut table = String::new();
+    std::io::Read::read_to_string(run.0.stdout.as_mut().unwrap(), &mut table).unwrap();
+    assert!(
+        table.contains("truth_rms_deg") && table.contains("index.pip"),
+        "{table}"
+    );
+    assert!(msgs.len() >= 500, "{} samples", msgs.len());
+    // The hand holds 45 deg after calibration (DIP at Eq 16 of it).
+    let last = &msgs[msgs.len() - 200..];
+    for (joint, want) in [
+        ("index.pip", 45.0),
+        ("index.mp", 45.0),
+        ("middle.pip", 45.0),
+        (
+            "index.dip",
+            exoglove_core::hand::dip_from_pip(Angle::from_deg(45.0)).deg(),
+        ),
+    ] {
+        let mean: f64 = last.iter().map(|m| theta_deg(m, joint)).sum::<f64>() / last.len() as f64;
+        assert!((mean - want).abs() < 1.5, "{joint}: {mean} vs {want}");
+    }
+}
+
+#[test]
+fn a_recording_killed_mid_run_holds_only_whole_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let (sim, device) = start_sim(&["--script", "open-close", "--duration", "30"]);
+    let _sim = Kill(sim);
+    let csv = dir.path().join("killed.csv");
+    let mut run = exoglove()
+        .args([
+            "run", "--device", &device, "--no-web", "--rate", "5000", "-q", "--record",
+        ])
+        .arg(&csv)
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t = Instant::now();
+    while std::fs::metadata(&csv).map_or(0, |m| m.len()) < 200_000
+        && t.elapsed() < Duration::from_secs(10)
+    {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    run.kill().unwrap(); // SIGKILL: no chance to flush
+    run.wait().unwrap();
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.len() > 100_000, "recording too short: {}", text.len());
+    assert!(text.ends_with('\n'), "the file ends inside a row");
+    let mut lines = text.lines();
+    let fields = lines.next().unwrap().split(',').count();
+    for (i, l) in lines.enumerate() {
+        assert_eq!(l.split(',').count(), fields, "row {i} is not whole: {l}");
+    }
+}
+
+#[test]
+fn bad_device_and_taken_port_are_one_line_errors_with_status_2() {
+    let out = exoglove()
+        .args(["run", "--device", "bogus"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("serial:PATH"), "{err}");
+
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = taken.local_addr().unwrap().port().to_string();
+    let out = exoglove()
+        .args(["demo", "--port", &port, "--duration", "1"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains(&port) && err.contains("--port"), "{err}");
+}
