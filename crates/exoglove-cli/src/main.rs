@@ -36,6 +36,8 @@ enum Command {
     Demo(cmd::demo::DemoArgs),
     /// Vent every muscle and release every brake of a glove now.
     Stop(cmd::stop::StopArgs),
+    /// Play a CSV recording back through the publishers at the recorded pace.
+    Replay(cmd::replay::ReplayArgs),
 }
 
 fn main() -> ExitCode {
@@ -63,6 +65,7 @@ fn main() -> ExitCode {
         Command::Run(args) => cmd::run::run(&args),
         Command::Demo(args) => cmd::demo::run(&args),
         Command::Stop(args) => cmd::stop::run(&args),
+        Command::Replay(args) => cmd::replay::run(&args),
         Command::Calibrate(args) => cmd::calibrate::run(&args),
     };
     exit::report(result)

@@ -258,3 +258,49 @@ fn bad_device_and_taken_port_are_one_line_errors_with_status_2() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains(&port) && err.contains("--port"), "{err}");
 }
+
+#[test]
+fn replay_plays_a_recording_back_at_its_pace() {
+    let dir = tempfile::tempdir().unwrap();
+    let (sim, device) = start_sim(&["--script", "open-close", "--duration", "30"]);
+    let _sim = Kill(sim);
+    let csv = dir.path().join("r.csv");
+    let out = exoglove()
+        .args([
+            "run",
+            "--device",
+            &device,
+            "--no-web",
+            "-q",
+            "--duration",
+            "1",
+            "--record",
+        ])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let (rx, addr) = udp_listener();
+    let t = Instant::now();
+    let replay = exoglove()
+        .arg("replay")
+        .arg(&csv)
+        .args(["--udp-out", &addr, "--speed", "2"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let _replay = Kill(replay);
+    let msgs = receive_json(&rx, Duration::from_secs(5), 800);
+    let took = t.elapsed().as_secs_f64();
+    assert!(msgs.len() >= 800, "{} replayed", msgs.len());
+    // 800 samples at 1 kHz recorded = 0.8 s, at 2x = 0.4 s; not instantaneous, not 1x.
+    assert!(took > 0.3, "replayed too fast: {took} s");
+    let angles: Vec<f64> = msgs.iter().map(|m| theta_deg(m, "index.pip")).collect();
+    let spread = angles.iter().cloned().fold(f64::MIN, f64::max)
+        - angles.iter().cloned().fold(f64::MAX, f64::min);
+    assert!(
+        spread > 5.0,
+        "the recorded motion did not come back: spread {spread}"
+    );
+}

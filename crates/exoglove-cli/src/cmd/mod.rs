@@ -5,6 +5,7 @@ pub mod calibrate;
 pub mod demo;
 pub mod design;
 pub mod model;
+pub mod replay;
 pub mod run;
 pub mod sim;
 pub mod stop;

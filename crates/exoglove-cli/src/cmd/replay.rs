@@ -1,0 +1,114 @@
+//! `exoglove replay`: plays a CSV recording back through the publishers at
+//! the recorded pace (or `--speed X`), as if the glove were live.
+
+use crate::dashboard::{DeviceIdentity, LiveControl, LiveState};
+use crate::live_common;
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use exoglove_device::unix_ns;
+use exoglove_glove::HandModel;
+use exoglove_live::profile::ProfileStore;
+use exoglove_publish::message::Message;
+use exoglove_publish::{Publisher, Recording};
+use std::net::{IpAddr, SocketAddr};
+use std::path::PathBuf;
+use std::sync::atomic::Ordering;
+use std::sync::{Arc, Mutex, RwLock};
+
+/// Arguments of `exoglove replay`.
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// A recording made with `exoglove run --record FILE`.
+    pub file: PathBuf,
+    /// Pace: 1 = as recorded, 2 = twice as fast, inf = as fast as possible.
+    #[arg(long, default_value_t = 1.0)]
+    pub speed: f64,
+    /// Publish OSC to HOST:PORT.
+    #[arg(long, value_name = "HOST:PORT")]
+    pub osc: Option<String>,
+    /// Publish JSON lines over UDP to HOST:PORT.
+    #[arg(long, value_name = "HOST:PORT")]
+    pub udp_out: Option<String>,
+    /// Serve the dashboard on this port.
+    #[arg(long)]
+    pub port: Option<u16>,
+    /// Address the dashboard binds.
+    #[arg(long, default_value = "127.0.0.1")]
+    pub bind: IpAddr,
+    /// Glove description (for drawing the hand); default: the shipped one.
+    #[arg(long, value_name = "FILE")]
+    pub glove: Option<PathBuf>,
+}
+
+/// Runs `exoglove replay`.
+pub fn run(args: &ReplayArgs) -> Result<()> {
+    let rec = Recording::open(&args.file)?;
+    if rec.samples.is_empty() {
+        bail!("recording {} holds no samples", args.file.display());
+    }
+    let clock = rec.play(args.speed)?;
+    let mut publishers: Vec<Box<dyn Publisher>> = Vec::new();
+    if let Some(t) = &args.osc {
+        publishers.push(Box::new(exoglove_publish::osc::OscPublisher::new(t)?));
+    }
+    if let Some(t) = &args.udp_out {
+        publishers.push(Box::new(exoglove_publish::udp_json::UdpJsonPublisher::new(
+            t,
+        )?));
+    }
+    let _server = match args.port {
+        Some(port) => {
+            let desc = live_common::load_glove(args.glove.as_deref())?;
+            let hub = exoglove_server::Hub::new();
+            let state = Arc::new(LiveState {
+                hand: Arc::new(RwLock::new(HandModel::nominal(&desc)?)),
+                desc,
+                calibrations: Mutex::new(Default::default()),
+                device: Mutex::new(DeviceIdentity::default()),
+                hub: Some(hub.clone()),
+                sim: None,
+                store: ProfileStore::new(None),
+            });
+            hub.set_hello(state.hello());
+            publishers.push(Box::new(hub.publisher()));
+            let addr = SocketAddr::new(args.bind, port);
+            let s = exoglove_server::serve(addr, hub, Arc::new(LiveControl(state))).with_context(
+                || format!("cannot serve the dashboard on {addr} (use --port to pick another)"),
+            )?;
+            eprintln!("dashboard: {}", s.url());
+            Some(s)
+        }
+        None => None,
+    };
+    if publishers.is_empty() {
+        bail!("nothing to publish to: give --udp-out, --osc or --port");
+    }
+    eprintln!(
+        "replaying {} samples ({:.1} s recorded, {} joints) at {}x",
+        rec.samples.len(),
+        rec.duration().as_secs_f64(),
+        rec.joints.len(),
+        args.speed
+    );
+    let stop = live_common::ctrl_c_flag();
+    let mut n = 0u64;
+    for s in clock {
+        if stop.load(Ordering::Relaxed) {
+            break;
+        }
+        let mut s = s.clone();
+        s.publish_ns = unix_ns();
+        let msg = Message::Sample(s);
+        let json = msg.to_json();
+        if let Message::Sample(s) = &msg {
+            for p in &mut publishers {
+                p.publish(s, &json)?;
+            }
+        }
+        n += 1;
+    }
+    for p in &mut publishers {
+        p.flush()?;
+    }
+    crate::out::line(&format!("replayed {n} samples"))
+}
