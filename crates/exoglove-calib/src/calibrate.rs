@@ -134,7 +134,9 @@ fn optimal(p: &Prepared, o: &Options) -> Result<JointCalibration, CalibError> {
     if obj == Objective::Minimax
         && let Some(r) = lp::unconstrained_minimax(p)
     {
-        if (r.lower > 0.0 || r.e_max <= 1e-12)
+        // `r.lower` is a valid bound either way (0 when the slivers could not be
+        // ruled out); the result is certified when it is within tolerance of it.
+        if r.e_max - r.lower <= o.gap_tol.rad()
             && let Some(c) = family::choose(p, r.r1, r.r2, r.phi)
         {
             // The unconstrained optimum, with its certificate, has a feasible

@@ -131,3 +131,57 @@ fn least_squares_objective_is_certified_too() {
         assert_inside(&p, &c);
     }
 }
+
+/// No feasible h found by sampling beats the certified lower bound (a check
+/// of the certificates that does not trust the solver's own arithmetic).
+#[test]
+fn no_sampled_feasible_h_beats_the_certificate() {
+    use exoglove_core::{Geometry, JointModel};
+    for p in [pip(), mp()] {
+        let c = calibrate_joint(&p, &Method::Optimal, &Options::default()).unwrap();
+        let lb = c.certificate.unwrap().lower_bound.deg();
+        let mut state: u64 = 12345;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut feasible, mut best) = (0, f64::INFINITY);
+        for _ in 0..200_000 {
+            let h: [f64; 4] = core::array::from_fn(|k| {
+                let (lo, hi) = p.bounds.h_mm[k];
+                lo + (hi - lo) * next()
+            });
+            if p.relations.iter().any(|r| r.margin_mm(&h) <= 0.0) {
+                continue;
+            }
+            let g = Geometry::new(p.l1_mm, h);
+            if !g.constraints().all_hold() {
+                continue;
+            }
+            let Ok(m) = JointModel::new("s", &g) else {
+                continue;
+            };
+            let e = p.postures.iter().try_fold(0.0_f64, |acc, q| {
+                m.theta(q.alpha_samples[0])
+                    .ok()
+                    .map(|t| acc.max((t - q.theta).deg().abs()))
+            });
+            if let Some(e) = e {
+                feasible += 1;
+                best = best.min(e);
+                assert!(
+                    e >= lb - 1e-9,
+                    "{}: sampled h {h:?} has E_max {e} < bound {lb}",
+                    p.name
+                );
+            }
+        }
+        println!(
+            "{}: {feasible} feasible samples, best {best:.4} deg, bound {lb:.4} deg",
+            p.name
+        );
+        assert!(feasible > 1000);
+    }
+}
