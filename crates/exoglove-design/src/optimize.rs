@@ -104,6 +104,9 @@ pub struct SearchSpec {
     /// distance from O1 to AC `>= margin`, everywhere on the range, mm. Must
     /// be > 0: at 0 the optimum has alpha = 180 deg, where k is singular.
     pub margin_mm: f64,
+    // todo: a limit on the link angle alpha (the sensor's usable range, or the
+    // distance from the toggle at 180 deg) as an alternative to `margin_mm`;
+    // the sensor's range is not modelled yet.
     /// Grid points per free h axis (at least 2).
     pub grid_points: usize,
     /// Refinement rounds.
