@@ -18,7 +18,7 @@ pub const SIM_FIRMWARE: FirmwareVersion = FirmwareVersion {
 };
 
 /// Highest sample rate the simulator accepts, Hz.
-pub const SIM_MAX_RATE_HZ: u32 = 10_000;
+pub const SIM_MAX_RATE_HZ: u32 = 20_000;
 
 /// Default watchdog timeout, milliseconds.
 pub const DEFAULT_WATCHDOG_MS: u16 = 50;

@@ -142,8 +142,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let desc = live_common::load_glove(args.glove.as_deref())?;
     let store = ProfileStore::new(args.profile_dir.clone());
     let duration = duration(args.duration_s)?;
-    if args.rate_hz == 0 || args.rate_hz > 10_000 {
-        bail!("--rate must be 1..=10000 Hz, got {}", args.rate_hz);
+    if args.rate_hz == 0 || args.rate_hz > 20_000 {
+        bail!("--rate must be 1..=20000 Hz, got {}", args.rate_hz);
     }
     let smoothing = args.smooth.then_some(Smoothing {
         min_cutoff_hz: args.smooth_min_cutoff_hz,
