@@ -304,3 +304,102 @@ fn replay_plays_a_recording_back_at_its_pace() {
         "the recorded motion did not come back: spread {spread}"
     );
 }
+
+#[test]
+fn guided_calibration_saves_a_profile_that_run_loads_and_checks() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = exoglove()
+        .args([
+            "calibrate",
+            "--device",
+            "sim",
+            "--user",
+            "bob",
+            "--samples",
+            "60",
+            "--profile-dir",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("E_max_deg") && stdout.contains("profile saved"),
+        "{stdout}"
+    );
+    let latest = dir.path().join("profiles/bob/latest.json");
+    let profile: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&latest).unwrap()).unwrap();
+    assert_eq!(profile["profile_version"], 1);
+    assert_eq!(profile["joints"].as_array().unwrap().len(), 8);
+    assert!(profile["joints"][3]["e_max_deg"].as_f64().unwrap() < 1.5);
+
+    // run with that user's profile on the same (simulated) device works ...
+    let out = exoglove()
+        .args([
+            "run",
+            "--device",
+            "sim",
+            "--user",
+            "bob",
+            "--no-web",
+            "--duration",
+            "1",
+            "--profile-dir",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("profile:"));
+
+    // ... a profile made on another device is refused ...
+    let mut other = profile.clone();
+    other["device_id"] = serde_json::json!("00000000deadbeef");
+    let other_path = dir.path().join("other.json");
+    std::fs::write(&other_path, other.to_string()).unwrap();
+    let out = exoglove()
+        .args([
+            "run",
+            "--device",
+            "sim",
+            "--no-web",
+            "--duration",
+            "1",
+            "--profile",
+        ])
+        .arg(&other_path)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("made on device 00000000deadbeef"));
+
+    // ... and so is one of an unknown format version.
+    let mut future = profile;
+    future["profile_version"] = serde_json::json!(99);
+    std::fs::write(&other_path, future.to_string()).unwrap();
+    let out = exoglove()
+        .args([
+            "run",
+            "--device",
+            "sim",
+            "--no-web",
+            "--duration",
+            "1",
+            "--profile",
+        ])
+        .arg(&other_path)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("version 99"));
+}

@@ -242,7 +242,8 @@ pub struct ProfileStore {
     root: PathBuf,
 }
 
-fn valid_user(user: &str) -> Result<(), ProfileError> {
+/// Checks that `user` can name a profile directory.
+pub fn valid_user(user: &str) -> Result<(), ProfileError> {
     let ok = !user.is_empty()
         && user.len() <= 64
         && user != "."

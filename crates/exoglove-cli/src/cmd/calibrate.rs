@@ -45,9 +45,28 @@ pub enum ObjectiveArg {
 /// Arguments of `exoglove calibrate`.
 #[derive(Debug, Args)]
 pub struct CalibrateArgs {
-    /// Calibration file (TOML, one or more [[joint]] tables).
-    #[arg(value_name = "FILE")]
-    pub file: PathBuf,
+    /// Calibration file (TOML, one or more [[joint]] tables). Omit it with --device.
+    #[arg(
+        value_name = "FILE",
+        required_unless_present = "device",
+        conflicts_with = "device"
+    )]
+    pub file: Option<PathBuf>,
+    /// Guided calibration on a live glove instead of a file: serial:PATH, udp:HOST:PORT or sim.
+    #[arg(long, value_name = "DEVICE", requires = "user")]
+    pub device: Option<String>,
+    /// With --device: whose profile to save.
+    #[arg(long, value_name = "NAME")]
+    pub user: Option<String>,
+    /// With --device: where profiles live (default: $EXOGLOVE_DATA_DIR or the platform data directory).
+    #[arg(long, value_name = "DIR")]
+    pub profile_dir: Option<PathBuf>,
+    /// With --device: glove description (TOML); default: the shipped one.
+    #[arg(long, value_name = "FILE")]
+    pub glove: Option<PathBuf>,
+    /// With --device: alpha samples captured per posture.
+    #[arg(long, default_value_t = 200)]
+    pub samples: usize,
     /// Calibration method.
     #[arg(long, value_enum, default_value = "optimal")]
     pub method: MethodArg,
@@ -163,9 +182,25 @@ fn method_name(m: MethodArg) -> &'static str {
 
 /// Runs `exoglove calibrate`.
 pub fn run(args: &CalibrateArgs) -> Result<()> {
-    let text = std::fs::read_to_string(&args.file)
-        .with_context(|| format!("cannot read {}", args.file.display()))?;
-    let parsed = calfile::parse(&text).with_context(|| args.file.display().to_string())?;
+    if let (Some(device), Some(user)) = (&args.device, &args.user) {
+        if args.samples < 5 {
+            anyhow::bail!("--samples must be at least 5, got {}", args.samples);
+        }
+        return crate::cmd::calibrate_live::run(&crate::cmd::calibrate_live::LiveCalibration {
+            device: device.clone(),
+            user: user.clone(),
+            profile_dir: args.profile_dir.clone(),
+            glove: args.glove.clone(),
+            seed: args.seed,
+            samples: args.samples,
+        });
+    }
+    let Some(file) = &args.file else {
+        anyhow::bail!("give a calibration FILE, or --device DEVICE --user NAME");
+    };
+    let text =
+        std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
+    let parsed = calfile::parse(&text).with_context(|| file.display().to_string())?;
     let objective = match args.objective {
         ObjectiveArg::Minimax => Objective::Minimax,
         ObjectiveArg::Lsq => Objective::LeastSquares,
@@ -354,7 +389,10 @@ fn human(o: &Output, args: &CalibrateArgs) -> String {
     let _ = write!(
         s,
         "{}: method {}, objective {}",
-        args.file.display(),
+        args.file
+            .as_deref()
+            .unwrap_or(std::path::Path::new("-"))
+            .display(),
         o.method,
         o.objective
     );

@@ -2,6 +2,7 @@
 //! parsed) and a `run` that builds the real objects from it.
 
 pub mod calibrate;
+pub mod calibrate_live;
 pub mod demo;
 pub mod design;
 pub mod model;
