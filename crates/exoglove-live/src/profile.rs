@@ -175,12 +175,16 @@ impl Profile {
             path: path.to_owned(),
             source,
         })?;
+        Profile::from_json_str(&text, path)
+    }
+
+    /// Parses profile JSON; `path` only names the source in errors.
+    pub fn from_json_str(text: &str, path: &Path) -> Result<Profile, ProfileError> {
         // Check the version before the shape, so a future format says so.
-        let v: serde_json::Value =
-            serde_json::from_str(&text).map_err(|e| ProfileError::Parse {
-                path: path.to_owned(),
-                message: e.to_string(),
-            })?;
+        let v: serde_json::Value = serde_json::from_str(text).map_err(|e| ProfileError::Parse {
+            path: path.to_owned(),
+            message: e.to_string(),
+        })?;
         let found = v
             .get("profile_version")
             .and_then(serde_json::Value::as_u64)
@@ -195,10 +199,20 @@ impl Profile {
                 supported: PROFILE_VERSION,
             });
         }
-        serde_json::from_value(v).map_err(|e| ProfileError::Parse {
+        let p: Profile = serde_json::from_value(v).map_err(|e| ProfileError::Parse {
             path: path.to_owned(),
             message: e.to_string(),
-        })
+        })?;
+        // A profile is only usable if every joint's geometry is a linkage.
+        for j in &p.joints {
+            if let Err(e) = exoglove_core::JointModel::new(j.name.clone(), &j.geometry()) {
+                return Err(ProfileError::Parse {
+                    path: path.to_owned(),
+                    message: e.to_string(),
+                });
+            }
+        }
+        Ok(p)
     }
 
     /// Errors unless the profile was made on `device_id`.
