@@ -1,0 +1,107 @@
+// Test harness: starts the dashboard server and the system's headless Chromium.
+//
+// The server is, by default, the exoglove-server example `synthetic` (a
+// synthetic moving hand and a mock calibration); scripts/browser-tests builds
+// it and passes its path in EXOGLOVE_SYNTHETIC_BIN. To run the same tests
+// against another server (e.g. `exoglove run --device sim`), set
+// EXOGLOVE_SERVER_CMD to a shell command that starts it on the port given in
+// $PORT and prints the dashboard's http:// address; tests that need the
+// synthetic server's stdin commands are then skipped.
+import { spawn, execFileSync } from 'node:child_process';
+import fs from 'node:fs';
+import net from 'node:net';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+
+const HERE = path.dirname(fileURLToPath(import.meta.url));
+export const ROOT = path.resolve(HERE, '../../..');
+export const ARTIFACTS = process.env.EXOGLOVE_ARTIFACTS || path.join(ROOT, 'artifacts', 'browser-tests');
+export const SYNTHETIC_BIN = process.env.EXOGLOVE_SYNTHETIC_BIN || path.join(ROOT, 'target', 'debug', 'examples', 'synthetic');
+export const EXTERNAL_CMD = process.env.EXOGLOVE_SERVER_CMD || '';
+export const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
+
+// The flags that work on this kind of machine (see the project's machine notes):
+// no sandbox as root, no GPU, and no background traffic to a closed network.
+const CHROMIUM_ARGS = [
+  '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+  '--disable-background-networking', '--disable-component-update', '--disable-sync',
+];
+
+export async function freePort() {
+  return new Promise((resolve, reject) => {
+    const srv = net.createServer();
+    srv.once('error', reject);
+    srv.listen(0, '127.0.0.1', () => {
+      const { port } = srv.address();
+      srv.close(() => resolve(port));
+    });
+  });
+}
+
+/** Starts a dashboard server on 127.0.0.1:port; resolves when it prints its URL. */
+export async function startServer(port) {
+  const p = port || (await freePort());
+  const proc = EXTERNAL_CMD
+    ? spawn('sh', ['-c', EXTERNAL_CMD], { env: { ...process.env, PORT: String(p) }, stdio: ['pipe', 'pipe', 'pipe'], detached: true })
+    : spawn(SYNTHETIC_BIN, ['--bind', '127.0.0.1:' + p], { stdio: ['pipe', 'pipe', 'pipe'], detached: true });
+  let log = '';
+  const url = await new Promise((resolve, reject) => {
+    const timer = setTimeout(() => reject(new Error('server did not print its URL in 60 s; output:\n' + log)), 60000);
+    const onData = (chunk) => {
+      log += chunk.toString();
+      const m = log.match(/http:\/\/[0-9.:a-z\[\]]+\/?/i);
+      if (m) { clearTimeout(timer); resolve(m[0].endsWith('/') ? m[0] : m[0] + '/'); }
+    };
+    proc.stdout.on('data', onData);
+    proc.stderr.on('data', onData);
+    proc.once('exit', (code) => { clearTimeout(timer); reject(new Error('server exited with ' + code + ' before listening:\n' + log)); });
+    proc.once('error', (e) => { clearTimeout(timer); reject(e); });
+  });
+  proc.removeAllListeners('exit');
+  return {
+    url,
+    port: p,
+    proc,
+    log: () => log,
+    /** Sends a command line to the synthetic server (disconnect, connect). */
+    send(cmd) { proc.stdin.write(cmd + '\n'); },
+    async stop() {
+      if (proc.exitCode !== null || proc.signalCode !== null) return;
+      const gone = new Promise((r) => proc.once('exit', r));
+      try { process.kill(-proc.pid, 'SIGTERM'); } catch (e) { proc.kill('SIGTERM'); }
+      const t = setTimeout(() => { try { process.kill(-proc.pid, 'SIGKILL'); } catch (e) { /* gone */ } }, 3000);
+      await gone;
+      clearTimeout(t);
+    },
+  };
+}
+
+export async function launchBrowser() {
+  return chromium.launch({ executablePath: CHROMIUM, headless: true, args: CHROMIUM_ARGS });
+}
+
+/** A fresh page that records console errors and uncaught exceptions. */
+export async function newPage(browser) {
+  const context = await browser.newContext({ viewport: { width: 1440, height: 1000 }, deviceScaleFactor: 1 });
+  const page = await context.newPage();
+  const errors = [];
+  page.on('pageerror', (e) => errors.push('pageerror: ' + e.message));
+  page.on('console', (m) => {
+    // A refused WebSocket while the server is down is expected in the restart test.
+    if (m.type() === 'error' && !/WebSocket|ERR_CONNECTION_REFUSED/.test(m.text())) errors.push('console: ' + m.text());
+  });
+  return { context, page, errors };
+}
+
+export async function screenshot(page, name) {
+  fs.mkdirSync(ARTIFACTS, { recursive: true });
+  const file = path.join(ARTIFACTS, name + '.png');
+  await page.screenshot({ path: file, fullPage: true });
+  return file;
+}
+
+/** Rust's linkage points (exoglove_core) for the default glove, for comparison with the page's JS. */
+export function linkageGolden() {
+  return JSON.parse(execFileSync(SYNTHETIC_BIN, ['--print-linkage-golden'], { encoding: 'utf8' }));
+}

@@ -1,0 +1,466 @@
+//! The dashboard against a synthetic moving hand and a mock [`Control`],
+//! for the browser tests and for working on the page without the pipeline.
+//!
+//! ```text
+//! cargo run -p exoglove-server --example synthetic -- [--bind 127.0.0.1:0] [--rate 200]
+//! ```
+//!
+//! Prints `dashboard: http://ADDR/` once it listens. Reads commands on
+//! stdin, one a line: `disconnect` (the device goes away: status
+//! `connected: false`, no samples), `connect`, `quit`.
+//!
+//! The hand is the default glove on its nominal geometry; every joint opens
+//! and closes (DIP by Eq 16); alpha comes from each joint's model plus a
+//! little deterministic noise. The mock calibration evaluates the nominal
+//! model at the captured alpha, so its residuals are the placement error and
+//! the noise: a real check that the wizard sends the right samples.
+
+use exoglove_core::{Angle, Geometry, JointModel, hand::dip_from_pip};
+use exoglove_glove::{FingerJoint, GloveDescription};
+use exoglove_publish::message::sample_json;
+use exoglove_publish::{HelloMsg, JointInfo, JointValue, SampleMsg, StatusMsg};
+use exoglove_server::{CalibrateRequest, CalibrateResponse, Control, Hub, JointFit, serve};
+use std::collections::BTreeMap;
+use std::io::BufRead;
+use std::net::SocketAddr;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+/// One joint of the synthetic hand.
+struct Joint {
+    name: String,
+    kind: FingerJoint,
+    geometry: Geometry,
+    model: JointModel,
+    /// Range of the open-close motion, degrees.
+    amplitude_deg: f64,
+    /// Fixed placement error on the block, degrees.
+    placement_deg: f64,
+}
+
+/// What the simulated user is doing.
+#[derive(Clone, Copy)]
+enum Pose {
+    /// Opening and closing the hand.
+    Moving,
+    /// Holding the fingers on the block at `block_deg`, moved there from
+    /// `from` (theta per joint, deg) starting at `since`.
+    Block { block_deg: f64, since: Instant },
+}
+
+struct World {
+    joints: Vec<Joint>,
+    pose: Mutex<(Pose, Vec<f64>)>,
+    connected: AtomicBool,
+    start: Instant,
+    hub: Hub,
+    hello: Mutex<HelloMsg>,
+    last_fit: Mutex<Option<CalibrateResponse>>,
+}
+
+const MOVE_S: f64 = 0.4;
+
+impl World {
+    /// Flexion of every joint now, degrees.
+    fn thetas(&self, now: Instant) -> Vec<f64> {
+        let t = now.duration_since(self.start).as_secs_f64();
+        let mut pose = self
+            .pose
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let script: Vec<f64> = self
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(i, j)| {
+                let phase = 0.35 * i as f64;
+                let s = 0.5 - 0.5 * (std::f64::consts::TAU * t / 4.0 + phase).cos();
+                5.0 + j.amplitude_deg * s
+            })
+            .collect();
+        let out = match pose.0 {
+            Pose::Moving => script,
+            Pose::Block { block_deg, since } => {
+                let u = (now.duration_since(since).as_secs_f64() / MOVE_S).min(1.0);
+                let ease = 0.5 - 0.5 * (std::f64::consts::PI * u).cos();
+                self.joints
+                    .iter()
+                    .zip(&pose.1)
+                    .map(|(j, from)| {
+                        let goal = match j.kind {
+                            FingerJoint::Dip => dip_from_pip(Angle::from_deg(block_deg)).deg(),
+                            _ => block_deg,
+                        } + j.placement_deg;
+                        from + (goal - from) * ease
+                    })
+                    .collect()
+            }
+        };
+        pose.1.clone_from(&out);
+        out
+    }
+
+    fn place(&self, block_deg: f64) {
+        let now = Instant::now();
+        let current = self.thetas(now);
+        let mut pose = self
+            .pose
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        *pose = (
+            Pose::Block {
+                block_deg,
+                since: now,
+            },
+            current,
+        );
+    }
+}
+
+/// Tiny deterministic noise (xorshift), so the example needs no RNG crate.
+struct Noise(u64);
+
+impl Noise {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        // Uniform in [-1, 1).
+        (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+}
+
+struct Mock(Arc<World>);
+
+impl Control for Mock {
+    fn calibrate(&self, request: CalibrateRequest) -> Result<CalibrateResponse, String> {
+        let mut joints = BTreeMap::new();
+        for (name, postures) in &request.joints {
+            let joint = self
+                .0
+                .joints
+                .iter()
+                .find(|j| &j.name == name)
+                .ok_or_else(|| format!("no joint {name:?} on this glove"))?;
+            let mut residuals_deg = Vec::new();
+            for p in postures {
+                let mean = p.alpha_deg.iter().sum::<f64>() / p.alpha_deg.len() as f64;
+                let theta = joint
+                    .model
+                    .theta(Angle::from_deg(mean))
+                    .map_err(|e| e.to_string())?;
+                residuals_deg.push(theta.deg() - p.theta_deg);
+            }
+            let id = joint.geometry.identifiable();
+            joints.insert(
+                name.clone(),
+                JointFit {
+                    e_max_deg: residuals_deg.iter().fold(0.0, |m: f64, r| m.max(r.abs())),
+                    residuals_deg,
+                    h_mm: joint.geometry.h_mm,
+                    r1_mm: id.r1_mm,
+                    r2_mm: id.r2_mm,
+                    phi_deg: id.phi.deg(),
+                },
+            );
+        }
+        let response = CalibrateResponse { joints };
+        // Like the pipeline: the new calibration shows in hello.
+        let hello = {
+            let mut hello = self
+                .0
+                .hello
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            for j in &mut hello.joints {
+                if let Some(fit) = response.joints.get(&j.name) {
+                    j.calibrated = true;
+                    j.e_max_deg = Some(fit.e_max_deg);
+                }
+            }
+            hello.clone()
+        };
+        self.0.hub.set_hello(hello);
+        *self
+            .0
+            .last_fit
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner) = Some(response.clone());
+        Ok(response)
+    }
+
+    fn save_profile(&self, user: &str) -> Result<String, String> {
+        let fit = self
+            .0
+            .last_fit
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .clone()
+            .ok_or("nothing calibrated yet")?;
+        let dir = std::env::temp_dir().join("exoglove-synthetic");
+        std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+        let path = dir.join(format!("{user}.json"));
+        let text = serde_json::to_string_pretty(&fit).map_err(|e| e.to_string())?;
+        std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(path.display().to_string())
+    }
+
+    fn sim_place(&self, block_deg: f64) -> Result<(), String> {
+        self.0.place(block_deg);
+        Ok(())
+    }
+
+    fn sim_release(&self) -> Result<(), String> {
+        let mut pose = self
+            .0
+            .pose
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        pose.0 = Pose::Moving;
+        Ok(())
+    }
+
+    fn simulated(&self) -> bool {
+        true
+    }
+}
+
+fn now_ns() -> u64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
+}
+
+fn hello_of(joints: &[Joint]) -> HelloMsg {
+    let h = |name: &str, i: usize| {
+        joints
+            .iter()
+            .find(|j| j.name == name)
+            .map_or(0.0, |j| j.geometry.h_mm[i])
+    };
+    let mut phalanx_mm: BTreeMap<String, BTreeMap<String, f64>> = BTreeMap::new();
+    // The paper's rule: MP phalanx = h4(PIP) + h2(MP) + 10 mm, PIP phalanx =
+    // h4(DIP) + h2(PIP) + 10 mm, DIP phalanx = 0.691 x PIP phalanx.
+    for finger in ["thumb", "index", "middle"] {
+        let mut m = BTreeMap::new();
+        let pip_len = h(&format!("{finger}.dip"), 3) + h(&format!("{finger}.pip"), 1) + 10.0;
+        if finger != "thumb" {
+            m.insert(
+                "mp".to_owned(),
+                h(&format!("{finger}.pip"), 3) + h(&format!("{finger}.mp"), 1) + 10.0,
+            );
+        }
+        m.insert("pip".to_owned(), pip_len);
+        m.insert("dip".to_owned(), pip_len * 16.72 / 24.2);
+        phalanx_mm.insert(finger.to_owned(), m);
+    }
+    HelloMsg {
+        schema_version: exoglove_publish::message::SCHEMA_VERSION,
+        software_version: format!("{} (synthetic example)", env!("CARGO_PKG_VERSION")),
+        device_id: Some("5y47e71c".into()),
+        firmware: Some("0.0.0".into()),
+        joints: joints
+            .iter()
+            .map(|j| JointInfo {
+                name: j.name.clone(),
+                l1_mm: j.geometry.l1_mm,
+                h_mm: j.geometry.h_mm,
+                calibrated: false,
+                e_max_deg: None,
+            })
+            .collect(),
+        phalanx_mm,
+    }
+}
+
+/// Prints `exoglove_core`'s linkage points for every joint of the default
+/// glove at a few flexions, as JSON, so the browser tests can check that
+/// the dashboard's JavaScript draws the same linkage.
+fn print_linkage_golden() -> Result<(), Box<dyn std::error::Error>> {
+    let desc = GloveDescription::default_glove();
+    let mut cases = Vec::new();
+    for spec in &desc.joints {
+        let name = spec.name.to_string();
+        for theta_deg in [-10.0, 0.0, 20.0, 45.0, 70.0, 90.0] {
+            let theta = Angle::from_deg(theta_deg);
+            let p = spec.nominal.linkage_points(&name, theta)?;
+            cases.push(serde_json::json!({
+                "joint": name,
+                "h_mm": spec.nominal.h_mm,
+                "l1_mm": spec.nominal.l1_mm,
+                "theta_rad": theta.rad(),
+                "o1_mm": p.o1_mm,
+                "a_mm": p.a_mm,
+                "b_mm": p.b_mm,
+                "c_mm": p.c_mm,
+            }));
+        }
+    }
+    println!("{}", serde_json::Value::Array(cases));
+    Ok(())
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut bind: SocketAddr = "127.0.0.1:0".parse()?;
+    let mut rate_hz = 200.0_f64;
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--bind" => bind = args.next().ok_or("--bind ADDR")?.parse()?,
+            "--rate" => rate_hz = args.next().ok_or("--rate HZ")?.parse()?,
+            "--print-linkage-golden" => return print_linkage_golden(),
+            other => return Err(format!("unknown argument {other:?}").into()),
+        }
+    }
+    if !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= 10_000.0) {
+        return Err("--rate must be in (0, 10000] Hz".into());
+    }
+    let desc = GloveDescription::default_glove();
+    let mut joints = Vec::new();
+    for (i, spec) in desc.joints.iter().enumerate() {
+        let name = spec.name.to_string();
+        let model = JointModel::new(name.clone(), &spec.nominal)?;
+        let kind = spec.name.joint();
+        let amplitude_deg = match (spec.name.finger(), kind) {
+            ("thumb", _) => 45.0,
+            (_, FingerJoint::Mp) => 70.0,
+            (_, FingerJoint::Pip) => 85.0,
+            (_, FingerJoint::Dip) => 55.0,
+        };
+        joints.push(Joint {
+            name,
+            kind,
+            geometry: spec.nominal,
+            model,
+            amplitude_deg,
+            placement_deg: 0.3 * ((i as f64) * 2.1).sin(),
+        });
+    }
+    let hub = Hub::new();
+    let hello = hello_of(&joints);
+    hub.set_hello(hello.clone());
+    let n = joints.len();
+    let world = Arc::new(World {
+        joints,
+        pose: Mutex::new((Pose::Moving, vec![0.0; n])),
+        connected: AtomicBool::new(true),
+        start: Instant::now(),
+        hub: hub.clone(),
+        hello: Mutex::new(hello),
+        last_fit: Mutex::new(None),
+    });
+    let server = serve(bind, hub.clone(), Arc::new(Mock(world.clone())))?;
+    println!("dashboard: {}", server.url());
+
+    // Commands on stdin.
+    {
+        let world = world.clone();
+        std::thread::spawn(move || {
+            for line in std::io::stdin().lock().lines() {
+                let Ok(line) = line else { break };
+                match line.trim() {
+                    "disconnect" => world.connected.store(false, Ordering::Relaxed),
+                    "connect" => world.connected.store(true, Ordering::Relaxed),
+                    "quit" => std::process::exit(0),
+                    "" => {}
+                    other => eprintln!("synthetic: unknown command {other:?}"),
+                }
+            }
+        });
+    }
+
+    let period = Duration::from_secs_f64(1.0 / rate_hz);
+    let mut noise = Noise(0x9e37_79b9_7f4a_7c15);
+    let mut seq: u32 = 0;
+    let mut next = Instant::now();
+    let mut last_status = Instant::now();
+    hub.set_status(StatusMsg {
+        connected: true,
+        rate_hz: 0.0,
+        drops: 0,
+        corrupt_frames: 0,
+        latency_p50_us: 0.0,
+        latency_p99_us: 0.0,
+        latency_max_us: 0.0,
+        reconnects: 0,
+        note: Some("starting".into()),
+    });
+    let mut sent_in_interval = 0u32;
+    let mut was_connected = true;
+    let mut reconnects = 0u64;
+    loop {
+        let now = Instant::now();
+        let connected = world.connected.load(Ordering::Relaxed);
+        if connected && !was_connected {
+            reconnects += 1;
+        }
+        if connected {
+            let capture_ns = now_ns();
+            let thetas = world.thetas(now);
+            let mut values = BTreeMap::new();
+            for (j, theta_deg) in world.joints.iter().zip(&thetas) {
+                let theta = Angle::from_deg(*theta_deg);
+                let value = match j.model.alpha(theta) {
+                    Ok(alpha) => {
+                        let alpha = alpha + Angle::from_deg(0.1 * noise.next());
+                        match j.model.theta(alpha) {
+                            Ok(t) => JointValue {
+                                theta_rad: t.rad(),
+                                alpha_rad: alpha.rad(),
+                                ok: true,
+                            },
+                            Err(_) => JointValue {
+                                theta_rad: 0.0,
+                                alpha_rad: alpha.rad(),
+                                ok: false,
+                            },
+                        }
+                    }
+                    Err(_) => JointValue {
+                        theta_rad: 0.0,
+                        alpha_rad: 0.0,
+                        ok: false,
+                    },
+                };
+                values.insert(j.name.clone(), value);
+            }
+            let sample = SampleMsg {
+                seq,
+                device_time_us: u64::try_from(now.duration_since(world.start).as_micros())
+                    .unwrap_or(u64::MAX),
+                capture_ns,
+                publish_ns: now_ns(),
+                joints: values,
+                forces_n: vec![0.0; world.joints.len()],
+            };
+            hub.publish_json(sample_json(&sample).into());
+            seq = seq.wrapping_add(1);
+            sent_in_interval += 1;
+        }
+        if now.duration_since(last_status) >= Duration::from_secs(1) || connected != was_connected {
+            let secs = now.duration_since(last_status).as_secs_f64().max(1e-3);
+            hub.set_status(StatusMsg {
+                connected,
+                rate_hz: f64::from(sent_in_interval) / secs,
+                drops: 0,
+                corrupt_frames: 0,
+                latency_p50_us: 35.0,
+                latency_p99_us: 80.0,
+                latency_max_us: 210.0,
+                reconnects,
+                note: (!connected).then(|| "device gone, retrying in 1.0 s".to_owned()),
+            });
+            last_status = now;
+            sent_in_interval = 0;
+        }
+        was_connected = connected;
+        next += period;
+        let now = Instant::now();
+        if next > now {
+            std::thread::sleep(next - now);
+        } else {
+            next = now;
+        }
+    }
+}

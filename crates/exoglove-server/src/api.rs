@@ -1,0 +1,187 @@
+//! The calibration wizard's API: the [`Control`] trait the pipeline
+//! implements, and the JSON bodies of the `/api/` endpoints.
+//!
+//! | method and path | body | answer |
+//! |---|---|---|
+//! | `GET /api/info` | | [`Info`] |
+//! | `POST /api/calibrate` | [`CalibrateRequest`] | [`CalibrateResponse`] |
+//! | `POST /api/profile` | [`SaveProfileRequest`] | [`SaveProfileResponse`] |
+//! | `POST /api/sim/place` | [`SimPlaceRequest`] | `{"ok": true}` |
+//! | `POST /api/sim/release` | `{}` | `{"ok": true}` |
+//!
+//! Errors answer `400` (the request is malformed, checked here) or `422`
+//! (the pipeline refused it, [`Control`]'s message) with `{"error": "..."}`.
+//! Every POST needs `Content-Type: application/json`, which a page of
+//! another origin cannot send without a CORS preflight this server never
+//! grants.
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// What the dashboard asks of the pipeline. Implemented by the live
+/// pipeline; each call runs on a blocking thread of the server's runtime,
+/// so it may take its time (a calibration solve), but it must be
+/// thread-safe: calls can overlap with each other and with the pipeline.
+pub trait Control: Send + Sync + 'static {
+    /// Solves the calibration of the joints in `request` from the postures
+    /// the wizard captured, and (for the pipeline) starts using it.
+    /// `Err` is shown to the user as is.
+    fn calibrate(&self, request: CalibrateRequest) -> Result<CalibrateResponse, String>;
+
+    /// Saves the current calibration as the profile of `user`; returns the
+    /// path written.
+    fn save_profile(&self, user: &str) -> Result<String, String>;
+
+    /// Simulated device only: the simulated user puts the fingers on the
+    /// standard block at `block_deg` (DIP joints follow Eq 16), so the
+    /// wizard runs unattended. A real device answers `Err`.
+    fn sim_place(&self, block_deg: f64) -> Result<(), String>;
+
+    /// Simulated device only: the simulated user lets go of the block (the
+    /// motion script takes over again). Default: not supported.
+    fn sim_release(&self) -> Result<(), String> {
+        Err("not a simulated device".into())
+    }
+
+    /// True when the device is the simulator (the wizard then places the
+    /// fingers itself through [`Control::sim_place`]). Default false.
+    fn simulated(&self) -> bool {
+        false
+    }
+}
+
+/// One posture of one joint: the flexion the block imposes and the link
+/// angles captured while the finger rested on it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PostureSamples {
+    /// Flexion the block imposes on this joint, degrees (for a DIP joint
+    /// the wizard applies Eq 16 to the block angle).
+    pub theta_deg: f64,
+    /// Captured link angles alpha, degrees.
+    pub alpha_deg: Vec<f64>,
+}
+
+/// `POST /api/calibrate`: per joint name (`index.pip`) its postures.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrateRequest {
+    /// Postures by joint name.
+    pub joints: BTreeMap<String, Vec<PostureSamples>>,
+}
+
+/// One joint's calibration result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JointFit {
+    /// Largest flexion error over the postures, degrees.
+    pub e_max_deg: f64,
+    /// Flexion error at each posture (model minus block), degrees, in
+    /// request order.
+    pub residuals_deg: Vec<f64>,
+    /// h1..h4, mm (one point of the family the data determine).
+    pub h_mm: [f64; 4],
+    /// r1 = |O1A|, mm.
+    pub r1_mm: f64,
+    /// r2 = |O1C|, mm.
+    pub r2_mm: f64,
+    /// phi = beta2 + beta3, degrees.
+    pub phi_deg: f64,
+}
+
+/// The answer to [`CalibrateRequest`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CalibrateResponse {
+    /// Results by joint name.
+    pub joints: BTreeMap<String, JointFit>,
+}
+
+/// `POST /api/profile`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SaveProfileRequest {
+    /// User name: 1-64 characters of letters, digits, `-`, `_`, `.`, space.
+    pub user: String,
+}
+
+/// The answer to [`SaveProfileRequest`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SaveProfileResponse {
+    /// Where the profile was written.
+    pub path: String,
+}
+
+/// `POST /api/sim/place`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimPlaceRequest {
+    /// Block angle, degrees (0..=120).
+    pub block_deg: f64,
+}
+
+/// `GET /api/info`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Info {
+    /// exoglove-server's version.
+    pub software_version: String,
+    /// [`Control::simulated`].
+    pub simulated: bool,
+    /// WebSocket clients connected.
+    pub clients: usize,
+}
+
+/// Checks a calibration request before it reaches [`Control`]: at least
+/// one joint, at least one posture each, every number finite, every
+/// posture with samples.
+pub fn validate_calibrate(req: &CalibrateRequest) -> Result<(), String> {
+    if req.joints.is_empty() {
+        return Err("calibrate: no joints in the request".into());
+    }
+    for (joint, postures) in &req.joints {
+        if postures.is_empty() {
+            return Err(format!("calibrate: {joint}: no postures"));
+        }
+        for (i, p) in postures.iter().enumerate() {
+            if !p.theta_deg.is_finite() {
+                return Err(format!(
+                    "calibrate: {joint}: posture {i}: theta_deg must be finite"
+                ));
+            }
+            if p.alpha_deg.is_empty() {
+                return Err(format!(
+                    "calibrate: {joint}: posture {i} (theta {} deg): no alpha samples",
+                    p.theta_deg
+                ));
+            }
+            if let Some(a) = p.alpha_deg.iter().find(|a| !a.is_finite()) {
+                return Err(format!(
+                    "calibrate: {joint}: posture {i}: alpha sample {a} is not finite"
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Checks a profile's user name (it becomes part of a file name).
+pub fn validate_user(user: &str) -> Result<(), String> {
+    let ok_char = |c: char| c.is_alphanumeric() || matches!(c, '-' | '_' | '.' | ' ');
+    if user.trim().is_empty() || user.chars().count() > 64 {
+        return Err("profile: the user name must have 1 to 64 characters".into());
+    }
+    if !user.chars().all(ok_char) || user.starts_with('.') {
+        return Err(format!(
+            "profile: user name {user:?} may hold only letters, digits, '-', '_', '.', spaces, and not start with '.'"
+        ));
+    }
+    Ok(())
+}
+
+/// Checks a block angle.
+pub fn validate_block(block_deg: f64) -> Result<(), String> {
+    if !(block_deg.is_finite() && (0.0..=120.0).contains(&block_deg)) {
+        return Err(format!(
+            "sim/place: block_deg {block_deg} must be within 0..=120 deg"
+        ));
+    }
+    Ok(())
+}
