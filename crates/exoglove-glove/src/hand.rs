@@ -28,11 +28,40 @@ pub struct JointReading {
     pub status: ReadingStatus,
 }
 
+/// Sensors up to this resolution get a lookup table of theta for every
+/// count (4096 entries at 12 bits): exact, since the sensor is discrete.
+const LUT_MAX_BITS: u8 = 16;
+
 /// Per-joint measurement models bound to the glove's channels.
 #[derive(Debug, Clone)]
 pub struct HandModel {
     joints: Vec<(JointSpec, JointModel)>,
+    /// Per joint, the reading for every possible count (empty above [`LUT_MAX_BITS`]).
+    luts: Vec<Vec<JointReading>>,
     need_channels: usize,
+}
+
+fn reading(spec: &JointSpec, model: &JointModel, counts: u32) -> JointReading {
+    if counts > spec.sensor.max_counts() {
+        return JointReading {
+            alpha: Angle::ZERO,
+            theta: Angle::ZERO,
+            status: ReadingStatus::CountsOutOfRange,
+        };
+    }
+    let alpha = spec.sensor.alpha_unchecked(counts);
+    match model.theta(alpha) {
+        Ok(theta) => JointReading {
+            alpha,
+            theta,
+            status: ReadingStatus::Ok,
+        },
+        Err(_) => JointReading {
+            alpha,
+            theta: Angle::ZERO,
+            status: ReadingStatus::OutOfReach,
+        },
+    }
 }
 
 impl HandModel {
@@ -54,8 +83,21 @@ impl HandModel {
             let model = JointModel::new(name, &g)?;
             joints.push((spec.clone(), model));
         }
+        let luts = joints
+            .iter()
+            .map(|(spec, model)| {
+                if spec.sensor.resolution_bits <= LUT_MAX_BITS {
+                    (0..=spec.sensor.max_counts())
+                        .map(|c| reading(spec, model, c))
+                        .collect()
+                } else {
+                    Vec::new()
+                }
+            })
+            .collect();
         Ok(HandModel {
             joints,
+            luts,
             need_channels: desc.angle_channels(),
         })
     }
@@ -91,30 +133,13 @@ impl HandModel {
             });
         }
         out.clear();
-        for (spec, model) in &self.joints {
+        for ((spec, model), lut) in self.joints.iter().zip(&self.luts) {
             let c = counts[spec.sensor.channel];
-            let reading = if c > spec.sensor.max_counts() {
-                JointReading {
-                    alpha: Angle::ZERO,
-                    theta: Angle::ZERO,
-                    status: ReadingStatus::CountsOutOfRange,
-                }
-            } else {
-                let alpha = spec.sensor.alpha_unchecked(c);
-                match model.theta(alpha) {
-                    Ok(theta) => JointReading {
-                        alpha,
-                        theta,
-                        status: ReadingStatus::Ok,
-                    },
-                    Err(_) => JointReading {
-                        alpha,
-                        theta: Angle::ZERO,
-                        status: ReadingStatus::OutOfReach,
-                    },
-                }
+            let r = match lut.get(c as usize) {
+                Some(r) => *r,
+                None => reading(spec, model, c),
             };
-            out.push(reading);
+            out.push(r);
         }
         Ok(())
     }

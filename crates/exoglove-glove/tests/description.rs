@@ -85,3 +85,28 @@ proptest! {
         prop_assert_eq!(s.counts(a).unwrap(), c);
     }
 }
+
+static NOMINAL: std::sync::LazyLock<HandModel> =
+    std::sync::LazyLock::new(|| HandModel::nominal(&GloveDescription::default_glove()).unwrap());
+
+proptest! {
+    /// The lookup table is exact: every count gives what the model gives.
+    #[test]
+    fn lookup_table_equals_the_model(c in 0u32..4096, ch in 0usize..8) {
+        let hand = &*NOMINAL;
+        let mut counts = vec![2000u32; 8];
+        counts[ch] = c;
+        let mut out = Vec::new();
+        hand.evaluate(&counts, &mut out).unwrap();
+        let (spec, model) = hand.joints().find(|(s, _)| s.sensor.channel == ch).unwrap();
+        let i = hand.joints().position(|(s, _)| s.sensor.channel == ch).unwrap();
+        let alpha = spec.sensor.alpha("x", c).unwrap();
+        match model.theta(alpha) {
+            Ok(t) => {
+                prop_assert_eq!(out[i].status, ReadingStatus::Ok);
+                prop_assert!((out[i].theta - t).rad().abs() < 1e-15);
+            }
+            Err(_) => prop_assert_eq!(out[i].status, ReadingStatus::OutOfReach),
+        }
+    }
+}
