@@ -289,13 +289,16 @@
       box.className = 'finger';
       box.dataset.finger = f.finger;
       root.appendChild(box);
-      const svg = el('svg', { viewBox: '-52 -70 172 190', role: 'img', 'aria-label': f.finger + ' finger' }, box);
+      const svg = el('svg', { viewBox: '-52 -70 172 178', role: 'img', 'aria-label': f.finger + ' finger' }, box);
+      const values = document.createElement('div');
+      values.className = 'finger-values';
+      box.appendChild(values);
       el('text', { x: -48, y: -60, class: 'f-title' }, svg).textContent = f.finger;
       el('line', { x1: -46, y1: 0, x2: 0, y2: 0, class: 'palm', 'stroke-width': 18 }, svg);
       const bones = el('g', {}, svg);
       const links = el('g', {}, svg);
       const labels = el('g', {}, svg);
-      const joints = f.joints.map((info, k) => {
+      const joints = f.joints.map((info) => {
         const kind = splitName(info.name)[1];
         const w = BONE_WIDTH_MM[kind] || 11;
         const j = {
@@ -316,7 +319,7 @@
           tA: el('text', { class: 'pt-label' }, links),
           tB: el('text', { class: 'pt-label' }, links),
           tC: el('text', { class: 'pt-label' }, links),
-          label: el('text', { x: -48, y: 86 + 9 * k, class: 'f-label' }, labels),
+          label: values.appendChild(document.createElement('div')),
         };
         j.tA.textContent = 'A';
         j.tB.textContent = 'B';
@@ -379,7 +382,7 @@
           j.bc.classList.toggle('bad', !ok && !!sample);
         }
         const alphaShown = v ? v.alpha_rad : (pts ? pts.alpha : NaN);
-        j.label.textContent = j.kind.toUpperCase() + '  θ ' + (good ? fmt(theta * DEG) + '°' : '–') + '   α ' + fmt(alphaShown * DEG) + '°' + (sample && !ok ? '  (invalid)' : '');
+        j.label.innerHTML = '<b>' + j.kind.toUpperCase() + '</b> θ ' + (good ? fmt(theta * DEG) + '°' : '–') + ' · α ' + fmt(alphaShown * DEG) + '°' + (sample && !ok ? ' · invalid' : '');
         j.label.classList.toggle('bad', !!sample && !ok);
         O = end;
         dir = next;

@@ -16,6 +16,9 @@ async function withDashboard(name, body) {
     await page.goto(server.url, { waitUntil: 'load' });
     await body(page, server);
     assert.deepEqual(errors, [], 'no errors in the page');
+  } catch (e) {
+    e.message += '\n--- server output (last 3000 characters) ---\n' + server.log().slice(-3000);
+    throw e;
   } finally {
     await screenshot(page, name).catch(() => {});
     await context.close();
@@ -23,10 +26,12 @@ async function withDashboard(name, body) {
   }
 }
 
+// A pipeline that calibrates itself before streaming needs longer than the synthetic server.
+const STREAM_TIMEOUT_MS = EXTERNAL_CMD ? 90000 : 20000;
 const connected = (page) => page.waitForFunction(() => {
   const s = document.querySelector('#pill-server').textContent;
   return s === 'server: connected' && window.exoglove.state.samples > 5;
-}, null, { timeout: 20000 });
+}, null, { timeout: STREAM_TIMEOUT_MS });
 
 const thetaText = (page, joint) => page.locator(`#angles tr[data-joint="${joint}"] .theta`).textContent();
 
@@ -144,7 +149,7 @@ test('the wizard calibrates one joint against the simulated device and shows E_m
     await page.waitForFunction(() => /calibrated/.test(document.querySelector('#angles tr[data-joint="index.pip"] .geom').textContent));
     await page.click('#wiz-save');
     await page.waitForSelector('#wiz-saved');
-    assert.match(await page.locator('#wiz-saved').textContent(), /browser-test\.json/);
+    assert.match(await page.locator('#wiz-saved').textContent(), /Profile saved to .*browser-test/);
   });
 });
 
