@@ -125,11 +125,26 @@ struct Solver<'a> {
     lo_a: Vec<f64>,
     hi_a: Vec<f64>,
     g_rng: Vec<(f64, f64)>,
+    pieces: Vec<(f64, f64, f64)>,
     best: Option<(f64, f64, f64, f64)>,
 }
 
-/// Postures up to which the centred least-squares bound is used.
+/// Postures up to which the centred (second-order) bounds are used.
 const MAX_CENTRED: usize = 32;
+
+/// Pieces (largest at the box centre) combined in the minimax dual bound.
+const TOP_PIECES: usize = 6;
+
+/// An affine bound on a box: value at the centre, gradient (d/dr1, d/dr2), remainder.
+type Linear = (f64, f64, f64, f64);
+
+/// The centred form of the `a_i` on a box (see `Solver::centred`).
+struct Centred {
+    n: usize,
+    rows: [[f64; 4]; MAX_CENTRED],
+    w: [f64; MAX_CENTRED],
+    half: (f64, f64),
+}
 
 fn ineg(a: (f64, f64)) -> (f64, f64) {
     (-a.1, -a.0)
@@ -159,7 +174,7 @@ fn imul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
 /// (each variable at its lower end, upper end or free) finds it. Faces whose
 /// reduced Hessian is singular are skipped; the minimum is then attained on
 /// a smaller face as well.
-fn box_qp_min(rows: &[[f64; 4]], lo: [f64; 3], hi: [f64; 3]) -> f64 {
+fn box_qp_min(rows: &[[f64; 4]], lo: [f64; 3], hi: [f64; 3]) -> (f64, [f64; 3]) {
     // H = sum m m^T, g = sum r0 m, c = sum r0^2 with m = (r1, r2, r3).
     let mut h = [[0.0f64; 3]; 3];
     let mut g = [0.0f64; 3];
@@ -184,6 +199,7 @@ fn box_qp_min(rows: &[[f64; 4]], lo: [f64; 3], hi: [f64; 3]) -> f64 {
         v
     };
     let mut best = f64::INFINITY;
+    let mut arg = [0.0; 3];
     for code in 0..27u32 {
         let state = [code % 3, (code / 3) % 3, code / 9];
         let mut x = [0.0; 3];
@@ -229,9 +245,122 @@ fn box_qp_min(rows: &[[f64; 4]], lo: [f64; 3], hi: [f64; 3]) -> f64 {
                 continue;
             }
         }
-        best = best.min(f(&x));
+        let v = f(&x);
+        if v < best {
+            best = v;
+            arg = x;
+        }
     }
-    best.max(0.0)
+    (best.max(0.0), arg)
+}
+
+/// Exact minimum of `sum_i (r_i0 + r_i1 x1 + r_i2 x2 + r_i3 x3)^2` over the
+/// bounded polytope `{a . x <= b}`, or `None` if no candidate is feasible.
+///
+/// Active-set enumeration: the minimiser lies in the relative interior of a
+/// face, where it solves the KKT system of that face's (at most 3) active
+/// constraints; faces with a singular system are skipped, since the minimum
+/// is then attained on a smaller face too. Every feasible candidate is a
+/// point of the polytope, so the smallest is the minimum.
+fn poly_qp_min(rows: &[[f64; 4]], cons: &[([f64; 3], f64)]) -> Option<f64> {
+    let mut h = [[0.0f64; 3]; 3];
+    let mut g = [0.0f64; 3];
+    let mut c = 0.0;
+    for r in rows {
+        for a in 0..3 {
+            for b in 0..3 {
+                h[a][b] += r[a + 1] * r[b + 1];
+            }
+            g[a] += r[0] * r[a + 1];
+        }
+        c += r[0] * r[0];
+    }
+    let f = |x: &[f64; 3]| -> f64 {
+        let mut v = c;
+        for a in 0..3 {
+            v += 2.0 * g[a] * x[a];
+            for b in 0..3 {
+                v += h[a][b] * x[a] * x[b];
+            }
+        }
+        v
+    };
+    let m = cons.len();
+    let feasible = |x: &[f64; 3]| {
+        cons.iter().all(|(a, b)| {
+            let lhs = a[0] * x[0] + a[1] * x[1] + a[2] * x[2];
+            lhs <= b + 1e-10 * (b.abs() + 1.0)
+        })
+    };
+    let mut best: Option<f64> = None;
+    let mut active = [0usize; 3];
+    let mut consider = |set: &[usize]| {
+        let k = set.len();
+        let n = 3 + k;
+        let mut mat = [[0.0f64; 7]; 6];
+        for a in 0..3 {
+            mat[a][..3].copy_from_slice(&h[a]);
+            for (j, &ci) in set.iter().enumerate() {
+                mat[a][3 + j] = cons[ci].0[a];
+            }
+            mat[a][n] = -g[a];
+        }
+        for (j, &ci) in set.iter().enumerate() {
+            mat[3 + j][..3].copy_from_slice(&cons[ci].0);
+            mat[3 + j][n] = cons[ci].1;
+        }
+        if let Some(sol) = solve_dense(&mut mat, n) {
+            let x = [sol[0], sol[1], sol[2]];
+            if feasible(&x) {
+                let v = f(&x);
+                best = Some(best.map_or(v, |b: f64| b.min(v)));
+            }
+        }
+    };
+    consider(&[]);
+    for i in 0..m {
+        active[0] = i;
+        consider(&active[..1]);
+        for j in i + 1..m {
+            active[1] = j;
+            consider(&active[..2]);
+            for k in j + 1..m {
+                active[2] = k;
+                consider(&active[..3]);
+            }
+        }
+    }
+    best.map(|b| b.max(0.0))
+}
+
+/// Gaussian elimination with partial pivoting on an `n x (n+1)` system (n <= 6).
+fn solve_dense(m: &mut [[f64; 7]; 6], n: usize) -> Option<[f64; 6]> {
+    let scale = (0..n)
+        .flat_map(|i| (0..n).map(move |k| (i, k)))
+        .map(|(i, k)| m[i][k].abs())
+        .fold(0.0, f64::max)
+        .max(1e-300);
+    for c in 0..n {
+        let piv = (c..n).max_by(|&a, &b| m[a][c].abs().total_cmp(&m[b][c].abs()))?;
+        m.swap(c, piv);
+        if m[c][c].abs() <= 1e-13 * scale {
+            return None;
+        }
+        for r in 0..n {
+            if r != c {
+                let f = m[r][c] / m[c][c];
+                let pivot = m[c];
+                for (x, y) in m[r].iter_mut().zip(pivot).skip(c).take(n + 1 - c) {
+                    *x -= f * y;
+                }
+            }
+        }
+    }
+    let mut x = [0.0; 6];
+    for i in 0..n {
+        x[i] = m[i][n] / m[i][i];
+    }
+    Some(x)
 }
 
 /// Gaussian elimination with partial pivoting on an `n x (n+1)` system (n <= 3).
@@ -328,46 +457,51 @@ impl<'a> Solver<'a> {
         }
         let (plo, phi_hi) = self.grid_phi(r1, r2, b2, b3)?;
         let lb = self.relaxed_min(plo, phi_hi);
+        let Some(c) = self.centred(r1, r2) else {
+            return Some(lb);
+        };
         Some(match self.obj {
-            Objective::LeastSquares => lb.max(self.centred_lsq(r1, r2, plo, phi_hi)),
-            Objective::Minimax => lb,
+            Objective::LeastSquares => lb.max(self.centred_lsq(r1, r2, &c, plo, phi_hi)),
+            Objective::Minimax => lb.max(self.centred_minimax(r1, r2, &c, plo, phi_hi)),
         })
     }
 
-    /// A second-order lower bound of the least-squares objective on a box
-    /// (the interval bound above is only first order, so it cannot close the
-    /// gap at a smooth minimum). Mean-value form: with `c` the box centre and
+    /// Mean-value form of every `a_i` on a box: with `c` the box centre and
     /// `[D_i]` an interval enclosure of the gradient of `a_i` over the box,
-    /// `a_i(r) = a_i(c) + grad a_i(c) . (r - c) + e_i`, `|e_i| <= w_i = |[D_i] - grad a_i(c)| . |r - c|`.
-    /// With `L_i` the affine part, `sum (L_i + e_i)^2 >= G - 2 |w| sqrt(G)` where
-    /// `G` is the minimum over the box of the convex quadratic `sum L_i^2`,
-    /// found exactly by enumerating the 27 faces of the box.
-    fn centred_lsq(&self, r1: (f64, f64), r2: (f64, f64), plo: f64, phi_hi: f64) -> f64 {
+    /// `a_i(r) = a_i(c) + grad a_i(c) . (r - c) + e_i` with
+    /// `|e_i| <= w_i = |[D_i] - grad a_i(c)| . |r - c|`, which is second order in
+    /// the box size. Rows are `[a_i(c), da/dr1, da/dr2, 1]`. `None` near the
+    /// reach limit, where the gradient is unbounded.
+    fn centred(&self, r1: (f64, f64), r2: (f64, f64)) -> Option<Centred> {
         let p = self.p;
-        let (c1, c2) = (0.5 * (r1.0 + r1.1), 0.5 * (r2.0 + r2.1));
-        let (h1, h2) = (0.5 * (r1.1 - r1.0), 0.5 * (r2.1 - r2.0));
-        let mut rows: [[f64; 4]; MAX_CENTRED] = [[0.0; 4]; MAX_CENTRED];
         let n = p.t.len();
         if n > MAX_CENTRED {
-            return 0.0;
+            return None;
         }
-        let mut w2 = 0.0;
-        for (i, row) in rows.iter_mut().enumerate().take(n) {
+        let (c1, c2) = (0.5 * (r1.0 + r1.1), 0.5 * (r2.0 + r2.1));
+        let (h1, h2) = (0.5 * (r1.1 - r1.0), 0.5 * (r2.1 - r2.0));
+        let mut out = Centred {
+            n,
+            rows: [[0.0; 4]; MAX_CENTRED],
+            w: [0.0; MAX_CENTRED],
+            half: (h1, h2),
+        };
+        for i in 0..n {
             let (d, t) = (p.d[i], p.t[i]);
             let (gmin, gmax) = self.g_rng[i];
-            let gsq_max = gmin.abs().max(gmax.abs());
-            if gsq_max >= 1.0 - 1e-9 {
-                return 0.0; // near the reach limit the derivative is unbounded
+            let abs_max = gmin.abs().max(gmax.abs());
+            if abs_max >= 1.0 - 1e-9 {
+                return None;
             }
             // 1/sqrt(1 - g^2) over the box.
-            let gsq_min = if gmin <= 0.0 && gmax >= 0.0 {
+            let abs_min = if gmin <= 0.0 && gmax >= 0.0 {
                 0.0
             } else {
                 gmin.abs().min(gmax.abs())
             };
             let k = (
-                1.0 / (1.0 - gsq_min * gsq_min).sqrt(),
-                1.0 / (1.0 - gsq_max * gsq_max).sqrt(),
+                1.0 / (1.0 - abs_min * abs_min).sqrt(),
+                1.0 / (1.0 - abs_max * abs_max).sqrt(),
             );
             // dg/dr1 = (r1^2 - r2^2 + d) / (2 r1^2 r2), dg/dr2 = (r2^2 - r1^2 + d) / (2 r1 r2^2).
             let n1 = (r1.0 * r1.0 - r2.1 * r2.1 + d, r1.1 * r1.1 - r2.0 * r2.0 + d);
@@ -379,7 +513,7 @@ impl<'a> Solver<'a> {
             // Values at the centre.
             let g = (c1 * c1 + c2 * c2 - d) / (2.0 * c1 * c2);
             if g.abs() >= 1.0 {
-                return 0.0;
+                return None;
             }
             let kc = 1.0 / (1.0 - g * g).sqrt();
             let g1 = (c1 * c1 - c2 * c2 + d) / (2.0 * c1 * c1 * c2);
@@ -387,14 +521,222 @@ impl<'a> Solver<'a> {
             let (d1, d2) = (-g1 * kc, -g2 * kc);
             let w = (da1.1 - d1).max(d1 - da1.0).max(0.0) * h1
                 + (da2.1 - d2).max(d2 - da2.0).max(0.0) * h2;
-            w2 += w * w;
-            *row = [g.acos() - PI - t, d1, d2, 1.0];
+            out.w[i] = w * (1.0 + 1e-9) + 1e-15;
+            out.rows[i] = [g.acos() - PI - t, d1, d2, 1.0];
         }
+        Some(out)
+    }
+
+    /// A second-order lower bound of the least-squares objective on a box
+    /// (the interval bound is only first order, so it cannot close the gap at
+    /// a smooth minimum). With `L_i` the affine part of the centred form,
+    /// `sum (L_i + e_i)^2 >= G - 2 |w| sqrt(G)` where `G` is the minimum over the
+    /// box of the convex quadratic `sum L_i^2`, found exactly on the 27 faces.
+    fn centred_lsq(
+        &self,
+        r1: (f64, f64),
+        r2: (f64, f64),
+        c: &Centred,
+        plo: f64,
+        phi_hi: f64,
+    ) -> f64 {
+        let (h1, h2) = c.half;
         let lo = [-h1, -h2, plo];
         let hi = [h1, h2, phi_hi];
-        let gmin = box_qp_min(&rows[..n], lo, hi);
-        let wn = w2.sqrt() * (1.0 + 1e-9) + 1e-15;
+        let (mut gmin, xmin) = box_qp_min(&c.rows[..c.n], lo, hi);
+        // Where the bounds of phi are smooth on the box, they are also
+        // linearised (phi >= Plo(c) + grad . delta - w, phi <= Phi(c) + grad . delta + w):
+        // the minimum over that smaller polytope is a valid, tighter bound.
+        let (lo_lin, hi_lin) = self.phi_bounds_linear(r1, r2);
+        if lo_lin.is_some() || hi_lin.is_some() {
+            let mut cons: Vec<([f64; 3], f64)> = vec![
+                ([1.0, 0.0, 0.0], h1),
+                ([-1.0, 0.0, 0.0], h1),
+                ([0.0, 1.0, 0.0], h2),
+                ([0.0, -1.0, 0.0], h2),
+                ([0.0, 0.0, 1.0], phi_hi),
+                ([0.0, 0.0, -1.0], -plo),
+            ];
+            if let Some((v, g1, g2, w)) = lo_lin {
+                // -phi + g . delta <= -(v - w)
+                cons.push(([g1, g2, -1.0], w - v));
+            }
+            if let Some((v, g1, g2, w)) = hi_lin {
+                // phi - g . delta <= v + w
+                cons.push(([-g1, -g2, 1.0], v + w));
+            }
+            // If the box minimiser already satisfies them, it is the minimum
+            // over the smaller polytope too.
+            let inside = cons[6..].iter().all(|(a, b)| {
+                a[0] * xmin[0] + a[1] * xmin[1] + a[2] * xmin[2] <= *b
+            });
+            if !inside && let Some(m) = poly_qp_min(&c.rows[..c.n], &cons) {
+                gmin = gmin.max(m);
+            }
+        }
+        let wn = c.w[..c.n].iter().map(|w| w * w).sum::<f64>().sqrt();
         (gmin - 2.0 * wn * gmin.sqrt()).max(0.0) * (1.0 - 1e-9)
+    }
+
+    /// A second-order lower bound of `E_max` on a box. For every `r` the best
+    /// `phi` in `[Plo(r), Phi(r)]` gives `max((max a - min a)/2, max a + Plo, -min a - Phi)`;
+    /// with the centred form each of the pieces `(a_i - a_j)/2`, `a_i + Plo`,
+    /// `-a_i - Phi` is bounded below by an affine function of `delta = r - c`
+    /// minus its remainder (`Plo`, `Phi` both as box constants and, where the
+    /// bound functions are smooth, linearised). The minimum over the box of the
+    /// maximum of affine functions `f_k` is bounded below by LP duality: for any
+    /// weights `lambda >= 0` summing to 1, `sum lambda_k f_k(0) - sum_d |sum lambda_k grad f_k|_d h_d`.
+    /// Weights are tried on the single pieces, pairs and triples of the pieces
+    /// largest at the centre; each gives a valid bound and the best is kept.
+    fn centred_minimax(
+        &mut self,
+        r1: (f64, f64),
+        r2: (f64, f64),
+        c: &Centred,
+        plo: f64,
+        phi_hi: f64,
+    ) -> f64 {
+        let n = c.n;
+        // Affine pieces (value at the centre minus remainder, gradient).
+        let mut f = core::mem::take(&mut self.pieces);
+        f.clear();
+        let row = |i: usize| c.rows[i];
+        for i in 0..n {
+            for j in 0..n {
+                if i != j {
+                    let (a, b) = (row(i), row(j));
+                    f.push((
+                        0.5 * (a[0] - b[0]) - 0.5 * (c.w[i] + c.w[j]),
+                        0.5 * (a[1] - b[1]),
+                        0.5 * (a[2] - b[2]),
+                    ));
+                }
+            }
+            let a = row(i);
+            f.push((a[0] + plo - c.w[i], a[1], a[2]));
+            f.push((-a[0] - phi_hi - c.w[i], -a[1], -a[2]));
+        }
+        let (lo_lin, hi_lin) = self.phi_bounds_linear(r1, r2);
+        for i in 0..n {
+            let a = row(i);
+            if let Some((v, g1, g2, w)) = lo_lin {
+                f.push((a[0] + v - c.w[i] - w, a[1] + g1, a[2] + g2));
+            }
+            if let Some((v, g1, g2, w)) = hi_lin {
+                f.push((-a[0] - v - c.w[i] - w, -a[1] - g1, -a[2] - g2));
+            }
+        }
+        f.push((0.0, 0.0, 0.0));
+        let (h1, h2) = c.half;
+        let dual = |lam: &[(usize, f64)]| -> f64 {
+            let (mut v, mut g1, mut g2) = (0.0, 0.0, 0.0);
+            for &(k, l) in lam {
+                v += l * f[k].0;
+                g1 += l * f[k].1;
+                g2 += l * f[k].2;
+            }
+            v - g1.abs() * h1 - g2.abs() * h2
+        };
+        // The pieces largest at the centre are the likely active set.
+        let mut top = [usize::MAX; TOP_PIECES];
+        let mut nt = 0;
+        for k in 0..f.len() {
+            let mut pos = nt;
+            while pos > 0 && f[top[pos - 1]].0 < f[k].0 {
+                pos -= 1;
+            }
+            if pos < TOP_PIECES {
+                let end = nt.min(TOP_PIECES - 1);
+                for q in (pos..end).rev() {
+                    top[q + 1] = top[q];
+                }
+                top[pos] = k;
+                nt = (nt + 1).min(TOP_PIECES);
+            }
+        }
+        let idx = &top[..nt];
+        let mut best = f64::NEG_INFINITY;
+        for (ai, &k) in idx.iter().enumerate() {
+            best = best.max(dual(&[(k, 1.0)]));
+            for (bi, &l) in idx.iter().enumerate().skip(ai + 1) {
+                // The dual along the pair is concave piecewise linear in t:
+                // try the ends and the kinks where a gradient component vanishes.
+                for (gk, gl) in [(f[k].1, f[l].1), (f[k].2, f[l].2)] {
+                    let den = gk - gl;
+                    if den.abs() > 1e-300 {
+                        let t = -gl / den;
+                        if t > 0.0 && t < 1.0 {
+                            best = best.max(dual(&[(k, t), (l, 1.0 - t)]));
+                        }
+                    }
+                }
+                for &m in idx.iter().skip(bi + 1) {
+                    // Weights cancelling the gradient: the barycentric
+                    // coordinates of the origin in the triangle of the gradients.
+                    let cross = |a: usize, b: usize| f[a].1 * f[b].2 - f[a].2 * f[b].1;
+                    let (x, y, z) = (cross(l, m), cross(m, k), cross(k, l));
+                    let den = x + y + z;
+                    if den.abs() > 1e-300 {
+                        let lam = [x / den, y / den, z / den];
+                        if lam.iter().all(|v| *v >= 0.0) {
+                            best = best.max(dual(&[(k, lam[0]), (l, lam[1]), (m, lam[2])]));
+                        }
+                    }
+                }
+            }
+        }
+        self.pieces = f;
+        best.max(0.0) * (1.0 - 1e-9)
+    }
+
+    /// `Plo(r) = lo2(r1) + lo3(r2)` bounded below and `Phi(r) = hi2(r1) + hi3(r2)`
+    /// bounded above by affine functions of `delta` plus/minus a remainder, on
+    /// the branch of each `max`/`min` largest/smallest at the centre (a max is
+    /// above each of its branches, a min below). `None` where a branch is
+    /// singular or clamped on the box.
+    fn phi_bounds_linear(
+        &self,
+        r1: (f64, f64),
+        r2: (f64, f64),
+    ) -> (Option<Linear>, Option<Linear>) {
+        let [c2, c3] = self.betas();
+        // (value at centre, derivative at centre, remainder) of asin(x/r) or acos(x/r).
+        let branch = |asin: bool, x: f64, r: (f64, f64)| -> Option<(f64, f64, f64)> {
+            if !(r.0 > x * (1.0 + 1e-9) && x > 0.0) {
+                return None;
+            }
+            let c = 0.5 * (r.0 + r.1);
+            let h = 0.5 * (r.1 - r.0);
+            let der = |rr: f64| x / (rr * (rr * rr - x * x).sqrt());
+            // |derivative| is decreasing in r: range [der(r.1), der(r.0)].
+            let (dl, dh, dc) = (der(r.1), der(r.0), der(c));
+            let w = (dh - dc).max(dc - dl) * h * (1.0 + 1e-9) + 1e-15;
+            Some(if asin {
+                ((x / c).asin(), -dc, w)
+            } else {
+                ((x / c).acos(), dc, w)
+            })
+        };
+        let pick = |lower: bool, (ls, hs, lc, hc): (f64, f64, f64, f64), r: (f64, f64)| {
+            // lower end: max(asin(ls/r), acos(hc/r)); upper end: min(asin(hs/r), acos(lc/r)).
+            let (a, b) = if lower {
+                (branch(true, ls, r), branch(false, hc, r))
+            } else {
+                (branch(true, hs, r), branch(false, lc, r))
+            };
+            match (a, b) {
+                (Some(x), Some(y)) => Some(if (x.0 >= y.0) == lower { x } else { y }),
+                (x, y) => x.or(y),
+            }
+        };
+        let combine = |x: Option<(f64, f64, f64)>, y: Option<(f64, f64, f64)>| {
+            let (x, y) = (x?, y?);
+            Some((x.0 + y.0, x.1, y.1, x.2 + y.2))
+        };
+        (
+            combine(pick(true, c2, r1), pick(true, c3, r2)),
+            combine(pick(false, c2, r1), pick(false, c3, r2)),
+        )
     }
 
     /// The `phi` range of the `(beta2, beta3)` cells that may hold a feasible
@@ -663,6 +1005,7 @@ pub(crate) fn solve(
         lo_a: Vec::new(),
         hi_a: Vec::new(),
         g_rng: Vec::new(),
+        pieces: Vec::new(),
         best: None,
     };
     for &(x, y) in start {

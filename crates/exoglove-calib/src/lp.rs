@@ -70,20 +70,42 @@ fn rows(p: &Prepared, eps: f64, region: Region, tmin: f64, tmax: f64) -> Rows {
         Region::High => (tmax - eps, tmax + eps),
         Region::Low => (tmin + PI - eps, tmin + PI + eps),
     };
-    // Lower row i valid when theta_i - eps >= phi - pi for every phi in the region,
-    // upper row j valid when theta_j + eps <= phi.
-    let lower: Vec<usize> = (0..p.t.len())
-        .filter(|&i| p.t[i] - eps >= pb - PI - 1e-15)
-        .collect();
-    let upper: Vec<usize> = (0..p.t.len())
-        .filter(|&j| p.t[j] + eps <= pa + 1e-15)
-        .collect();
+    // Lower row i (A <= d_i - B cos(t_i - eps) - C sin(t_i - eps)) is valid when
+    // theta_i - eps >= phi - pi for every phi in the region, upper row j
+    // (A >= d_j - B cos(t_j + eps) - C sin(t_j + eps)) when theta_j + eps <= phi.
+    let mut lower: Vec<(f64, f64, f64)> = Vec::with_capacity(p.t.len() + 1);
+    let mut upper: Vec<(f64, f64, f64)> = Vec::with_capacity(p.t.len() + 1);
+    for (t, d) in p.t.iter().zip(&p.d) {
+        if t - eps >= pb - PI - 1e-15 {
+            let (s, c) = (t - eps).sin_cos();
+            lower.push((c, s, *d));
+        }
+        if t + eps <= pa + 1e-15 {
+            let (s, c) = (t + eps).sin_cos();
+            upper.push((c, s, *d));
+        }
+    }
+    let paired = !lower.is_empty() && !upper.is_empty();
+    // On a sliver of width 2 eps around direction u, (B, C) . u >= rho cos(eps),
+    // so every posture's reach, |r1 - r2| <= AC_i <= r1 + r2, i.e.
+    // rho >= d_i - A and rho >= A - d_i, gives linear rows (a relaxation of it).
+    let k = 1.0 / eps.cos();
+    match region {
+        Region::Window => {}
+        Region::High | Region::Low => {
+            let (s, c) = (0.5 * (pa + pb)).sin_cos();
+            for d in &p.d {
+                // A >= d - (B, C) . u / cos(eps)
+                upper.push((c * k, s * k, *d));
+                // A <= d + (B, C) . u / cos(eps)
+                lower.push((-c * k, -s * k, *d));
+            }
+        }
+    }
     let mut cons = Vec::with_capacity(lower.len() * upper.len() + 6);
-    for &i in &lower {
-        let (sl, cl) = (p.t[i] - eps).sin_cos();
-        for &j in &upper {
-            let (su, cu) = (p.t[j] + eps).sin_cos();
-            cons.push((cl - cu, sl - su, p.d[i] - p.d[j]));
+    for &(cl, sl, di) in &lower {
+        for &(cu, su, dj) in &upper {
+            cons.push((cl - cu, sl - su, di - dj));
         }
     }
     let (sa, ca) = pa.sin_cos();
@@ -94,10 +116,7 @@ fn rows(p: &Prepared, eps: f64, region: Region, tmin: f64, tmax: f64) -> Rows {
     cons.push((-1.0, 0.0, BC_BOX_MM2));
     cons.push((0.0, 1.0, BC_BOX_MM2));
     cons.push((0.0, -1.0, BC_BOX_MM2));
-    Rows {
-        cons,
-        paired: !lower.is_empty() && !upper.is_empty(),
-    }
+    Rows { cons, paired }
 }
 
 /// A point of `{a x + b y <= c}` (bounded by the box), or `None` if empty:

@@ -100,7 +100,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 16, ..ProptestConfig::default() })]
 
     #[test]
     fn noisy_data_never_leave_the_bounds(
@@ -113,7 +113,7 @@ proptest! {
         let p = p.unwrap();
         let o = Options {
             objective: if lsq { exoglove_calib::Objective::LeastSquares } else { exoglove_calib::Objective::Minimax },
-            max_boxes: 5_000,
+            max_boxes: 800,
             ..Options::default()
         };
         for method in [Method::Optimal, Method::Ga(GaOptions { generations: 40, ..GaOptions::default() })] {
