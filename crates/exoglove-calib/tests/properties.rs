@@ -84,10 +84,17 @@ proptest! {
         let c = calibrate_joint(&p, &Method::Optimal, &Options::default()).unwrap();
         let truth = g.identifiable();
         let got = c.identifiable;
-        // r1 <-> r2 is not identifiable: compare as an unordered pair.
+        // r1 <-> r2 is not identifiable: compare as an unordered pair. The sum
+        // and product (A and B, C of Eq 11) are well conditioned; the
+        // difference |r1 - r2| = sqrt(A - 2 r1 r2) is not when r1 ~ r2, so the
+        // individual radii are compared only when they differ by 0.05 mm.
         let (t1, t2) = (truth.r1_mm.max(truth.r2_mm), truth.r1_mm.min(truth.r2_mm));
         let (g1, g2) = (got.r1_mm.max(got.r2_mm), got.r1_mm.min(got.r2_mm));
-        prop_assert!((t1 - g1).abs() < 1e-6 && (t2 - g2).abs() < 1e-6, "{truth:?} vs {got:?}");
+        prop_assert!((t1 + t2 - g1 - g2).abs() < 1e-6, "{truth:?} vs {got:?}");
+        prop_assert!((t1 * t2 - g1 * g2).abs() < 1e-6 * t1 * t2, "{truth:?} vs {got:?}");
+        if t1 - t2 > 0.05 {
+            prop_assert!((t1 - g1).abs() < 1e-6 && (t2 - g2).abs() < 1e-6, "{truth:?} vs {got:?}");
+        }
         prop_assert!((truth.phi.rad() - got.phi.rad()).abs() < 1e-6, "{truth:?} vs {got:?}");
         prop_assert!(c.e_max.deg() < 1e-6);
         for k in 0..4 {
