@@ -580,9 +580,9 @@
         '<p class="instruction" id="wiz-instruction">Posture ' + (wiz.index + 1) + ' of ' + POSTURES_DEG.length + ': put the ' + esc(wiz.finger) + ' finger on the block at ' + b + '°</p>' +
         '<p class="hint">' + (simulated() ? 'Simulated device: the simulated user places the finger. ' : 'Rest the finger on the block and hold still; capture starts by itself once the finger is still. ') +
         (dip.length ? 'DIP follows the PIP posture: ' + fmt(blockThetaDeg(dip[0], b)) + '° (Eq 16).' : '') + '</p>' +
-        '<div class="wiz-row"><div class="meter" id="wiz-meter"><div class="fill" id="wiz-meter-fill"></div><div class="mark" style="left:' + (100 * STILL_SLOPE_DEG_S / METER_FULL_DEG_S) + '%"></div></div>' +
+        '<div class="wiz-row"><span class="meter-name" title="how fast the link angles change; the mark is the stillness threshold">motion</span><div class="meter" id="wiz-meter"><div class="fill" id="wiz-meter-fill"></div><div class="mark" style="left:' + (100 * STILL_SLOPE_DEG_S / METER_FULL_DEG_S) + '%"></div></div>' +
         '<span class="meter-label" id="wiz-still">stillness: measuring…</span></div>' +
-        '<div class="progress"><div class="fill" id="wiz-progress"></div></div>' +
+        '<div class="wiz-row"><span class="meter-name">capture</span><div class="progress"><div class="fill" id="wiz-progress"></div></div></div>' +
         '<p class="hint" id="wiz-phase"></p>' +
         '<div class="wiz-row"><button id="wiz-capture">Capture now</button><button id="wiz-cancel">Cancel</button></div>';
     } else if (wiz.step === 'solving') {

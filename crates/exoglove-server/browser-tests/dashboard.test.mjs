@@ -2,7 +2,7 @@
 // Run with scripts/browser-tests (it installs Chromium and builds the server).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { EXTERNAL_CMD, launchBrowser, linkageGolden, newPage, screenshot, startServer } from './harness.mjs';
+import { EXTERNAL_CMD, launchBrowser, linkageGolden, newPage, screenshot, screenshotPath, startServer } from './harness.mjs';
 
 let browser;
 before(async () => { browser = await launchBrowser(); });
@@ -131,6 +131,10 @@ test('the wizard calibrates one joint against the simulated device and shows E_m
     // The stillness meter runs while the simulated user places the finger.
     await page.waitForSelector('#wiz-meter');
     await page.waitForFunction(() => /still|moving/.test(document.querySelector('#wiz-still')?.textContent || ''), null, { timeout: 15000 });
+    // Mid-way: the second posture's meter.
+    await page.waitForFunction(() => window.exoglove.wiz.index >= 1, null, { timeout: 30000 });
+    await page.waitForTimeout(300);
+    await page.locator('#wizard-card').screenshot({ path: await screenshotPath('03-wizard-posture') });
     await page.waitForSelector('#wiz-results', { timeout: 90000 });
     const rows = await page.locator('#wiz-results tbody tr').evaluateAll((trs) => trs.map((tr) => tr.dataset.joint));
     assert.deepEqual(rows, ['index.pip']);

@@ -94,9 +94,13 @@ export async function newPage(browser) {
   return { context, page, errors };
 }
 
-export async function screenshot(page, name) {
+export async function screenshotPath(name) {
   fs.mkdirSync(ARTIFACTS, { recursive: true });
-  const file = path.join(ARTIFACTS, name + '.png');
+  return path.join(ARTIFACTS, name + '.png');
+}
+
+export async function screenshot(page, name) {
+  const file = await screenshotPath(name);
   await page.screenshot({ path: file, fullPage: true });
   return file;
 }
