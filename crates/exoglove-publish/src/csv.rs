@@ -35,6 +35,9 @@ use std::fs::File;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
+// todo: a recording holds no `hello` (geometry, phalanx lengths, device id),
+// so `exoglove replay` rebuilds one from the glove description; a sidecar
+// `FILE.hello.json` would let a replay show the recorded calibration.
 const NAME: &str = "csv";
 /// A batch is written once it holds this many bytes (or at the next flush).
 const BATCH_BYTES: usize = 64 * 1024;

@@ -210,8 +210,9 @@ async fn client(socket: WebSocket, app: AppState, min_interval: Option<Duration>
         return;
     }
     // Thinning: a sample goes out when it is due; the due time advances by
-    // the interval but never lags more than one interval behind, so the
-    // average rate reaches max_rate_hz without bursts.
+    // the interval but never lags more than two intervals behind, so the
+    // average rate reaches max_rate_hz even when the pipeline publishes in
+    // bursts, and a pause never turns into a flood.
     let mut next_due: Option<Instant> = None;
     loop {
         tokio::select! {
@@ -224,7 +225,7 @@ async fn client(socket: WebSocket, app: AppState, min_interval: Option<Duration>
                             if now < due {
                                 continue;
                             }
-                            next_due = Some((due + min).max(now.checked_sub(min).unwrap_or(now)));
+                            next_due = Some((due + min).max(now.checked_sub(2 * min).unwrap_or(now)));
                         }
                         text
                     }
