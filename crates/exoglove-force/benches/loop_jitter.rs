@@ -47,6 +47,8 @@ fn main() {
     }
     lat_us.sort_by(f64::total_cmp);
     let pct = |q: f64| {
+        // 0 < q <= 1: the rank is in 1..=len.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         let rank = ((q * lat_us.len() as f64).ceil() as usize).clamp(1, lat_us.len());
         lat_us[rank - 1]
     };

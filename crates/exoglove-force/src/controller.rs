@@ -2,15 +2,27 @@
 //! the measured force with anti-windup, and the muscle model's inverse as
 //! feed-forward, giving a pressure that never exceeds the channel's limit.
 //!
-//! The controller works in newtons: the command force is
-//! `u = r + kp e + I` with `r` the slewed set-point, `e = r - measured` and
-//! `I' = ki e`; the pressure is the Chou-Hannaford inverse of `u` at the
-//! operating contraction. At a fixed contraction that inverse is linear, so
-//! this is a PI in pressure units with exact feed-forward. `u` is held in
-//! `[0, u_max]`, `u_max` being the model force at the pressure limit; when it
-//! saturates, the integral is wound back by the excess (back-calculation),
-//! so it never winds up. A zero set-point vents the muscle and clears the
-//! integral.
+//! The controller works in newtons (a two-degree-of-freedom, model-following
+//! PI): the command force is `u = r + kp e + I`, with `r` the slewed
+//! set-point fed forward, `e = m - measured` the error against `m`, the force
+//! the muscle should show by now (`r` through a first-order lag of the
+//! muscle's pressure time constant `plant_tau_us`), and `I' = ki e`. The
+//! pressure is the Chou-Hannaford inverse of `u` at the operating
+//! contraction; at a fixed contraction that inverse is linear, so this is a PI
+//! in pressure units with exact feed-forward.
+//!
+//! Why model-following: on the plant "pressure lag `1/(tau s + 1)` times an
+//! unknown gain `rho`" (the real muscle against the model), `kp = 1` and
+//! `ki = 1/tau` give the closed loop `F = rho r / (tau s + rho)`: first order,
+//! steady-state exact, and **without overshoot for any `rho`**, so a step to
+//! the force limit does not carry the force past it. (A plain PI on `r -
+//! measured` winds its integral up during the lag and overshoots.)
+//!
+//! `u` is held in `[0, u_max]`, `u_max` being the smaller of the model force
+//! at the pressure limit and `command_headroom` times the force limit (so a
+//! dead sensor reading zero cannot drive the muscle to full pressure); when it saturates, the integral is wound back by the excess
+//! (back-calculation), so it never winds up. A zero set-point vents the
+//! muscle and clears the integral.
 
 use crate::error::{ForceError, finite};
 use crate::pam::Pam;
@@ -43,7 +55,9 @@ pub struct ForceChannel {
     ki_per_s: f64,
     slew_n_per_s: f64,
     sensor_range_n: f64,
+    plant_tau_s: f64,
     setpoint_n: f64,
+    expected_n: f64,
     integral_n: f64,
 }
 
@@ -75,7 +89,9 @@ impl ForceChannel {
                 "must be > 0",
             ));
         }
-        let max_command_n = pam.force_n(max_pressure_kpa, contraction)?;
+        let max_command_n = pam
+            .force_n(max_pressure_kpa, contraction)?
+            .min(settings.command_headroom * max_force_n);
         if max_command_n <= 0.0 {
             return Err(crate::error::invalid(
                 loc,
@@ -94,7 +110,9 @@ impl ForceChannel {
             ki_per_s: settings.ki_per_s,
             slew_n_per_s: settings.slew_n_per_s,
             sensor_range_n: settings.sensor_range_n,
+            plant_tau_s: settings.plant_tau_us as f64 * 1e-6,
             setpoint_n: 0.0,
+            expected_n: 0.0,
             integral_n: 0.0,
         })
     }
@@ -114,6 +132,11 @@ impl ForceChannel {
         self.max_pressure_kpa
     }
 
+    /// The largest force the controller commands (model force), N.
+    pub fn max_command_n(&self) -> f64 {
+        self.max_command_n
+    }
+
     /// The current (slewed) set-point, N.
     pub fn setpoint_n(&self) -> f64 {
         self.setpoint_n
@@ -122,6 +145,7 @@ impl ForceChannel {
     /// Forgets the set-point and the integral (after a vent, a fault, a stale stream).
     pub fn reset(&mut self) {
         self.setpoint_n = 0.0;
+        self.expected_n = 0.0;
         self.integral_n = 0.0;
     }
 
@@ -168,12 +192,20 @@ impl ForceChannel {
         self.setpoint_n = self.setpoint_n.clamp(0.0, self.max_force_n);
         if self.setpoint_n <= 0.0 {
             self.integral_n = 0.0;
+            self.expected_n = 0.0;
             return Ok(ChannelOutput {
                 force_limited,
                 ..ChannelOutput::default()
             });
         }
-        let e = self.setpoint_n - measured;
+        // The force the muscle should show by now: the set-point through the pressure lag.
+        let lag = if self.plant_tau_s > 0.0 {
+            1.0 - (-dt / self.plant_tau_s).exp()
+        } else {
+            1.0
+        };
+        self.expected_n += (self.setpoint_n - self.expected_n) * lag;
+        let e = self.expected_n - measured;
         self.integral_n += self.ki_per_s * e * dt;
         self.integral_n = self
             .integral_n

@@ -26,7 +26,7 @@ pub const PAPER_INDEX_PHALANX_MM: [f64; 3] = [42.96, 24.2, 16.72];
 
 /// Ratio of the DIP (distal) phalanx to the PIP (middle) phalanx. The paper
 /// derives the distal length "according to the length of MP and PIP phalange
-/// and the ratio [8]" without printing the ratio; this is the ratio of its
+/// and the ratio \[8\]" without printing the ratio; this is the ratio of its
 /// own figures, 16.72 / 24.2.
 pub const PAPER_DIP_TO_PIP_RATIO: f64 = 16.72 / 24.2;
 
@@ -164,7 +164,7 @@ impl Default for HandLayout {
         fingers.insert(
             "thumb".to_owned(),
             FingerLayout {
-                base_mm: [-10.0, 35.0, 30.0],
+                base_mm: [-10.0, 40.0, 45.0],
                 direction: [1.0, 0.0, 0.0],
                 palmar: [0.0, 0.0, -1.0],
                 // The MP entry is unused: the glove measures the thumb's PIP and DIP.

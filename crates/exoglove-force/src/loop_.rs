@@ -114,7 +114,7 @@ pub struct StepFault {
     #[source]
     pub error: ForceError,
     /// Send these (all pressures zero, brakes released).
-    pub safe: SetPoints,
+    pub safe: Box<SetPoints>,
 }
 
 #[derive(Debug, Clone)]
@@ -404,7 +404,7 @@ impl ForceLoop {
         self.reset();
         StepFault {
             error,
-            safe: self.vented(LoopMode::Vented),
+            safe: Box::new(self.vented(LoopMode::Vented)),
         }
     }
 

@@ -6,7 +6,7 @@
 //! [[object]]
 //! name = "ball"
 //! shape = "sphere"            # sphere | box | cylinder
-//! center_mm = [55.0, 40.0, -10.0]
+//! center_mm = [30.0, 65.0, -10.0]
 //! radius_mm = 30.0
 //! stiffness_n_per_mm = 1.5
 //! damping_n_s_per_mm = 0.002
@@ -198,12 +198,11 @@ impl Shape {
                 let (qr, qa) = (q[0].max(0.0), q[1].max(0.0));
                 let h = qr.hypot(qa);
                 if h > 0.0 {
-                    let n = [
+                    [
                         (qr * radial[0] + qa * along[0]) / h,
                         (qr * radial[1] + qa * along[1]) / h,
                         (qr * radial[2] + qa * along[2]) / h,
-                    ];
-                    n
+                    ]
                 } else if q[0] >= q[1] {
                     radial
                 } else {
@@ -413,7 +412,8 @@ impl Scene {
                 } => {
                     positive(&loc, "radius_mm", *radius_mm)?;
                     positive(&loc, "half_length_mm", *half_length_mm)?;
-                    if !((norm(*axis) - 1.0).abs() < 1e-9) {
+                    let unit = (norm(*axis) - 1.0).abs() < 1e-9;
+                    if !unit {
                         return Err(invalid(
                             &loc,
                             "axis",
@@ -609,7 +609,8 @@ phalanx_mm = [40.0, 25.0, 18.0]
         assert!((b.signed_distance_mm([3.0, 0.0, 0.0]) - 2.0).abs() < 1e-12);
         assert!((b.signed_distance_mm([0.0, 0.0, 0.0]) + 1.0).abs() < 1e-12);
         assert!((b.signed_distance_mm([2.0, 3.0, 0.0]) - 2f64.sqrt()).abs() < 1e-12);
-        assert_eq!(b.normal([0.5, -1.9, 0.0]), [0.0, -1.0, 0.0]);
+        let n = b.normal([0.5, -1.9, 0.0]);
+        assert!(n[0].abs() < 1e-15 && (n[1] + 1.0).abs() < 1e-15 && n[2].abs() < 1e-15);
         let c = Shape::Cylinder {
             center_mm: [0.0; 3],
             axis: [0.0, 0.0, 1.0],

@@ -3,14 +3,16 @@
 //!
 //! ```toml
 //! [controller]
-//! kp = 0.8                  # proportional gain, N of command per N of error
-//! ki_per_s = 30.0           # integral gain, 1/s
+//! kp = 1.0                  # proportional gain, N of command per N of error
+//! ki_per_s = 33.3           # integral gain, 1/s (kp / plant_tau: no overshoot)
+//! plant_tau_us = 30000      # the muscles' pressure time constant (reference model)
 //! slew_n_per_s = 150.0      # largest change of a force set-point, N/s
 //! period_us = 1000          # command period (1 kHz)
 //! stale_after_us = 20000    # no sample for this long: command zero force
 //! velocity_cutoff_hz = 10.0 # low-pass on joint rates (contact damping)
 //! brake_release_gap_mm = 0.5
 //! sensor_range_n = 200.0    # |force reading| above this is garbage
+//! command_headroom = 1.5    # the PI may command at most 1.5 x the force limit (model force)
 //!
 //! [muscle]                  # every muscle, unless overridden per joint
 //! resting_length_mm = 120.0
@@ -34,8 +36,12 @@ use std::collections::BTreeMap;
 pub struct ControllerSettings {
     /// Proportional gain (N of force command per N of error).
     pub kp: f64,
-    /// Integral gain, 1/s.
+    /// Integral gain, 1/s. With `kp = 1`, `ki = 1 / plant_tau` makes the
+    /// closed loop first order without overshoot (see [`crate::controller`]).
     pub ki_per_s: f64,
+    /// Time constant of the muscles' pressure response, microseconds: the
+    /// reference model the error is taken against (0: none, a plain PI).
+    pub plant_tau_us: u64,
     /// Largest rate of change of a force set-point, N/s.
     pub slew_n_per_s: f64,
     /// Command period, microseconds (1000: 1 kHz).
@@ -51,19 +57,26 @@ pub struct ControllerSettings {
     pub brake_release_gap_mm: f64,
     /// A force reading outside `[-sensor_range_n, sensor_range_n]` is garbage.
     pub sensor_range_n: f64,
+    /// The controller may command at most this multiple of a channel's force
+    /// limit (as model force): room to correct a muscle weaker than its model,
+    /// and a bound on what a dead sensor (reading zero while the integral
+    /// grows) can make the muscle pull. At least 1.
+    pub command_headroom: f64,
 }
 
 impl Default for ControllerSettings {
     fn default() -> Self {
         ControllerSettings {
-            kp: 0.8,
-            ki_per_s: 30.0,
+            kp: 1.0,
+            ki_per_s: 1e6 / 30_000.0,
+            plant_tau_us: 30_000,
             slew_n_per_s: 150.0,
             period_us: 1000,
             stale_after_us: 20_000,
             velocity_cutoff_hz: 10.0,
             brake_release_gap_mm: 0.5,
             sensor_range_n: 200.0,
+            command_headroom: 1.5,
         }
     }
 }
@@ -127,12 +140,14 @@ struct SettingsDto {
 struct ControllerDto {
     kp: Option<f64>,
     ki_per_s: Option<f64>,
+    plant_tau_us: Option<u64>,
     slew_n_per_s: Option<f64>,
     period_us: Option<u64>,
     stale_after_us: Option<u64>,
     velocity_cutoff_hz: Option<f64>,
     brake_release_gap_mm: Option<f64>,
     sensor_range_n: Option<f64>,
+    command_headroom: Option<f64>,
 }
 
 #[derive(Debug, Deserialize, Default, Clone, Copy)]
@@ -188,6 +203,14 @@ impl ControllerSettings {
                     },
                 ));
             }
+        }
+        if !(self.command_headroom.is_finite() && self.command_headroom >= 1.0) {
+            return Err(invalid(
+                loc,
+                "command_headroom",
+                self.command_headroom,
+                "must be finite and >= 1",
+            ));
         }
         if self.period_us == 0 {
             return Err(invalid(loc, "period_us", 0, "must be > 0"));
@@ -259,12 +282,14 @@ impl ForceSettings {
         let controller = ControllerSettings {
             kp: c.kp.unwrap_or(d.kp),
             ki_per_s: c.ki_per_s.unwrap_or(d.ki_per_s),
+            plant_tau_us: c.plant_tau_us.unwrap_or(d.plant_tau_us),
             slew_n_per_s: c.slew_n_per_s.unwrap_or(d.slew_n_per_s),
             period_us: c.period_us.unwrap_or(d.period_us),
             stale_after_us: c.stale_after_us.unwrap_or(d.stale_after_us),
             velocity_cutoff_hz: c.velocity_cutoff_hz.unwrap_or(d.velocity_cutoff_hz),
             brake_release_gap_mm: c.brake_release_gap_mm.unwrap_or(d.brake_release_gap_mm),
             sensor_range_n: c.sensor_range_n.unwrap_or(d.sensor_range_n),
+            command_headroom: c.command_headroom.unwrap_or(d.command_headroom),
         };
         let muscle = dto.muscle.over(&MuscleSettings::default());
         let mut joints = BTreeMap::new();

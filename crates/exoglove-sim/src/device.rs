@@ -2,6 +2,7 @@
 //! streams samples at its rate, and runs the watchdog. Pure: the caller
 //! passes device time and carries the frames to and from the line.
 
+use crate::force::{GloveForce, SimForceParams};
 use crate::hand::VirtualHand;
 use core::num::NonZeroU16;
 use exoglove_glove::GloveDescription;
@@ -56,6 +57,7 @@ pub struct SimDevice {
     last_ack_seq: u32,
     trips: Vec<WatchdogTrip>,
     counts: Vec<u32>,
+    force: GloveForce,
 }
 
 impl SimDevice {
@@ -75,6 +77,13 @@ impl SimDevice {
             .iter()
             .map(|j| j.max_pressure_kpa)
             .fold(0.0, f64::max);
+        // Force-sensor noise seeded from the caller's device id.
+        let force = GloveForce::new(
+            desc,
+            &hand,
+            SimForceParams::default(),
+            device_id ^ 0xF0_4CE5,
+        );
         SimDevice {
             hand,
             device_id,
@@ -94,6 +103,7 @@ impl SimDevice {
             last_ack_seq: 0,
             trips: Vec::new(),
             counts: Vec::new(),
+            force,
         }
     }
 
@@ -105,6 +115,16 @@ impl SimDevice {
     /// The simulated hand, mutable.
     pub fn hand_mut(&mut self) -> &mut VirtualHand {
         &mut self.hand
+    }
+
+    /// The glove's force path: brakes, muscles, force sensors (issue 6).
+    pub fn force(&self) -> &GloveForce {
+        &self.force
+    }
+
+    /// The glove's force path, mutable (to change its parameters).
+    pub fn force_mut(&mut self) -> &mut GloveForce {
+        &mut self.force
     }
 
     /// The configured sample rate, Hz.
@@ -286,16 +306,19 @@ impl SimDevice {
 
     fn sample_at(&mut self, t_us: u64) -> Sample {
         self.hand.sample_counts(t_us, &mut self.counts);
+        self.force.sync_brakes(self.brakes, &self.hand, t_us);
+        self.force.apply_stops(&self.hand, t_us, &mut self.counts);
         let mut angle_counts = ArrayVec::new();
         for c in &self.counts {
             let _ = angle_counts.try_push(u16::try_from(*c).unwrap_or(u16::MAX));
         }
         let mut force_counts = ArrayVec::new();
-        // todo(issue 6): muscle force from pressure through the PAM model, and
-        // the force sensor with noise. Until then the tendons carry no force.
-        for _ in 0..self.channels.force() {
-            let _ = force_counts.try_push(0);
-        }
+        self.force.force_counts(
+            &self.pressures_kpa,
+            self.brakes,
+            self.channels.force(),
+            &mut force_counts,
+        );
         let mut pressures = ArrayVec::new();
         for p in &self.pressures_kpa {
             let _ = pressures.try_push(Pressure::from_kpa(*p).unwrap_or(Pressure::ZERO));

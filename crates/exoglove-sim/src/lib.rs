@@ -10,7 +10,9 @@
 //! runner that puts it on a pseudo-terminal or a UDP port is an edge crate.
 
 pub mod device;
+pub mod force;
 pub mod hand;
 
 pub use device::{SimDevice, WatchdogTrip};
+pub use force::{GloveForce, SimForceParams};
 pub use hand::{NoiseModel, Script, VirtualHand, default_truth};
