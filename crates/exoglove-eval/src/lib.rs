@@ -1,0 +1,65 @@
+//! # exoglove-eval
+//!
+//! How accurate is a calibration protocol, before a subject sits through
+//! it? This crate simulates the four-posture calibration of the paper (Sun,
+//! Bao et al., "Angle measurement and calibration of force feedback
+//! dataglove") many times and measures what each method gets wrong over the
+//! *whole* flexion range, not just at the blocks.
+//!
+//! One trial: a true hand (fixed, or drawn from ranges), ruler values of
+//! h1..h4 (truth + N(0, sd)), and for each method a session on its blocks:
+//! the finger rests at `block + N(0, s)`, each of the `samples` alpha
+//! readings carries N(0, sd) sensor noise. The method calibrates
+//! `(r1, r2, phi)`; the score is `theta_calibrated(alpha_true(theta)) - theta`
+//! over a grid of the scored range (RMS and max). Over the trials:
+//! median, quartiles, p90 ([`stats::Summary`]).
+//!
+//! * [`setting`]: truth, noise, bounds, scored range; [`Setting::paper_pip`]
+//!   is the reference setting of the notes.
+//! * [`method`]: the methods (`optimal`, `optimal-lsq`, `ga`,
+//!   `three-posture`, `two-posture`, `seven-posture`, `N-posture`,
+//!   `ruler-map`, or `ESTIMATOR@A/B/...`).
+//! * [`map`]: the ruler-prior (MAP) estimator.
+//! * [`montecarlo`]: [`evaluate_serial`] (and `evaluate_parallel` with the
+//!   `parallel` feature).
+//! * [`advise`]: which block angles minimise the expected full-range RMS.
+//! * [`reference`]: the notes' reference figures.
+//!
+//! **This crate does no I/O and reads no clock.** Every random number comes
+//! from a ChaCha8 stream keyed by the caller's seed, its purpose and the
+//! trial ([`simulate`]), so a result depends on the seed alone: not on the
+//! thread count, the order the trials run in, or the other methods run
+//! alongside.
+//!
+//! ```
+//! use exoglove_core::Angle;
+//! use exoglove_eval::{MethodSpec, NoiseModel, Plan, Setting, evaluate_serial};
+//!
+//! let setting = Setting::paper_pip(NoiseModel::reference(Angle::from_deg(0.5)));
+//! let methods = vec![MethodSpec::parse("optimal-lsq")?, MethodSpec::parse("three-posture")?];
+//! let eval = evaluate_serial(&Plan::new(setting, methods, 8, 1), &|| {})?;
+//! let (four, three) = (&eval.summaries[0], &eval.summaries[1]);
+//! // Extrapolating from 60 to 90 deg costs accuracy.
+//! assert!(four.rms.median < three.rms.median);
+//! # Ok::<(), exoglove_eval::EvalError>(())
+//! ```
+
+pub mod advise;
+pub mod error;
+pub mod fit;
+pub mod map;
+pub mod method;
+pub mod montecarlo;
+pub mod reference;
+pub mod setting;
+pub mod simulate;
+pub mod stats;
+
+pub use error::EvalError;
+pub use method::{Estimator, MethodSpec};
+#[cfg(feature = "parallel")]
+pub use montecarlo::evaluate_parallel;
+pub use montecarlo::{
+    Evaluation, MethodSummary, Outcome, Plan, Score, TrialOutcome, evaluate_serial, run_trial,
+};
+pub use setting::{BoundsRule, NoiseModel, Setting, Truth};

@@ -1,0 +1,429 @@
+//! The Monte Carlo: for each trial, a hand, ruler values and one simulated
+//! session per method, calibrated and scored over the full flexion range.
+
+use crate::error::EvalError;
+use crate::map::{self, MapWeights};
+use crate::method::{Estimator, MethodSpec};
+use crate::setting::{JOINT, Setting};
+use crate::simulate::{self, TrialHand};
+use crate::stats::Summary;
+use exoglove_calib::{
+    Bounds, CalibError, GaOptions, JointProblem, Method, Objective, Options, calibrate_joint,
+    samples,
+};
+use exoglove_core::{Angle, Geometry, Identifiable, JointModel};
+
+/// Most trials one run may have.
+pub const MAX_TRIALS: usize = 10_000_000;
+
+/// A Monte Carlo run: setting, methods, trial count and seed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// What is simulated.
+    pub setting: Setting,
+    /// The methods compared (each gets its own session of every trial).
+    pub methods: Vec<MethodSpec>,
+    /// Number of trials.
+    pub trials: usize,
+    /// Master seed (every random stream derives from it and the trial).
+    pub seed: u64,
+    /// GA options (the seed is replaced by one derived per trial).
+    pub ga: GaOptions,
+    /// Optimality tolerance handed to the engine's branch and bound.
+    pub gap_tol: Angle,
+}
+
+impl Plan {
+    /// A plan with the engine's default GA and a gap tolerance of 1e-5 deg
+    /// (a thousand times below any error scored here).
+    pub fn new(setting: Setting, methods: Vec<MethodSpec>, trials: usize, seed: u64) -> Plan {
+        Plan {
+            setting,
+            methods,
+            trials,
+            seed,
+            ga: GaOptions::default(),
+            gap_tol: Angle::from_deg(1e-5),
+        }
+    }
+
+    /// Checks the setting, the trial count and that there is a method.
+    pub fn validate(&self) -> Result<(), EvalError> {
+        self.setting.validate()?;
+        if !(1..=MAX_TRIALS).contains(&self.trials) {
+            return Err(EvalError::InvalidValue {
+                quantity: "trials",
+                value: self.trials as f64,
+                unit: "",
+                requirement: "1..=10000000",
+            });
+        }
+        if self.methods.is_empty() {
+            return Err(EvalError::InvalidMethod {
+                spec: String::new(),
+                reason: "no method to evaluate".into(),
+            });
+        }
+        if !(self.gap_tol.is_finite() && self.gap_tol.rad() > 0.0) {
+            return Err(EvalError::InvalidValue {
+                quantity: "gap tolerance",
+                value: self.gap_tol.deg(),
+                unit: "deg",
+                requirement: "finite and > 0",
+            });
+        }
+        Ok(())
+    }
+
+    /// Every block angle any method uses (the true hand must reach them).
+    pub fn all_blocks(&self) -> Vec<Angle> {
+        self.methods
+            .iter()
+            .flat_map(|m| m.blocks.iter().copied())
+            .collect()
+    }
+}
+
+/// The full-range error of one calibration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Score {
+    /// RMS over the scoring grid of `theta_calibrated(alpha) - theta_true`.
+    pub rms: Angle,
+    /// Largest absolute error over the grid.
+    pub max: Angle,
+}
+
+/// What one method did in one trial.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    /// Calibrated and scored.
+    Scored(Score),
+    /// The method returned an error (ranked as worse than any score).
+    Failed(String),
+}
+
+impl Outcome {
+    /// The RMS in radians, or infinity for a failure.
+    pub fn rms_rad(&self) -> f64 {
+        match self {
+            Outcome::Scored(s) => s.rms.rad(),
+            Outcome::Failed(_) => f64::INFINITY,
+        }
+    }
+
+    /// The max in radians, or infinity for a failure.
+    pub fn max_rad(&self) -> f64 {
+        match self {
+            Outcome::Scored(s) => s.max.rad(),
+            Outcome::Failed(_) => f64::INFINITY,
+        }
+    }
+}
+
+/// One trial: the hand and one outcome per method, in plan order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialOutcome {
+    /// Trial index.
+    pub trial: usize,
+    /// The true geometry.
+    pub truth: Geometry,
+    /// The ruler values, mm.
+    pub ruler_mm: [f64; 4],
+    /// One per method.
+    pub outcomes: Vec<Outcome>,
+}
+
+/// The distribution of one method's figures over the trials.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MethodSummary {
+    /// Method id.
+    pub id: String,
+    /// Trials in which the method failed.
+    pub failures: usize,
+    /// The first failure's message, if any.
+    pub first_failure: Option<String>,
+    /// Full-range RMS, radians (failures count as infinite).
+    pub rms: Summary,
+    /// Full-range max, radians (failures count as infinite).
+    pub max: Summary,
+}
+
+/// A finished run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evaluation {
+    /// Every trial, in order.
+    pub trials: Vec<TrialOutcome>,
+    /// One per method, in plan order.
+    pub summaries: Vec<MethodSummary>,
+}
+
+/// The true hand's alpha on the scoring grid.
+pub(crate) struct TruthGrid {
+    pub theta: Vec<Angle>,
+    pub alpha: Vec<Angle>,
+}
+
+impl TruthGrid {
+    pub(crate) fn new(model: &JointModel, grid: &[Angle]) -> Result<TruthGrid, EvalError> {
+        let alpha = grid
+            .iter()
+            .map(|t| model.alpha(*t))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(TruthGrid {
+            theta: grid.to_vec(),
+            alpha,
+        })
+    }
+
+    /// Scores a calibrated `(r1, r2, phi)`.
+    pub(crate) fn score(&self, id: Identifiable) -> Result<Score, String> {
+        let model = JointModel::from_identifiable(JOINT, id).map_err(|e| e.to_string())?;
+        let (mut ss, mut mx) = (0.0f64, 0.0f64);
+        for (t, a) in self.theta.iter().zip(&self.alpha) {
+            let cal = model.theta(*a).map_err(|_| {
+                format!(
+                    "the calibrated model cannot reach alpha = {:.3} deg (true theta {:.2} deg)",
+                    a.deg(),
+                    t.deg()
+                )
+            })?;
+            let e = (cal - *t).rad();
+            ss += e * e;
+            mx = mx.max(e.abs());
+        }
+        Ok(Score {
+            rms: Angle::from_rad((ss / self.theta.len() as f64).sqrt()),
+            max: Angle::from_rad(mx),
+        })
+    }
+}
+
+/// Options of the engine for simulated sessions: the finger does not move
+/// on the block, so the spread check is off (it would reject high sensor
+/// noise settings).
+fn engine_options(plan: &Plan, objective: Objective) -> Options {
+    Options {
+        objective,
+        max_spread: Angle::from_deg(180.0),
+        gap_tol: plan.gap_tol,
+        ..Options::default()
+    }
+}
+
+/// `(r1, r2, phi)` calibrated by method `m` from `postures`, or why not.
+pub fn calibrate(
+    plan: &Plan,
+    hand: &TrialHand,
+    m: &MethodSpec,
+    postures: Vec<exoglove_calib::Posture>,
+    trial: usize,
+) -> Result<Identifiable, String> {
+    let s = &plan.setting;
+    let l1 = hand.truth.l1_mm;
+    // The earlier two-posture method knows no bounds (the paper: it "supposed
+    // that the values of h1, h3 are known"): its two roots for h4 straddle
+    // the vertex of a parabola, and the paper's bounds would reject most of
+    // its answers. It gets only h >= 0 and Eqs 7-10 (which the engine keeps).
+    let (bounds, relations) = if m.estimator == Estimator::TwoPosture {
+        let wide = Bounds {
+            h_mm: [(0.0, 4.0 * l1); 4],
+        };
+        (wide, Vec::new())
+    } else {
+        (s.bounds.bounds(&hand.ruler_mm), s.relations.clone())
+    };
+    let (method, objective) = match m.estimator {
+        Estimator::Minimax => (Method::Optimal, Objective::Minimax),
+        Estimator::LeastSquares => (Method::Optimal, Objective::LeastSquares),
+        Estimator::Ga => (
+            Method::Ga(GaOptions {
+                seed: simulate::ga_seed(plan.seed, trial),
+                ..plan.ga
+            }),
+            Objective::Minimax,
+        ),
+        Estimator::TwoPosture => (Method::TwoPosture, Objective::Minimax),
+        Estimator::RulerMap => {
+            let opts = engine_options(plan, Objective::LeastSquares);
+            let mut t = Vec::with_capacity(postures.len());
+            let mut a = Vec::with_capacity(postures.len());
+            for (j, p) in postures.iter().enumerate() {
+                let c = samples::combine(JOINT, j, p, &opts).map_err(|e| e.to_string())?;
+                t.push(c.theta.rad());
+                a.push(c.alpha.rad());
+            }
+            let n = s.noise;
+            let w = MapWeights {
+                placement_rad: n.placement_sd.rad(),
+                alpha_rad: n.sensor_sd.rad() / (n.samples as f64).sqrt(),
+                ruler_mm: n.ruler_sd_mm,
+            };
+            return map::fit(l1, &t, &a, &hand.ruler_mm, &bounds, &w)
+                .map(|(_, id)| id)
+                .ok_or_else(|| "map: no start point within the linkage's reach".into());
+        }
+    };
+    let problem = JointProblem {
+        name: JOINT.into(),
+        l1_mm: l1,
+        postures,
+        bounds,
+        relations,
+        nominal_mm: m.estimator.uses_ruler().then_some(hand.ruler_mm),
+    };
+    let opts = engine_options(plan, objective);
+    match calibrate_joint(&problem, &method, &opts) {
+        Ok(c) => Ok(c.identifiable),
+        // No real root, or no root with h2, h4 >= 0.
+        Err(CalibError::ResultViolates { violated, .. })
+            if m.estimator == Estimator::TwoPosture
+                && (violated.starts_with("Eq 11") || violated.starts_with("h2, h4 >= 0")) =>
+        {
+            two_posture_lsq(&problem, &opts)
+        }
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+/// The two-posture method when Eq 11 at 90 deg has no real root for h4
+/// (or none with h2, h4 >= 0):
+/// h1, h3 stay at the ruler values and (h2, h4) minimise the squared theta
+/// errors at the two postures (Levenberg-Marquardt from the ruler values),
+/// as a user of the method would do. At the Table 1 PIP truth the true h4
+/// sits near the vertex of the parabola whose roots the method takes, so
+/// about half of the noisy sessions have no real root.
+// todo: exoglove-calib's TwoPosture returns an error in this case; it could
+// return this closest solution with its residual instead, and the fallback
+// here would go.
+fn two_posture_lsq(p: &JointProblem, opts: &Options) -> Result<Identifiable, String> {
+    let n = p.nominal_mm.ok_or("two-posture needs the ruler values")?;
+    let mut t = Vec::new();
+    let mut d = Vec::new();
+    for (j, q) in p.postures.iter().enumerate() {
+        let c = samples::combine(JOINT, j, q, opts).map_err(|e| e.to_string())?;
+        t.push(c.theta.rad());
+        d.push(crate::fit::ac2(p.l1_mm, c.alpha));
+    }
+    let (h1, h3) = (n[0], n[2]);
+    let x = crate::fit::levenberg_marquardt(
+        [n[1], n[3]],
+        |x, r, jac| {
+            r.clear();
+            jac.clear();
+            let (h2, h4) = (x[0], x[1]);
+            let (r1, r2) = (h1.hypot(h2), h3.hypot(h4));
+            if r1 <= 0.0 || r2 <= 0.0 {
+                return false;
+            }
+            let phi = h1.atan2(h2) + h3.atan2(h4);
+            for (ti, di) in t.iter().zip(&d) {
+                let Some((th, g)) = crate::fit::theta_and_grad(r1, r2, phi, *di) else {
+                    return false;
+                };
+                r.push(th - ti);
+                // d/dh2 through r1 (h2 / r1) and phi (-h1 / r1^2); d/dh4 likewise.
+                jac.push([
+                    g[0] * h2 / r1 - h1 / (r1 * r1),
+                    g[1] * h4 / r2 - h3 / (r2 * r2),
+                ]);
+            }
+            true
+        },
+        |x| {
+            x[0] = x[0].max(0.0);
+            x[1] = x[1].max(0.0);
+        },
+        200,
+    )
+    .ok_or("two-posture: the ruler values are out of the linkage's reach")?;
+    let g = Geometry::new(p.l1_mm, [h1, x[0], h3, x[1]]);
+    g.validate(JOINT).map_err(|e| e.to_string())?;
+    Ok(g.identifiable())
+}
+
+/// Runs trial `trial` of `plan` (does not validate the plan).
+pub fn run_trial(plan: &Plan, trial: usize) -> Result<TrialOutcome, EvalError> {
+    let s = &plan.setting;
+    let hand = simulate::hand(s, plan.seed, trial, &plan.all_blocks())?;
+    let truth = TruthGrid::new(&hand.model, &s.score_grid())?;
+    let outcomes = plan
+        .methods
+        .iter()
+        .map(|m| {
+            let result = simulate::postures(s, &hand, &m.blocks, plan.seed, trial)
+                .map_err(|e| e.to_string())
+                .and_then(|p| calibrate(plan, &hand, m, p, trial))
+                .and_then(|id| truth.score(id));
+            match result {
+                Ok(score) => Outcome::Scored(score),
+                Err(why) => Outcome::Failed(why),
+            }
+        })
+        .collect();
+    Ok(TrialOutcome {
+        trial,
+        truth: hand.truth,
+        ruler_mm: hand.ruler_mm,
+        outcomes,
+    })
+}
+
+/// Summaries per method of finished trials.
+pub fn summarise(plan: &Plan, trials: &[TrialOutcome]) -> Vec<MethodSummary> {
+    plan.methods
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let rms: Vec<f64> = trials.iter().map(|t| t.outcomes[i].rms_rad()).collect();
+            let max: Vec<f64> = trials.iter().map(|t| t.outcomes[i].max_rad()).collect();
+            let failed = trials.iter().filter_map(|t| match &t.outcomes[i] {
+                Outcome::Failed(w) => Some(w),
+                Outcome::Scored(_) => None,
+            });
+            MethodSummary {
+                id: m.id.clone(),
+                failures: failed.clone().count(),
+                first_failure: failed.into_iter().next().cloned(),
+                rms: Summary::of(&rms),
+                max: Summary::of(&max),
+            }
+        })
+        .collect()
+}
+
+/// Runs every trial on this thread, calling `progress` after each.
+pub fn evaluate_serial(plan: &Plan, progress: &dyn Fn()) -> Result<Evaluation, EvalError> {
+    plan.validate()?;
+    let trials = (0..plan.trials)
+        .map(|t| {
+            let r = run_trial(plan, t);
+            progress();
+            r
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let summaries = summarise(plan, &trials);
+    Ok(Evaluation { trials, summaries })
+}
+
+/// Runs every trial on rayon's pool, calling `progress` after each (from
+/// any thread). The result is identical to [`evaluate_serial`]'s: each trial
+/// depends only on the plan and its index, and the trials are collected in
+/// order.
+#[cfg(feature = "parallel")]
+pub fn evaluate_parallel(
+    plan: &Plan,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Evaluation, EvalError> {
+    use rayon::prelude::*;
+    plan.validate()?;
+    let trials = (0..plan.trials)
+        .into_par_iter()
+        .map(|t| {
+            let r = run_trial(plan, t);
+            progress();
+            r
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let summaries = summarise(plan, &trials);
+    Ok(Evaluation { trials, summaries })
+}
