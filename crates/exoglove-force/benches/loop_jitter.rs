@@ -45,6 +45,8 @@ fn main() {
         black_box(out.ok());
         lat_us.push(el.as_secs_f64() * 1e6);
     }
+    // Steps over 100 us on a loaded machine are the scheduler's (a 4 ms tick), not the loop's.
+    let over_100us = lat_us.iter().filter(|l| **l > 100.0).count();
     lat_us.sort_by(f64::total_cmp);
     let pct = |q: f64| {
         // 0 < q <= 1: the rank is in 1..=len.
@@ -53,7 +55,7 @@ fn main() {
         lat_us[rank - 1]
     };
     println!(
-        "force loop step over {steps} steps: p50 {:.2} us, p99 {:.2} us, p99.9 {:.2} us, max {:.2} us",
+        "force loop step over {steps} steps: p50 {:.2} us, p99 {:.2} us, p99.9 {:.2} us, max {:.2} us ({over_100us} steps over 100 us)",
         pct(0.50),
         pct(0.99),
         pct(0.999),

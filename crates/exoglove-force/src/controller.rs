@@ -190,6 +190,10 @@ impl ForceChannel {
         self.setpoint_n += (goal - self.setpoint_n).clamp(-max_step, max_step);
         // Rounding must never leave the set-point outside [0, limit].
         self.setpoint_n = self.setpoint_n.clamp(0.0, self.max_force_n);
+        // todo(issue 6): a set-point that flickers through zero (angle noise on a
+        // light contact) clears the integral each time and leaves a bias (the
+        // thumb in the sim's grasp test: 0.29 N set, 0.24 N measured); keep the
+        // integral while the channel's brake stays engaged.
         if self.setpoint_n <= 0.0 {
             self.integral_n = 0.0;
             self.expected_n = 0.0;

@@ -30,6 +30,8 @@ use exoglove_core::Angle;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Pam {
     name: String,
+    /// `muscle NAME`, for error messages (built once: the loop runs at 1 kHz).
+    location: String,
     resting_length_mm: f64,
     braid_angle: Angle,
     diameter_mm: f64,
@@ -75,6 +77,7 @@ impl Pam {
         }
         let (s, t) = (th.sin(), th.tan());
         Ok(Pam {
+            location: loc,
             name,
             resting_length_mm,
             braid_angle,
@@ -113,17 +116,15 @@ impl Pam {
 
     /// The contraction ratio of the muscle at length `length_mm`.
     pub fn contraction_at_length(&self, length_mm: f64) -> Result<f64, ForceError> {
-        let loc = format!("muscle {}", self.name);
-        let l = crate::error::finite(&loc, "length_mm", length_mm)?;
+        let l = crate::error::finite(&self.location, "length_mm", length_mm)?;
         self.check_contraction((self.resting_length_mm - l) / self.resting_length_mm)
     }
 
     fn check_contraction(&self, eps: f64) -> Result<f64, ForceError> {
-        let loc = format!("muscle {}", self.name);
-        crate::error::finite(&loc, "contraction", eps)?;
+        crate::error::finite(&self.location, "contraction", eps)?;
         if !(0.0..=self.max_contraction).contains(&eps) {
             return Err(ForceError::OutOfRange {
-                location: loc,
+                location: self.location.clone(),
                 quantity: "contraction",
                 value: eps,
                 min: 0.0,
@@ -143,11 +144,10 @@ impl Pam {
     /// The pulling force at gauge pressure `pressure_kpa` (>= 0) and
     /// contraction `contraction` (in `[0, max_contraction]`), N.
     pub fn force_n(&self, pressure_kpa: f64, contraction: f64) -> Result<f64, ForceError> {
-        let loc = format!("muscle {}", self.name);
-        let p = crate::error::finite(&loc, "pressure_kpa", pressure_kpa)?;
+        let p = crate::error::finite(&self.location, "pressure_kpa", pressure_kpa)?;
         if p < 0.0 {
             return Err(ForceError::OutOfRange {
-                location: loc,
+                location: self.location.clone(),
                 quantity: "pressure_kpa",
                 value: p,
                 min: 0.0,
@@ -166,11 +166,10 @@ impl Pam {
         force_n: f64,
         contraction: f64,
     ) -> Result<f64, ForceError> {
-        let loc = format!("muscle {}", self.name);
-        let f = crate::error::finite(&loc, "force_n", force_n)?;
+        let f = crate::error::finite(&self.location, "force_n", force_n)?;
         if f < 0.0 {
             return Err(ForceError::OutOfRange {
-                location: loc,
+                location: self.location.clone(),
                 quantity: "force_n (a muscle only pulls)",
                 value: f,
                 min: 0.0,
@@ -184,7 +183,7 @@ impl Pam {
         }
         if g <= 1e-12 {
             return Err(ForceError::OutOfRange {
-                location: loc,
+                location: self.location.clone(),
                 quantity: "contraction (no force left)",
                 value: eps,
                 min: 0.0,

@@ -82,6 +82,10 @@ impl Default for ControllerSettings {
 }
 
 /// One muscle's model parameters and limits.
+///
+/// todo(issue 6): issue 6 wants these in the glove description
+/// (`config/glove.toml`, `[muscle_defaults]`); they live here until the
+/// exoglove-glove crate grows the fields.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MuscleSettings {
     /// Resting length, mm.
