@@ -38,6 +38,8 @@ enum Command {
     Stop(cmd::stop::StopArgs),
     /// Play a CSV recording back through the publishers at the recorded pace.
     Replay(cmd::replay::ReplayArgs),
+    /// Monte Carlo of calibration protocols (full-range theta error per method) and posture advice.
+    Evaluate(cmd::evaluate::EvaluateArgs),
 }
 
 fn main() -> ExitCode {
@@ -66,6 +68,7 @@ fn main() -> ExitCode {
         Command::Demo(args) => cmd::demo::run(&args),
         Command::Stop(args) => cmd::stop::run(&args),
         Command::Replay(args) => cmd::replay::run(&args),
+        Command::Evaluate(args) => cmd::evaluate::run(&args),
         Command::Calibrate(args) => cmd::calibrate::run(&args),
     };
     exit::report(result)

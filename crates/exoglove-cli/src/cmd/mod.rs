@@ -5,6 +5,7 @@ pub mod calibrate;
 pub mod calibrate_live;
 pub mod demo;
 pub mod design;
+pub mod evaluate;
 pub mod model;
 pub mod replay;
 pub mod run;
