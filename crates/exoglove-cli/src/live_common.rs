@@ -60,6 +60,14 @@ pub fn parse_script(name: &str, theta_deg: f64, period_s: f64) -> Result<Script>
     if !(period_s.is_finite() && period_s > 0.0) {
         bail!("--period must be a positive number of seconds, got {period_s}");
     }
+    if period_s > 3600.0 {
+        bail!("--period must be at most an hour, got {period_s} s");
+    }
+    #[allow(
+        clippy::cast_possible_truncation,
+        clippy::cast_sign_loss,
+        reason = "0 < period_s <= 3600 checked above"
+    )]
     let period_us = (period_s * 1e6) as u64;
     Ok(match name {
         "hold" => Script::Hold {

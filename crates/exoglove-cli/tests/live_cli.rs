@@ -403,3 +403,72 @@ fn guided_calibration_saves_a_profile_that_run_loads_and_checks() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("version 99"));
 }
+
+#[test]
+fn force_feedback_renders_the_ball_and_stop_reaches_the_glove() {
+    let (rx, addr) = udp_listener();
+    let run = exoglove()
+        .args([
+            "run",
+            "--device",
+            "sim",
+            "--force-feedback",
+            "--script",
+            "grasp",
+            "--no-web",
+            "--udp-out",
+            &addr,
+            "--duration",
+            "9",
+            "-q",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let _run = Kill(run);
+    let msgs = receive_json(&rx, Duration::from_secs(25), 4000);
+    assert!(msgs.len() >= 2000, "{} samples", msgs.len());
+    let forces: Vec<&serde_json::Value> = msgs.iter().filter_map(|m| m.get("force")).collect();
+    assert!(!forces.is_empty(), "no force-feedback state in the stream");
+    let touched = forces.iter().any(|f| {
+        f["contacts"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|c| c == "ball")
+    });
+    assert!(touched, "the grasp never touched the ball");
+    let peak = forces
+        .iter()
+        .flat_map(|f| {
+            f["measured_n"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+        })
+        .fold(0.0_f64, f64::max);
+    assert!(peak > 0.5, "no force reached the tendons: peak {peak} N");
+    // Set-points never exceed the configured pressure limit (400 kPa in config/glove.toml).
+    for f in &forces {
+        for p in f["pressure_kpa"].as_array().unwrap() {
+            let p = p.as_f64().unwrap();
+            assert!((0.0..=400.0).contains(&p), "pressure {p}");
+        }
+    }
+
+    // `exoglove stop` on a separate simulated glove.
+    let (sim, device) = start_sim(&["--duration", "30"]);
+    let _sim = Kill(sim);
+    let out = exoglove()
+        .args(["stop", "--device", &device])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("vented"));
+}

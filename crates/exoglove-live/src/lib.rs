@@ -14,9 +14,10 @@
 //! Edge crate: it does I/O and reads the clock. The math is in the pure
 //! crates it calls (`exoglove-core`, `exoglove-calib`, `exoglove-glove`).
 
+pub mod force;
 pub mod guided;
 pub mod pipeline;
 pub mod profile;
 
-pub use pipeline::{Connector, Pipeline, PipelineConfig, PipelineReport, Smoothing};
+pub use pipeline::{Actuator, Connector, Pipeline, PipelineConfig, PipelineReport, Smoothing};
 pub use profile::{Profile, ProfileError, ProfileStore};

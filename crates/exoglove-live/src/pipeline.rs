@@ -103,12 +103,37 @@ pub trait Observer: Send {
 
 impl Observer for () {}
 
+/// Something that acts on the glove from the live stream (force feedback):
+/// it sees every sample and may answer with commands, which the pipeline
+/// sends on the same session.
+pub trait Actuator: Send {
+    /// After each sample is evaluated. `now_us` is the host's monotonic
+    /// clock; `forces_n` is per joint (description order). Push commands to `out`.
+    fn on_sample(
+        &mut self,
+        now_us: u64,
+        hand: &HandModel,
+        sample: &exoglove_protocol::Sample,
+        readings: &[exoglove_glove::JointReading],
+        forces_n: &[f64],
+        out: &mut Vec<exoglove_protocol::CommandBody>,
+    );
+    /// Every loop iteration, with or without samples (staleness).
+    fn on_tick(&mut self, now_us: u64, out: &mut Vec<exoglove_protocol::CommandBody>);
+    /// Stopping, or the link was lost: what makes the glove safe.
+    fn on_stop(&mut self, out: &mut Vec<exoglove_protocol::CommandBody>);
+    /// State to publish with the latest sample.
+    fn state(&self) -> Option<exoglove_publish::message::ForceMsg>;
+}
+
 /// The pipeline.
 pub struct Pipeline {
     hand: Arc<RwLock<HandModel>>,
     publishers: Vec<Box<dyn Publisher>>,
     observer: Box<dyn Observer>,
     config: PipelineConfig,
+    actuator: Option<Box<dyn Actuator>>,
+    origin: Instant,
 }
 
 fn percentile(sorted: &[f64], q: f64) -> f64 {
@@ -146,7 +171,26 @@ impl Pipeline {
             publishers,
             observer,
             config,
+            actuator: None,
+            origin: Instant::now(),
         }
+    }
+
+    /// Adds an actuator (force feedback) that commands the glove from the stream.
+    pub fn with_actuator(mut self, actuator: Box<dyn Actuator>) -> Pipeline {
+        self.actuator = Some(actuator);
+        self
+    }
+
+    /// Sends what the actuator asks; a failed send ends the session like a lost link.
+    fn send_all(
+        session: &mut GloveSession,
+        cmds: &mut Vec<exoglove_protocol::CommandBody>,
+    ) -> Result<(), String> {
+        for c in cmds.drain(..) {
+            session.send(c).map_err(|e| format!("device gone: {e}"))?;
+        }
+        Ok(())
     }
 
     /// Runs until `stop` is set or the configured duration passes,
@@ -198,6 +242,11 @@ impl Pipeline {
                 &session.describe(),
             );
             let why = self.stream(&mut session, &mut stats, &mut report, base, stop, start);
+            if let Some(a) = &mut self.actuator {
+                let mut cmds = Vec::new();
+                a.on_stop(&mut cmds);
+                let _ = Self::send_all(&mut session, &mut cmds);
+            }
             let s = session.stats();
             base = (base.0 + s.lost, base.1 + s.corrupt_frames);
             match why {
@@ -240,6 +289,7 @@ impl Pipeline {
         let mut filters: Vec<OneEuro> = Vec::new();
         let mut last_bytes = Instant::now();
         let mut last_flush = Instant::now();
+        let mut cmds = Vec::new();
         loop {
             if stop.load(Ordering::Relaxed)
                 || self.config.duration.is_some_and(|d| start.elapsed() >= d)
@@ -259,6 +309,12 @@ impl Pipeline {
                     }
                 }
                 Err(e) => return Some(format!("device gone: {e}")),
+            }
+            if let Some(a) = &mut self.actuator {
+                a.on_tick(
+                    u64::try_from(self.origin.elapsed().as_micros()).unwrap_or(u64::MAX),
+                    &mut cmds,
+                );
             }
             if !captured.is_empty() {
                 // Read the model once per batch; a recalibration swaps it between batches.
@@ -296,7 +352,7 @@ impl Pipeline {
                             },
                         );
                     }
-                    let forces_n = hand
+                    let forces_n: Vec<f64> = hand
                         .joints()
                         .map(|(spec, _)| {
                             c.sample
@@ -305,6 +361,15 @@ impl Pipeline {
                                 .map_or(0.0, |&f| spec.force.force_n(f))
                         })
                         .collect();
+                    let force = match &mut self.actuator {
+                        Some(a) => {
+                            let now_us = u64::try_from(self.origin.elapsed().as_micros())
+                                .unwrap_or(u64::MAX);
+                            a.on_sample(now_us, &hand, &c.sample, &readings, &forces_n, &mut cmds);
+                            a.state()
+                        }
+                        None => None,
+                    };
                     let mut msg = SampleMsg {
                         seq: c.sample.seq,
                         device_time_us: c.sample.device_time_us,
@@ -312,6 +377,7 @@ impl Pipeline {
                         publish_ns: 0,
                         joints,
                         forces_n,
+                        force,
                     };
                     msg.publish_ns = unix_ns();
                     let msg = Message::Sample(msg);
@@ -327,6 +393,11 @@ impl Pipeline {
                     stats.interval_latency_us.push(lat_us);
                     stats.interval_samples += 1;
                 }
+            }
+            if !cmds.is_empty()
+                && let Err(why) = Self::send_all(session, &mut cmds)
+            {
+                return Some(why);
             }
             let s = session.stats();
             report.drops = base.0 + s.lost;

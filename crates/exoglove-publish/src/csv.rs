@@ -334,6 +334,7 @@ pub fn parse_recording(bytes: &[u8]) -> Result<Recording, RecordingError> {
             publish_ns: int(3)?,
             joints: joint_values,
             forces_n,
+            force: None,
         });
     }
     Ok(Recording {

@@ -38,6 +38,28 @@ pub struct SampleMsg {
     pub joints: BTreeMap<String, JointValue>,
     /// Force-sensor readings, newtons, by channel.
     pub forces_n: Vec<f64>,
+    /// Force-feedback state, when force feedback runs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force: Option<ForceMsg>,
+}
+
+/// Force-feedback state of one sample (`exoglove run --force-feedback`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ForceMsg {
+    /// `active`, `disabled`, `stale` or `vented`.
+    pub mode: String,
+    /// Per joint (description order): `finger.joint`.
+    pub joints: Vec<String>,
+    /// Per joint: the force set-point after limits and slew, N.
+    pub setpoint_n: Vec<f64>,
+    /// Per joint: the measured tendon force, N.
+    pub measured_n: Vec<f64>,
+    /// Per joint: the pressure commanded to its muscle, kPa.
+    pub pressure_kpa: Vec<f64>,
+    /// Per joint: whether its brake chamber is engaged.
+    pub braked: Vec<bool>,
+    /// Objects in contact, by name.
+    pub contacts: Vec<String>,
 }
 
 /// Static description of one joint for drawing the hand and the linkage.

@@ -45,6 +45,7 @@ fn sample(seq: u32) -> SampleMsg {
         publish_ns: 1_765_000_000_000_000_000 + 1_000_000 * u64::from(seq) + 12_345,
         joints,
         forces_n: vec![0.5 * t, -0.125],
+        force: None,
     }
 }
 

@@ -433,6 +433,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 publish_ns: now_ns(),
                 joints: values,
                 forces_n: vec![0.0; world.joints.len()],
+                force: None,
             };
             hub.publish_json(sample_json(&sample).into());
             seq = seq.wrapping_add(1);

@@ -112,6 +112,7 @@ fn sample(seq: u32) -> SampleMsg {
         publish_ns: 2,
         joints,
         forces_n: vec![],
+        force: None,
     }
 }
 

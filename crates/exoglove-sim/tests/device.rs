@@ -177,3 +177,34 @@ fn a_stalled_caller_shows_up_as_a_sequence_gap_and_overrun() {
     };
     assert!(last.status.contains(StatusFlags::OVERRUN));
 }
+
+#[test]
+fn stop_vents_every_muscle_and_releases_every_brake_at_once() {
+    let mut dev = device();
+    let mut out = Vec::new();
+    let mut pressures = ArrayVec::new();
+    pressures.push(Pressure::from_kpa(150.0).unwrap());
+    pressures.push(Pressure::from_kpa(90.0).unwrap());
+    let act = Actuate {
+        brakes: ChannelMask::from_channels([0, 1]).unwrap(),
+        pressures,
+    };
+    dev.handle(&cmd(1, CommandBody::Actuate(act)), 0, &mut out);
+    for t in (0..100_000).step_by(1000) {
+        dev.handle(&cmd(2, CommandBody::Heartbeat), t, &mut out);
+        dev.poll(t, &mut out, 8);
+    }
+    assert!(dev.pressures_kpa()[0] > 100.0);
+    dev.handle(&cmd(3, CommandBody::Stop), 100_000, &mut out);
+    assert!(dev.status().contains(StatusFlags::VENTED));
+    dev.poll(100_000 + 400_000, &mut out, 8); // 13 pressure time constants
+    assert!(
+        dev.pressures_kpa().iter().all(|p| *p < 0.1),
+        "{:?}",
+        dev.pressures_kpa()
+    );
+    assert!(
+        dev.watchdog_trips().is_empty(),
+        "Stop is not a watchdog trip"
+    );
+}

@@ -51,6 +51,9 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         duration_s: args.duration_s,
         seed: args.seed,
         script: "open-close".into(),
+        force_feedback: false,
+        scene: None,
+        force_settings: None,
         quiet: false,
     })
 }

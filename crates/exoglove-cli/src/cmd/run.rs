@@ -73,6 +73,15 @@ pub struct RunArgs {
     /// Motion script of the simulated glove after calibration: hold, open-close, grasp, blocks.
     #[arg(long, default_value = "open-close")]
     pub script: String,
+    /// Render a virtual scene through the muscles and brakes (off unless given).
+    #[arg(long)]
+    pub force_feedback: bool,
+    /// The virtual scene (TOML); default: a 60 mm ball (examples/scenes/sphere.toml).
+    #[arg(long, value_name = "FILE", requires = "force_feedback")]
+    pub scene: Option<PathBuf>,
+    /// Force-loop settings (TOML: gains, limits, muscle parameters); default: built in.
+    #[arg(long, value_name = "FILE", requires = "force_feedback")]
+    pub force_settings: Option<PathBuf>,
     /// Less output.
     #[arg(long, short)]
     pub quiet: bool,
@@ -338,7 +347,43 @@ pub fn run(args: &RunArgs) -> Result<()> {
         hub: hub.clone(),
         state: Arc::clone(&state),
     };
-    let pipeline = Pipeline::new(hand, publishers, Box::new(observer), cfg);
+    let force = if args.force_feedback {
+        let scene_text = match &args.scene {
+            Some(p) => std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read scene {}", p.display()))?,
+            None => exoglove_force::SPHERE_SCENE_TOML.to_owned(),
+        };
+        let scene = exoglove_force::Scene::from_toml_str(&scene_text).with_context(|| {
+            args.scene
+                .as_ref()
+                .map_or("built-in scene".into(), |p| p.display().to_string())
+        })?;
+        let settings = match &args.force_settings {
+            Some(p) => exoglove_force::ForceSettings::from_toml_str(
+                &std::fs::read_to_string(p)
+                    .with_context(|| format!("cannot read {}", p.display()))?,
+            )?,
+            None => exoglove_force::ForceSettings::default(),
+        };
+        let model = hand
+            .read()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .clone();
+        let ff = exoglove_live::force::ForceFeedback::new(&model, scene, &settings)?;
+        if !args.quiet {
+            eprintln!(
+                "force feedback: ON ({} objects); `exoglove stop` or Ctrl-C vents every muscle",
+                ff_objects(&scene_text)
+            );
+        }
+        Some(ff)
+    } else {
+        None
+    };
+    let mut pipeline = Pipeline::new(hand, publishers, Box::new(observer), cfg);
+    if let Some(ff) = force {
+        pipeline = pipeline.with_actuator(Box::new(ff));
+    }
     let report = pipeline.run(connect, &stop);
     crate::out::line(&format!(
         "published {} samples; drops {}; corrupt frames {}; reconnects {}; latency p50 {:.0} us, p99 {:.0} us, max {:.0} us",
@@ -351,4 +396,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
         report.latency_max_us
     ))?;
     Ok(())
+}
+
+fn ff_objects(scene_toml: &str) -> usize {
+    scene_toml.matches("[[object]]").count()
 }
