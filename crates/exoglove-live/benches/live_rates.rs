@@ -42,7 +42,7 @@ fn cpu_s() -> f64 {
     (ticks(11) + ticks(12)) / 100.0
 }
 
-fn run(rate_hz: u32, secs: f64) {
+fn run(rate_hz: u32, secs: f64, force_feedback: bool) {
     let d = GloveDescription::default_glove();
     let script = Script::OpenClose {
         lo: Angle::from_deg(5.0),
@@ -80,7 +80,12 @@ fn run(rate_hz: u32, secs: f64) {
     drop(sim);
     let expected = f64::from(rate_hz) * secs;
     println!(
-        "| {rate_hz:>6} | {secs:>5.0} | {:>9} | {:>6.1}% | {:>5} | {:>7} | {:>8.0} | {:>8.0} | {:>8.0} | {:>5.0}% |",
+        "| {rate_hz:>6}{} | {secs:>5.0} | {:>9} | {:>6.1}% | {:>5} | {:>7} | {:>8.0} | {:>8.0} | {:>8.0} | {:>5.0}% |",
+        if force_feedback {
+            " + force feedback"
+        } else {
+            ""
+        },
         r.published,
         100.0 * r.published as f64 / expected,
         r.drops,
@@ -108,8 +113,9 @@ fn main() {
         "|  rate_hz | secs | published | of rate | drops | corrupt | p50_us | p99_us | max_us | cpu |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|");
-    run(1000, secs_1k);
+    run(1000, secs_1k, false);
+    run(1000, (secs_1k / 6.0).max(2.0), true);
     for rate in [2000, 5000, 10_000, 15_000, 20_000] {
-        run(rate, (secs_1k / 6.0).max(2.0));
+        run(rate, (secs_1k / 6.0).max(2.0), false);
     }
 }
