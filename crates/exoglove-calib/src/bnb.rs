@@ -567,9 +567,9 @@ impl<'a> Solver<'a> {
             }
             // If the box minimiser already satisfies them, it is the minimum
             // over the smaller polytope too.
-            let inside = cons[6..].iter().all(|(a, b)| {
-                a[0] * xmin[0] + a[1] * xmin[1] + a[2] * xmin[2] <= *b
-            });
+            let inside = cons[6..]
+                .iter()
+                .all(|(a, b)| a[0] * xmin[0] + a[1] * xmin[1] + a[2] * xmin[2] <= *b);
             if !inside && let Some(m) = poly_qp_min(&c.rows[..c.n], &cons) {
                 gmin = gmin.max(m);
             }
