@@ -34,8 +34,10 @@ pub struct Plan {
 }
 
 impl Plan {
-    /// A plan with the engine's default GA and a gap tolerance of 1e-5 deg
-    /// (a thousand times below any error scored here).
+    /// A plan with the engine's default GA and a branch-and-bound gap
+    /// tolerance of 1e-3 deg (of the posture E_max or RMS; it moves the
+    /// medians of the full-range errors by less than 0.5%, and halves the
+    /// cost of the least-squares methods against 1e-5 deg).
     pub fn new(setting: Setting, methods: Vec<MethodSpec>, trials: usize, seed: u64) -> Plan {
         Plan {
             setting,
@@ -43,7 +45,7 @@ impl Plan {
             trials,
             seed,
             ga: GaOptions::default(),
-            gap_tol: Angle::from_deg(1e-5),
+            gap_tol: Angle::from_deg(1e-3),
         }
     }
 

@@ -57,16 +57,31 @@ pub struct EvaluateArgs {
     #[arg(long, value_name = "paper|ruler:MM")]
     pub bounds: Option<String>,
     /// Finger placement error per posture: N(0, sd), deg.
-    #[arg(long = "placement-deg", value_name = "DEG", default_value_t = 0.5)]
+    #[arg(
+        long = "placement-deg",
+        value_name = "DEG",
+        default_value_t = 0.5,
+        allow_negative_numbers = true
+    )]
     pub placement_deg: f64,
     /// Sensor noise per alpha sample: N(0, sd), deg.
-    #[arg(long = "sensor-noise-deg", value_name = "DEG", default_value_t = 0.1)]
+    #[arg(
+        long = "sensor-noise-deg",
+        value_name = "DEG",
+        default_value_t = 0.1,
+        allow_negative_numbers = true
+    )]
     pub sensor_noise_deg: f64,
     /// Alpha samples per posture.
     #[arg(long, value_name = "N", default_value_t = 10)]
     pub samples: usize,
     /// Ruler error of each h1..h4: N(0, sd), mm.
-    #[arg(long = "ruler-sd-mm", value_name = "MM", default_value_t = 1.0)]
+    #[arg(
+        long = "ruler-sd-mm",
+        value_name = "MM",
+        default_value_t = 1.0,
+        allow_negative_numbers = true
+    )]
     pub ruler_sd_mm: f64,
     /// Monte Carlo trials (simulated calibration sessions per method).
     #[arg(long, value_name = "N", default_value_t = 300)]
@@ -83,7 +98,12 @@ pub struct EvaluateArgs {
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
     /// Step of the grid over 0..90 deg on which the error is scored, deg.
-    #[arg(long = "score-step-deg", value_name = "DEG", default_value_t = 0.5)]
+    #[arg(
+        long = "score-step-deg",
+        value_name = "DEG",
+        default_value_t = 0.5,
+        allow_negative_numbers = true
+    )]
     pub score_step_deg: f64,
     /// Machine-readable output on stdout (unit-suffixed keys).
     #[arg(long)]
@@ -99,10 +119,20 @@ pub struct EvaluateArgs {
     #[arg(long, value_name = "LIST", value_delimiter = ',', default_values_t = [3usize, 4, 5])]
     pub sizes: Vec<usize>,
     /// Allowed block angles `LO..HI`, deg (e.g. 0..75 for a finger that cannot reach 90).
-    #[arg(long = "block-range", value_name = "LO..HI", default_value = "0..90")]
+    #[arg(
+        long = "block-range",
+        value_name = "LO..HI",
+        default_value = "0..90",
+        allow_hyphen_values = true
+    )]
     pub block_range: String,
     /// Smallest gap between two blocks, deg.
-    #[arg(long = "min-gap-deg", value_name = "DEG", default_value_t = 5.0)]
+    #[arg(
+        long = "min-gap-deg",
+        value_name = "DEG",
+        default_value_t = 5.0,
+        allow_negative_numbers = true
+    )]
     pub min_gap_deg: f64,
     /// Estimator the advice optimises for.
     #[arg(long = "advise-estimator", value_enum, default_value_t = AdviseEstimatorArg::Lsq)]
