@@ -6,17 +6,37 @@
 //! ```
 //!
 //! Prints `dashboard: http://ADDR/` once it listens. Reads commands on
-//! stdin, one a line: `disconnect` (the device goes away: status
-//! `connected: false`, no samples), `connect`, `quit`.
+//! stdin, one a line:
+//!
+//! - `disconnect` (the device goes away: status `connected: false`, no
+//!   samples), `connect`;
+//! - `geometry NAME L1 H1,H2,H3,H4` (mm): a recalibration of joint `NAME`;
+//!   the stream and `hello` use the new geometry from then on (a geometry
+//!   that cannot reach part of the motion gives invalid readings there);
+//! - `force MODE`: the force-feedback block of every sample, `active` (the
+//!   default), `stale`, `vented`, `disabled`, or `off` (no `force` at all);
+//! - `quit`.
+//!
+//! `--no-force` starts with `force off`.
 //!
 //! The hand is the default glove on its nominal geometry; every joint opens
 //! and closes (DIP by Eq 16); alpha comes from each joint's model plus a
-//! little deterministic noise. The mock calibration evaluates the nominal
+//! little deterministic noise. The mock calibration evaluates the current
 //! model at the captured alpha, so its residuals are the placement error and
 //! the noise: a real check that the wizard sends the right samples.
+//!
+//! Force feedback is a periodic grasp of a soft virtual ball: a finger
+//! touches it once its joints close past about half their motion; each
+//! joint of a touching finger is braked and its set-point grows with how far
+//! the joint has closed past the touch (0.25 N per degree, at most 15 N);
+//! the measured force follows the set-point with a 30 ms lag and 0.05 N of
+//! noise, quantised to 0.01 N like the glove's sensor; the pressure is the
+//! Chou-Hannaford muscle's (6 mm, 25 deg braid, 5 % contraction: 5.16 kPa
+//! per N).
 
 use exoglove_core::{Angle, Geometry, JointModel, hand::dip_from_pip};
 use exoglove_glove::{FingerJoint, GloveDescription};
+use exoglove_publish::message::ForceMsg;
 use exoglove_publish::message::sample_json;
 use exoglove_publish::{HelloMsg, JointInfo, JointValue, SampleMsg, StatusMsg};
 use exoglove_server::{CalibrateRequest, CalibrateResponse, Control, Hub, JointFit, serve};
@@ -31,12 +51,142 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 struct Joint {
     name: String,
     kind: FingerJoint,
-    geometry: Geometry,
-    model: JointModel,
+    /// The geometry in use and its model (replaced by a `geometry` command).
+    model: Mutex<(Geometry, JointModel)>,
     /// Range of the open-close motion, degrees.
     amplitude_deg: f64,
     /// Fixed placement error on the block, degrees.
     placement_deg: f64,
+}
+
+impl Joint {
+    /// The geometry and model in use.
+    fn model(&self) -> std::sync::MutexGuard<'_, (Geometry, JointModel)> {
+        self.model
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+
+    /// Flexion at which the joint touches the virtual ball, degrees.
+    fn touch_deg(&self) -> f64 {
+        5.0 + 0.55 * self.amplitude_deg
+    }
+
+    /// The finger's name (`index` of `index.pip`).
+    fn finger(&self) -> &str {
+        self.name.split('.').next().unwrap_or(&self.name)
+    }
+}
+
+/// What the force-feedback block of each sample says (`force MODE`).
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum ForceMode {
+    Off,
+    Active,
+    Stale,
+    Vented,
+    Disabled,
+}
+
+impl ForceMode {
+    fn parse(s: &str) -> Option<ForceMode> {
+        Some(match s {
+            "off" => ForceMode::Off,
+            "active" => ForceMode::Active,
+            "stale" => ForceMode::Stale,
+            "vented" => ForceMode::Vented,
+            "disabled" => ForceMode::Disabled,
+            _ => return None,
+        })
+    }
+
+    fn wire(self) -> &'static str {
+        match self {
+            ForceMode::Off => "off",
+            ForceMode::Active => "active",
+            ForceMode::Stale => "stale",
+            ForceMode::Vented => "vented",
+            ForceMode::Disabled => "disabled",
+        }
+    }
+}
+
+/// Newtons per degree of closing past the touch.
+const GRASP_N_PER_DEG: f64 = 0.25;
+/// The muscles' force limit, N.
+const MAX_FORCE_N: f64 = 15.0;
+/// Lag of the measured force behind the set-point, s.
+const FORCE_LAG_S: f64 = 0.03;
+/// Chou and Hannaford's McKibben muscle at fixed contraction: F = g P with
+/// g = (pi D^2 / 4) [3 (1 - eps)^2 / tan^2 th0 - 1 / sin^2 th0]
+/// (D = 6 mm, th0 = 25 deg, eps = 0.05), in N per kPa.
+fn muscle_n_per_kpa() -> f64 {
+    let d_m = 6e-3;
+    let th0 = 25f64.to_radians();
+    let eps = 0.05;
+    let bracket = 3.0 * (1.0 - eps) * (1.0 - eps) / th0.tan().powi(2) - 1.0 / th0.sin().powi(2);
+    std::f64::consts::PI * d_m * d_m / 4.0 * bracket * 1e3
+}
+
+/// The synthetic force loop's state: the measured forces, lagging.
+struct ForceSynth {
+    measured_n: Vec<f64>,
+}
+
+impl ForceSynth {
+    /// The force block for flexions `thetas` (deg, per joint) after `dt_s`.
+    fn step(
+        &mut self,
+        mode: ForceMode,
+        joints: &[Joint],
+        thetas: &[f64],
+        dt_s: f64,
+        noise: &mut Noise,
+    ) -> Option<ForceMsg> {
+        if mode == ForceMode::Off {
+            self.measured_n.iter_mut().for_each(|m| *m = 0.0);
+            return None;
+        }
+        // A finger touches the ball when any of its joints closes past its touch angle.
+        let touching: Vec<&str> = joints
+            .iter()
+            .zip(thetas)
+            .filter(|(j, t)| **t > j.touch_deg())
+            .map(|(j, _)| j.finger())
+            .collect();
+        let active = mode == ForceMode::Active;
+        let mut setpoint_n = Vec::with_capacity(joints.len());
+        let mut braked = Vec::with_capacity(joints.len());
+        for (j, t) in joints.iter().zip(thetas) {
+            let touch = active && touching.contains(&j.finger());
+            braked.push(touch);
+            setpoint_n.push(if touch {
+                (GRASP_N_PER_DEG * (t - j.touch_deg())).clamp(0.0, MAX_FORCE_N)
+            } else {
+                0.0
+            });
+        }
+        let follow = 1.0 - (-dt_s / FORCE_LAG_S).exp();
+        let mut measured_n = Vec::with_capacity(joints.len());
+        for (m, s) in self.measured_n.iter_mut().zip(&setpoint_n) {
+            *m += (s - *m) * follow;
+            measured_n.push(((*m + 0.05 * noise.next()) * 100.0).round() / 100.0);
+        }
+        let g = muscle_n_per_kpa();
+        Some(ForceMsg {
+            mode: mode.wire().to_owned(),
+            joints: joints.iter().map(|j| j.name.clone()).collect(),
+            pressure_kpa: setpoint_n.iter().map(|s| s / g).collect(),
+            setpoint_n,
+            measured_n,
+            braked,
+            contacts: if touching.is_empty() {
+                vec![]
+            } else {
+                vec!["ball".to_owned()]
+            },
+        })
+    }
 }
 
 /// What the simulated user is doing.
@@ -53,6 +203,7 @@ struct World {
     joints: Vec<Joint>,
     pose: Mutex<(Pose, Vec<f64>)>,
     connected: AtomicBool,
+    force_mode: Mutex<ForceMode>,
     start: Instant,
     hub: Hub,
     hello: Mutex<HelloMsg>,
@@ -101,6 +252,32 @@ impl World {
         out
     }
 
+    /// A recalibration of joint `name`: new geometry for the stream and `hello`.
+    fn set_geometry(&self, name: &str, geometry: Geometry) -> Result<(), String> {
+        let joint = self
+            .joints
+            .iter()
+            .find(|j| j.name == name)
+            .ok_or_else(|| format!("no joint {name:?} on this glove"))?;
+        let model = JointModel::new(name, &geometry).map_err(|e| e.to_string())?;
+        *joint.model() = (geometry, model);
+        let hello = {
+            let mut hello = self
+                .hello
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            for j in hello.joints.iter_mut().filter(|j| j.name == name) {
+                j.l1_mm = geometry.l1_mm;
+                j.h_mm = geometry.h_mm;
+                j.calibrated = true;
+                j.e_max_deg = None;
+            }
+            hello.clone()
+        };
+        self.hub.set_hello(hello);
+        Ok(())
+    }
+
     fn place(&self, block_deg: f64) {
         let now = Instant::now();
         let current = self.thetas(now);
@@ -143,22 +320,22 @@ impl Control for Mock {
                 .iter()
                 .find(|j| &j.name == name)
                 .ok_or_else(|| format!("no joint {name:?} on this glove"))?;
+            let (geometry, model) = joint.model().clone();
             let mut residuals_deg = Vec::new();
             for p in postures {
                 let mean = p.alpha_deg.iter().sum::<f64>() / p.alpha_deg.len() as f64;
-                let theta = joint
-                    .model
+                let theta = model
                     .theta(Angle::from_deg(mean))
                     .map_err(|e| e.to_string())?;
                 residuals_deg.push(theta.deg() - p.theta_deg);
             }
-            let id = joint.geometry.identifiable();
+            let id = geometry.identifiable();
             joints.insert(
                 name.clone(),
                 JointFit {
                     e_max_deg: residuals_deg.iter().fold(0.0, |m: f64, r| m.max(r.abs())),
                     residuals_deg,
-                    h_mm: joint.geometry.h_mm,
+                    h_mm: geometry.h_mm,
                     r1_mm: id.r1_mm,
                     r2_mm: id.r2_mm,
                     phi_deg: id.phi.deg(),
@@ -237,7 +414,7 @@ fn hello_of(joints: &[Joint]) -> HelloMsg {
         joints
             .iter()
             .find(|j| j.name == name)
-            .map_or(0.0, |j| j.geometry.h_mm[i])
+            .map_or(0.0, |j| j.model().0.h_mm[i])
     };
     let mut phalanx_mm: BTreeMap<String, BTreeMap<String, f64>> = BTreeMap::new();
     // The paper's rule: MP phalanx = h4(PIP) + h2(MP) + 10 mm, PIP phalanx =
@@ -262,12 +439,15 @@ fn hello_of(joints: &[Joint]) -> HelloMsg {
         firmware: Some("0.0.0".into()),
         joints: joints
             .iter()
-            .map(|j| JointInfo {
-                name: j.name.clone(),
-                l1_mm: j.geometry.l1_mm,
-                h_mm: j.geometry.h_mm,
-                calibrated: false,
-                e_max_deg: None,
+            .map(|j| {
+                let geometry = j.model().0;
+                JointInfo {
+                    name: j.name.clone(),
+                    l1_mm: geometry.l1_mm,
+                    h_mm: geometry.h_mm,
+                    calibrated: false,
+                    e_max_deg: None,
+                }
             })
             .collect(),
         phalanx_mm,
@@ -301,14 +481,34 @@ fn print_linkage_golden() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
+/// `L1` and `H1,H2,H3,H4` of a `geometry` command, mm.
+fn parse_geometry(l1: &str, h: &str) -> Result<Geometry, String> {
+    let l1_mm: f64 = l1
+        .parse()
+        .map_err(|_| format!("l1 {l1:?} is not a number of mm"))?;
+    let h_mm: Vec<f64> = h
+        .split(',')
+        .map(|x| {
+            x.parse()
+                .map_err(|_| format!("h {x:?} is not a number of mm"))
+        })
+        .collect::<Result<_, _>>()?;
+    let h_mm: [f64; 4] = h_mm
+        .try_into()
+        .map_err(|_| "h needs four values H1,H2,H3,H4".to_owned())?;
+    Ok(Geometry::new(l1_mm, h_mm))
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut bind: SocketAddr = "127.0.0.1:0".parse()?;
     let mut rate_hz = 200.0_f64;
+    let mut force_mode = ForceMode::Active;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--bind" => bind = args.next().ok_or("--bind ADDR")?.parse()?,
             "--rate" => rate_hz = args.next().ok_or("--rate HZ")?.parse()?,
+            "--no-force" => force_mode = ForceMode::Off,
             "--print-linkage-golden" => return print_linkage_golden(),
             other => return Err(format!("unknown argument {other:?}").into()),
         }
@@ -331,8 +531,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         joints.push(Joint {
             name,
             kind,
-            geometry: spec.nominal,
-            model,
+            model: Mutex::new((spec.nominal, model)),
             amplitude_deg,
             placement_deg: 0.3 * ((i as f64) * 2.1).sin(),
         });
@@ -345,6 +544,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         joints,
         pose: Mutex::new((Pose::Moving, vec![0.0; n])),
         connected: AtomicBool::new(true),
+        force_mode: Mutex::new(force_mode),
         start: Instant::now(),
         hub: hub.clone(),
         hello: Mutex::new(hello),
@@ -359,12 +559,34 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         std::thread::spawn(move || {
             for line in std::io::stdin().lock().lines() {
                 let Ok(line) = line else { break };
-                match line.trim() {
-                    "disconnect" => world.connected.store(false, Ordering::Relaxed),
-                    "connect" => world.connected.store(true, Ordering::Relaxed),
-                    "quit" => std::process::exit(0),
-                    "" => {}
-                    other => eprintln!("synthetic: unknown command {other:?}"),
+                let words: Vec<&str> = line.split_whitespace().collect();
+                match words.as_slice() {
+                    ["disconnect"] => world.connected.store(false, Ordering::Relaxed),
+                    ["connect"] => world.connected.store(true, Ordering::Relaxed),
+                    ["quit"] => std::process::exit(0),
+                    ["geometry", name, l1, h] => match parse_geometry(l1, h)
+                        .and_then(|g| world.set_geometry(name, g).map(|()| g))
+                    {
+                        Ok(g) => eprintln!(
+                            "synthetic: {name}: l1 = {} mm, h = {:?} mm",
+                            g.l1_mm, g.h_mm
+                        ),
+                        Err(e) => eprintln!("synthetic: geometry {name}: {e}"),
+                    },
+                    ["force", mode] => match ForceMode::parse(mode) {
+                        Some(m) => {
+                            *world
+                                .force_mode
+                                .lock()
+                                .unwrap_or_else(std::sync::PoisonError::into_inner) = m;
+                            eprintln!("synthetic: force feedback {}", m.wire());
+                        }
+                        None => eprintln!(
+                            "synthetic: force MODE: active, stale, vented, disabled or off, not {mode:?}"
+                        ),
+                    },
+                    [] => {}
+                    _ => eprintln!("synthetic: unknown command {:?}", line.trim()),
                 }
             }
         });
@@ -372,6 +594,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     let period = Duration::from_secs_f64(1.0 / rate_hz);
     let mut noise = Noise(0x9e37_79b9_7f4a_7c15);
+    let mut force_noise = Noise(0x2545_f491_4f6c_dd1d);
+    let mut force = ForceSynth {
+        measured_n: vec![0.0; n],
+    };
     let mut seq: u32 = 0;
     let mut next = Instant::now();
     let mut last_status = Instant::now();
@@ -401,10 +627,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let mut values = BTreeMap::new();
             for (j, theta_deg) in world.joints.iter().zip(&thetas) {
                 let theta = Angle::from_deg(*theta_deg);
-                let value = match j.model.alpha(theta) {
+                let guard = j.model();
+                let model = &guard.1;
+                let value = match model.alpha(theta) {
                     Ok(alpha) => {
                         let alpha = alpha + Angle::from_deg(0.1 * noise.next());
-                        match j.model.theta(alpha) {
+                        match model.theta(alpha) {
                             Ok(t) => JointValue {
                                 theta_rad: t.rad(),
                                 alpha_rad: alpha.rad(),
@@ -425,6 +653,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 };
                 values.insert(j.name.clone(), value);
             }
+            let mode = *world
+                .force_mode
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            let force_msg = force.step(
+                mode,
+                &world.joints,
+                &thetas,
+                period.as_secs_f64(),
+                &mut force_noise,
+            );
             let sample = SampleMsg {
                 seq,
                 device_time_us: u64::try_from(now.duration_since(world.start).as_micros())
@@ -432,8 +671,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 capture_ns,
                 publish_ns: now_ns(),
                 joints: values,
-                forces_n: vec![0.0; world.joints.len()],
-                force: None,
+                forces_n: force.measured_n.clone(),
+                force: force_msg,
             };
             hub.publish_json(sample_json(&sample).into());
             seq = seq.wrapping_add(1);
