@@ -3,6 +3,11 @@
 // Data: one WebSocket at /ws (hello, then status and sample messages, JSON;
 // angles in radians on the wire, shown here in degrees). The wizard's POSTs
 // go to /api/*. Everything here must work offline.
+//
+// Views: the live hand and its linkages, the joint-angle table, a rolling
+// plot, the device status, the calibration wizard, the force-feedback state
+// of each sample (`force`), and the design analysis (k and the unit-force
+// torque over theta) of hello's geometry.
 'use strict';
 (() => {
   const DEG = 180 / Math.PI;
@@ -181,6 +186,7 @@
       renderWizard();
     }
     updateGeometryTags();
+    designOnHello(h);
     const dev = [h.device_id ? 'device ' + h.device_id : null, h.firmware ? 'firmware ' + h.firmware : null].filter(Boolean).join(' · ');
     $('#device-id').textContent = dev;
     $('#foot-version').textContent = 'exoglove ' + h.software_version + ' · schema ' + h.schema_version;
@@ -535,6 +541,377 @@
     }
   }
 
+  // ----------------------------------------------------------------- design
+
+  // The design figures of one geometry: the same formulas as exoglove_core's
+  // JointModel (alpha, theta_range, sensitivity_k, moment_arm_mm), so that
+  // the page works on any hello without a round trip; the browser tests pin
+  // them against `exoglove model --table --json`.
+  //   r1 = |O1A| = hypot(h1, h2), r2 = |O1C| = hypot(h3, h4),
+  //   phi = atan2(h1, h2) + atan2(h3, h4),
+  //   AC^2 = r1^2 + r2^2 + 2 r1 r2 cos(theta - phi), alpha = 2 asin(AC / 2 l1),
+  //   k = |r1 r2 sin(theta - phi) / (l1^2 sin alpha)|              (Eq 6),
+  //   torque per newton = r1 r2 sin(beta1) / AC, beta1 = theta - phi + 180 deg (Eq 5).
+  // The model's branch is theta in [phi - 180 deg, theta(alpha_max)]: at
+  // phi - 180 deg A, O1 and C line up folded, at phi stretched out (alpha
+  // stops growing, k = 0, beyond it alpha falls again and theta(alpha)
+  // would be ambiguous), and where AC would exceed 2 l1 the links cannot
+  // close. Returns {ok: false, reason} for a linkage that cannot be built.
+  function designModel(h, l1) {
+    const [h1, h2, h3, h4] = h;
+    const r1 = Math.hypot(h1, h2), r2 = Math.hypot(h3, h4);
+    const phi = Math.atan2(h1, h2) + Math.atan2(h3, h4);
+    const base = { l1, r1, r2, phi };
+    if (![l1, r1, r2, phi].every(Number.isFinite) || !(l1 > 0 && r1 > 0 && r2 > 0)) {
+      return { ...base, ok: false, reason: 'invalid geometry (l₁, r₁ and r₂ must be positive lengths in mm)' };
+    }
+    const reach = 2 * l1, gap = Math.abs(r1 - r2);
+    if (gap >= reach) {
+      return { ...base, ok: false, reason: 'the linkage cannot be assembled: |r₁ − r₂| = ' + fmt(gap, 2) + ' mm ≥ 2 l₁ = ' + fmt(reach, 2) + ' mm' };
+    }
+    const c0 = (r1 * r1 + r2 * r2 - 2 * l1 * l1) / (2 * r1 * r2);
+    const c1 = (2 * l1 * l1) / (2 * r1 * r2);
+    const alphaMax = 2 * Math.asin(Math.min(r1 + r2, reach) / reach);
+    const thetaMin = phi - Math.PI;
+    const thetaMax = Math.acos(Math.max(-1, Math.min(1, c0 + c1 * Math.cos(alphaMax)))) + phi - Math.PI;
+    return { ...base, ok: true, thetaMin, thetaMax, stretches: r1 + r2 <= reach };
+  }
+
+  // alpha (rad), k and the unit-force torque (N mm per N) at flexion theta
+  // (rad); null out of reach.
+  function designAt(m, theta) {
+    if (!m.ok || !(theta >= m.thetaMin - 1e-12 && theta <= m.thetaMax + 1e-12)) return null;
+    const { r1, r2, phi, l1 } = m;
+    const ac = Math.sqrt(Math.max(0, r1 * r1 + r2 * r2 + 2 * r1 * r2 * Math.cos(theta - phi)));
+    const alpha = 2 * Math.asin(Math.min(1, ac / (2 * l1)));
+    const sa = Math.sin(alpha);
+    const k = Math.abs(sa) < 1e-12 ? NaN : Math.abs((r1 * r2 * Math.sin(theta - phi)) / (l1 * l1 * sa));
+    const torque = ac > 0 ? (r1 * r2 * Math.sin(theta - phi + Math.PI)) / ac : NaN;
+    return { alpha, k, torque };
+  }
+
+  // The parts of 0..90 deg out of reach, [[from_deg, to_deg]], with why.
+  function designGaps(m) {
+    if (!m.ok) return [[0, 90, 'cannot be assembled']];
+    const lo = m.thetaMin * DEG, hi = m.thetaMax * DEG;
+    const out = [];
+    if (lo > 0) out.push([0, Math.min(90, lo), 'folded: A, O₁ and C line up at θ = φ − 180° = ' + fmt(lo) + '°']);
+    if (hi < 90) {
+      out.push([Math.max(0, hi), 90, m.stretches
+        ? 'stretched: at θ = φ = ' + fmt(hi) + '° α stops growing (k = 0); beyond it α falls again, so θ(α) would be ambiguous'
+        : 'AC would be longer than 2 l₁ = ' + fmt(2 * m.l1, 1) + ' mm beyond θ = ' + fmt(hi) + '°: the links cannot close']);
+    }
+    return out;
+  }
+
+  const DESIGN_STEP_DEG = 0.5;
+  const DESIGN_TABLE_DEG = [0, 15, 30, 45, 60, 75, 90];
+  const design = {
+    joint: null,            // joint analysed
+    names: '',              // hello's joint names the select was built for
+    geom: {},               // joint -> {h, l1} as of the last hello
+    prev: {},               // joint -> {h, l1} before the last recalibration
+    model: null,            // designModel of the joint analysed
+    curve: [],              // [[theta_deg, {alpha, k, torque} | null]]
+    prevCurve: null,
+    redraws: 0,             // how often the curves were recomputed (for the tests)
+  };
+
+  function curveOf(m) {
+    const out = [];
+    for (let t = 0; t <= 90 + 1e-9; t += DESIGN_STEP_DEG) out.push([t, designAt(m, t / DEG)]);
+    return out;
+  }
+
+  function designOnHello(h) {
+    const names = h.joints.map((j) => j.name);
+    for (const j of h.joints) {
+      const old = design.geom[j.name];
+      const now = { h: j.h_mm.slice(), l1: j.l1_mm };
+      if (old && (old.l1 !== now.l1 || old.h.some((x, i) => x !== now.h[i]))) design.prev[j.name] = old;
+      design.geom[j.name] = now;
+    }
+    const sel = $('#design-joint');
+    if (names.join() !== design.names) {
+      design.names = names.join();
+      if (!names.includes(design.joint)) design.joint = names.includes('index.pip') ? 'index.pip' : names[0] || null;
+      sel.innerHTML = names.map((n) => '<option' + (n === design.joint ? ' selected' : '') + '>' + esc(n) + '</option>').join('');
+    }
+    designCompute();
+  }
+
+  function designCompute() {
+    const j = state.hello && state.hello.joints.find((x) => x.name === design.joint);
+    if (!j) return;
+    design.model = designModel(j.h_mm, j.l1_mm);
+    design.curve = curveOf(design.model);
+    const p = design.prev[j.name];
+    design.prevCurve = p ? curveOf(designModel(p.h, p.l1)) : null;
+    $('#design-prev-legend').hidden = !p;
+    design.redraws += 1;
+    const m = design.model;
+    $('#design-geom').innerHTML =
+      '<span class="tag' + (j.calibrated ? ' cal">calibrated' : '">nominal') + '</span> ' +
+      'l₁ ' + fmt(j.l1_mm, 2) + ' mm · h₁…h₄ ' + j.h_mm.map((x) => fmt(x, 2)).join(', ') + ' mm · ' +
+      'r₁ ' + fmt(m.r1, 2) + ' mm · r₂ ' + fmt(m.r2, 2) + ' mm · φ ' + fmt(m.phi * DEG, 2) + '°';
+    const reach = $('#design-reach');
+    const gaps = designGaps(m);
+    const ks = design.curve.filter(([, v]) => v && Number.isFinite(v.k));
+    const range = (key) => {
+      const xs = ks.map(([, v]) => v[key]);
+      return xs.length ? fmt(Math.min(...xs), key === 'k' ? 3 : 1) + '–' + fmt(Math.max(...xs), key === 'k' ? 3 : 1) : '–';
+    };
+    const figures = ks.length ? ' Over the reachable part of 0–90°: k ' + range('k') + ' °/°, torque ' + range('torque') + ' N·mm per N.' : '';
+    if (!m.ok) {
+      reach.className = 'design-reach bad';
+      reach.textContent = 'This geometry ' + m.reason + '.';
+    } else if (gaps.length) {
+      reach.className = 'design-reach warn';
+      reach.textContent = 'Out of reach: ' + gaps.map(([a, b, why]) => 'θ ' + fmt(a) + '°–' + fmt(b) + '° (' + why + ')').join('; ') +
+        '. The model covers θ ' + fmt(m.thetaMin * DEG) + '° to ' + fmt(m.thetaMax * DEG) + '°.' + figures;
+    } else {
+      reach.className = 'design-reach ok';
+      reach.textContent = 'Reaches the whole 0–90° range (the model covers θ ' + fmt(m.thetaMin * DEG) + '° to ' + fmt(m.thetaMax * DEG) + '°).' + figures;
+    }
+    reach.dataset.gaps = JSON.stringify(gaps.map(([a, b]) => [a, b]));
+    $('#design-table tbody').innerHTML = DESIGN_TABLE_DEG.map((t) => {
+      const v = designAt(m, t / DEG);
+      return '<tr data-theta="' + t + '"' + (v ? '' : ' class="out"') + '><td>' + t + '°</td>' +
+        (v ? '<td class="a">' + fmt(v.alpha * DEG, 2) + '°</td><td class="k">' + fmt(v.k, 3) + ' °/°</td><td class="t">' + fmt(v.torque, 2) + ' N·mm/N</td>'
+          : '<td colspan="3">out of reach</td>') + '</tr>';
+    }).join('');
+    drawDesign();
+  }
+
+  // One design plot: value(v) over theta 0..90 deg.
+  function drawDesignPlot(cv, key, unit, digits) {
+    const dpr = window.devicePixelRatio || 1;
+    const w = cv.clientWidth, h = cv.clientHeight;
+    if (!w || !h) return;
+    if (cv.width !== Math.round(w * dpr) || cv.height !== Math.round(h * dpr)) {
+      cv.width = Math.round(w * dpr);
+      cv.height = Math.round(h * dpr);
+    }
+    const ctx = cv.getContext('2d');
+    ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+    ctx.clearRect(0, 0, w, h);
+    const ml = 52, mr = 14, mt = 22, mb = 34;
+    const pw = w - ml - mr, ph = h - mt - mb;
+    const vals = [];
+    for (const c of [design.curve, design.prevCurve || []]) for (const [, v] of c) if (v && Number.isFinite(v[key])) vals.push(v[key]);
+    let hi = vals.length ? 1.04 * Math.max(...vals) : 1;
+    let lo = vals.length ? Math.min(0, ...vals) : 0;
+    const step = niceStep((hi - lo) / 5);
+    hi = Math.ceil(hi / step - 1e-9) * step;
+    lo = Math.floor(lo / step + 1e-9) * step;
+    if (hi <= lo) hi = lo + step;
+    const X = (t) => ml + (t / 90) * pw;
+    const Y = (y) => mt + (1 - (y - lo) / (hi - lo)) * ph;
+    // Out of reach: hatched red.
+    for (const [a, b] of designGaps(design.model)) {
+      const x0 = X(a), x1 = X(b);
+      ctx.save();
+      ctx.fillStyle = 'rgba(214,69,69,.10)';
+      ctx.fillRect(x0, mt, x1 - x0, ph);
+      ctx.beginPath(); ctx.rect(x0, mt, x1 - x0, ph); ctx.clip();
+      ctx.strokeStyle = 'rgba(214,69,69,.35)';
+      ctx.lineWidth = 1;
+      ctx.beginPath();
+      for (let x = x0 - ph; x < x1; x += 8) { ctx.moveTo(x, mt + ph); ctx.lineTo(x + ph, mt); }
+      ctx.stroke();
+      ctx.restore();
+      if (x1 - x0 > 70) {
+        ctx.fillStyle = '#a23232';
+        ctx.font = '600 11px system-ui, sans-serif';
+        ctx.textAlign = 'center';
+        ctx.textBaseline = 'alphabetic';
+        ctx.fillText('out of reach', (x0 + x1) / 2, mt + 16);
+      }
+    }
+    ctx.font = '11px system-ui, sans-serif';
+    ctx.lineWidth = 1;
+    ctx.strokeStyle = '#e6e9f0';
+    ctx.fillStyle = '#6b7689';
+    ctx.textAlign = 'right';
+    ctx.textBaseline = 'middle';
+    const yd = step < 0.1 ? 2 : step < 1 ? 1 : 0;
+    for (let y = lo; y <= hi + step / 2; y += step) {
+      ctx.beginPath(); ctx.moveTo(ml, Y(y)); ctx.lineTo(ml + pw, Y(y)); ctx.stroke();
+      ctx.fillText(y.toFixed(yd), ml - 6, Y(y));
+    }
+    ctx.textAlign = 'center';
+    ctx.textBaseline = 'top';
+    for (let t = 0; t <= 90; t += 15) {
+      ctx.beginPath(); ctx.moveTo(X(t), mt); ctx.lineTo(X(t), mt + ph); ctx.stroke();
+      ctx.fillText(t + '°', X(t), mt + ph + 5);
+    }
+    ctx.fillText('flexion θ (°)', ml + pw / 2, mt + ph + 19);
+    ctx.save();
+    ctx.translate(12, mt + ph / 2);
+    ctx.rotate(-Math.PI / 2);
+    ctx.textBaseline = 'middle';
+    ctx.fillText(unit, 0, 0);
+    ctx.restore();
+    ctx.strokeStyle = '#c3cad6';
+    ctx.strokeRect(ml, mt, pw, ph);
+    const trace = (curve, color, dash, width) => {
+      ctx.save();
+      ctx.beginPath(); ctx.rect(ml, mt, pw, ph); ctx.clip();
+      ctx.strokeStyle = color; ctx.lineWidth = width; ctx.setLineDash(dash); ctx.lineJoin = 'round';
+      ctx.beginPath();
+      let pen = false;
+      for (const [t, v] of curve) {
+        if (!v || !Number.isFinite(v[key])) { pen = false; continue; }
+        if (pen) ctx.lineTo(X(t), Y(v[key])); else { ctx.moveTo(X(t), Y(v[key])); pen = true; }
+      }
+      ctx.stroke();
+      ctx.restore();
+    };
+    if (design.prevCurve) trace(design.prevCurve, '#8d99ae', [5, 4], 1.6);
+    trace(design.curve, '#2a6fdb', [], 2.2);
+    // The live flexion of this joint.
+    const g = state.lastGood[design.joint];
+    const now = state.latest && state.latest.joints[design.joint];
+    ctx.textBaseline = 'middle';
+    ctx.font = '600 11.5px system-ui, sans-serif';
+    if (now && !now.ok) {
+      ctx.fillStyle = '#a23232';
+      ctx.textAlign = 'left';
+      ctx.fillText('live θ: invalid reading' + (g ? ' (last valid ' + fmt(g.theta * DEG) + '°)' : ''), ml + 4, 10);
+    } else if (g) {
+      const t = g.theta * DEG;
+      const v = designAt(design.model, g.theta);
+      if (t >= 0 && t <= 90) {
+        ctx.strokeStyle = '#e8590c'; ctx.lineWidth = 1.2;
+        ctx.beginPath(); ctx.moveTo(X(t), mt); ctx.lineTo(X(t), mt + ph); ctx.stroke();
+        if (v && Number.isFinite(v[key])) {
+          ctx.fillStyle = '#e8590c';
+          ctx.beginPath(); ctx.arc(X(t), Y(v[key]), 4, 0, 2 * Math.PI); ctx.fill();
+        }
+      }
+      ctx.fillStyle = '#b8470a';
+      ctx.textAlign = 'left';
+      ctx.fillText('live θ ' + fmt(t) + '°: ' + (v && Number.isFinite(v[key]) ? fmt(v[key], digits) + ' ' + unit.replace(/^.*\((.*)\)$/, '$1') : 'out of reach'), ml + 4, 10);
+    }
+  }
+
+  function niceStep(x) {
+    if (!(x > 0)) return 1;
+    const p = Math.pow(10, Math.floor(Math.log10(x)));
+    const f = x / p;
+    return (f <= 1 ? 1 : f <= 2 ? 2 : f <= 2.5 ? 2.5 : f <= 5 ? 5 : 10) * p;
+  }
+
+  function drawDesign() {
+    if (!design.model) return;
+    drawDesignPlot($('#design-k'), 'k', 'k (°/°)', 3);
+    drawDesignPlot($('#design-torque'), 'torque', 'torque (N·mm/N)', 1);
+  }
+
+  // ------------------------------------------------------------------ force
+
+  // Full scale of the force bars: the default force limit of a muscle
+  // (ForceSettings, 15 N); raised in 5 N steps if a value exceeds it.
+  const FORCE_SCALE_N = 15;
+  const FORCE_MODES = {
+    active: 'the scene drives the muscles',
+    disabled: 'the force loop is off; no force is commanded',
+    stale: 'no sensor sample for 20 ms: zero force, brakes released',
+    vented: 'every muscle vented and every brake released (sensor fault, watchdog trip, stop or lost link)',
+  };
+  const force = { names: '', rows: {}, scale: FORCE_SCALE_N, shown: null, renders: 0 };
+
+  function buildForceRows(names) {
+    const root = $('#force');
+    root.innerHTML = '';
+    force.rows = {};
+    for (const n of names) {
+      const row = document.createElement('div');
+      row.className = 'f-row';
+      row.dataset.joint = n;
+      row.innerHTML =
+        '<div class="f-name">' + esc(n) + '<span class="brake" title="brake chamber">brake</span></div>' +
+        '<div class="f-bars"><div class="bar" title="set-point"><div class="fill set"></div></div><div class="bar" title="measured"><div class="fill meas"></div></div></div>' +
+        '<div class="f-vals"><span class="set-v">–</span><span class="meas-v">–</span></div>' +
+        '<div class="f-p" title="pressure commanded to the muscle">–</div>';
+      root.appendChild(row);
+      force.rows[n] = {
+        row,
+        brake: row.querySelector('.brake'),
+        set: row.querySelector('.fill.set'),
+        meas: row.querySelector('.fill.meas'),
+        setV: row.querySelector('.set-v'),
+        measV: row.querySelector('.meas-v'),
+        p: row.querySelector('.f-p'),
+      };
+    }
+    force.names = names.join();
+  }
+
+  function forceN(x) {
+    return Number.isFinite(x) ? (Math.abs(x) < 0.005 ? '0.00' : x.toFixed(2)) + ' N' : '–';
+  }
+
+  function renderForce() {
+    const card = $('#force-card');
+    const modeEl = $('#force-mode');
+    const banner = $('#force-banner');
+    const m = state.latest;
+    const f = m && m.force;
+    const stale = !state.wsOpen || (state.status && !state.status.connected) || performance.now() - state.lastSampleAt > 1500;
+    card.classList.toggle('stale', !!(m && stale));
+    if (!f) {
+      force.shown = null;
+      force.names = '';
+      card.dataset.mode = m ? 'off' : 'waiting';
+      card.classList.remove('vented');
+      modeEl.className = 'mode mode-off';
+      modeEl.textContent = m ? 'off' : 'waiting';
+      $('#force-contacts').textContent = '';
+      banner.hidden = true;
+      $('#force-scale').textContent = '';
+      $('#force').innerHTML = m
+        ? '<p class="force-off" id="force-off"><b>Force feedback off</b>: the samples carry no force state. Start the pipeline with <code>exoglove run --force-feedback</code> to render a virtual scene through the muscles and brakes.</p>'
+        : '<p class="muted" id="force-off">Waiting for the stream…</p>';
+      return;
+    }
+    if (f.joints.join() !== force.names) buildForceRows(f.joints);
+    const mode = FORCE_MODES[f.mode] ? f.mode : 'unknown';
+    card.dataset.mode = mode;
+    card.classList.toggle('vented', mode === 'vented');
+    modeEl.className = 'mode mode-' + mode;
+    modeEl.textContent = f.mode;
+    modeEl.title = FORCE_MODES[mode] || 'mode ' + f.mode;
+    if (mode === 'vented' || mode === 'stale') {
+      banner.className = 'force-banner ' + (mode === 'vented' ? 'bad' : 'warn');
+      banner.textContent = (mode === 'vented' ? 'Vented: ' : 'Stale: ') + FORCE_MODES[mode] + '.';
+      banner.hidden = false;
+    } else {
+      banner.hidden = true;
+    }
+    $('#force-contacts').innerHTML = f.contacts.length
+      ? 'in contact: ' + f.contacts.map((c) => '<span class="chip">' + esc(c) + '</span>').join(' ')
+      : '<span class="muted">no contact</span>';
+    let peak = 0;
+    f.setpoint_n.concat(f.measured_n).forEach((x) => { if (Number.isFinite(x)) peak = Math.max(peak, x); });
+    force.scale = Math.max(force.scale, Math.ceil(peak / 5) * 5, FORCE_SCALE_N);
+    const pct = (x) => (Number.isFinite(x) ? Math.max(0, Math.min(100, (100 * x) / force.scale)) : 0).toFixed(2) + '%';
+    f.joints.forEach((n, i) => {
+      const r = force.rows[n];
+      const braked = !!f.braked[i];
+      r.row.classList.toggle('braked', braked);
+      r.brake.textContent = braked ? 'braked' : 'free';
+      r.set.style.width = pct(f.setpoint_n[i]);
+      r.meas.style.width = pct(f.measured_n[i]);
+      r.setV.textContent = 'set ' + forceN(f.setpoint_n[i]);
+      r.measV.textContent = 'meas ' + forceN(f.measured_n[i]);
+      r.p.textContent = Number.isFinite(f.pressure_kpa[i]) ? f.pressure_kpa[i].toFixed(1) + ' kPa' : '–';
+    });
+    $('#force-scale').textContent = 'bars 0–' + force.scale + ' N';
+    force.shown = f;
+    force.renders += 1;
+  }
+
   // ----------------------------------------------------------------- wizard
 
   const wiz = {
@@ -859,10 +1236,11 @@
     drawPlot();
     requestAnimationFrame(frame);
   }
-  setInterval(() => { updateTable(); updateStatusLive(); updateMeter(); dirty = true; }, 100);
+  setInterval(() => { updateTable(); updateStatusLive(); updateMeter(); drawDesign(); renderForce(); dirty = true; }, 100);
+  $('#design-joint').addEventListener('change', (ev) => { design.joint = ev.target.value; designCompute(); });
 
   // For tests and the console.
-  window.exoglove = { state, wiz, linkagePoints, dipFromPip };
+  window.exoglove = { state, wiz, design, force, linkagePoints, dipFromPip, designModel, designAt, designGaps };
 
   renderWizard();
   connect();

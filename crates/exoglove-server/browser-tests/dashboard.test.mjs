@@ -2,7 +2,7 @@
 // Run with scripts/browser-tests (it installs Chromium and builds the server).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { EXTERNAL_CMD, launchBrowser, linkageGolden, newPage, screenshot, screenshotPath, startServer } from './harness.mjs';
+import { EXTERNAL_CMD, ensureCli, exogloveModel, launchBrowser, linkageGolden, newPage, screenshot, screenshotPath, startServer } from './harness.mjs';
 
 let browser;
 before(async () => { browser = await launchBrowser(); });
@@ -209,4 +209,321 @@ test('the page reconnects with back-off when the server restarts', async () => {
     await first.stop();
     if (second) await second.stop();
   }
+});
+
+// ------------------------------------------------------------ design analysis
+
+const DEG = 180 / Math.PI;
+
+/** Pixels of a canvas matching `pred(r, g, b, a)`, within columns [x0, x1) as fractions of its width. */
+const countPixels = (page, sel, predSrc, x0 = 0, x1 = 1) => page.evaluate(([sel, predSrc, x0, x1]) => {
+  const pred = new Function('r', 'g', 'b', 'a', 'return ' + predSrc);
+  const cv = document.querySelector(sel);
+  const d = cv.getContext('2d').getImageData(0, 0, cv.width, cv.height).data;
+  let n = 0;
+  const c0 = Math.floor(x0 * cv.width), c1 = Math.floor(x1 * cv.width);
+  for (let y = 0; y < cv.height; y++) {
+    for (let x = c0; x < c1; x++) {
+      const i = 4 * (y * cv.width + x);
+      if (pred(d[i], d[i + 1], d[i + 2], d[i + 3])) n++;
+    }
+  }
+  return n;
+}, [sel, predSrc, x0, x1]);
+const BLUE_CURVE = 'a > 200 && Math.abs(r - 42) < 30 && Math.abs(g - 111) < 30 && Math.abs(b - 219) < 30';
+// The out-of-reach shading: rgba(214, 69, 69, .1) with .35 hatching, on the
+// canvas's transparent background (getImageData gives unpremultiplied colour).
+const HATCH = 'a > 15 && Math.abs(r - 214) < 14 && Math.abs(g - 69) < 16 && Math.abs(b - 69) < 16';
+
+/** The page's design figures (JS) at the CLI's rows, and the worst differences. */
+async function compareWithRust(page, joint, rows) {
+  return page.evaluate(([joint, rows]) => {
+    const { designModel, designAt, state } = window.exoglove;
+    const j = state.hello.joints.find((x) => x.name === joint);
+    const m = designModel(j.h_mm, j.l1_mm);
+    const worst = { alpha_deg: 0, k: 0, torque_per_newton_nmm: 0, missing: 0 };
+    for (const row of rows) {
+      const v = designAt(m, row.theta_deg * Math.PI / 180);
+      if (!v) { worst.missing++; continue; }
+      worst.alpha_deg = Math.max(worst.alpha_deg, Math.abs(v.alpha * 180 / Math.PI - row.alpha_deg));
+      worst.k = Math.max(worst.k, Math.abs(v.k - row.k));
+      worst.torque_per_newton_nmm = Math.max(worst.torque_per_newton_nmm, Math.abs(v.torque - row.torque_per_newton_nmm));
+    }
+    return worst;
+  }, [joint, rows]);
+}
+
+const assertClose = (worst, what) => {
+  assert.equal(worst.missing, 0, `${what}: the page calls reachable flexions out of reach`);
+  // JS and Rust evaluate the same closed forms in f64: rounding-level agreement.
+  assert.ok(worst.alpha_deg < 1e-9, `${what}: alpha differs by ${worst.alpha_deg} deg`);
+  assert.ok(worst.k < 1e-9, `${what}: k differs by ${worst.k}`);
+  assert.ok(worst.torque_per_newton_nmm < 1e-9, `${what}: torque differs by ${worst.torque_per_newton_nmm} N mm/N`);
+};
+
+/** The design table's rows as the page shows them: {theta: [alpha, k, torque]} text. */
+const designTable = (page) => page.locator('#design-table tbody tr').evaluateAll((trs) => Object.fromEntries(trs.map((tr) => [tr.dataset.theta, [...tr.querySelectorAll('td')].slice(1).map((td) => td.textContent)])));
+
+test('the design analysis shows k and the unit-force torque of hello\'s geometry, as exoglove_core computes them', async () => {
+  ensureCli();
+  await withDashboard('07-design', async (page) => {
+    await connected(page);
+    await page.waitForFunction(() => window.exoglove.design.model && window.exoglove.design.model.ok);
+    const joints = await page.evaluate(() => window.exoglove.state.hello.joints);
+    // Every joint of hello against `exoglove model` (the Rust model), 1 deg steps over 0..90.
+    let pinned = 0;
+    for (const j of joints) {
+      const r = exogloveModel(j.l1_mm, j.h_mm, ['--table', '--step', '1']);
+      if (r.status === 0) {
+        assert.equal(r.json.rows.length, 91);
+        assertClose(await compareWithRust(page, j.name, r.json.rows), j.name);
+        pinned++;
+        continue;
+      }
+      // A geometry that does not reach all of 0..90 deg: compare where it
+      // reaches, and check that the page's reach is Rust's.
+      const m = /reachable range \[(-?[\d.]+) deg, (-?[\d.]+) deg\]/.exec(r.stderr);
+      assert.ok(m, `${j.name}: exoglove model failed: ${r.stderr}`);
+      const reach = await page.evaluate((j) => { const m = window.exoglove.designModel(j.h_mm, j.l1_mm); return [m.thetaMin * 180 / Math.PI, m.thetaMax * 180 / Math.PI]; }, j);
+      assert.ok(Math.abs(reach[0] - Number(m[1])) < 1e-4 && Math.abs(reach[1] - Number(m[2])) < 1e-4, `${j.name}: reach ${reach} vs Rust's ${m[1]}..${m[2]}`);
+      pinned++;
+    }
+    assert.equal(pinned, joints.length);
+    // The page shows index.pip (default) with its geometry and the figures of the Rust table.
+    assert.equal(await page.locator('#design-joint').inputValue(), 'index.pip');
+    const pip = joints.find((j) => j.name === 'index.pip');
+    const rust = exogloveModel(pip.l1_mm, pip.h_mm, ['--table', '--step', '15']);
+    assert.equal(rust.status, 0, rust.stderr);
+    const shown = await designTable(page);
+    for (const row of rust.json.rows) {
+      const t = String(Math.round(row.theta_deg));
+      assert.deepEqual(shown[t], [row.alpha_deg.toFixed(2) + '°', row.k.toFixed(3) + ' °/°', row.torque_per_newton_nmm.toFixed(2) + ' N·mm/N'], `index.pip at ${t} deg`);
+    }
+    const geom = await page.locator('#design-geom').textContent();
+    assert.ok(geom.includes('l₁ ' + pip.l1_mm.toFixed(2) + ' mm'), geom);
+    assert.ok(geom.includes('r₁ ' + rust.json.r1_mm.toFixed(2) + ' mm') && geom.includes('r₂ ' + rust.json.r2_mm.toFixed(2) + ' mm') && geom.includes('φ ' + rust.json.phi_deg.toFixed(2) + '°'), geom);
+    assert.match(await page.locator('#design-reach').textContent(), /^Reaches the whole 0–90° range/);
+    // Both curves are drawn, and nothing is hatched out of reach.
+    for (const sel of ['#design-k', '#design-torque']) {
+      const n = await countPixels(page, sel, BLUE_CURVE);
+      assert.ok(n > 300, `${sel}: only ${n} curve pixels`);
+      assert.equal(await countPixels(page, sel, HATCH), 0, `${sel}: hatched although everything is in reach`);
+    }
+    // The live flexion marker follows the joint.
+    await page.waitForFunction(() => window.exoglove.state.lastGood['index.pip']);
+    // Picking another joint shows its figures.
+    await page.selectOption('#design-joint', 'index.mp');
+    const mp = joints.find((j) => j.name === 'index.mp');
+    const rustMp = exogloveModel(mp.l1_mm, mp.h_mm, ['--table', '--step', '15']);
+    assert.equal(rustMp.status, 0, rustMp.stderr);
+    const shownMp = await designTable(page);
+    assert.deepEqual(shownMp['60'], [rustMp.json.rows[4].alpha_deg.toFixed(2) + '°', rustMp.json.rows[4].k.toFixed(3) + ' °/°', rustMp.json.rows[4].torque_per_newton_nmm.toFixed(2) + ' N·mm/N']);
+    await page.selectOption('#design-joint', 'index.pip');
+    await page.waitForTimeout(300);
+    await page.locator('#design-card').screenshot({ path: await screenshotPath('07-design-card') });
+  });
+});
+
+test('a recalibration redraws the design plots and marks where the linkage cannot reach', { skip: !!EXTERNAL_CMD && 'needs the synthetic server' }, async () => {
+  ensureCli();
+  await withDashboard('08-design-recalibrated', async (page, server) => {
+    await connected(page);
+    await page.waitForFunction(() => window.exoglove.design.model);
+    const before = await page.evaluate(() => ({ redraws: window.exoglove.design.redraws, hellos: window.exoglove.state.hellos }));
+    // phi = atan2(10, 30) + atan2(12, 10) = 68.63 deg < 90 deg: past phi the linkage stretches out and folds back.
+    const h = [10, 30, 12, 10], l1 = 30;
+    server.send(`geometry index.pip ${l1} ${h.join(',')}`);
+    await page.waitForFunction((before) => window.exoglove.state.hellos > before.hellos && window.exoglove.design.redraws > before.redraws, before);
+    const geom = await page.locator('#design-geom').textContent();
+    assert.ok(geom.includes('h₁…h₄ 10.00, 30.00, 12.00, 10.00 mm') && geom.includes('calibrated'), geom);
+    // The reach is Rust's: the CLI refuses a flexion past phi and names the same range.
+    const phiDeg = (Math.atan2(10, 30) + Math.atan2(12, 10)) * DEG;
+    const out = exogloveModel(l1, h, ['--theta', '80']);
+    assert.equal(out.status, 2);
+    const m = /reachable range \[(-?[\d.]+) deg, (-?[\d.]+) deg\]/.exec(out.stderr);
+    assert.ok(m, out.stderr);
+    const reach = await page.evaluate(() => [window.exoglove.design.model.thetaMin * 180 / Math.PI, window.exoglove.design.model.thetaMax * 180 / Math.PI]);
+    assert.ok(Math.abs(reach[0] - Number(m[1])) < 1e-4 && Math.abs(reach[1] - Number(m[2])) < 1e-4, `page reach ${reach}, Rust ${m[1]}..${m[2]}`);
+    assert.ok(Math.abs(reach[1] - phiDeg) < 1e-9);
+    // Inside the reach, the values are Rust's, up to just short of phi.
+    const rows = [];
+    for (const t of [0, 10, 20, 30, 40, 50, 60, 65, 68]) {
+      const r = exogloveModel(l1, h, ['--theta', String(t)]);
+      assert.equal(r.status, 0, `theta ${t}: ${r.stderr}`);
+      rows.push(r.json);
+    }
+    const worst = await compareWithRust(page, 'index.pip', rows);
+    assert.equal(worst.missing, 0);
+    assert.ok(worst.alpha_deg < 1e-9 && worst.k < 1e-8 && worst.torque_per_newton_nmm < 1e-8, JSON.stringify(worst));
+    // The page marks 68.6..90 deg out of reach: the text, the table, the hatching.
+    const reachText = await page.locator('#design-reach').textContent();
+    assert.match(reachText, /^Out of reach: θ 68\.6°–90\.0° \(stretched/);
+    assert.equal(await page.locator('#design-reach').getAttribute('class'), 'design-reach warn');
+    const table = await designTable(page);
+    assert.deepEqual(table['75'], ['out of reach']);
+    assert.deepEqual(table['90'], ['out of reach']);
+    assert.equal(table['60'][1], rows[6].k.toFixed(3) + ' °/°');
+    // Plot x: 52 px margin left, 14 right; 68.6..90 deg is the right ~20 % of the plot.
+    for (const sel of ['#design-k', '#design-torque']) {
+      const w = await page.locator(sel).evaluate((c) => c.clientWidth);
+      const xAt = (deg) => (52 + (deg / 90) * (w - 66)) / w;
+      const hatched = await countPixels(page, sel, HATCH, xAt(70), xAt(89.5));
+      const clear = await countPixels(page, sel, HATCH, xAt(1), xAt(67));
+      assert.ok(hatched > 200, `${sel}: ${hatched} hatched pixels past phi`);
+      assert.equal(clear, 0, `${sel}: hatching inside the reach`);
+    }
+    // The previous geometry stays as a dashed reference.
+    assert.equal(await page.locator('#design-prev-legend').isVisible(), true);
+    assert.ok(await page.evaluate(() => window.exoglove.design.prevCurve.filter(([, v]) => v).length === 181));
+    await page.waitForTimeout(300);
+    await page.locator('#design-card').screenshot({ path: await screenshotPath('08-design-out-of-reach') });
+  });
+});
+
+// ------------------------------------------------------------ force feedback
+
+const FORCE_EXPECTED = !EXTERNAL_CMD || /--force-feedback/.test(EXTERNAL_CMD);
+
+/** The force view as drawn, and the message it was drawn from, read together. */
+const forceView = (page) => page.evaluate(() => {
+  const f = window.exoglove.force.shown;
+  const rows = [...document.querySelectorAll('#force .f-row')].map((r) => ({
+    joint: r.dataset.joint,
+    brake: r.querySelector('.brake').textContent,
+    braked: r.classList.contains('braked'),
+    set: r.querySelector('.set-v').textContent,
+    meas: r.querySelector('.meas-v').textContent,
+    pressure: r.querySelector('.f-p').textContent,
+    setWidth: parseFloat(r.querySelector('.fill.set').style.width),
+    measWidth: parseFloat(r.querySelector('.fill.meas').style.width),
+  }));
+  return {
+    msg: f && JSON.parse(JSON.stringify(f)),
+    rows,
+    scale: window.exoglove.force.scale,
+    mode: document.querySelector('#force-mode').textContent,
+    chips: [...document.querySelectorAll('#force-contacts .chip')].map((c) => c.textContent),
+    contactsText: document.querySelector('#force-contacts').textContent,
+    cardMode: document.querySelector('#force-card').dataset.mode,
+    banner: document.querySelector('#force-banner').hidden ? null : document.querySelector('#force-banner').textContent,
+    vented: document.querySelector('#force-card').classList.contains('vented'),
+    border: getComputedStyle(document.querySelector('#force-card')).borderTopColor,
+  };
+});
+
+const newtons = (x) => (Math.abs(x) < 0.005 ? '0.00' : x.toFixed(2)) + ' N';
+
+/** Every number on the force view is the message's, with its unit. */
+function assertForceViewMatches(v) {
+  const f = v.msg;
+  assert.ok(f, 'a force message was drawn');
+  assert.equal(v.mode, f.mode);
+  assert.deepEqual(v.rows.map((r) => r.joint), f.joints);
+  assert.deepEqual(v.chips, f.contacts);
+  if (!f.contacts.length) assert.equal(v.contactsText, 'no contact');
+  f.joints.forEach((n, i) => {
+    const r = v.rows[i];
+    assert.equal(r.set, 'set ' + newtons(f.setpoint_n[i]), n);
+    assert.equal(r.meas, 'meas ' + newtons(f.measured_n[i]), n);
+    assert.equal(r.pressure, f.pressure_kpa[i].toFixed(1) + ' kPa', n);
+    assert.equal(r.braked, f.braked[i], n);
+    assert.equal(r.brake, f.braked[i] ? 'braked' : 'free', n);
+    const pct = (x) => Math.max(0, Math.min(100, (100 * x) / v.scale));
+    assert.ok(Math.abs(r.setWidth - pct(f.setpoint_n[i])) < 0.01, `${n}: set bar ${r.setWidth}% for ${f.setpoint_n[i]} N of ${v.scale} N`);
+    assert.ok(Math.abs(r.measWidth - pct(f.measured_n[i])) < 0.01, `${n}: measured bar ${r.measWidth}% for ${f.measured_n[i]} N`);
+  });
+}
+
+test('the force-feedback view shows set-points, measured force, pressure, brakes and contact, and follows the grasp', async () => {
+  await withDashboard('09-force', async (page) => {
+    await connected(page);
+    if (!FORCE_EXPECTED) {
+      // A pipeline without --force-feedback: the view says so.
+      await page.waitForFunction(() => document.querySelector('#force-card').dataset.mode === 'off');
+      assert.match(await page.locator('#force-off').textContent(), /^Force feedback off/);
+      return;
+    }
+    // A grasp: some joint braked in contact and pulling more than 1 N.
+    await page.waitForFunction(() => {
+      const f = window.exoglove.force.shown;
+      return f && f.mode === 'active' && f.contacts.length > 0 && f.setpoint_n.some((s, i) => f.braked[i] && s > 1);
+    }, null, { timeout: 30000 });
+    const v = await forceView(page);
+    assertForceViewMatches(v);
+    assert.equal(v.cardMode, 'active');
+    assert.equal(v.banner, null);
+    assert.equal(v.vented, false);
+    const f = v.msg;
+    // Plausible physics: set-points within the limit; where the muscle pulls
+    // hard, the measured force is near its set-point and the pressure is the
+    // McKibben muscle's few kPa per newton.
+    for (let i = 0; i < f.joints.length; i++) {
+      assert.ok(f.setpoint_n[i] >= 0 && f.setpoint_n[i] <= 15 * 1.5, `${f.joints[i]}: set-point ${f.setpoint_n[i]} N`);
+      if (f.setpoint_n[i] > 2) {
+        assert.ok(Math.abs(f.measured_n[i] - f.setpoint_n[i]) < 0.3 * f.setpoint_n[i] + 0.3, `${f.joints[i]}: measured ${f.measured_n[i]} N vs set ${f.setpoint_n[i]} N`);
+        const kpaPerN = f.pressure_kpa[i] / f.setpoint_n[i];
+        assert.ok(kpaPerN > 3 && kpaPerN < 10, `${f.joints[i]}: ${kpaPerN} kPa per N`);
+      }
+      if (!f.braked[i]) assert.ok(f.setpoint_n[i] < 0.05 || !!EXTERNAL_CMD, `${f.joints[i]}: pulls ${f.setpoint_n[i]} N with its brake free`);
+    }
+    await page.locator('#force-card').screenshot({ path: await screenshotPath('09-force-grasp') });
+    // It updates with the stream: the strongest joint's figures change, and
+    // every redraw still matches its message.
+    const strongest = f.joints[f.setpoint_n.indexOf(Math.max(...f.setpoint_n))];
+    const seen = new Set();
+    const renders = await page.evaluate(() => window.exoglove.force.renders);
+    for (let i = 0; i < 8; i++) {
+      await page.waitForTimeout(250);
+      const w = await forceView(page);
+      assertForceViewMatches(w);
+      const r = w.rows.find((x) => x.joint === strongest);
+      seen.add(r.set + ' ' + r.meas);
+    }
+    assert.ok(seen.size >= 4, `${strongest} showed only ${[...seen].join(' | ')} over 2 s`);
+    assert.ok(await page.evaluate(() => window.exoglove.force.renders) > renders + 10);
+    // Over the grasp cycle the hand lets go: no contact and no force at some point.
+    await page.waitForFunction(() => {
+      const f = window.exoglove.force.shown;
+      return f && f.contacts.length === 0 && f.setpoint_n.every((s) => s === 0) && document.querySelector('#force-contacts').textContent === 'no contact';
+    }, null, { timeout: 30000 });
+    assertForceViewMatches(await forceView(page));
+  });
+});
+
+test('force-feedback modes: vented is highlighted, stale warns, off says so', { skip: !!EXTERNAL_CMD && 'needs the synthetic server' }, async () => {
+  await withDashboard('10-force-modes', async (page, server) => {
+    await connected(page);
+    await page.waitForFunction(() => window.exoglove.force.shown && window.exoglove.force.shown.mode === 'active');
+    server.send('force vented');
+    await page.waitForFunction(() => document.querySelector('#force-card').dataset.mode === 'vented');
+    let v = await forceView(page);
+    assertForceViewMatches(v);
+    assert.equal(v.mode, 'vented');
+    assert.equal(v.vented, true);
+    assert.equal(v.border, 'rgb(214, 69, 69)', 'the card is outlined red');
+    assert.match(v.banner, /^Vented: every muscle vented and every brake released/);
+    for (const r of v.rows) {
+      assert.equal(r.set, 'set 0.00 N');
+      assert.equal(r.pressure, '0.0 kPa');
+      assert.equal(r.brake, 'free');
+    }
+    const modeBg = await page.locator('#force-mode').evaluate((e) => getComputedStyle(e).backgroundColor);
+    assert.equal(modeBg, 'rgb(214, 69, 69)');
+    await page.locator('#force-card').screenshot({ path: await screenshotPath('10-force-vented') });
+    server.send('force stale');
+    await page.waitForFunction(() => document.querySelector('#force-card').dataset.mode === 'stale');
+    v = await forceView(page);
+    assert.equal(v.vented, false);
+    assert.match(v.banner, /^Stale: no sensor sample for 20 ms/);
+    server.send('force off');
+    await page.waitForFunction(() => document.querySelector('#force-card').dataset.mode === 'off');
+    assert.match(await page.locator('#force-off').textContent(), /^Force feedback off: the samples carry no force state/);
+    assert.equal(await page.locator('#force-mode').textContent(), 'off');
+    assert.equal(await page.locator('#force .f-row').count(), 0);
+    await page.locator('#force-card').screenshot({ path: await screenshotPath('10-force-off') });
+    server.send('force active');
+    await page.waitForFunction(() => document.querySelector('#force-card').dataset.mode === 'active');
+    assert.equal(await page.locator('#force .f-row').count(), 8);
+    assertForceViewMatches(await forceView(page));
+  });
 });

@@ -7,7 +7,7 @@
 // EXOGLOVE_SERVER_CMD to a shell command that starts it on the port given in
 // $PORT and prints the dashboard's http:// address; tests that need the
 // synthetic server's stdin commands are then skipped.
-import { spawn, execFileSync } from 'node:child_process';
+import { spawn, spawnSync, execFileSync } from 'node:child_process';
 import fs from 'node:fs';
 import net from 'node:net';
 import path from 'node:path';
@@ -17,7 +17,10 @@ import { chromium } from 'playwright-core';
 const HERE = path.dirname(fileURLToPath(import.meta.url));
 export const ROOT = path.resolve(HERE, '../../..');
 export const ARTIFACTS = process.env.EXOGLOVE_ARTIFACTS || path.join(ROOT, 'artifacts', 'browser-tests');
-export const SYNTHETIC_BIN = process.env.EXOGLOVE_SYNTHETIC_BIN || path.join(ROOT, 'target', 'debug', 'examples', 'synthetic');
+const TARGET = process.env.CARGO_TARGET_DIR ? path.resolve(ROOT, process.env.CARGO_TARGET_DIR) : path.join(ROOT, 'target');
+export const SYNTHETIC_BIN = process.env.EXOGLOVE_SYNTHETIC_BIN || path.join(TARGET, 'debug', 'examples', 'synthetic');
+/** The exoglove CLI, whose `exoglove model` is the reference for the page's design figures. */
+export const CLI_BIN = process.env.EXOGLOVE_CLI_BIN || path.join(TARGET, 'debug', 'exoglove');
 export const EXTERNAL_CMD = process.env.EXOGLOVE_SERVER_CMD || '';
 export const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
 
@@ -108,4 +111,22 @@ export async function screenshot(page, name) {
 /** Rust's linkage points (exoglove_core) for the default glove, for comparison with the page's JS. */
 export function linkageGolden() {
   return JSON.parse(execFileSync(SYNTHETIC_BIN, ['--print-linkage-golden'], { encoding: 'utf8' }));
+}
+
+/** Builds the exoglove CLI (`cargo build -p exoglove-cli`) when its binary is missing. */
+export function ensureCli() {
+  if (fs.existsSync(CLI_BIN)) return CLI_BIN;
+  execFileSync('cargo', ['build', '-q', '-p', 'exoglove-cli'], { cwd: ROOT, stdio: 'inherit' });
+  if (!fs.existsSync(CLI_BIN)) throw new Error('cargo build -p exoglove-cli did not produce ' + CLI_BIN);
+  return CLI_BIN;
+}
+
+/**
+ * Runs `exoglove model --l1 L1 --h H1,H2,H3,H4 ...extra` (Rust's JointModel):
+ * {status, json (parsed stdout when it succeeded), stderr}.
+ */
+export function exogloveModel(l1Mm, hMm, extra) {
+  const r = spawnSync(ensureCli(), ['model', '--l1', String(l1Mm), '--h', hMm.join(','), ...extra, '--json'], { encoding: 'utf8' });
+  if (r.error) throw r.error;
+  return { status: r.status, json: r.status === 0 ? JSON.parse(r.stdout) : null, stderr: r.stderr };
 }
