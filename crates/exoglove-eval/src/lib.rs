@@ -23,7 +23,7 @@
 //! * [`montecarlo`]: [`evaluate_serial`] (and `evaluate_parallel` with the
 //!   `parallel` feature).
 //! * [`advise`]: which block angles minimise the expected full-range RMS.
-//! * [`reference`]: the notes' reference figures.
+//! * [`mod@reference`]: the notes' reference figures.
 //!
 //! **This crate does no I/O and reads no clock.** Every random number comes
 //! from a ChaCha8 stream keyed by the caller's seed, its purpose and the

@@ -13,7 +13,7 @@
 //! ```
 //!
 //! (sensor noise on alpha is mapped to theta through the slope of the
-//! model at the posture). [`fit`] minimises `J` by Levenberg-Marquardt in
+//! model at the posture). [`fit()`] minimises `J` by Levenberg-Marquardt in
 //! the four `h`, projected into the bounds, started from the member of the
 //! unconstrained least-squares family nearest to the ruler values. The prior
 //! makes the four-dimensional problem well posed even though the data fix only
