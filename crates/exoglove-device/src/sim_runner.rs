@@ -43,8 +43,9 @@ pub struct LineFaults {
     pub seed: u64,
 }
 
-/// Most samples sent in one burst when the loop wakes late.
-const MAX_BURST: usize = 64;
+/// Most samples sent in one burst when the loop wakes late (25 ms at 10 kHz,
+/// about what a USB CDC glove buffers).
+const MAX_BURST: usize = 256;
 
 /// A running simulator.
 pub struct SimHandle {
