@@ -135,6 +135,9 @@ const MAX_CENTRED: usize = 32;
 /// Pieces (largest at the box centre) combined in the minimax dual bound.
 const TOP_PIECES: usize = 6;
 
+/// A `(beta2, beta3)` cell with its bound.
+type BetaCell = ((f64, f64), (f64, f64), f64);
+
 /// An affine bound on a box: value at the centre, gradient (d/dr1, d/dr2), remainder.
 type Linear = (f64, f64, f64, f64);
 
@@ -399,8 +402,8 @@ enum CellState {
     Everywhere,
 }
 
-/// Grid resolution for the relation / Eq 7-10 check on a box.
-const GRID: usize = 6;
+/// Cell evaluations per end of the phi enclosure on a box.
+const PHI_END_STEPS: usize = 128;
 
 impl<'a> Solver<'a> {
     fn betas(&self) -> [(f64, f64, f64, f64); 2] {
@@ -739,8 +742,15 @@ impl<'a> Solver<'a> {
         )
     }
 
-    /// The `phi` range of the `(beta2, beta3)` cells that may hold a feasible
-    /// member, or `None` when no cell can.
+    /// An enclosure `[lo, hi]` of `phi = beta2 + beta3` over the members that
+    /// may be feasible for some `(r1, r2)` of the box, or `None` when none can.
+    ///
+    /// Each end is found by a small best-first search over `(beta2, beta3)`
+    /// cells: the cell with the best bound (`x1 + y1` for the upper end) is split
+    /// until it is smaller than `eps` or holds everywhere; cells that provably
+    /// violate a bound, relation or Eq 7, 8, 10 are dropped. Whatever the search
+    /// stops on, the best remaining bound is a valid end, and it converges as
+    /// the box shrinks, also when a relation is active.
     fn grid_phi(
         &self,
         r1: (f64, f64),
@@ -750,43 +760,75 @@ impl<'a> Solver<'a> {
     ) -> Option<(f64, f64)> {
         let b2 = (b2.0, b2.1.min(FRAC_PI_2));
         let b3 = (b3.0, b3.1.min(FRAC_PI_2));
-        let whole = ((b2.0.sin(), b2.1.sin()), (b2.0.cos(), b2.1.cos()));
-        let whole3 = ((b3.0.sin(), b3.1.sin()), (b3.0.cos(), b3.1.cos()));
-        match self.cell(r1, r2, b2, whole, b3, whole3) {
+        match self.cell_of(r1, r2, b2, b3) {
             CellState::Everywhere => return Some((b2.0 + b3.0, b2.1 + b3.1)),
             CellState::Nowhere => return None,
             CellState::Maybe => {}
         }
-        let grid = |b: (f64, f64)| -> [(f64, f64, f64); GRID + 1] {
-            core::array::from_fn(|k| {
-                let x = b.0 + (b.1 - b.0) * k as f64 / GRID as f64;
-                let (s, c) = x.sin_cos();
-                (x, s, c)
-            })
-        };
-        let (g2, g3) = (grid(b2), grid(b3));
-        let (mut plo, mut phi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for i in 0..GRID {
-            let (x0, sx0, cx0) = g2[i];
-            let (x1, sx1, cx1) = g2[i + 1];
-            for k in 0..GRID {
-                let (y0, sy0, cy0) = g3[k];
-                let (y1, sy1, cy1) = g3[k + 1];
-                let st = self.cell(
-                    r1,
-                    r2,
-                    (x0, x1),
-                    ((sx0, sx1), (cx0, cx1)),
-                    (y0, y1),
-                    ((sy0, sy1), (cy0, cy1)),
-                );
-                if st != CellState::Nowhere {
-                    plo = plo.min(x0 + y0);
-                    phi = phi.max(x1 + y1);
-                }
+        // Resolution: the box's own size, as an angle.
+        let eps = ((r1.1 - r1.0) / r1.0).max((r2.1 - r2.0) / r2.0).max(1e-10);
+        let hi = self.phi_end(r1, r2, b2, b3, true, eps)?;
+        let lo = self.phi_end(r1, r2, b2, b3, false, eps)?;
+        // For a non-empty set lo <= min <= max <= hi; crossed ends prove it empty.
+        (lo <= hi).then_some((lo, hi))
+    }
+
+    fn cell_of(&self, r1: (f64, f64), r2: (f64, f64), x: (f64, f64), y: (f64, f64)) -> CellState {
+        let (sx0, cx0) = x.0.sin_cos();
+        let (sx1, cx1) = x.1.sin_cos();
+        let (sy0, cy0) = y.0.sin_cos();
+        let (sy1, cy1) = y.1.sin_cos();
+        self.cell(
+            r1,
+            r2,
+            x,
+            ((sx0, sx1), (cx0, cx1)),
+            y,
+            ((sy0, sy1), (cy0, cy1)),
+        )
+    }
+
+    /// The upper (`upper = true`) or lower end of `beta2 + beta3` over the
+    /// possibly feasible cells (see [`Solver::grid_phi`]).
+    fn phi_end(
+        &self,
+        r1: (f64, f64),
+        r2: (f64, f64),
+        b2: (f64, f64),
+        b3: (f64, f64),
+        upper: bool,
+        eps: f64,
+    ) -> Option<f64> {
+        let key = |x: (f64, f64), y: (f64, f64)| if upper { x.1 + y.1 } else { -(x.0 + y.0) };
+        let mut cells: Vec<BetaCell> = vec![(b2, b3, key(b2, b3))];
+        for _ in 0..PHI_END_STEPS {
+            // The cell with the best bound.
+            let (k, _) = cells
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1.2.total_cmp(&b.1.2))?;
+            let (x, y, bound) = cells.swap_remove(k);
+            let st = self.cell_of(r1, r2, x, y);
+            if st == CellState::Nowhere {
+                continue;
+            }
+            if st == CellState::Everywhere || (x.1 - x.0).max(y.1 - y.0) < eps {
+                return Some(if upper { bound } else { -bound });
+            }
+            let halves = if x.1 - x.0 >= y.1 - y.0 {
+                let m = 0.5 * (x.0 + x.1);
+                [((x.0, m), y), ((m, x.1), y)]
+            } else {
+                let m = 0.5 * (y.0 + y.1);
+                [(x, (y.0, m)), (x, (m, y.1))]
+            };
+            for (cx, cy) in halves {
+                cells.push((cx, cy, key(cx, cy)));
             }
         }
-        (plo <= phi).then_some((plo, phi))
+        // Budget spent: the best remaining bound is still valid.
+        let best = cells.iter().map(|c| c.2).fold(f64::NEG_INFINITY, f64::max);
+        best.is_finite().then_some(if upper { best } else { -best })
     }
 
     /// Whether the constraints can hold somewhere / hold everywhere on a cell
@@ -956,15 +998,17 @@ impl<'a> Solver<'a> {
         phi_hi: f64,
     ) -> Option<f64> {
         let p = self.p;
-        if family::quick_feasible(p, r1, r2, phi0) || family::is_feasible(p, r1, r2, phi0) {
+        if family::quick_feasible(p, r1, r2, phi0, 1) || family::is_feasible(p, r1, r2, phi0) {
             return Some(phi0);
         }
-        // A relation or Eq 7-10 cuts phi0: scan, then refine towards phi0.
-        const SCAN: usize = 24;
+        // A relation or Eq 7-10 cuts phi0: scan, then refine towards phi0, with
+        // the cheap sufficient test (an incumbent need only be feasible).
+        const SCAN: usize = 8;
+        const POINTS: usize = 9;
         let mut found: Option<(f64, f64)> = None;
         for k in 0..=SCAN {
             let phi = plo + (phi_hi - plo) * k as f64 / SCAN as f64;
-            if family::is_feasible(p, r1, r2, phi) {
+            if family::quick_feasible(p, r1, r2, phi, POINTS) {
                 let v = residual::objective(a, phi, self.obj);
                 if found.is_none_or(|(_, bv)| v < bv) {
                     found = Some((phi, v));
@@ -973,9 +1017,9 @@ impl<'a> Solver<'a> {
         }
         let (mut good, _) = found?;
         let mut bad = phi0;
-        for _ in 0..40 {
+        for _ in 0..30 {
             let m = 0.5 * (good + bad);
-            if family::is_feasible(p, r1, r2, m) {
+            if family::quick_feasible(p, r1, r2, m, POINTS) {
                 good = m;
             } else {
                 bad = m;

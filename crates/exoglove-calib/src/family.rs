@@ -186,9 +186,10 @@ pub(crate) fn feasible_b(p: &Prepared, r1: f64, r2: f64, phi: f64, m: f64) -> In
     set.intersect(&e10)
 }
 
-/// A sufficient test, cheaper than [`is_feasible`]: the member in the middle
-/// of the `b` interval allowed by the bounds passes every constraint with margin.
-pub(crate) fn quick_feasible(p: &Prepared, r1: f64, r2: f64, phi: f64) -> bool {
+/// A sufficient test, cheaper than [`is_feasible`]: one of `points` members
+/// spread over the `b` interval allowed by the bounds (the middle first)
+/// passes every constraint with margin.
+pub(crate) fn quick_feasible(p: &Prepared, r1: f64, r2: f64, phi: f64, points: usize) -> bool {
     let m = STRICT_MARGIN_MM;
     if !eq8_eq9_hold(p.l1_mm, r1, r2, phi, m) {
         return false;
@@ -206,15 +207,23 @@ pub(crate) fn quick_feasible(p: &Prepared, r1: f64, r2: f64, phi: f64) -> bool {
     if lo.is_nan() || hi.is_nan() || lo > hi {
         return false;
     }
-    let h = member(r1, r2, phi, 0.5 * (lo + hi));
-    let ok_bounds = h
-        .iter()
-        .zip(b)
-        .all(|(x, (l, u))| *x >= l + 0.5 * m && *x <= u - 0.5 * m);
-    ok_bounds
-        && p.relations.iter().all(|r| r.margin_mm(&h) >= m)
-        && 2.0 * p.l1_mm - h[1] - h[3] >= m
-        && (h[0] - h[1] >= m || h[2] - h[3] >= m)
+    // The middle first, then `points - 1` more spread over the interval.
+    (0..points.max(1)).any(|k| {
+        let f = if k == 0 {
+            0.5
+        } else {
+            (k as f64 - 0.5) / (points - 1) as f64
+        };
+        let h = member(r1, r2, phi, lo + f * (hi - lo));
+        let ok_bounds = h
+            .iter()
+            .zip(b)
+            .all(|(x, (l, u))| *x >= l + 0.5 * m && *x <= u - 0.5 * m);
+        ok_bounds
+            && p.relations.iter().all(|r| r.margin_mm(&h) >= m)
+            && 2.0 * p.l1_mm - h[1] - h[3] >= m
+            && (h[0] - h[1] >= m || h[2] - h[3] >= m)
+    })
 }
 
 /// Whether any family member of `(r1, r2, phi)` is feasible.

@@ -250,8 +250,11 @@ impl Default for Options {
             objective: Objective::Minimax,
             max_spread: Angle::from_deg(1.0),
             outlier_mads: 3.0,
-            gap_tol: Angle::from_deg(1e-6),
-            max_boxes: 200_000,
+            // 1e-5 deg is far below any sensor's resolution; a tighter gap only
+            // costs time where a relation is active (the bound converges at
+            // first order there).
+            gap_tol: Angle::from_deg(1e-5),
+            max_boxes: 50_000,
         }
     }
 }

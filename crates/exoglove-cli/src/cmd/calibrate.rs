@@ -87,7 +87,7 @@ pub struct CalibrateArgs {
     #[arg(long = "max-spread", value_name = "DEG", default_value_t = 1.0)]
     pub max_spread_deg: f64,
     /// Branch and bound: stop when the certified gap is below this (degrees).
-    #[arg(long = "gap-tol", value_name = "DEG", default_value_t = 1e-6)]
+    #[arg(long = "gap-tol", value_name = "DEG", default_value_t = Options::default().gap_tol.deg())]
     pub gap_tol_deg: f64,
     /// Branch and bound: budget of boxes per joint.
     #[arg(long, default_value_t = Options::default().max_boxes)]
