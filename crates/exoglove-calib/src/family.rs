@@ -226,6 +226,39 @@ pub(crate) fn quick_feasible(p: &Prepared, r1: f64, r2: f64, phi: f64, points: u
     })
 }
 
+/// A member found by the sampling of [`quick_feasible`] that passes the strict
+/// check, reported with a zero-width range (the family is pinned there).
+fn pinned_member(p: &Prepared, r1: f64, r2: f64, phi: f64) -> Option<Choice> {
+    let m = STRICT_MARGIN_MM;
+    let b = &p.bounds.h_mm;
+    let asin = |x: f64| x.clamp(-1.0, 1.0).asin();
+    let acos = |x: f64| x.clamp(-1.0, 1.0).acos();
+    for (a, c) in [(r1, r2), (r2, r1)] {
+        let lo = asin((b[0].0 + m) / a)
+            .max(acos((b[1].1 - m) / a))
+            .max(phi - asin((b[2].1 - m) / c).min(acos((b[3].0 + m) / c)));
+        let hi = asin((b[0].1 - m) / a)
+            .min(acos((b[1].0 + m) / a))
+            .min(phi - asin((b[2].0 + m) / c).max(acos((b[3].1 - m) / c)));
+        if lo.is_nan() || hi.is_nan() || lo > hi {
+            continue;
+        }
+        for k in 0..=16 {
+            let h = member(a, c, phi, lo + (hi - lo) * f64::from(k) / 16.0);
+            if strict_violation(p, &h).is_none() {
+                return Some(Choice {
+                    h_mm: h,
+                    r1: a,
+                    r2: c,
+                    phi,
+                    h_range_mm: h.map(|x| (x, x)),
+                });
+            }
+        }
+    }
+    None
+}
+
 /// Whether any family member of `(r1, r2, phi)` is feasible.
 pub(crate) fn is_feasible(p: &Prepared, r1: f64, r2: f64, phi: f64) -> bool {
     !feasible_b(p, r1, r2, phi, STRICT_MARGIN_MM).is_empty()
@@ -332,7 +365,11 @@ pub(crate) fn choose(p: &Prepared, r1: f64, r2: f64, phi: f64) -> Option<Choice>
             }
         }
     }
-    let (_, oi, b0, (lo, hi)) = best?;
+    let Some((_, oi, b0, (lo, hi))) = best else {
+        // Rounding at a pinned corner can empty the exact set of a point that
+        // the cheap test accepted: fall back to that test's members.
+        return pinned_member(p, r1, r2, phi);
+    };
     let (a, b) = orders[oi];
     let mid = 0.5 * (lo + hi);
     for f in [0.0, 1e-9, 1e-6, 1e-3, 0.5] {

@@ -236,6 +236,39 @@ fn whole_finger_reports_phalanges() {
     assert_eq!(dip["postures"][0]["samples_used"], 3);
 }
 
+#[test]
+fn thumb_three_postures_and_phalanges_without_mp() {
+    let text = r#"
+[[joint]]
+name = "thumb.pip"
+l1_mm = 35.0
+bounds_mm = { h1 = [15.0, 30.0], h2 = [5.0, 20.0], h3 = [15.0, 30.0], h4 = [5.0, 20.0] }
+posture = [ { theta_deg = 0.0, alpha_deg = [45.0] }, { theta_deg = 30.0, alpha_deg = [70.0] }, { theta_deg = 60.0, alpha_deg = [92.0] } ]
+
+[[joint]]
+name = "thumb.dip"
+l1_mm = 25.0
+bounds_mm = { h1 = [15.0, 25.0], h2 = [4.0, 12.0], h3 = [15.0, 25.0], h4 = [4.0, 12.0] }
+posture = [ { pip_theta_deg = 0.0, alpha_deg = [33.5] }, { pip_theta_deg = 30.0, alpha_deg = [46.7] }, { pip_theta_deg = 60.0, alpha_deg = [61.9] } ]
+"#;
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("thumb.toml");
+    std::fs::write(&file, text).unwrap();
+    let v = json(&["calibrate", file.to_str().unwrap(), "--json"]);
+    let f0 = &v["fingers"][0];
+    assert_eq!(f0["finger"], "thumb");
+    assert!(f0["phalanx_mm"].get("mp").is_none());
+    assert!(f(&f0["phalanx_mm"]["pip"]) > 0.0 && f(&f0["phalanx_mm"]["dip"]) > 0.0);
+    // Three postures, three unknowns: the DIP fits exactly.
+    assert!(f(&v["joints"][1]["e_max_deg"]) < 1e-6);
+    let o = exoglove(&["calibrate", file.to_str().unwrap()]);
+    assert!(
+        String::from_utf8(o.stdout)
+            .unwrap()
+            .contains("three postures")
+    );
+}
+
 fn strip_time(mut v: Value) -> Value {
     for j in v["joints"].as_array_mut().unwrap() {
         j.as_object_mut().unwrap().remove("solve_time_us");

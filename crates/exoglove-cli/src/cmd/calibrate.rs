@@ -432,6 +432,13 @@ fn human(o: &Output, args: &CalibrateArgs) -> String {
             .map(|(k, [a, b])| format!("h{} {a:.4}..{b:.4}", k + 1))
             .collect();
         let _ = writeln!(s, "  equally good h (mm): {}", rng.join(", "));
+        if j.postures.len() == 3 {
+            let _ = writeln!(
+                s,
+                "  three postures: three numbers (r1, r2, phi) from three equations, so the residuals \
+                 need not show the error between the postures (the paper: the error is larger)"
+            );
+        }
         let rejected: usize = j.postures.iter().map(|p| p.samples_rejected).sum();
         if rejected > 0 {
             let _ = writeln!(s, "  samples rejected as outliers: {rejected}");
