@@ -25,6 +25,15 @@
 //!
 //! Boxes are processed best bound first; the certified gap is the incumbent
 //! minus the smallest bound left (or dropped within tolerance).
+//!
+//! todo: where a relation (`h1 < h3`, ...) is active at the optimum, the `phi`
+//! enclosure from the cell search is first order, so those joints need a few
+//! hundred boxes more than bound-only ones (and a gap below ~1e-6 deg becomes
+//! costly). Linearising the relation-limited end of `phi` like the bound-limited
+//! ends (`phi_bounds_linear`) would make it second order too.
+//! todo: the remainder `w_i` uses a naive interval enclosure of the gradient;
+//! a tighter one (monotonicity of `dg/dr`) would cut the least-squares boxes in
+//! ill-conditioned valleys (up to ~10^4 seen on random noisy joints).
 
 use crate::family;
 use crate::problem::{Objective, Prepared, STRICT_MARGIN_MM};

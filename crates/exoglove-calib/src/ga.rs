@@ -76,6 +76,9 @@ fn evaluate(p: &Prepared, obj: Objective, h: [f64; 4], buf: &mut Vec<f64>) -> In
 }
 
 /// Runs the GA.
+///
+/// todo: a fixed number of generations, as the paper gives none; an early
+/// stop on stagnation would save most of the evaluations on easy joints.
 pub(crate) fn run(p: &Prepared, obj: Objective, o: &GaOptions) -> GaResult {
     let mut rng = ChaCha8Rng::seed_from_u64(o.seed);
     let m = STRICT_MARGIN_MM;
