@@ -185,3 +185,38 @@ fn no_sampled_feasible_h_beats_the_certificate() {
         assert!(feasible > 1000);
     }
 }
+
+/// With ruler values, the equally good member nearest to them is returned.
+#[test]
+fn nominal_values_pick_the_nearest_equally_good_h() {
+    let dist = |a: &[f64; 4], b: &[f64; 4]| -> f64 {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y) * (x - y))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let base = calibrate_joint(&pip(), &Method::Optimal, &Options::default()).unwrap();
+    let h0 = base.geometry.h_mm;
+    // A member itself comes back unchanged.
+    let mut p = pip();
+    p.nominal_mm = Some(h0);
+    let c = calibrate_joint(&p, &Method::Optimal, &Options::default()).unwrap();
+    assert!(
+        dist(&c.geometry.h_mm, &h0) < 1e-6,
+        "{:?} vs {h0:?}",
+        c.geometry.h_mm
+    );
+    // Table 1's h (not on the optimal family): the member returned is nearer
+    // to it than the default one, with the same E_max.
+    let table1 = [22.4364, 7.0564, 24.9915, 10.5156];
+    p.nominal_mm = Some(table1);
+    let c = calibrate_joint(&p, &Method::Optimal, &Options::default()).unwrap();
+    assert!(dist(&c.geometry.h_mm, &table1) <= dist(&h0, &table1) + 1e-12);
+    assert!(
+        dist(&c.geometry.h_mm, &table1) < 0.2,
+        "{:?}",
+        c.geometry.h_mm
+    );
+    assert!((c.e_max.deg() - base.e_max.deg()).abs() < 1e-9);
+}
