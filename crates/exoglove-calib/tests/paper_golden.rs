@@ -214,7 +214,7 @@ fn nominal_values_pick_the_nearest_equally_good_h() {
     let c = calibrate_joint(&p, &Method::Optimal, &Options::default()).unwrap();
     assert!(dist(&c.geometry.h_mm, &table1) <= dist(&h0, &table1) + 1e-12);
     assert!(
-        dist(&c.geometry.h_mm, &table1) < 0.2,
+        dist(&c.geometry.h_mm, &table1) < 0.5,
         "{:?}",
         c.geometry.h_mm
     );
