@@ -327,6 +327,14 @@ impl JointProblem {
                 requirement: "must be finite and > 0 deg".into(),
             });
         }
+        if !(opts.outlier_mads.is_finite() && opts.outlier_mads > 0.0) {
+            return Err(CalibError::InvalidValue {
+                joint: j.to_owned(),
+                field: "outlier_mads".into(),
+                value: opts.outlier_mads,
+                requirement: "must be finite and > 0".into(),
+            });
+        }
         let mut postures = Vec::with_capacity(self.postures.len());
         for (i, p) in self.postures.iter().enumerate() {
             if !p.theta.is_finite() {
