@@ -882,7 +882,11 @@
     modeEl.className = 'mode mode-' + mode;
     modeEl.textContent = f.mode;
     modeEl.title = FORCE_MODES[mode] || 'mode ' + f.mode;
-    if (mode === 'vented' || mode === 'stale') {
+    if (mode === 'disabled' && wiz.forcePaused) {
+      banner.className = 'force-banner warn';
+      banner.textContent = 'Paused while the calibration wizard runs: no force, brakes released.';
+      banner.hidden = false;
+    } else if (mode === 'vented' || mode === 'stale') {
       banner.className = 'force-banner ' + (mode === 'vented' ? 'bad' : 'warn');
       banner.textContent = (mode === 'vented' ? 'Vented: ' : 'Stale: ') + FORCE_MODES[mode] + '.';
       banner.hidden = false;
@@ -932,6 +936,10 @@
     saved: null,
     note: null,
     token: 0,               // invalidates async steps after a cancel
+    held: null,             // {joints, contacts} while force-feedback brakes hold the finger
+    forcePaused: false,     // the pipeline paused force feedback for the wizard
+    forceNote: null,        // why it could not
+    pauseTimer: null,       // renews the pause
   };
 
   function simulated() { return !!(state.info && state.info.simulated); }
@@ -961,6 +969,8 @@
         '<span class="meter-label" id="wiz-still">stillness: measuring…</span></div>' +
         '<div class="wiz-row"><span class="meter-name">capture</span><div class="progress"><div class="fill" id="wiz-progress"></div></div></div>' +
         '<p class="hint" id="wiz-phase"></p>' +
+        '<div class="msg err" id="wiz-held" hidden></div>' +
+        '<div class="msg warn" id="wiz-force-note" hidden></div>' +
         '<div class="wiz-row"><button id="wiz-capture">Capture now</button><button id="wiz-cancel">Cancel</button></div>';
     } else if (wiz.step === 'solving') {
       body = '<p class="instruction">Solving the calibration of ' + wiz.joints.map(esc).join(', ') + '…</p>';
@@ -1031,7 +1041,56 @@
     wiz.saved = null;
     wiz.step = 'posture';
     wiz.index = 0;
+    wiz.held = null;
+    wiz.forceNote = null;
+    startForcePause();
     beginPosture();
+  }
+
+  // Force feedback and the block: a virtual object's brakes would hold the
+  // finger off the block, so the wizard asks the pipeline to pause force
+  // feedback (a lease it renews while it runs: a page that goes away cannot
+  // leave it off) and, whether or not the pipeline can, never captures while
+  // a brake of the finger is engaged (wizardOnSample).
+  // todo(issue 6): `exoglove run --force-feedback` answers the pause with
+  // "cannot pause" until its Control implements pause_force_feedback.
+  const FORCE_PAUSE_S = 30;
+  const FORCE_PAUSE_RENEW_MS = 10000;
+
+  async function startForcePause() {
+    stopForcePause(false);
+    const token = wiz.token;
+    const ask = async () => {
+      if (token !== wiz.token) return;
+      try {
+        await postJson('/api/force/pause', { for_s: FORCE_PAUSE_S });
+        wiz.forcePaused = true;
+        wiz.forceNote = null;
+      } catch (e) {
+        // Refused (the pipeline cannot pause): no point asking again.
+        wiz.forcePaused = false;
+        wiz.forceNote = e.message;
+        if (wiz.pauseTimer) clearInterval(wiz.pauseTimer);
+        wiz.pauseTimer = null;
+      }
+    };
+    if (!(state.latest && state.latest.force)) return; // no force feedback in the stream
+    wiz.pauseTimer = setInterval(ask, FORCE_PAUSE_RENEW_MS);
+    await ask();
+  }
+
+  function stopForcePause(resume = true) {
+    if (wiz.pauseTimer) clearInterval(wiz.pauseTimer);
+    wiz.pauseTimer = null;
+    if (resume && wiz.forcePaused) postJson('/api/force/pause', { for_s: 0 }).catch(() => {});
+    wiz.forcePaused = false;
+  }
+
+  // The finger's joints whose brakes hold them in this sample.
+  function heldByForce(m) {
+    const f = m.force;
+    if (!f || !wiz.finger) return [];
+    return f.joints.filter((n, i) => f.braked[i] && splitName(n)[0] === wiz.finger);
   }
 
   async function beginPosture() {
@@ -1067,6 +1126,24 @@
 
   function wizardOnSample(m, now) {
     if (wiz.step !== 'posture' || wiz.phase === 'placing') return;
+    const held = heldByForce(m);
+    if (held.length) {
+      // The finger rests on a virtual object, not on the block.
+      wiz.held = { joints: held, contacts: m.force.contacts.slice(), since: wiz.held ? wiz.held.since : performance.now() };
+      wiz.stillSince = 0;
+      if (wiz.phase === 'capturing') {
+        wiz.capture = null;
+        wiz.phase = 'waiting';
+        const p = document.getElementById('wiz-progress');
+        if (p) p.style.width = '0%';
+      }
+      setPhase('Waiting for the force-feedback brakes to release…');
+      return;
+    }
+    if (wiz.held) {
+      wiz.held = null;
+      setPhase('Waiting for the finger to be still…');
+    }
     for (const n of wiz.joints) {
       const v = m.joints[n];
       if (!v) continue;
@@ -1143,7 +1220,21 @@
       fill.classList.toggle('still', m.still);
       label.textContent = (m.still ? 'still' : 'moving') + ' · ' + fmt(m.slope, 1) + ' °/s · spread ' + fmt(m.jitter, 2) + '°';
     }
-    if (btn) btn.disabled = wiz.phase !== 'waiting' || !fresh;
+    if (btn) btn.disabled = wiz.phase !== 'waiting' || !fresh || !!wiz.held;
+    const held = document.getElementById('wiz-held');
+    if (held) {
+      held.hidden = !wiz.held;
+      if (wiz.held) {
+        held.textContent = 'Force feedback is holding the ' + wiz.finger + ' finger: brake' + (wiz.held.joints.length > 1 ? 's' : '') + ' engaged on ' +
+          wiz.held.joints.join(', ') + (wiz.held.contacts.length ? ' (in contact with ' + wiz.held.contacts.join(', ') + ')' : '') +
+          ', so it cannot rest on the block. Nothing is captured until the brakes release; calibrate with force feedback off (exoglove run without --force-feedback).';
+      }
+    }
+    const note = document.getElementById('wiz-force-note');
+    if (note) {
+      note.hidden = !wiz.forceNote;
+      if (wiz.forceNote) note.textContent = 'Force feedback stays on during the calibration: ' + wiz.forceNote + '.';
+    }
     label.dataset.still = m && m.still ? '1' : '0';
   }
 
@@ -1197,6 +1288,7 @@
       wiz.error = 'Calibration failed: ' + e.message;
     }
     if (simulated()) postJson('/api/sim/release', {}).catch(() => {});
+    stopForcePause();
     renderWizard();
   }
 
@@ -1213,6 +1305,7 @@
 
   function cancelWizard() {
     wiz.token += 1;
+    stopForcePause();
     if (wiz.step === 'posture' && simulated()) postJson('/api/sim/release', {}).catch(() => {});
     wiz.step = 'setup';
     wiz.error = null;

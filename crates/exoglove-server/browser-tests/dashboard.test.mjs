@@ -17,7 +17,10 @@ async function withDashboard(name, body) {
     await body(page, server);
     assert.deepEqual(errors, [], 'no errors in the page');
   } catch (e) {
-    e.message += '\n--- server output (last 3000 characters) ---\n' + server.log().slice(-3000);
+    // The reporter prints the stack (which holds the message as it was thrown).
+    const log = '\n--- server output (last 3000 characters) ---\n' + server.log().slice(-3000);
+    e.message += log;
+    if (typeof e.stack === 'string') e.stack += log;
     throw e;
   } finally {
     await screenshot(page, name).catch(() => {});
@@ -27,7 +30,8 @@ async function withDashboard(name, body) {
 }
 
 // A pipeline that calibrates itself before streaming needs longer than the synthetic server.
-const STREAM_TIMEOUT_MS = EXTERNAL_CMD ? 90000 : 20000;
+// (180 s: a debug build calibrating eight joints on a loaded two-core machine.)
+const STREAM_TIMEOUT_MS = EXTERNAL_CMD ? 180000 : 20000;
 const connected = (page) => page.waitForFunction(() => {
   const s = document.querySelector('#pill-server').textContent;
   return s === 'server: connected' && window.exoglove.state.samples > 5;
@@ -120,7 +124,44 @@ test('displayed joint angles change as the hand moves, and the plot draws them',
   });
 });
 
-test('the wizard calibrates one joint against the simulated device and shows E_max', async () => {
+// Whether the server's samples carry force feedback (the synthetic one does).
+const FORCE_EXPECTED = !EXTERNAL_CMD || /--force-feedback/.test(EXTERNAL_CMD);
+
+/**
+ * Waits for the wizard's result table, or for force-feedback brakes holding
+ * the finger for 3 s on end (a finger still closed from the grasp when the
+ * placement starts is held only briefly): 'results' | 'held'.
+ */
+const wizardOutcome = (page, posture = null) => page.waitForFunction((posture) => {
+  if (document.querySelector('#wiz-results')) return 'results';
+  const w = window.exoglove.wiz;
+  const shown = document.querySelector('#wiz-held');
+  const held = shown && !shown.hidden && w.held && performance.now() - w.held.since > 3000;
+  return held && (posture === null || w.index === posture) ? 'held' : null;
+}, posture, { timeout: 90000 }).then((h) => h.jsonValue());
+
+/** The wizard stays put while the brakes hold the finger: no capture, no next posture. */
+async function assertHeld(page, finger) {
+  const text = await page.locator('#wiz-held').textContent();
+  assert.match(text, new RegExp(`^Force feedback is holding the ${finger} finger: brakes? engaged on ${finger}\\.`), text);
+  assert.match(text, /Nothing is captured until the brakes release/);
+  const at = await page.evaluate(() => ({ index: window.exoglove.wiz.index, n: window.exoglove.wiz.captures }));
+  for (let i = 0; i < 8; i++) {
+    await page.waitForTimeout(250);
+    const now = await page.evaluate(() => {
+      const w = window.exoglove.wiz;
+      return { index: w.index, capturing: w.phase === 'capturing', held: !!w.held, button: document.querySelector('#wiz-capture').disabled };
+    });
+    assert.equal(now.index, at.index, 'no next posture while held');
+    if (now.held) {
+      assert.equal(now.capturing, false, 'no capture while held');
+      assert.equal(now.button, true, '"Capture now" is disabled while held');
+    }
+  }
+  return at;
+}
+
+test('the wizard calibrates one joint against the simulated device and shows E_max', async (t) => {
   await withDashboard('03-wizard', async (page) => {
     await connected(page);
     await page.waitForFunction(() => window.exoglove.state.info && window.exoglove.state.info.simulated === true);
@@ -131,8 +172,28 @@ test('the wizard calibrates one joint against the simulated device and shows E_m
     // The stillness meter runs while the simulated user places the finger.
     await page.waitForSelector('#wiz-meter');
     await page.waitForFunction(() => /still|moving/.test(document.querySelector('#wiz-still')?.textContent || ''), null, { timeout: 15000 });
+    if (!EXTERNAL_CMD) {
+      // The synthetic pipeline pauses force feedback for the wizard.
+      await page.waitForFunction(() => document.querySelector('#force-card').dataset.mode === 'disabled');
+      assert.match(await page.locator('#force-banner').textContent(), /^Paused while the calibration wizard runs/);
+    }
+    if (FORCE_EXPECTED && EXTERNAL_CMD) {
+      // A pipeline rendering a scene while the simulated user moves to the
+      // block: if the virtual object's brakes catch the finger, the wizard
+      // must refuse to capture (a posture held off the block would
+      // calibrate a wrong geometry), and say so.
+      const outcome = await wizardOutcome(page);
+      if (outcome === 'held') {
+        await assertHeld(page, 'index');
+        const note = page.locator('#wiz-force-note');
+        if (await note.isVisible()) assert.match(await note.textContent(), /^Force feedback stays on during the calibration: /);
+        await page.locator('#wizard-card').screenshot({ path: await screenshotPath('03-wizard-held-by-force-feedback') });
+        t.diagnostic('force-feedback brakes hold the finger off the block: the wizard waits (pipeline cannot pause force feedback)');
+        return;
+      }
+    }
     // Mid-way: the second posture's meter.
-    await page.waitForFunction(() => window.exoglove.wiz.index >= 1, null, { timeout: 30000 });
+    await page.waitForFunction(() => window.exoglove.wiz.index >= 1 || document.querySelector('#wiz-results'), null, { timeout: 30000 });
     await page.waitForTimeout(300);
     await page.locator('#wizard-card').screenshot({ path: await screenshotPath('03-wizard-posture') });
     await page.waitForSelector('#wiz-results', { timeout: 90000 });
@@ -154,6 +215,8 @@ test('the wizard calibrates one joint against the simulated device and shows E_m
     await page.click('#wiz-save');
     await page.waitForSelector('#wiz-saved');
     assert.match(await page.locator('#wiz-saved').textContent(), /Profile saved to .*browser-test/);
+    // Force feedback resumes once the wizard is done.
+    if (!EXTERNAL_CMD) await page.waitForFunction(() => document.querySelector('#force-card').dataset.mode === 'active');
   });
 });
 
@@ -382,8 +445,6 @@ test('a recalibration redraws the design plots and marks where the linkage canno
 
 // ------------------------------------------------------------ force feedback
 
-const FORCE_EXPECTED = !EXTERNAL_CMD || /--force-feedback/.test(EXTERNAL_CMD);
-
 /** The force view as drawn, and the message it was drawn from, read together. */
 const forceView = (page) => page.evaluate(() => {
   const f = window.exoglove.force.shown;
@@ -453,34 +514,46 @@ test('the force-feedback view shows set-points, measured force, pressure, brakes
     assert.equal(v.cardMode, 'active');
     assert.equal(v.banner, null);
     assert.equal(v.vented, false);
-    const f = v.msg;
-    // Plausible physics: set-points within the limit; where the muscle pulls
-    // hard, the measured force is near its set-point and the pressure is the
-    // McKibben muscle's few kPa per newton.
-    for (let i = 0; i < f.joints.length; i++) {
-      assert.ok(f.setpoint_n[i] >= 0 && f.setpoint_n[i] <= 15 * 1.5, `${f.joints[i]}: set-point ${f.setpoint_n[i]} N`);
-      if (f.setpoint_n[i] > 2) {
-        assert.ok(Math.abs(f.measured_n[i] - f.setpoint_n[i]) < 0.3 * f.setpoint_n[i] + 0.3, `${f.joints[i]}: measured ${f.measured_n[i]} N vs set ${f.setpoint_n[i]} N`);
-        const kpaPerN = f.pressure_kpa[i] / f.setpoint_n[i];
-        assert.ok(kpaPerN > 3 && kpaPerN < 10, `${f.joints[i]}: ${kpaPerN} kPa per N`);
-      }
-      if (!f.braked[i]) assert.ok(f.setpoint_n[i] < 0.05 || !!EXTERNAL_CMD, `${f.joints[i]}: pulls ${f.setpoint_n[i]} N with its brake free`);
-    }
     await page.locator('#force-card').screenshot({ path: await screenshotPath('09-force-grasp') });
     // It updates with the stream: the strongest joint's figures change, and
     // every redraw still matches its message.
+    const f = v.msg;
     const strongest = f.joints[f.setpoint_n.indexOf(Math.max(...f.setpoint_n))];
     const seen = new Set();
     const renders = await page.evaluate(() => window.exoglove.force.renders);
-    for (let i = 0; i < 8; i++) {
+    const snapshots = [f];
+    for (let i = 0; i < 10; i++) {
       await page.waitForTimeout(250);
       const w = await forceView(page);
       assertForceViewMatches(w);
+      if (w.msg) snapshots.push(w.msg);
       const r = w.rows.find((x) => x.joint === strongest);
       seen.add(r.set + ' ' + r.meas);
     }
-    assert.ok(seen.size >= 4, `${strongest} showed only ${[...seen].join(' | ')} over 2 s`);
+    assert.ok(seen.size >= 4, `${strongest} showed only ${[...seen].join(' | ')} over 2.5 s`);
     assert.ok(await page.evaluate(() => window.exoglove.force.renders) > renders + 10);
+    // Plausible physics over those 2.5 s: set-points within the limit (with
+    // the loop's 1.5x command headroom); where a muscle pulls more than 2 N,
+    // the measured force tracks its set-point (median ratio within 25 %; a
+    // single snapshot may catch the 30 ms lag of a rising force) and the
+    // pressure is the McKibben muscle's few kPa per newton.
+    const ratios = { meas: [], kpa: [] };
+    for (const s of snapshots) {
+      for (let i = 0; i < s.joints.length; i++) {
+        assert.ok(s.setpoint_n[i] >= 0 && s.setpoint_n[i] <= 15 * 1.5, `${s.joints[i]}: set-point ${s.setpoint_n[i]} N`);
+        assert.ok(Math.abs(s.measured_n[i]) < 30, `${s.joints[i]}: measured ${s.measured_n[i]} N`);
+        if (s.setpoint_n[i] > 2) {
+          ratios.meas.push(s.measured_n[i] / s.setpoint_n[i]);
+          ratios.kpa.push(s.pressure_kpa[i] / s.setpoint_n[i]);
+        }
+        // The synthetic loop pulls only on braked joints.
+        if (!EXTERNAL_CMD && !s.braked[i]) assert.equal(s.setpoint_n[i], 0, `${s.joints[i]}: pulls with its brake free`);
+      }
+    }
+    const median = (xs) => xs.slice().sort((a, b) => a - b)[Math.floor(xs.length / 2)];
+    assert.ok(ratios.meas.length >= 3, `only ${ratios.meas.length} joint samples above 2 N`);
+    assert.ok(Math.abs(median(ratios.meas) - 1) < 0.25, `measured / set-point: median ${median(ratios.meas)} of ${ratios.meas.length}`);
+    assert.ok(median(ratios.kpa) > 3 && median(ratios.kpa) < 10, `pressure per newton: median ${median(ratios.kpa)} kPa/N`);
     // Over the grasp cycle the hand lets go: no contact and no force at some point.
     await page.waitForFunction(() => {
       const f = window.exoglove.force.shown;
@@ -525,5 +598,35 @@ test('force-feedback modes: vented is highlighted, stale warns, off says so', { 
     await page.waitForFunction(() => document.querySelector('#force-card').dataset.mode === 'active');
     assert.equal(await page.locator('#force .f-row').count(), 8);
     assertForceViewMatches(await forceView(page));
+  });
+});
+
+test('the wizard never captures a finger that force-feedback brakes hold, and goes on once they release', { skip: !!EXTERNAL_CMD && 'needs the synthetic server' }, async () => {
+  await withDashboard('11-wizard-held', async (page, server) => {
+    await connected(page);
+    await page.waitForFunction(() => window.exoglove.state.info && window.exoglove.force.shown);
+    // A pipeline that cannot pause force feedback: the ball's brakes catch
+    // the index finger on its way to the 60 deg block (the MP joint touches
+    // at 43.5 deg, the PIP at 51.8 deg), not on the 0 and 30 deg ones.
+    server.send('force-pause deny');
+    await page.selectOption('#wiz-finger', 'index');
+    for (const kind of ['mp', 'dip']) await page.locator(`.wiz-joint[value="index.${kind}"]`).uncheck();
+    await page.click('#wiz-start');
+    await page.waitForFunction(() => !document.querySelector('#wiz-force-note').hidden);
+    assert.match(await page.locator('#wiz-force-note').textContent(), /^Force feedback stays on during the calibration: force-pause deny/);
+    assert.equal(await wizardOutcome(page, 2), 'held');
+    const at = await assertHeld(page, 'index');
+    assert.equal(at.index, 2, 'held at the 60 deg posture');
+    assert.match(await page.locator('#wiz-held').textContent(), /index\.mp.*\(in contact with ball\)/);
+    const captured = await page.evaluate(() => window.exoglove.wiz.captures['index.pip'].map((p) => p.theta_deg));
+    assert.deepEqual(captured, [0, 30]);
+    await page.locator('#wizard-card').screenshot({ path: await screenshotPath('11-wizard-held') });
+    // Force feedback off: the brakes release, the wizard goes on and calibrates well.
+    server.send('force off');
+    await page.waitForSelector('#wiz-results', { timeout: 60000 });
+    assert.equal(await page.locator('#wiz-held').count(), 0);
+    const emax = parseFloat(await page.locator('#wiz-results tr[data-joint="index.pip"] .emax').textContent());
+    assert.ok(emax > 0 && emax < 1.5, `E_max ${emax}`);
+    assert.deepEqual(await page.evaluate(() => window.exoglove.wiz.captures['index.pip'].map((p) => p.theta_deg)), [0, 30, 60, 90]);
   });
 });

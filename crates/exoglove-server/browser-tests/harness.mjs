@@ -5,8 +5,9 @@
 // it and passes its path in EXOGLOVE_SYNTHETIC_BIN. To run the same tests
 // against another server (e.g. `exoglove run --device sim`), set
 // EXOGLOVE_SERVER_CMD to a shell command that starts it on the port given in
-// $PORT and prints the dashboard's http:// address; tests that need the
-// synthetic server's stdin commands are then skipped.
+// $PORT and prints the dashboard's http:// address (it runs from the
+// repository's root); tests that need the synthetic server's stdin commands
+// are then skipped.
 import { spawn, spawnSync, execFileSync } from 'node:child_process';
 import fs from 'node:fs';
 import net from 'node:net';
@@ -46,7 +47,8 @@ export async function freePort() {
 export async function startServer(port) {
   const p = port || (await freePort());
   const proc = EXTERNAL_CMD
-    ? spawn('sh', ['-c', EXTERNAL_CMD], { env: { ...process.env, PORT: String(p) }, stdio: ['pipe', 'pipe', 'pipe'], detached: true })
+    // Run from the repository's root, so the command may name target/debug/exoglove.
+    ? spawn('sh', ['-c', EXTERNAL_CMD], { cwd: ROOT, env: { ...process.env, PORT: String(p) }, stdio: ['pipe', 'pipe', 'pipe'], detached: true })
     : spawn(SYNTHETIC_BIN, ['--bind', '127.0.0.1:' + p], { stdio: ['pipe', 'pipe', 'pipe'], detached: true });
   let log = '';
   const url = await new Promise((resolve, reject) => {
@@ -92,7 +94,9 @@ export async function newPage(browser) {
   page.on('pageerror', (e) => errors.push('pageerror: ' + e.message));
   page.on('console', (m) => {
     // A refused WebSocket while the server is down is expected in the restart test.
-    if (m.type() === 'error' && !/WebSocket|ERR_CONNECTION_REFUSED/.test(m.text())) errors.push('console: ' + m.text());
+    // So is a pipeline's 422 refusal to pause force feedback for the wizard (the page says so itself).
+    const refusedPause = / 422 /.test(m.text()) && /\/api\/force\/pause$/.test(m.location().url || '');
+    if (m.type() === 'error' && !/WebSocket|ERR_CONNECTION_REFUSED/.test(m.text()) && !refusedPause) errors.push('console: ' + m.text() + ' (' + (m.location().url || '') + ')');
   });
   return { context, page, errors };
 }

@@ -15,6 +15,9 @@
 //!   that cannot reach part of the motion gives invalid readings there);
 //! - `force MODE`: the force-feedback block of every sample, `active` (the
 //!   default), `stale`, `vented`, `disabled`, or `off` (no `force` at all);
+//! - `force-pause deny` / `force-pause allow`: whether the wizard may pause
+//!   force feedback (`POST /api/force/pause`; allowed by default, and while
+//!   paused an `active` loop reports `disabled`);
 //! - `quit`.
 //!
 //! `--no-force` starts with `force off`.
@@ -204,6 +207,10 @@ struct World {
     pose: Mutex<(Pose, Vec<f64>)>,
     connected: AtomicBool,
     force_mode: Mutex<ForceMode>,
+    /// Force feedback paused by the wizard until then.
+    force_paused_until: Mutex<Option<Instant>>,
+    /// Whether the wizard may pause it (`force-pause deny|allow`).
+    force_pause_allowed: AtomicBool,
     start: Instant,
     hub: Hub,
     hello: Mutex<HelloMsg>,
@@ -401,6 +408,21 @@ impl Control for Mock {
     fn simulated(&self) -> bool {
         true
     }
+
+    fn pause_force_feedback(&self, for_s: f64) -> Result<(), String> {
+        if !self.0.force_pause_allowed.load(Ordering::Relaxed) {
+            return Err(
+                "force-pause deny: this synthetic pipeline refuses to pause force feedback".into(),
+            );
+        }
+        *self
+            .0
+            .force_paused_until
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner) =
+            (for_s > 0.0).then(|| Instant::now() + Duration::from_secs_f64(for_s));
+        Ok(())
+    }
 }
 
 fn now_ns() -> u64 {
@@ -545,6 +567,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         pose: Mutex::new((Pose::Moving, vec![0.0; n])),
         connected: AtomicBool::new(true),
         force_mode: Mutex::new(force_mode),
+        force_paused_until: Mutex::new(None),
+        force_pause_allowed: AtomicBool::new(true),
         start: Instant::now(),
         hub: hub.clone(),
         hello: Mutex::new(hello),
@@ -573,6 +597,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         ),
                         Err(e) => eprintln!("synthetic: geometry {name}: {e}"),
                     },
+                    ["force-pause", "deny"] => {
+                        world.force_pause_allowed.store(false, Ordering::Relaxed);
+                        *world
+                            .force_paused_until
+                            .lock()
+                            .unwrap_or_else(std::sync::PoisonError::into_inner) = None;
+                    }
+                    ["force-pause", "allow"] => {
+                        world.force_pause_allowed.store(true, Ordering::Relaxed);
+                    }
                     ["force", mode] => match ForceMode::parse(mode) {
                         Some(m) => {
                             *world
@@ -653,10 +687,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 };
                 values.insert(j.name.clone(), value);
             }
-            let mode = *world
+            let mut mode = *world
                 .force_mode
                 .lock()
                 .unwrap_or_else(std::sync::PoisonError::into_inner);
+            let paused = world
+                .force_paused_until
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner)
+                .is_some_and(|until| now < until);
+            if paused && mode == ForceMode::Active {
+                mode = ForceMode::Disabled;
+            }
             let force_msg = force.step(
                 mode,
                 &world.joints,

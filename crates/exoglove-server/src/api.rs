@@ -8,6 +8,7 @@
 //! | `POST /api/profile` | [`SaveProfileRequest`] | [`SaveProfileResponse`] |
 //! | `POST /api/sim/place` | [`SimPlaceRequest`] | `{"ok": true}` |
 //! | `POST /api/sim/release` | `{}` | `{"ok": true}` |
+//! | `POST /api/force/pause` | [`ForcePauseRequest`] | `{"ok": true}` |
 //!
 //! Errors answer `400` (the request is malformed, checked here) or `422`
 //! (the pipeline refused it, [`Control`]'s message) with `{"error": "..."}`.
@@ -47,6 +48,21 @@ pub trait Control: Send + Sync + 'static {
     /// fingers itself through [`Control::sim_place`]). Default false.
     fn simulated(&self) -> bool {
         false
+    }
+
+    /// Pauses force feedback for the next `for_s` seconds, or resumes it at
+    /// once when `for_s` is 0. While paused the loop commands no force and
+    /// releases every brake (mode `disabled` in the stream), so that a
+    /// finger can rest on the calibration block instead of on a virtual
+    /// object. The wizard pauses for a short lease and renews it while it
+    /// runs, so a page that goes away cannot leave force feedback off.
+    /// `Ok` when force feedback is not running at all.
+    ///
+    /// Default: not supported; the wizard then refuses to capture a finger
+    /// whose brakes are engaged.
+    fn pause_force_feedback(&self, for_s: f64) -> Result<(), String> {
+        let _ = for_s;
+        Err("this pipeline cannot pause force feedback from the dashboard".into())
     }
 }
 
@@ -118,6 +134,17 @@ pub struct SimPlaceRequest {
     pub block_deg: f64,
 }
 
+/// `POST /api/force/pause`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ForcePauseRequest {
+    /// How long to pause, seconds (0..=300; 0 resumes at once).
+    pub for_s: f64,
+}
+
+/// Longest pause of force feedback one request may ask for, seconds.
+pub const MAX_FORCE_PAUSE_S: f64 = 300.0;
+
 /// `GET /api/info`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Info {
@@ -181,6 +208,16 @@ pub fn validate_block(block_deg: f64) -> Result<(), String> {
     if !(block_deg.is_finite() && (0.0..=120.0).contains(&block_deg)) {
         return Err(format!(
             "sim/place: block_deg {block_deg} must be within 0..=120 deg"
+        ));
+    }
+    Ok(())
+}
+
+/// Checks a force-feedback pause.
+pub fn validate_force_pause(for_s: f64) -> Result<(), String> {
+    if !(for_s.is_finite() && (0.0..=MAX_FORCE_PAUSE_S).contains(&for_s)) {
+        return Err(format!(
+            "force/pause: for_s {for_s} must be within 0..={MAX_FORCE_PAUSE_S} s"
         ));
     }
     Ok(())

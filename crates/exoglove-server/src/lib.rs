@@ -38,8 +38,8 @@ pub mod hub;
 mod routes;
 
 pub use api::{
-    CalibrateRequest, CalibrateResponse, Control, Info, JointFit, PostureSamples,
-    SaveProfileRequest, SaveProfileResponse, SimPlaceRequest,
+    CalibrateRequest, CalibrateResponse, Control, ForcePauseRequest, Info, JointFit,
+    PostureSamples, SaveProfileRequest, SaveProfileResponse, SimPlaceRequest,
 };
 pub use hub::{Hub, HubPublisher};
 

@@ -1,7 +1,8 @@
 //! The HTTP routes: embedded assets, the WebSocket, the wizard's API.
 
 use crate::api::{
-    self, CalibrateRequest, Control, Info, SaveProfileRequest, SaveProfileResponse, SimPlaceRequest,
+    self, CalibrateRequest, Control, ForcePauseRequest, Info, SaveProfileRequest,
+    SaveProfileResponse, SimPlaceRequest,
 };
 use crate::hub::{Hub, Outgoing};
 use axum::Json;
@@ -79,6 +80,7 @@ pub(crate) fn router(state: AppState) -> Router {
         .route("/api/profile", post(save_profile))
         .route("/api/sim/place", post(sim_place))
         .route("/api/sim/release", post(sim_release))
+        .route("/api/force/pause", post(force_pause))
         .with_state(state)
 }
 
@@ -147,6 +149,17 @@ async fn sim_place(State(app): State<AppState>, Json(req): Json<SimPlaceRequest>
 async fn sim_release(State(app): State<AppState>) -> Response {
     let control = app.control.clone();
     match blocking(move || control.sim_release()).await {
+        Ok(()) => Json(json!({ "ok": true })).into_response(),
+        Err(r) => r,
+    }
+}
+
+async fn force_pause(State(app): State<AppState>, Json(req): Json<ForcePauseRequest>) -> Response {
+    if let Err(message) = api::validate_force_pause(req.for_s) {
+        return error(StatusCode::BAD_REQUEST, message);
+    }
+    let control = app.control.clone();
+    match blocking(move || control.pause_force_feedback(req.for_s)).await {
         Ok(()) => Json(json!({ "ok": true })).into_response(),
         Err(r) => r,
     }

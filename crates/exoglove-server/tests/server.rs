@@ -62,6 +62,26 @@ impl Control for MockControl {
     fn simulated(&self) -> bool {
         true
     }
+
+    fn pause_force_feedback(&self, for_s: f64) -> Result<(), String> {
+        self.calls.lock().unwrap().push(format!("pause {for_s}"));
+        Ok(())
+    }
+}
+
+/// A Control with every default: no simulator, no force-feedback pause.
+struct Bare;
+
+impl Control for Bare {
+    fn calibrate(&self, _: CalibrateRequest) -> Result<CalibrateResponse, String> {
+        Err("no".into())
+    }
+    fn save_profile(&self, _: &str) -> Result<String, String> {
+        Err("no".into())
+    }
+    fn sim_place(&self, _: f64) -> Result<(), String> {
+        Err("no".into())
+    }
 }
 
 fn hello() -> HelloMsg {
@@ -349,6 +369,20 @@ fn the_wizard_api_reaches_control_and_checks_its_input() {
     // sim_release has a default: not supported.
     assert_eq!(http(addr, "POST", "/api/sim/release", Some("{}")).0, 422);
 
+    // Pausing force feedback for the wizard: a lease in seconds, 0 resumes.
+    assert_eq!(
+        http(addr, "POST", "/api/force/pause", Some(r#"{"for_s":30}"#)).0,
+        200
+    );
+    assert_eq!(
+        http(addr, "POST", "/api/force/pause", Some(r#"{"for_s":0}"#)).0,
+        200
+    );
+    for bad in [r#"{"for_s":-1}"#, r#"{"for_s":301}"#, r#"{"for_s":1e400}"#] {
+        let (code, _, body) = http(addr, "POST", "/api/force/pause", Some(bad));
+        assert!((400..500).contains(&code), "{bad}: {code} {body}");
+    }
+
     let calls = control.calls.lock().unwrap().clone();
     assert_eq!(
         calls,
@@ -356,9 +390,26 @@ fn the_wizard_api_reaches_control_and_checks_its_input() {
             "calibrate [\"index.pip\"]",
             "calibrate [\"index.dip\"]",
             "save ada",
-            "place 60"
+            "place 60",
+            "pause 30",
+            "pause 0"
         ]
     );
+}
+
+#[test]
+fn a_pipeline_that_cannot_pause_force_feedback_says_so() {
+    let server = serve("127.0.0.1:0".parse().unwrap(), Hub::new(), Arc::new(Bare)).unwrap();
+    let (code, _, body) = http(
+        server.local_addr(),
+        "POST",
+        "/api/force/pause",
+        Some(r#"{"for_s":30}"#),
+    );
+    assert_eq!(code, 422);
+    assert!(body.contains("cannot pause force feedback"), "{body}");
+    let (_, _, info) = http(server.local_addr(), "GET", "/api/info", None);
+    assert!(info.contains("\"simulated\":false"), "{info}");
 }
 
 #[test]
