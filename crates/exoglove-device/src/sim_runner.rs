@@ -47,6 +47,9 @@ pub struct LineFaults {
 /// about what a USB CDC glove buffers).
 const MAX_BURST: usize = 256;
 
+/// The glove's transmit FIFO: 64 KiB, about 80 ms of samples at 10 kHz.
+const TX_FIFO_BYTES: usize = 64 * 1024;
+
 /// A running simulator.
 pub struct SimHandle {
     device: Arc<Mutex<SimDevice>>,
@@ -115,26 +118,47 @@ impl Line {
         }
     }
 
-    /// Sends bytes; a full line (nobody reading) drops them, like a UART.
-    fn write(&mut self, bytes: &[u8]) -> io::Result<()> {
+    /// Queues bytes in the glove's transmit FIFO and sends what the line
+    /// takes now, without blocking for long. A FIFO that overflows (nobody
+    /// reading for a while) drops its oldest whole frames, as a glove would.
+    fn write(&mut self, bytes: &[u8], fifo: &mut Vec<u8>) -> io::Result<()> {
         match self {
             Line::Pty(p) => {
                 use serialport::SerialPort;
-                p.set_timeout(Duration::from_millis(2))
-                    .map_err(io::Error::other)?;
-                match p.write_all(bytes) {
-                    Ok(()) => Ok(()),
-                    Err(e)
-                        if matches!(
-                            e.kind(),
-                            io::ErrorKind::TimedOut | io::ErrorKind::WouldBlock
-                        ) =>
-                    {
-                        Ok(())
-                    }
-                    Err(e) if e.raw_os_error() == Some(5) => Ok(()),
-                    Err(e) => Err(e),
+                fifo.extend_from_slice(bytes);
+                if fifo.len() > TX_FIFO_BYTES {
+                    // Drop from the front up to a frame delimiter, so only whole frames go.
+                    let cut = fifo.len() - TX_FIFO_BYTES;
+                    let at = fifo[cut..]
+                        .iter()
+                        .position(|&b| b == 0)
+                        .map_or(fifo.len(), |i| cut + i);
+                    fifo.drain(..at);
                 }
+                p.set_timeout(Duration::from_micros(200))
+                    .map_err(io::Error::other)?;
+                while !fifo.is_empty() {
+                    match p.write(fifo) {
+                        Ok(0) => break,
+                        Ok(n) => {
+                            fifo.drain(..n);
+                        }
+                        Err(e)
+                            if matches!(
+                                e.kind(),
+                                io::ErrorKind::TimedOut
+                                    | io::ErrorKind::WouldBlock
+                                    | io::ErrorKind::Interrupted
+                            ) =>
+                        {
+                            break;
+                        }
+                        Err(e) if e.raw_os_error() == Some(5) => break,
+                        Err(e) => return Err(e),
+                    }
+                }
+                let _ = p.flush();
+                Ok(())
             }
             Line::Udp(s, Some(peer)) => {
                 // Keep datagrams well under a typical MTU.
@@ -229,6 +253,7 @@ fn run_loop(
     let mut buf = vec![0u8; 4096];
     let mut frames: Vec<Frame> = Vec::with_capacity(MAX_BURST + 8);
     let mut bytes = Vec::with_capacity(64 * 1024);
+    let mut fifo: Vec<u8> = Vec::with_capacity(TX_FIFO_BYTES + 64 * 1024);
     while !stop.load(Ordering::Relaxed) {
         let now = micros_since(origin);
         let wait_us = {
@@ -250,7 +275,11 @@ fn run_loop(
             }
             d.poll(now, &mut frames, MAX_BURST);
         }
-        if !frames.is_empty() {
+        if frames.is_empty() {
+            if !fifo.is_empty() {
+                line.write(&[], &mut fifo)?;
+            }
+        } else {
             bytes.clear();
             for f in &frames {
                 encode(f, &mut bytes);
@@ -263,7 +292,7 @@ fn run_loop(
                     }
                 }
             }
-            line.write(&bytes)?;
+            line.write(&bytes, &mut fifo)?;
         }
     }
     Ok(())
