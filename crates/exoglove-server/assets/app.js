@@ -1212,7 +1212,10 @@
     if (!fill || !label) return;
     const m = wiz.metric;
     const fresh = performance.now() - state.lastSampleAt < 500;
-    if (!m || !m.ready || !fresh) {
+    if (wiz.held) {
+      fill.style.width = '0%';
+      label.textContent = 'stillness: – (held by force feedback)';
+    } else if (!m || !m.ready || !fresh) {
       fill.style.width = '0%';
       label.textContent = !fresh ? 'stillness: no data from the device' : 'stillness: measuring…';
     } else {

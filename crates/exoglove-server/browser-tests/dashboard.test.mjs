@@ -495,7 +495,7 @@ function assertForceViewMatches(v) {
   });
 }
 
-test('the force-feedback view shows set-points, measured force, pressure, brakes and contact, and follows the grasp', async () => {
+test('the force-feedback view shows set-points, measured force, pressure, brakes and contact, and follows the grasp', async (t) => {
   await withDashboard('09-force', async (page) => {
     await connected(page);
     if (!FORCE_EXPECTED) {
@@ -522,37 +522,41 @@ test('the force-feedback view shows set-points, measured force, pressure, brakes
     const seen = new Set();
     const renders = await page.evaluate(() => window.exoglove.force.renders);
     const snapshots = [f];
-    for (let i = 0; i < 10; i++) {
+    for (let i = 0; i < 20; i++) {
       await page.waitForTimeout(250);
       const w = await forceView(page);
       assertForceViewMatches(w);
       if (w.msg) snapshots.push(w.msg);
       const r = w.rows.find((x) => x.joint === strongest);
-      seen.add(r.set + ' ' + r.meas);
+      if (i < 8) seen.add(r.set + ' ' + r.meas);
     }
-    assert.ok(seen.size >= 4, `${strongest} showed only ${[...seen].join(' | ')} over 2.5 s`);
-    assert.ok(await page.evaluate(() => window.exoglove.force.renders) > renders + 10);
-    // Plausible physics over those 2.5 s: set-points within the limit (with
-    // the loop's 1.5x command headroom); where a muscle pulls more than 2 N,
-    // the measured force tracks its set-point (median ratio within 25 %; a
-    // single snapshot may catch the 30 ms lag of a rising force) and the
-    // pressure is the McKibben muscle's few kPa per newton.
+    assert.ok(seen.size >= 4, `${strongest} showed only ${[...seen].join(' | ')} over 2 s`);
+    assert.ok(await page.evaluate(() => window.exoglove.force.renders) > renders + 20);
+    // Plausible physics over those 5 s (two grasps): set-points within the
+    // limit (with the loop's 1.5x command headroom); where a muscle holds
+    // more than 2 N steadily (set-point within 0.25 N of the snapshot 250 ms
+    // before: while it ramps at up to 150 N/s the 30 ms pressure lag leaves
+    // the measured force newtons behind), the measured force tracks it
+    // (median ratio within 20 %) and the pressure is the McKibben muscle's
+    // few kPa per newton.
     const ratios = { meas: [], kpa: [] };
-    for (const s of snapshots) {
+    snapshots.forEach((s, k) => {
       for (let i = 0; i < s.joints.length; i++) {
         assert.ok(s.setpoint_n[i] >= 0 && s.setpoint_n[i] <= 15 * 1.5, `${s.joints[i]}: set-point ${s.setpoint_n[i]} N`);
         assert.ok(Math.abs(s.measured_n[i]) < 30, `${s.joints[i]}: measured ${s.measured_n[i]} N`);
-        if (s.setpoint_n[i] > 2) {
+        const steady = k > 0 && Math.abs(s.setpoint_n[i] - snapshots[k - 1].setpoint_n[i]) < 0.25;
+        if (s.setpoint_n[i] > 2 && steady) {
           ratios.meas.push(s.measured_n[i] / s.setpoint_n[i]);
           ratios.kpa.push(s.pressure_kpa[i] / s.setpoint_n[i]);
         }
         // The synthetic loop pulls only on braked joints.
         if (!EXTERNAL_CMD && !s.braked[i]) assert.equal(s.setpoint_n[i], 0, `${s.joints[i]}: pulls with its brake free`);
       }
-    }
+    });
     const median = (xs) => xs.slice().sort((a, b) => a - b)[Math.floor(xs.length / 2)];
-    assert.ok(ratios.meas.length >= 3, `only ${ratios.meas.length} joint samples above 2 N`);
-    assert.ok(Math.abs(median(ratios.meas) - 1) < 0.25, `measured / set-point: median ${median(ratios.meas)} of ${ratios.meas.length}`);
+    t.diagnostic(`steady joint samples above 2 N: ${ratios.meas.length}; measured / set-point median ${median(ratios.meas)}; pressure median ${median(ratios.kpa)} kPa/N`);
+    assert.ok(ratios.meas.length >= 3, `only ${ratios.meas.length} steady joint samples above 2 N`);
+    assert.ok(Math.abs(median(ratios.meas) - 1) < 0.2, `measured / set-point: median ${median(ratios.meas)} of ${ratios.meas.length}`);
     assert.ok(median(ratios.kpa) > 3 && median(ratios.kpa) < 10, `pressure per newton: median ${median(ratios.kpa)} kPa/N`);
     // Over the grasp cycle the hand lets go: no contact and no force at some point.
     await page.waitForFunction(() => {
