@@ -14,7 +14,15 @@ async function withDashboard(name, body) {
   const { context, page, errors } = await newPage(browser);
   try {
     await page.goto(server.url, { waitUntil: 'load' });
-    await body(page, server);
+    let stopping = false;
+    const died = server.exited.then(({ code, signal }) => {
+      if (!stopping) throw new Error(`the server exited during the test (code ${code}, signal ${signal})`);
+    });
+    try {
+      await Promise.race([body(page, server), died]);
+    } finally {
+      stopping = true;
+    }
     assert.deepEqual(errors, [], 'no errors in the page');
   } catch (e) {
     // The reporter prints the stack (which holds the message as it was thrown).
@@ -521,42 +529,52 @@ test('the force-feedback view shows set-points, measured force, pressure, brakes
     const strongest = f.joints[f.setpoint_n.indexOf(Math.max(...f.setpoint_n))];
     const seen = new Set();
     const renders = await page.evaluate(() => window.exoglove.force.renders);
-    const snapshots = [f];
+    // Meanwhile, log the stream's force state every 10 ms in the page.
+    await page.evaluate(() => {
+      window.__forceLog = [];
+      window.__forceLogTimer = setInterval(() => {
+        const g = window.exoglove.state.latest && window.exoglove.state.latest.force;
+        if (g) window.__forceLog.push([performance.now(), g.setpoint_n, g.measured_n, g.pressure_kpa, g.braked]);
+      }, 10);
+    });
     for (let i = 0; i < 20; i++) {
       await page.waitForTimeout(250);
       const w = await forceView(page);
       assertForceViewMatches(w);
-      if (w.msg) snapshots.push(w.msg);
       const r = w.rows.find((x) => x.joint === strongest);
       if (i < 8) seen.add(r.set + ' ' + r.meas);
     }
     assert.ok(seen.size >= 4, `${strongest} showed only ${[...seen].join(' | ')} over 2 s`);
     assert.ok(await page.evaluate(() => window.exoglove.force.renders) > renders + 20);
-    // Plausible physics over those 5 s (two grasps): set-points within the
-    // limit (with the loop's 1.5x command headroom); where a muscle holds
-    // more than 2 N steadily (set-point within 0.25 N of the snapshot 250 ms
-    // before: while it ramps at up to 150 N/s the 30 ms pressure lag leaves
-    // the measured force newtons behind), the measured force tracks it
-    // (median ratio within 20 %) and the pressure is the McKibben muscle's
-    // few kPa per newton.
+    const log = await page.evaluate(() => { clearInterval(window.__forceLogTimer); return window.__forceLog; });
+    assert.ok(log.length > 200, `only ${log.length} force states logged`);
+    // Plausible physics over those 5 s (two grasps or more): set-points
+    // within the limit (with the loop's 1.5x command headroom); where a
+    // muscle holds more than 2 N steadily (set-point within 0.1 N of its
+    // value 60 ms before: while it ramps at up to 150 N/s the 30 ms pressure
+    // lag leaves the measured force newtons behind), the measured force
+    // tracks it (median ratio within 15 %) and the pressure is the McKibben
+    // muscle's few kPa per newton.
     const ratios = { meas: [], kpa: [] };
-    snapshots.forEach((s, k) => {
-      for (let i = 0; i < s.joints.length; i++) {
-        assert.ok(s.setpoint_n[i] >= 0 && s.setpoint_n[i] <= 15 * 1.5, `${s.joints[i]}: set-point ${s.setpoint_n[i]} N`);
-        assert.ok(Math.abs(s.measured_n[i]) < 30, `${s.joints[i]}: measured ${s.measured_n[i]} N`);
-        const steady = k > 0 && Math.abs(s.setpoint_n[i] - snapshots[k - 1].setpoint_n[i]) < 0.25;
-        if (s.setpoint_n[i] > 2 && steady) {
-          ratios.meas.push(s.measured_n[i] / s.setpoint_n[i]);
-          ratios.kpa.push(s.pressure_kpa[i] / s.setpoint_n[i]);
+    let j = 0;
+    log.forEach(([t, set, meas, kpa, braked], k) => {
+      while (j + 1 < k && log[j + 1][0] <= t - 60) j++;
+      const before = log[j][0] <= t - 60 ? log[j] : null;
+      for (let i = 0; i < set.length; i++) {
+        assert.ok(set[i] >= 0 && set[i] <= 15 * 1.5, `${f.joints[i]}: set-point ${set[i]} N`);
+        assert.ok(Math.abs(meas[i]) < 30, `${f.joints[i]}: measured ${meas[i]} N`);
+        if (set[i] > 2 && before && Math.abs(set[i] - before[1][i]) < 0.1) {
+          ratios.meas.push(meas[i] / set[i]);
+          ratios.kpa.push(kpa[i] / set[i]);
         }
         // The synthetic loop pulls only on braked joints.
-        if (!EXTERNAL_CMD && !s.braked[i]) assert.equal(s.setpoint_n[i], 0, `${s.joints[i]}: pulls with its brake free`);
+        if (!EXTERNAL_CMD && !braked[i]) assert.equal(set[i], 0, `${f.joints[i]}: pulls with its brake free`);
       }
     });
     const median = (xs) => xs.slice().sort((a, b) => a - b)[Math.floor(xs.length / 2)];
-    t.diagnostic(`steady joint samples above 2 N: ${ratios.meas.length}; measured / set-point median ${median(ratios.meas)}; pressure median ${median(ratios.kpa)} kPa/N`);
-    assert.ok(ratios.meas.length >= 3, `only ${ratios.meas.length} steady joint samples above 2 N`);
-    assert.ok(Math.abs(median(ratios.meas) - 1) < 0.2, `measured / set-point: median ${median(ratios.meas)} of ${ratios.meas.length}`);
+    t.diagnostic(`${log.length} force states; steady joint samples above 2 N: ${ratios.meas.length}; measured / set-point median ${median(ratios.meas)}; pressure median ${median(ratios.kpa)} kPa/N`);
+    assert.ok(ratios.meas.length >= 20, `only ${ratios.meas.length} steady joint samples above 2 N`);
+    assert.ok(Math.abs(median(ratios.meas) - 1) < 0.15, `measured / set-point: median ${median(ratios.meas)} of ${ratios.meas.length}`);
     assert.ok(median(ratios.kpa) > 3 && median(ratios.kpa) < 10, `pressure per newton: median ${median(ratios.kpa)} kPa/N`);
     // Over the grasp cycle the hand lets go: no contact and no force at some point.
     await page.waitForFunction(() => {

@@ -64,10 +64,14 @@ export async function startServer(port) {
     proc.once('error', (e) => { clearTimeout(timer); reject(e); });
   });
   proc.removeAllListeners('exit');
+  // Settles when the server exits: a test can fail at once with the
+  // server's output instead of waiting for a page that no longer updates.
+  const exited = new Promise((resolve) => proc.once('exit', (code, signal) => resolve({ code, signal })));
   return {
     url,
     port: p,
     proc,
+    exited,
     log: () => log,
     /** Sends a command line to the synthetic server (disconnect, connect). */
     send(cmd) { proc.stdin.write(cmd + '\n'); },
