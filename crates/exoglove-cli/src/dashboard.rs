@@ -44,6 +44,8 @@ pub struct LiveState {
     pub sim: Option<Arc<SimHandle>>,
     /// Where profiles go.
     pub store: ProfileStore,
+    /// Force feedback's pause lease, when force feedback runs.
+    pub force_pause: Option<exoglove_live::force::PauseLease>,
 }
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
@@ -234,5 +236,20 @@ impl Control for LiveControl {
 
     fn simulated(&self) -> bool {
         self.0.sim.is_some()
+    }
+
+    fn pause_force_feedback(&self, for_s: f64) -> Result<(), String> {
+        let Some(lease) = &self.0.force_pause else {
+            return Ok(()); // force feedback is not running
+        };
+        if !(for_s.is_finite() && (0.0..=60.0).contains(&for_s)) {
+            return Err(format!("pause of {for_s} s: must be 0..=60 s"));
+        }
+        let until = (for_s > 0.0)
+            .then(|| std::time::Instant::now() + std::time::Duration::from_secs_f64(for_s));
+        *lease
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner) = until;
+        Ok(())
     }
 }

@@ -13,6 +13,12 @@ use exoglove_force::{ForceLoop, LoopMode, Scene, SetPoints};
 use exoglove_glove::{HandModel, JointReading};
 use exoglove_protocol::{CommandBody, Sample, StatusFlags};
 use exoglove_publish::message::ForceMsg;
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+/// Shared pause lease: force feedback is off until this instant (the
+/// dashboard's wizard holds it while a finger rests on the block).
+pub type PauseLease = Arc<Mutex<Option<Instant>>>;
 
 /// Force feedback as a pipeline [`Actuator`].
 pub struct ForceFeedback {
@@ -23,6 +29,8 @@ pub struct ForceFeedback {
     /// Identifiable form of each joint the loop was built with (to notice a recalibration).
     models: Vec<exoglove_core::Identifiable>,
     last: Option<SetPoints>,
+    pause: PauseLease,
+    paused: bool,
     /// Faults seen (counted; each one vented).
     pub faults: u64,
 }
@@ -47,8 +55,35 @@ impl ForceFeedback {
             force_channels: hand.joints().map(|(s, _)| s.force.channel).collect(),
             models: identities(hand),
             last: None,
+            pause: PauseLease::default(),
+            paused: false,
             faults: 0,
         })
+    }
+
+    /// Shares `lease` with whoever may pause force feedback (the dashboard).
+    pub fn with_pause(mut self, lease: PauseLease) -> ForceFeedback {
+        self.pause = lease;
+        self
+    }
+
+    /// Applies the pause lease: switching off vents at once; an expired lease
+    /// switches back on (the loop ramps up from zero).
+    fn apply_pause(&mut self, out: &mut Vec<CommandBody>) {
+        let until = *self
+            .pause
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let paused = until.is_some_and(|t| Instant::now() < t);
+        if paused != self.paused {
+            self.paused = paused;
+            if let Some(sp) = self.lp.set_enabled(!paused) {
+                self.push(sp, out);
+            } else if paused {
+                let sp = self.lp.vent();
+                self.push(sp, out);
+            }
+        }
     }
 
     fn push(&mut self, sp: SetPoints, out: &mut Vec<CommandBody>) {
@@ -77,6 +112,10 @@ impl Actuator for ForceFeedback {
         forces_n: &[f64],
         out: &mut Vec<CommandBody>,
     ) {
+        self.apply_pause(out);
+        if self.paused {
+            return;
+        }
         if self.models.len() != hand.len() || identities(hand) != self.models {
             // A recalibration: Eq 5 uses the new geometry from now on.
             if self.lp.update_models(hand).is_err() {

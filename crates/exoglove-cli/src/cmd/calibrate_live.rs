@@ -95,6 +95,7 @@ pub fn run(c: &LiveCalibration) -> Result<()> {
         hub: None,
         sim: None,
         store,
+        force_pause: None,
     };
     state.install(result.joints).map_err(anyhow::Error::msg)?;
     let profile = state.profile(&c.user);

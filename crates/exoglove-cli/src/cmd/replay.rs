@@ -68,6 +68,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
                 hub: Some(hub.clone()),
                 sim: None,
                 store: ProfileStore::new(None),
+                force_pause: None,
             });
             hub.set_hello(state.hello());
             publishers.push(Box::new(hub.publisher()));

@@ -221,6 +221,9 @@ pub fn run(args: &RunArgs) -> Result<()> {
         hub: hub.clone(),
         sim: sim.clone(),
         store,
+        force_pause: args
+            .force_feedback
+            .then(exoglove_live::force::PauseLease::default),
     });
 
     // The dashboard first, so a port in use fails before anything else happens.
@@ -369,7 +372,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
             .read()
             .unwrap_or_else(std::sync::PoisonError::into_inner)
             .clone();
-        let ff = exoglove_live::force::ForceFeedback::new(&model, scene, &settings)?;
+        let mut ff = exoglove_live::force::ForceFeedback::new(&model, scene, &settings)?;
+        if let Some(lease) = &state.force_pause {
+            ff = ff.with_pause(lease.clone());
+        }
         if !args.quiet {
             eprintln!(
                 "force feedback: ON ({} objects); `exoglove stop` or Ctrl-C vents every muscle",
