@@ -870,12 +870,14 @@
       $('#force-contacts').textContent = '';
       banner.hidden = true;
       $('#force-scale').textContent = '';
+      $('#force-card .force-legend').hidden = true;
       $('#force').innerHTML = m
         ? '<p class="force-off" id="force-off"><b>Force feedback off</b>: the samples carry no force state. Start the pipeline with <code>exoglove run --force-feedback</code> to render a virtual scene through the muscles and brakes.</p>'
         : '<p class="muted" id="force-off">Waiting for the stream…</p>';
       return;
     }
     if (f.joints.join() !== force.names) buildForceRows(f.joints);
+    $('#force-card .force-legend').hidden = false;
     const mode = FORCE_MODES[f.mode] ? f.mode : 'unknown';
     card.dataset.mode = mode;
     card.classList.toggle('vented', mode === 'vented');
@@ -898,7 +900,8 @@
       : '<span class="muted">no contact</span>';
     let peak = 0;
     f.setpoint_n.concat(f.measured_n).forEach((x) => { if (Number.isFinite(x)) peak = Math.max(peak, x); });
-    force.scale = Math.max(force.scale, Math.ceil(peak / 5) * 5, FORCE_SCALE_N);
+    // (A reading a hair above the limit, sensor noise, does not rescale.)
+    force.scale = Math.max(force.scale, Math.ceil(Math.max(0, peak - 0.25) / 5) * 5, FORCE_SCALE_N);
     const pct = (x) => (Number.isFinite(x) ? Math.max(0, Math.min(100, (100 * x) / force.scale)) : 0).toFixed(2) + '%';
     f.joints.forEach((n, i) => {
       const r = force.rows[n];

@@ -642,7 +642,7 @@ test('the wizard never captures a finger that force-feedback brakes hold, and go
     assert.match(await page.locator('#wiz-held').textContent(), /index\.mp.*\(in contact with ball\)/);
     const captured = await page.evaluate(() => window.exoglove.wiz.captures['index.pip'].map((p) => p.theta_deg));
     assert.deepEqual(captured, [0, 30]);
-    await page.locator('#wizard-card').screenshot({ path: await screenshotPath('11-wizard-held') });
+    await page.locator('#wizard-card').screenshot({ path: await screenshotPath('11-wizard-held-card') });
     // Force feedback off: the brakes release, the wizard goes on and calibrates well.
     server.send('force off');
     await page.waitForSelector('#wiz-results', { timeout: 60000 });
