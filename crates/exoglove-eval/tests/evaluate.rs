@@ -1,5 +1,8 @@
 //! Properties of the Monte Carlo that must hold whatever the seed.
-#![allow(clippy::float_cmp, reason = "reproducibility is bit-for-bit: exact equality is the point")]
+#![allow(
+    clippy::float_cmp,
+    reason = "reproducibility is bit-for-bit: exact equality is the point"
+)]
 
 use exoglove_core::{Angle, Geometry};
 use exoglove_eval::advise::{AdviceSpec, advise};
