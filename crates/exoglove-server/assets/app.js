@@ -615,6 +615,7 @@
     curve: [],              // [[theta_deg, {alpha, k, torque} | null]]
     prevCurve: null,
     redraws: 0,             // how often the curves were recomputed (for the tests)
+    drawnKey: '',           // what the plots show now
   };
 
   function curveOf(m) {
@@ -680,7 +681,7 @@
         (v ? '<td class="a">' + fmt(v.alpha * DEG, 2) + '°</td><td class="k">' + fmt(v.k, 3) + ' °/°</td><td class="t">' + fmt(v.torque, 2) + ' N·mm/N</td>'
           : '<td colspan="3">out of reach</td>') + '</tr>';
     }).join('');
-    drawDesign();
+    drawDesign(true);
   }
 
   // One design plot: value(v) over theta 0..90 deg.
@@ -802,8 +803,14 @@
     return (f <= 1 ? 1 : f <= 2 ? 2 : f <= 2.5 ? 2.5 : f <= 5 ? 5 : 10) * p;
   }
 
-  function drawDesign() {
+  function drawDesign(force = false) {
     if (!design.model) return;
+    // Redraw only when something on the plots changed (the live marker moves in 0.1 deg steps).
+    const g = state.lastGood[design.joint];
+    const now = state.latest && state.latest.joints[design.joint];
+    const key = [design.redraws, g ? (g.theta * DEG).toFixed(1) : '', now && !now.ok, $('#design-k').clientWidth].join('|');
+    if (!force && key === design.drawnKey) return;
+    design.drawnKey = key;
     drawDesignPlot($('#design-k'), 'k', 'k (°/°)', 3);
     drawDesignPlot($('#design-torque'), 'torque', 'torque (N·mm/N)', 1);
   }
@@ -880,11 +887,13 @@
     $('#force-card .force-legend').hidden = false;
     const mode = FORCE_MODES[f.mode] ? f.mode : 'unknown';
     card.dataset.mode = mode;
-    card.classList.toggle('vented', mode === 'vented');
+    // Disabled or vented because the wizard paused it: expected, not an alarm.
+    const paused = wiz.forcePaused && (mode === 'disabled' || mode === 'vented');
+    card.classList.toggle('vented', mode === 'vented' && !paused);
     modeEl.className = 'mode mode-' + mode;
     modeEl.textContent = f.mode;
     modeEl.title = FORCE_MODES[mode] || 'mode ' + f.mode;
-    if (mode === 'disabled' && wiz.forcePaused) {
+    if (paused) {
       banner.className = 'force-banner warn';
       banner.textContent = 'Paused while the calibration wizard runs: no force, brakes released.';
       banner.hidden = false;
@@ -1055,8 +1064,8 @@
   // feedback (a lease it renews while it runs: a page that goes away cannot
   // leave it off) and, whether or not the pipeline can, never captures while
   // a brake of the finger is engaged (wizardOnSample).
-  // todo(issue 6): `exoglove run --force-feedback` answers the pause with
-  // "cannot pause" until its Control implements pause_force_feedback.
+  // (`exoglove run --force-feedback` accepts leases up to 60 s; a pipeline
+  // without force feedback answers Ok.)
   const FORCE_PAUSE_S = 30;
   const FORCE_PAUSE_RENEW_MS = 10000;
 
@@ -1069,6 +1078,7 @@
         await postJson('/api/force/pause', { for_s: FORCE_PAUSE_S });
         wiz.forcePaused = true;
         wiz.forceNote = null;
+        renderForce();
       } catch (e) {
         // Refused (the pipeline cannot pause): no point asking again.
         wiz.forcePaused = false;

@@ -27,8 +27,8 @@ async function withDashboard(name, body) {
   } catch (e) {
     // The reporter prints the stack (which holds the message as it was thrown).
     const log = '\n--- server output (last 3000 characters) ---\n' + server.log().slice(-3000);
-    e.message += log;
     if (typeof e.stack === 'string') e.stack += log;
+    else e.message += log;
     throw e;
   } finally {
     await screenshot(page, name).catch(() => {});
@@ -180,10 +180,14 @@ test('the wizard calibrates one joint against the simulated device and shows E_m
     // The stillness meter runs while the simulated user places the finger.
     await page.waitForSelector('#wiz-meter');
     await page.waitForFunction(() => /still|moving/.test(document.querySelector('#wiz-still')?.textContent || ''), null, { timeout: 15000 });
-    if (!EXTERNAL_CMD) {
-      // The synthetic pipeline pauses force feedback for the wizard.
-      await page.waitForFunction(() => document.querySelector('#force-card').dataset.mode === 'disabled');
-      assert.match(await page.locator('#force-banner').textContent(), /^Paused while the calibration wizard runs/);
+    const pauseAccepted = FORCE_EXPECTED && await page.waitForFunction(() => window.exoglove.wiz.forcePaused || window.exoglove.wiz.forceNote, null, { timeout: 15000 })
+      .then(() => page.evaluate(() => window.exoglove.wiz.forcePaused));
+    if (!EXTERNAL_CMD) assert.equal(pauseAccepted, true, 'the synthetic pipeline pauses force feedback for the wizard');
+    if (pauseAccepted) {
+      // Paused: no force, brakes released, and the force view says why.
+      await page.waitForFunction(() => ['disabled', 'vented'].includes(document.querySelector('#force-card').dataset.mode) &&
+        /^Paused while the calibration wizard runs/.test(document.querySelector('#force-banner').textContent) && !document.querySelector('#force-banner').hidden);
+      assert.equal(await page.locator('#force-card').evaluate((e) => e.classList.contains('vented')), false, 'a pause is not an alarm');
     }
     if (FORCE_EXPECTED && EXTERNAL_CMD) {
       // A pipeline rendering a scene while the simulated user moves to the
@@ -192,11 +196,12 @@ test('the wizard calibrates one joint against the simulated device and shows E_m
       // calibrate a wrong geometry), and say so.
       const outcome = await wizardOutcome(page);
       if (outcome === 'held') {
+        assert.equal(pauseAccepted, false, 'brakes hold the finger although the pipeline paused force feedback');
         await assertHeld(page, 'index');
         const note = page.locator('#wiz-force-note');
         if (await note.isVisible()) assert.match(await note.textContent(), /^Force feedback stays on during the calibration: /);
         await page.locator('#wizard-card').screenshot({ path: await screenshotPath('03-wizard-held-by-force-feedback') });
-        t.diagnostic('force-feedback brakes hold the finger off the block: the wizard waits (pipeline cannot pause force feedback)');
+        t.diagnostic('force-feedback brakes hold the finger off the block: the wizard waits (the pipeline did not pause force feedback)');
         return;
       }
     }
@@ -224,7 +229,7 @@ test('the wizard calibrates one joint against the simulated device and shows E_m
     await page.waitForSelector('#wiz-saved');
     assert.match(await page.locator('#wiz-saved').textContent(), /Profile saved to .*browser-test/);
     // Force feedback resumes once the wizard is done.
-    if (!EXTERNAL_CMD) await page.waitForFunction(() => document.querySelector('#force-card').dataset.mode === 'active');
+    if (pauseAccepted) await page.waitForFunction(() => document.querySelector('#force-card').dataset.mode === 'active', null, { timeout: 15000 });
   });
 });
 
