@@ -111,8 +111,13 @@ test('displayed joint angles change as the hand moves, and the plot draws them',
     const x0 = await pos();
     await page.waitForTimeout(400);
     assert.notEqual(await pos(), x0);
-    // The rolling plot has the selected joints' colours in it.
-    await page.waitForTimeout(1500);
+    // The rolling plot has the selected joints' colours in it, once it holds
+    // 4 s of the joint (a grasp that stops on an object draws flat stretches,
+    // fewer pixels per second than an open-close motion).
+    await page.waitForFunction(() => {
+      const h = window.exoglove.state.history['index.pip'] || [];
+      return h.length > 1 && h[h.length - 1][0] - h[0][0] > 4000;
+    }, null, { timeout: 20000 });
     const coloured = await page.evaluate(() => {
       // Pixels of index.pip's colour in the plot.
       const hex = window.exoglove.state.colors['index.pip'];
