@@ -122,7 +122,10 @@ fn the_fast_fit_agrees_with_the_engine_inside_the_bounds() {
         for deg in (0..=90).step_by(5) {
             let a = h.model.alpha(Angle::from_deg(f64::from(deg))).unwrap();
             let gap = (mf.theta(a).unwrap() - me.theta(a).unwrap()).deg().abs();
-            assert!(gap < 2e-3, "trial {t} at {deg} deg: {gap} deg apart");
+            // The engine runs with a 1e-3 deg certified gap in evaluations (see
+            // montecarlo.rs), which lets the curve sit up to about 1e-2 deg off
+            // the exact least-squares optimum; a wrong fit is off by 0.1 deg or more.
+            assert!(gap < 1.5e-2, "trial {t} at {deg} deg: {gap} deg apart");
         }
     }
 }
