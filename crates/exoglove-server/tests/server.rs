@@ -429,6 +429,12 @@ fn a_port_in_use_is_a_clear_error() {
     );
 }
 
+// todo(issue 5): flaky, about 1 run in 5 of this file (9 of 40 before the
+// force-feedback work too), never when run alone (0 of 80, even with the CPU
+// loaded): the client reads EOF without the close frame, and the server's
+// client task never reaches its close path. Waiting for the clients after
+// axum's graceful shutdown (which does not track upgraded connections) only
+// lowered it to 3 of 40; the cause is not found yet.
 #[test]
 fn shutdown_closes_clients_and_frees_the_port() {
     let (server, _, _) = start();
