@@ -86,6 +86,9 @@ pub struct GuidedConfig {
     pub stillness_sd: Angle,
     /// Give up on a posture after this long.
     pub settle_timeout: Duration,
+    /// Never capture sooner than this after a placement (samples from before
+    /// it may still be on the line, and a finger takes time to arrive).
+    pub min_settle: Duration,
     /// Bounds are the nominal (ruler) h plus and minus this, mm.
     pub bounds_margin_mm: f64,
     /// Calibration method.
@@ -104,6 +107,7 @@ impl Default for GuidedConfig {
             stillness_window: 150,
             stillness_sd: Angle::from_deg(0.2),
             settle_timeout: Duration::from_secs(20),
+            min_settle: Duration::from_millis(300),
             bounds_margin_mm: 5.0,
             method: Method::Optimal,
             options: Options::default(),
@@ -190,80 +194,131 @@ pub fn run(
     let mut batch = Vec::new();
     for (k, &block) in cfg.blocks.iter().enumerate() {
         participant.place(block, k, cfg.blocks.len())?;
-        let start = Instant::now();
-        let mut window: Vec<Vec<f64>> = vec![Vec::new(); n_joints];
-        let mut last_sample = Instant::now();
-        // Settle.
-        loop {
-            batch.clear();
-            session.poll(&mut batch)?;
-            if batch.is_empty() {
-                if last_sample.elapsed() > Duration::from_secs(2) {
-                    return Err(GuidedError::NoSamples(last_sample.elapsed().as_secs_f64()));
-                }
-                continue;
-            }
-            last_sample = Instant::now();
-            for c in &batch {
-                for (w, a) in window.iter_mut().zip(alphas(desc, c)) {
-                    w.push(a.rad());
-                    if w.len() > cfg.stillness_window {
-                        w.remove(0);
-                    }
-                }
-            }
-            let full = window.iter().all(|w| w.len() >= cfg.stillness_window);
-            let (worst, worst_sd) = window
+        let placed = Instant::now();
+        let mut attempt = 0;
+        let samples = loop {
+            attempt += 1;
+            let samples =
+                settle_and_capture(session, desc, participant, cfg, block, placed, &mut batch)?;
+            // A capture whose samples spread (the finger was still moving, or
+            // samples from before the placement were still on the line) is
+            // taken again, up to MAX_CAPTURE_ATTEMPTS times.
+            let moved = desc
+                .joints
                 .iter()
+                .zip(&samples)
                 .enumerate()
-                .map(|(i, w)| (i, sd(w.iter().copied())))
-                .fold((0, 0.0_f64), |a, b| if b.1 > a.1 { b } else { a });
-            let fill =
-                window.iter().map(Vec::len).min().unwrap_or(0) as f64 / cfg.stillness_window as f64;
-            participant.progress(Phase::Settling, fill.min(1.0), Angle::from_rad(worst_sd));
-            if full && worst_sd < cfg.stillness_sd.rad() {
-                break;
-            }
-            if start.elapsed() > cfg.settle_timeout {
-                return Err(GuidedError::NotStill {
-                    block,
-                    waited_s: start.elapsed().as_secs_f64(),
-                    joint: desc.joints[worst].name.to_string(),
-                    sd: Angle::from_rad(worst_sd),
-                    limit: cfg.stillness_sd,
+                .find_map(|(i, (spec, s))| {
+                    let posture = Posture {
+                        theta: block,
+                        alpha_samples: s.clone(),
+                    };
+                    exoglove_calib::samples::combine(
+                        &spec.name.to_string(),
+                        i,
+                        &posture,
+                        &cfg.options,
+                    )
+                    .err()
                 });
+            match moved {
+                None => break samples,
+                Some(e) if attempt >= MAX_CAPTURE_ATTEMPTS => return Err(e.into()),
+                Some(_) => continue,
             }
-        }
-        // Capture.
-        let mut samples: Vec<Vec<Angle>> =
-            vec![Vec::with_capacity(cfg.samples_per_posture); n_joints];
-        while samples[0].len() < cfg.samples_per_posture {
-            batch.clear();
-            session.poll(&mut batch)?;
-            if batch.is_empty() && last_sample.elapsed() > Duration::from_secs(2) {
-                return Err(GuidedError::NoSamples(last_sample.elapsed().as_secs_f64()));
-            }
-            for c in &batch {
-                last_sample = Instant::now();
-                if samples[0].len() >= cfg.samples_per_posture {
-                    break;
-                }
-                for (s, a) in samples.iter_mut().zip(alphas(desc, c)) {
-                    s.push(a);
-                }
-            }
-            participant.progress(
-                Phase::Capturing,
-                samples[0].len() as f64 / cfg.samples_per_posture as f64,
-                Angle::ZERO,
-            );
-        }
+        };
         for (per_joint, s) in captured.iter_mut().zip(samples) {
             per_joint.push((block, s));
         }
         participant.captured(block);
     }
     solve(desc, &captured, cfg)
+}
+
+/// Captures after a placement are retried this many times before the
+/// posture is given up as "the finger moved".
+const MAX_CAPTURE_ATTEMPTS: usize = 3;
+
+/// Waits until every joint is still (and at least `min_settle` after the
+/// placement), then captures `samples_per_posture` samples per joint.
+fn settle_and_capture(
+    session: &mut GloveSession,
+    desc: &GloveDescription,
+    participant: &mut dyn Participant,
+    cfg: &GuidedConfig,
+    block: Angle,
+    placed: Instant,
+    batch: &mut Vec<Captured>,
+) -> Result<Vec<Vec<Angle>>, GuidedError> {
+    let n_joints = desc.joints.len();
+    let start = Instant::now();
+    let mut window: Vec<Vec<f64>> = vec![Vec::new(); n_joints];
+    let mut last_sample = Instant::now();
+    // Settle.
+    loop {
+        batch.clear();
+        session.poll(batch)?;
+        if batch.is_empty() {
+            if last_sample.elapsed() > Duration::from_secs(2) {
+                return Err(GuidedError::NoSamples(last_sample.elapsed().as_secs_f64()));
+            }
+            continue;
+        }
+        last_sample = Instant::now();
+        for c in batch.iter() {
+            for (w, a) in window.iter_mut().zip(alphas(desc, c)) {
+                w.push(a.rad());
+                if w.len() > cfg.stillness_window {
+                    w.remove(0);
+                }
+            }
+        }
+        let full = window.iter().all(|w| w.len() >= cfg.stillness_window);
+        let (worst, worst_sd) = window
+            .iter()
+            .enumerate()
+            .map(|(i, w)| (i, sd(w.iter().copied())))
+            .fold((0, 0.0_f64), |a, b| if b.1 > a.1 { b } else { a });
+        let fill =
+            window.iter().map(Vec::len).min().unwrap_or(0) as f64 / cfg.stillness_window as f64;
+        participant.progress(Phase::Settling, fill.min(1.0), Angle::from_rad(worst_sd));
+        if full && worst_sd < cfg.stillness_sd.rad() && placed.elapsed() >= cfg.min_settle {
+            break;
+        }
+        if start.elapsed() > cfg.settle_timeout {
+            return Err(GuidedError::NotStill {
+                block,
+                waited_s: start.elapsed().as_secs_f64(),
+                joint: desc.joints[worst].name.to_string(),
+                sd: Angle::from_rad(worst_sd),
+                limit: cfg.stillness_sd,
+            });
+        }
+    }
+    // Capture.
+    let mut samples: Vec<Vec<Angle>> = vec![Vec::with_capacity(cfg.samples_per_posture); n_joints];
+    while samples[0].len() < cfg.samples_per_posture {
+        batch.clear();
+        session.poll(batch)?;
+        if batch.is_empty() && last_sample.elapsed() > Duration::from_secs(2) {
+            return Err(GuidedError::NoSamples(last_sample.elapsed().as_secs_f64()));
+        }
+        for c in batch.iter() {
+            last_sample = Instant::now();
+            if samples[0].len() >= cfg.samples_per_posture {
+                break;
+            }
+            for (s, a) in samples.iter_mut().zip(alphas(desc, c)) {
+                s.push(a);
+            }
+        }
+        participant.progress(
+            Phase::Capturing,
+            samples[0].len() as f64 / cfg.samples_per_posture as f64,
+            Angle::ZERO,
+        );
+    }
+    Ok(samples)
 }
 
 /// Calibrates every joint from captured postures (`captured[joint]` in
