@@ -45,7 +45,7 @@ pub enum ObjectiveArg {
 /// Arguments of `exoglove calibrate`.
 #[derive(Debug, Args)]
 pub struct CalibrateArgs {
-    /// Calibration file (TOML, one or more [[joint]] tables). Omit it with --device.
+    /// Calibration file (TOML, one or more `[[joint]]` tables). Omit it with --device.
     #[arg(
         value_name = "FILE",
         required_unless_present = "device",
