@@ -8,7 +8,7 @@ use exoglove_device::{
     DeviceSpec, Link, LinkError, SerialLink, SimEndpoint, SimHandle, SimRunner, UdpLink,
 };
 use exoglove_glove::{FingerJoint, GloveDescription};
-use exoglove_live::guided::{self, GuidedConfig, GuidedError, GuidedResult, Participant, Phase};
+use exoglove_live::guided::{self, GuidedError, GuidedResult, Participant, Phase};
 use exoglove_sim::{NoiseModel, Script, SimDevice, VirtualHand};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -268,9 +268,4 @@ pub fn print_calibration(
         t += &format!("\nphalanges {finger}: {} mm", parts.join(", "));
     }
     crate::out::line(&t)
-}
-
-/// Default guided-calibration settings for the CLI.
-pub fn guided_config() -> GuidedConfig {
-    GuidedConfig::default()
 }

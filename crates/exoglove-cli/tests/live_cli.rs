@@ -305,6 +305,23 @@ fn replay_plays_a_recording_back_at_its_pace() {
     );
 }
 
+/// `exoglove run --device sim --no-web --duration 1 --profile PATH`.
+fn run_sim_with_profile(path: &std::path::Path) -> std::process::Output {
+    exoglove()
+        .args([
+            "run",
+            "--device",
+            "sim",
+            "--no-web",
+            "--duration",
+            "1",
+            "--profile",
+        ])
+        .arg(path)
+        .output()
+        .unwrap()
+}
+
 #[test]
 fn guided_calibration_saves_a_profile_that_run_loads_and_checks() {
     let dir = tempfile::tempdir().unwrap();
@@ -367,19 +384,7 @@ fn guided_calibration_saves_a_profile_that_run_loads_and_checks() {
     other["device_id"] = serde_json::json!("00000000deadbeef");
     let other_path = dir.path().join("other.json");
     std::fs::write(&other_path, other.to_string()).unwrap();
-    let out = exoglove()
-        .args([
-            "run",
-            "--device",
-            "sim",
-            "--no-web",
-            "--duration",
-            "1",
-            "--profile",
-        ])
-        .arg(&other_path)
-        .output()
-        .unwrap();
+    let out = run_sim_with_profile(&other_path);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("made on device 00000000deadbeef"));
 
@@ -387,19 +392,7 @@ fn guided_calibration_saves_a_profile_that_run_loads_and_checks() {
     let mut future = profile;
     future["profile_version"] = serde_json::json!(99);
     std::fs::write(&other_path, future.to_string()).unwrap();
-    let out = exoglove()
-        .args([
-            "run",
-            "--device",
-            "sim",
-            "--no-web",
-            "--duration",
-            "1",
-            "--profile",
-        ])
-        .arg(&other_path)
-        .output()
-        .unwrap();
+    let out = run_sim_with_profile(&other_path);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("version 99"));
 }

@@ -10,7 +10,7 @@
 use exoglove_core::Angle;
 use exoglove_device::{Captured, GloveSession, Link, LinkError, SessionConfig, unix_ns};
 use exoglove_glove::{HandModel, OneEuro, ReadingStatus};
-use exoglove_publish::message::Message;
+use exoglove_publish::message::sample_json;
 use exoglove_publish::{JointValue, Publisher, SampleMsg, StatusMsg};
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -380,9 +380,7 @@ impl Pipeline {
                         force,
                     };
                     msg.publish_ns = unix_ns();
-                    let msg = Message::Sample(msg);
-                    let json = msg.to_json();
-                    let Message::Sample(msg) = msg else { continue };
+                    let json = sample_json(&msg);
                     for p in &mut self.publishers {
                         if p.publish(&msg, &json).is_err() {
                             report.publish_errors += 1;

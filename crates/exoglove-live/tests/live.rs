@@ -3,7 +3,7 @@
 //! agree with the simulator's hidden truth within the calibration's error;
 //! and the device going away and coming back.
 
-use exoglove_core::{Angle, JointModel};
+use exoglove_core::Angle;
 use exoglove_device::{
     GloveSession, Link, SerialLink, SessionConfig, SimEndpoint, SimHandle, SimRunner,
 };
@@ -147,7 +147,6 @@ fn guided_calibration_then_live_angles_match_the_hidden_truth() {
         "{st:?}"
     );
     assert!(report.latency_p99_us > 0.0);
-    let _ = JointModel::new("x", &exoglove_core::Geometry::PAPER_INDEX_PIP).unwrap();
 }
 
 #[test]

@@ -79,7 +79,7 @@ pub fn run(c: &LiveCalibration) -> Result<()> {
     let mut user = TerminalUser::new(sim.clone(), false);
     let gcfg = guided::GuidedConfig {
         samples_per_posture: c.samples,
-        ..live_common::guided_config()
+        ..guided::GuidedConfig::default()
     };
     let result = guided::run(&mut session, &desc, &mut user, &gcfg)?;
     session.close();

@@ -8,7 +8,7 @@ use clap::Args;
 use exoglove_device::unix_ns;
 use exoglove_glove::HandModel;
 use exoglove_live::profile::ProfileStore;
-use exoglove_publish::message::Message;
+use exoglove_publish::message::sample_json;
 use exoglove_publish::{Publisher, Recording};
 use std::net::{IpAddr, SocketAddr};
 use std::path::PathBuf;
@@ -99,12 +99,9 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         }
         let mut s = s.clone();
         s.publish_ns = unix_ns();
-        let msg = Message::Sample(s);
-        let json = msg.to_json();
-        if let Message::Sample(s) = &msg {
-            for p in &mut publishers {
-                p.publish(s, &json)?;
-            }
+        let json = sample_json(&s);
+        for p in &mut publishers {
+            p.publish(&s, &json)?;
         }
         n += 1;
     }

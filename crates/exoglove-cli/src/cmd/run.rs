@@ -296,7 +296,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
                 &mut session,
                 &desc,
                 &mut user,
-                &live_common::guided_config(),
+                &guided::GuidedConfig::default(),
             )?;
             session.close();
             h.device().hand_mut().release();
