@@ -5,13 +5,14 @@
 //! (l1 = 35, 30, 25 mm), the thumb PIP and DIP (35, 25 mm). Phalanx lengths:
 //! MP phalanx = h4(PIP) + h2(MP) + base, PIP phalanx = h4(DIP) + h2(PIP) + base
 //! (base 10 mm, the distance between the two axes of a base), DIP phalanx
-//! from a ratio to the PIP phalanx.
+//! from a ratio to the PIP phalanx (the rule itself is the core's
+//! [`PhalanxRule`]).
 
 use crate::error::CalibError;
 use crate::problem::{Bounds, HParam, Posture};
 use crate::report::JointCalibration;
-use exoglove_core::Angle;
 use exoglove_core::hand::dip_from_pip;
+use exoglove_core::{Angle, PhalanxRule};
 
 /// Link length l1 of the paper's joints, mm.
 pub fn paper_l1_mm(joint: JointKind) -> f64 {
@@ -95,7 +96,7 @@ pub fn chain_bounds(
     Ok(out)
 }
 
-/// Options of the phalanx lengths.
+/// Options of the phalanx lengths (the constants of [`PhalanxRule`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PhalanxOptions {
     /// Distance between the two axes of a base, mm (paper: 10).
@@ -107,10 +108,21 @@ pub struct PhalanxOptions {
 }
 
 impl Default for PhalanxOptions {
+    /// [`PhalanxRule::PAPER`]'s constants.
     fn default() -> Self {
         PhalanxOptions {
-            base_mm: 10.0,
-            dip_to_pip_ratio: 16.72 / 24.2,
+            base_mm: PhalanxRule::PAPER.base_mm,
+            dip_to_pip_ratio: PhalanxRule::PAPER.dip_to_pip_ratio,
+        }
+    }
+}
+
+impl PhalanxOptions {
+    /// The core's phalanx rule with these constants.
+    pub fn rule(&self) -> PhalanxRule {
+        PhalanxRule {
+            base_mm: self.base_mm,
+            dip_to_pip_ratio: self.dip_to_pip_ratio,
         }
     }
 }
@@ -135,32 +147,118 @@ pub struct Phalanges {
     pub dip: Length,
 }
 
-fn sum(a: &JointCalibration, ia: usize, b: &JointCalibration, ib: usize, base: f64) -> Length {
-    Length {
-        value_mm: a.geometry.h_mm[ia] + b.geometry.h_mm[ib] + base,
-        range_mm: (
-            a.h_range_mm[ia].0 + b.h_range_mm[ib].0 + base,
-            a.h_range_mm[ia].1 + b.h_range_mm[ib].1 + base,
-        ),
-    }
-}
-
-/// Phalanx lengths from calibrated joints (`mp` absent for the thumb).
+/// Phalanx lengths from calibrated joints (`mp` absent for the thumb), by the
+/// core's [`PhalanxRule`] applied to the returned `h` and to the low and high
+/// ends of each `h_range_mm` (every term of the rule grows with its `h`).
+///
+/// Unchecked: a zero base with zero `h` gives zero lengths, as before; use
+/// [`PhalanxRule::lengths_mm`] for an error on invalid lengths.
 pub fn phalanges(
     mp: Option<&JointCalibration>,
     pip: &JointCalibration,
     dip: &JointCalibration,
     o: &PhalanxOptions,
 ) -> Phalanges {
-    let mpl = mp.map(|m| sum(pip, 3, m, 1, o.base_mm));
-    let pipl = sum(dip, 3, pip, 1, o.base_mm);
-    let k = o.dip_to_pip_ratio;
+    let rule = o.rule();
+    let apply = |h: fn(&JointCalibration) -> [f64; 4]| {
+        rule.lengths_unchecked_mm(mp.map(h).as_ref(), &h(pip), &h(dip))
+    };
+    let value = apply(|c| c.geometry.h_mm);
+    let lo = apply(|c| c.h_range_mm.map(|r| r.0));
+    let hi = apply(|c| c.h_range_mm.map(|r| r.1));
+    let length = |value_mm: f64, lo_mm: f64, hi_mm: f64| Length {
+        value_mm,
+        range_mm: (lo_mm, hi_mm),
+    };
     Phalanges {
-        mp: mpl,
-        pip: pipl,
-        dip: Length {
-            value_mm: k * pipl.value_mm,
-            range_mm: (k * pipl.range_mm.0, k * pipl.range_mm.1),
+        mp: match (value.mp_mm, lo.mp_mm, hi.mp_mm) {
+            (Some(v), Some(a), Some(b)) => Some(length(v, a, b)),
+            _ => None,
         },
+        pip: length(value.pip_mm, lo.pip_mm, hi.pip_mm),
+        dip: length(value.dip_mm, lo.dip_mm, hi.dip_mm),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::Objective;
+    use exoglove_core::{ConstraintReport, Geometry};
+
+    fn cal(name: &str, g: Geometry, spread_mm: [f64; 4]) -> JointCalibration {
+        let mut h_range_mm = [(0.0, 0.0); 4];
+        for i in 0..4 {
+            h_range_mm[i] = (g.h_mm[i] - spread_mm[i], g.h_mm[i] + 2.0 * spread_mm[i]);
+        }
+        JointCalibration {
+            name: name.to_owned(),
+            method: "test",
+            objective: Objective::Minimax,
+            geometry: g,
+            identifiable: g.identifiable(),
+            postures: Vec::new(),
+            residuals: Vec::new(),
+            e_max: Angle::ZERO,
+            e_rms: Angle::ZERO,
+            h_range_mm,
+            constraints: ConstraintReport::of(&g),
+            certificate: None,
+            ga: None,
+        }
+    }
+
+    /// The values and ranges are the paper's sums, term by term, bit for bit
+    /// (what `phalanges` computed before it called the core's rule).
+    #[test]
+    fn phalanges_are_the_papers_sums_with_ranges() {
+        let mp = cal("index.mp", Geometry::PAPER_INDEX_MP, [0.1, 0.2, 0.3, 0.4]);
+        let pip = cal("index.pip", Geometry::PAPER_INDEX_PIP, [0.5, 0.6, 0.7, 0.8]);
+        let dip = cal("index.dip", Geometry::PAPER_INDEX_DIP, [0.9, 1.0, 1.1, 1.2]);
+        let o = PhalanxOptions {
+            base_mm: 9.5,
+            dip_to_pip_ratio: 0.7,
+        };
+        let p = phalanges(Some(&mp), &pip, &dip, &o);
+        let sum = |a: &JointCalibration, ia: usize, b: &JointCalibration, ib: usize| Length {
+            value_mm: a.geometry.h_mm[ia] + b.geometry.h_mm[ib] + o.base_mm,
+            range_mm: (
+                a.h_range_mm[ia].0 + b.h_range_mm[ib].0 + o.base_mm,
+                a.h_range_mm[ia].1 + b.h_range_mm[ib].1 + o.base_mm,
+            ),
+        };
+        let bits = |l: Length| [l.value_mm, l.range_mm.0, l.range_mm.1].map(f64::to_bits);
+        let pipl = sum(&dip, 3, &pip, 1);
+        assert_eq!(p.mp.map(bits), Some(bits(sum(&pip, 3, &mp, 1))));
+        assert_eq!(bits(p.pip), bits(pipl));
+        let k = o.dip_to_pip_ratio;
+        assert_eq!(
+            bits(p.dip),
+            bits(Length {
+                value_mm: k * pipl.value_mm,
+                range_mm: (k * pipl.range_mm.0, k * pipl.range_mm.1),
+            })
+        );
+        let thumb = phalanges(None, &pip, &dip, &o);
+        assert_eq!(thumb.mp, None);
+        assert_eq!(
+            (bits(thumb.pip), bits(thumb.dip)),
+            (bits(p.pip), bits(p.dip))
+        );
+    }
+
+    #[test]
+    fn default_options_are_the_papers_rule() {
+        assert_eq!(PhalanxOptions::default().rule(), PhalanxRule::PAPER);
+        let (mp, pip, dip) = (
+            cal("index.mp", Geometry::PAPER_INDEX_MP, [0.0; 4]),
+            cal("index.pip", Geometry::PAPER_INDEX_PIP, [0.0; 4]),
+            cal("index.dip", Geometry::PAPER_INDEX_DIP, [0.0; 4]),
+        );
+        let p = phalanges(Some(&mp), &pip, &dip, &PhalanxOptions::default());
+        // Table 1: 42.956 mm (paper 42.96), 24.1834 mm (paper 24.2), 16.7085 mm (paper 16.72).
+        assert!((p.mp.unwrap().value_mm - 42.956).abs() < 1e-12);
+        assert!((p.pip.value_mm - 24.1834).abs() < 1e-12);
+        assert!((p.dip.value_mm - 16.72).abs() < 0.02);
     }
 }

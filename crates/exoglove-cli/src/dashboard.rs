@@ -54,10 +54,11 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 
 impl LiveState {
     /// Phalanx lengths by finger from the calibrations (or the nominal
-    /// geometry where a joint is not calibrated).
+    /// geometry where a joint is not calibrated), by the paper's rule
+    /// ([`PhalanxOptions::default`]'s constants, the core's `PhalanxRule`).
     pub fn phalanx_mm(&self) -> BTreeMap<String, BTreeMap<String, f64>> {
         let cals = lock(&self.calibrations);
-        let o = PhalanxOptions::default();
+        let rule = PhalanxOptions::default().rule();
         let h = |finger: &str, kind: FingerJoint| -> Option<[f64; 4]> {
             let spec = self
                 .desc
@@ -78,13 +79,19 @@ impl LiveState {
             let (Some(pip), Some(dip)) = (h(f, FingerJoint::Pip), h(f, FingerJoint::Dip)) else {
                 continue;
             };
+            // A finger whose lengths come out invalid (not finite and
+            // positive) is left out: the page then draws its default lengths,
+            // as it did for the NaN or non-positive values sent before.
+            let mp = h(f, FingerJoint::Mp);
+            let Ok(l) = rule.lengths_mm(mp.as_ref(), &pip, &dip) else {
+                continue;
+            };
             let mut m = BTreeMap::new();
-            if let Some(mp) = h(f, FingerJoint::Mp) {
-                m.insert("mp".to_owned(), pip[3] + mp[1] + o.base_mm);
+            if let Some(mp_mm) = l.mp_mm {
+                m.insert("mp".to_owned(), mp_mm);
             }
-            let pipl = dip[3] + pip[1] + o.base_mm;
-            m.insert("pip".to_owned(), pipl);
-            m.insert("dip".to_owned(), pipl * o.dip_to_pip_ratio);
+            m.insert("pip".to_owned(), l.pip_mm);
+            m.insert("dip".to_owned(), l.dip_mm);
             out.insert(f.to_owned(), m);
         }
         out
@@ -251,5 +258,102 @@ impl Control for LiveControl {
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner) = until;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use exoglove_calib::Objective;
+    use exoglove_calib::finger::phalanges;
+    use exoglove_core::{ConstraintReport, Geometry};
+
+    fn cal(name: &str, g: Geometry) -> JointCalibration {
+        JointCalibration {
+            name: name.to_owned(),
+            method: "test",
+            objective: Objective::Minimax,
+            geometry: g,
+            identifiable: g.identifiable(),
+            postures: Vec::new(),
+            residuals: Vec::new(),
+            e_max: Angle::ZERO,
+            e_rms: Angle::ZERO,
+            h_range_mm: g.h_mm.map(|h| (h, h)),
+            constraints: ConstraintReport::of(&g),
+            certificate: None,
+            ga: None,
+        }
+    }
+
+    fn state() -> LiveState {
+        let desc = GloveDescription::default_glove();
+        LiveState {
+            hand: Arc::new(RwLock::new(HandModel::nominal(&desc).unwrap())),
+            desc,
+            calibrations: Mutex::new(BTreeMap::new()),
+            device: Mutex::new(DeviceIdentity::default()),
+            hub: None,
+            sim: None,
+            // Never written: the test saves no profile.
+            store: ProfileStore::new(Some(std::env::temp_dir().join("exoglove-dashboard-test"))),
+            force_pause: None,
+        }
+    }
+
+    /// Regression: the dashboard, `exoglove_calib::finger::phalanges` and
+    /// `exoglove_force::phalanx_lengths_mm` give the same phalanx lengths, bit
+    /// for bit (all three are the core's `PhalanxRule`), on Table 1's index
+    /// finger and on the thumb (no MP joint).
+    #[test]
+    fn the_three_phalanx_rules_agree() {
+        let st = state();
+        let (mp, pip, dip) = (
+            Geometry::PAPER_INDEX_MP,
+            Geometry::PAPER_INDEX_PIP,
+            Geometry::PAPER_INDEX_DIP,
+        );
+        let (tpip, tdip) = (
+            Geometry::new(35.0, [22.25, 8.125, 25.0, 11.0]),
+            Geometry::new(25.0, [20.0, 7.0, 22.0, 7.25]),
+        );
+        let cals = [
+            cal("index.mp", mp),
+            cal("index.pip", pip),
+            cal("index.dip", dip),
+            cal("thumb.pip", tpip),
+            cal("thumb.dip", tdip),
+        ];
+        st.install(cals.to_vec()).unwrap();
+        let dash = st.phalanx_mm();
+        let bits = |m: &BTreeMap<String, f64>, k: &str| m.get(k).map(|v| v.to_bits());
+
+        let index = &dash["index"];
+        let force = exoglove_force::phalanx_lengths_mm(&mp, &pip, &dip);
+        let calib = phalanges(
+            Some(&cals[0]),
+            &cals[1],
+            &cals[2],
+            &PhalanxOptions::default(),
+        );
+        for (k, f, c) in [
+            ("mp", force[0], calib.mp.unwrap().value_mm),
+            ("pip", force[1], calib.pip.value_mm),
+            ("dip", force[2], calib.dip.value_mm),
+        ] {
+            assert_eq!(bits(index, k), Some(f.to_bits()), "{k}: dashboard vs force");
+            assert_eq!(f.to_bits(), c.to_bits(), "{k}: force vs calib");
+        }
+        // Table 1: 42.956 mm (paper 42.96), 24.1834 mm (paper 24.2).
+        assert!((index["mp"] - 42.956).abs() < 1e-12, "{index:?}");
+        assert!((index["pip"] - 24.1834).abs() < 1e-12, "{index:?}");
+
+        let thumb = &dash["thumb"];
+        let calib = phalanges(None, &cals[3], &cals[4], &PhalanxOptions::default());
+        assert_eq!(bits(thumb, "mp"), None);
+        assert_eq!(bits(thumb, "pip"), Some(calib.pip.value_mm.to_bits()));
+        assert_eq!(bits(thumb, "dip"), Some(calib.dip.value_mm.to_bits()));
+        // 7.25 + 8.125 + 10.
+        assert_eq!(calib.pip.value_mm.to_bits(), 25.375f64.to_bits());
     }
 }

@@ -103,4 +103,17 @@ pub enum ModelError {
         /// C, mm^2.
         c_mm2: f64,
     },
+    /// A phalanx length from the paper's rule ([`crate::PhalanxRule`]) is NaN,
+    /// infinite, zero or negative.
+    #[error(
+        "{phalanx} phalanx = {rule} = {value_mm} mm is not a valid length (must be finite and > 0)"
+    )]
+    InvalidPhalanx {
+        /// Which phalanx (`mp`, `pip`, `dip`).
+        phalanx: &'static str,
+        /// The rule's terms for it (`h4(PIP) + h2(MP) + base`).
+        rule: &'static str,
+        /// The offending value, mm.
+        value_mm: f64,
+    },
 }

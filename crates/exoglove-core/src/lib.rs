@@ -28,9 +28,11 @@ pub mod error;
 pub mod geometry;
 pub mod hand;
 pub mod joint;
+pub mod phalanx;
 
 pub use angle::Angle;
 pub use constraints::{Constraint, ConstraintReport};
 pub use error::ModelError;
 pub use geometry::{Geometry, Identifiable, LinearForm};
 pub use joint::{JointModel, LinkagePoints};
+pub use phalanx::{PhalanxLengths, PhalanxRule};

@@ -13,12 +13,13 @@
 
 use crate::error::{ForceError, invalid};
 use crate::vec3::{Vec3, dot, norm, scale, sub};
-use exoglove_core::Geometry;
+use exoglove_core::{Geometry, PhalanxRule};
 use std::collections::BTreeMap;
 
 /// The length of the glove's base between the two axes of a joint mount, mm
-/// (paper, last section: "The distance between the two axes of base is 10mm").
-pub const PAPER_BASE_MM: f64 = 10.0;
+/// (paper, last section: "The distance between the two axes of base is 10mm");
+/// [`PhalanxRule::PAPER`]'s base.
+pub const PAPER_BASE_MM: f64 = PhalanxRule::PAPER.base_mm;
 
 /// The paper's index finger: MP phalanx 42.96 mm, PIP phalanx 24.2 mm, DIP
 /// phalanx 16.72 mm (last section of the paper, from Table 1).
@@ -27,12 +28,14 @@ pub const PAPER_INDEX_PHALANX_MM: [f64; 3] = [42.96, 24.2, 16.72];
 /// Ratio of the DIP (distal) phalanx to the PIP (middle) phalanx. The paper
 /// derives the distal length "according to the length of MP and PIP phalange
 /// and the ratio \[8\]" without printing the ratio; this is the ratio of its
-/// own figures, 16.72 / 24.2.
-pub const PAPER_DIP_TO_PIP_RATIO: f64 = 16.72 / 24.2;
+/// own figures, 16.72 / 24.2 ([`PhalanxRule::PAPER`]'s ratio).
+pub const PAPER_DIP_TO_PIP_RATIO: f64 = PhalanxRule::PAPER.dip_to_pip_ratio;
 
-/// Phalanx lengths (after MP, after PIP, after DIP), mm, by the paper's rule:
+/// Phalanx lengths (after MP, after PIP, after DIP), mm, by the paper's rule
+/// ([`PhalanxRule::PAPER`], the core's single statement of it):
 /// MP phalanx = `h4(PIP) + h2(MP) + base`, PIP phalanx = `h4(DIP) + h2(PIP) +
-/// base`, DIP phalanx = [`PAPER_DIP_TO_PIP_RATIO`] x PIP phalanx.
+/// base`, DIP phalanx = [`PAPER_DIP_TO_PIP_RATIO`] x PIP phalanx. Unchecked
+/// (no error path); [`PhalanxRule::lengths_mm`] errors on invalid lengths.
 ///
 /// Caveat (`../shared/notes/measurement-model.md` section 1): posture data
 /// determine only `(r1, r2, phi)` of each joint, not `h2` and `h4`, so these
@@ -46,9 +49,11 @@ pub const PAPER_DIP_TO_PIP_RATIO: f64 = 16.72 / 24.2;
 /// assert!((l[0] - 42.96).abs() < 0.01 && (l[1] - 24.2).abs() < 0.02 && (l[2] - 16.72).abs() < 0.02);
 /// ```
 pub fn phalanx_lengths_mm(mp: &Geometry, pip: &Geometry, dip: &Geometry) -> [f64; 3] {
-    let proximal = pip.h_mm[3] + mp.h_mm[1] + PAPER_BASE_MM;
-    let middle = dip.h_mm[3] + pip.h_mm[1] + PAPER_BASE_MM;
-    [proximal, middle, middle * PAPER_DIP_TO_PIP_RATIO]
+    let l = PhalanxRule::PAPER.lengths_unchecked_mm(Some(&mp.h_mm), &pip.h_mm, &dip.h_mm);
+    let Some(proximal) = l.mp_mm else {
+        unreachable!("the rule gives an MP phalanx whenever an MP joint is given")
+    };
+    [proximal, l.pip_mm, l.dip_mm]
 }
 
 /// One finger's place in the hand frame.
@@ -222,6 +227,34 @@ mod tests {
         assert!((l[0] - 42.956).abs() < 1e-9, "{l:?}");
         assert!((l[1] - 24.1834).abs() < 1e-9, "{l:?}");
         assert!((l[2] - 16.72).abs() < 0.02, "{l:?}");
+    }
+
+    #[test]
+    fn phalanx_lengths_are_the_cores_rule_bit_for_bit() {
+        let (mp, pip, dip) = (
+            Geometry::new(35.0, [24.0, 21.75, 28.5, 12.25]),
+            Geometry::new(30.0, [22.5, 7.375, 25.0, 10.125]),
+            Geometry::new(25.0, [20.0, 7.0, 22.25, 6.875]),
+        );
+        let l = phalanx_lengths_mm(&mp, &pip, &dip);
+        let c = PhalanxRule::PAPER
+            .lengths_mm(Some(&mp.h_mm), &pip.h_mm, &dip.h_mm)
+            .unwrap();
+        let c = [c.mp_mm.unwrap(), c.pip_mm, c.dip_mm];
+        assert_eq!(l.map(f64::to_bits), c.map(f64::to_bits));
+        // And the sums as this function wrote them before the rule moved to core.
+        let old_middle = dip.h_mm[3] + pip.h_mm[1] + PAPER_BASE_MM;
+        let old = [
+            pip.h_mm[3] + mp.h_mm[1] + PAPER_BASE_MM,
+            old_middle,
+            old_middle * PAPER_DIP_TO_PIP_RATIO,
+        ];
+        assert_eq!(l.map(f64::to_bits), old.map(f64::to_bits));
+        assert_eq!(PAPER_BASE_MM.to_bits(), 10.0f64.to_bits());
+        assert_eq!(
+            PAPER_DIP_TO_PIP_RATIO.to_bits(),
+            (16.72f64 / 24.2).to_bits()
+        );
     }
 
     #[test]
