@@ -47,6 +47,7 @@ use std::net::SocketAddr;
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::Duration;
+use tokio_util::task::TaskTracker;
 
 /// The server could not start.
 #[derive(Debug, thiserror::Error)]
@@ -78,8 +79,14 @@ pub enum ServerError {
     },
 }
 
+/// How long shutdown waits for the WebSocket clients to be sent their close
+/// frame (and to answer it) before the runtime drops what is left: a client
+/// that reads nothing, with its socket buffer full, cannot be told.
+const CLIENTS_GRACE: Duration = Duration::from_secs(1);
+
 /// A running server. Dropping it (or [`ServerHandle::shutdown`]) stops it:
-/// WebSocket clients get a close frame, then the runtime ends.
+/// WebSocket clients get a close frame (1001, going away), then the runtime
+/// ends.
 #[derive(Debug)]
 pub struct ServerHandle {
     addr: SocketAddr,
@@ -98,7 +105,10 @@ impl ServerHandle {
         format!("http://{}/", self.addr)
     }
 
-    /// Stops the server and waits (about a second at most) for its thread.
+    /// Stops the server and waits for its thread: about two seconds at most
+    /// (one for the WebSocket clients' close, one for a calibration still
+    /// solving), usually a few milliseconds, a quarter second more when a
+    /// client does not answer its close frame at once.
     pub fn shutdown(mut self) {
         self.stop_and_join();
     }
@@ -151,10 +161,16 @@ pub fn serve(
         .build()
         .map_err(|source| ServerError::Runtime { source })?;
     let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+    // axum's graceful shutdown waits for HTTP connections only: an upgraded
+    // WebSocket leaves its connection and lives on in a task of its own, so
+    // the tasks are tracked here, or the runtime's shutdown would drop them
+    // before they send their close frame.
+    let clients = TaskTracker::new();
     let app = routes::router(routes::AppState {
         hub,
         control,
         stop: stop_rx.clone(),
+        clients: clients.clone(),
     });
     let thread = std::thread::Builder::new()
         .name("exoglove-server".into())
@@ -176,6 +192,10 @@ pub fn serve(
                 if let Err(e) = result {
                     eprintln!("exoglove-server: {e}");
                 }
+                // No new client can start now; wait for the connected ones
+                // to close (they saw the stop signal too).
+                clients.close();
+                let _ = tokio::time::timeout(CLIENTS_GRACE, clients.wait()).await;
             });
             // A calibration still solving on a blocking thread is not waited for.
             runtime.shutdown_timeout(Duration::from_secs(1));

@@ -19,12 +19,19 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 use tokio::sync::broadcast::error::RecvError;
 use tokio::sync::watch;
+use tokio_util::task::TaskTracker;
+
+/// How long a client stopped by the server has to answer its close frame
+/// (the closing handshake) before its socket is closed anyway.
+const CLOSE_REPLY_WAIT: Duration = Duration::from_millis(250);
 
 #[derive(Clone)]
 pub(crate) struct AppState {
     pub hub: Hub,
     pub control: Arc<dyn Control>,
     pub stop: watch::Receiver<bool>,
+    /// The WebSocket client tasks, which shutdown waits for.
+    pub clients: TaskTracker,
 }
 
 /// The dashboard's files, embedded at compile time.
@@ -205,7 +212,13 @@ async fn ws(
         .max_rate_hz
         .filter(|r| r.is_finite() && *r > 0.0)
         .map(|r| Duration::from_secs_f64(1.0 / r));
-    upgrade.on_upgrade(move |socket| client(socket, app, min_interval))
+    // Tracked from here, not from inside the task: between this response
+    // and the upgraded task's first poll, shutdown must already wait for it.
+    let tracked = app.clients.token();
+    upgrade.on_upgrade(move |socket| async move {
+        client(socket, app, min_interval).await;
+        drop(tracked);
+    })
 }
 
 /// One WebSocket client: `hello` and `status` first, then the stream.
@@ -219,15 +232,14 @@ async fn client(socket: WebSocket, app: AppState, min_interval: Option<Duration>
             return;
         }
     }
-    if *stop.borrow() {
-        return;
-    }
     // Thinning: a sample goes out when it is due; the due time advances by
     // the interval but never lags more than two intervals behind, so the
     // average rate reaches max_rate_hz even when the pipeline publishes in
     // bursts, and a pause never turns into a flood.
     let mut next_due: Option<Instant> = None;
-    loop {
+    // The server may have been stopped while hello and status went out: the
+    // client is told so (below) rather than dropped without a close frame.
+    while !*stop.borrow_and_update() {
         tokio::select! {
             msg = rx.recv() => {
                 let text = match msg {
@@ -268,16 +280,28 @@ async fn client(socket: WebSocket, app: AppState, min_interval: Option<Duration>
             },
             changed = stop.changed() => {
                 // A closed channel means the server is gone too.
-                if changed.is_err() || *stop.borrow() {
+                if changed.is_err() {
                     break;
                 }
             }
         }
     }
-    let _ = sink
+    let sent = sink
         .send(Message::Close(Some(CloseFrame {
             code: 1001,
             reason: "exoglove server stopping".into(),
         })))
         .await;
+    if sent.is_ok() {
+        // The closing handshake: read until the client's own close, so the
+        // socket is not closed on data it sent (which would reset it).
+        let _ = tokio::time::timeout(CLOSE_REPLY_WAIT, async {
+            while let Some(Ok(msg)) = incoming.next().await {
+                if matches!(msg, Message::Close(_)) {
+                    break;
+                }
+            }
+        })
+        .await;
+    }
 }

@@ -429,12 +429,6 @@ fn a_port_in_use_is_a_clear_error() {
     );
 }
 
-// todo(issue 5): flaky, about 1 run in 5 of this file (9 of 40 before the
-// force-feedback work too), never when run alone (0 of 80, even with the CPU
-// loaded): the client reads EOF without the close frame, and the server's
-// client task never reaches its close path. Waiting for the clients after
-// axum's graceful shutdown (which does not track upgraded connections) only
-// lowered it to 3 of 40; the cause is not found yet.
 #[test]
 fn shutdown_closes_clients_and_frees_the_port() {
     let (server, _, _) = start();
@@ -444,21 +438,17 @@ fn shutdown_closes_clients_and_frees_the_port() {
     next_message(&mut client);
     let t = std::time::Instant::now();
     server.shutdown();
-    // The client's connection must end. Usually with a 1001 close frame; in
-    // about 1 run in 5 of this file the runtime drops the task first and the
-    // client sees a reset instead (see the todo above). Either way it ends,
-    // and fast: a server that kept the client open would fail here.
+    // The client is told the server is going away (1001), and fast: a
+    // server that kept the client open, or dropped it without a close
+    // frame, fails here.
     let closed = loop {
         match client.read() {
             Ok(WsMessage::Close(frame)) => break frame.map(|f| u16::from(f.code)),
             Ok(_) => {}
-            Err(_) => break None,
+            Err(e) => panic!("connection ended without a close frame: {e}"),
         }
     };
-    assert!(
-        closed.is_none() || closed == Some(1001),
-        "close code {closed:?}"
-    );
+    assert_eq!(closed, Some(1001), "close code");
     assert!(
         t.elapsed() < std::time::Duration::from_secs(3),
         "client not closed for {:?}",
