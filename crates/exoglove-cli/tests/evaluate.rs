@@ -115,17 +115,33 @@ fn reference_setting_matches_the_notes() {
         four.0 <= 0.29 * 1.10 && four.0 > 0.18,
         "4 postures: {four:?}"
     );
-    // RMS order: 7 < 4 < {2, 3}. The notes put 2 (0.48) just below 3 (0.51);
-    // here the two are within a few percent of each other and swap with the
-    // seed, so only their closeness is pinned (see README, Accuracy).
+    // RMS order: 7 < 4 < {2, 3}. The notes put 2 (0.48) just below 3 (0.51),
+    // a gap inside the Monte Carlo error of their own medians; here the two
+    // are tied or swap with the seed (README, Accuracy).
     assert!(
         seven.0 < four.0 && four.0 < two.0 && four.0 < three.0,
         "{m:?}"
     );
-    assert!(
-        (two.0 - three.0).abs() < 0.15 * three.0,
-        "2 vs 3: {two:?} {three:?}"
-    );
+    // Pair by pair, our order is consistent with the notes': every pair
+    // either agrees or is one the notes' own precision cannot order.
+    let checks = v["reference_order"].as_array().unwrap();
+    assert_eq!(checks.len(), 6, "4 columns, 6 pairs: {checks:?}");
+    for c in checks {
+        assert_eq!(c["consistent"], true, "{c}");
+        let pair = (
+            c["better_by_reference"].as_str().unwrap(),
+            c["worse_by_reference"].as_str().unwrap(),
+        );
+        if pair != ("two-posture", "three-posture") {
+            assert_eq!(c["verdict"], "agrees", "{c}");
+        } else {
+            let gap = c["reference_gap_deg"].as_f64().unwrap();
+            let err = c["reference_error_deg"].as_f64().unwrap();
+            assert!((gap - 0.03).abs() < 1e-9 && err > gap, "{c}");
+        }
+    }
+    let text = v["ranking_by_rms_text"].as_str().unwrap();
+    assert!(text.starts_with("seven-posture"), "{text}");
     // Max order as in the notes: 7 < 4 < 2 < 3.
     assert!(
         seven.1 < four.1 && four.1 < two.1 && two.1 < three.1,
@@ -168,6 +184,9 @@ fn order_at_low_and_high_placement_error_matches_the_notes() {
         let (four, two, three) = (m["optimal-lsq"].0, m["two-posture"].0, m["three-posture"].0);
         assert!(four < two && four < three, "s = {s}: {m:?}");
         assert_eq!(two < three, two_first, "s = {s}: {m:?}");
+        for c in v["reference_order"].as_array().unwrap() {
+            assert_eq!(c["consistent"], true, "s = {s}: {c}");
+        }
     }
 }
 
@@ -192,6 +211,18 @@ fn table_csv_and_plots_are_written() {
     assert_eq!(trials.lines().count(), 1 + 4 * 2);
     let summary = std::fs::read_to_string(dir.path().join("evaluate-summary.csv")).unwrap();
     assert!(summary.contains("optimal,0/30/60/90,0,"), "{summary}");
+    let header: Vec<&str> = summary.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    for row in summary.lines().skip(1) {
+        let f: Vec<&str> = row.split(',').collect();
+        let num = |name: &str| f[col(name)].parse::<f64>().unwrap();
+        let (lo, med, hi) = (
+            num("rms_median_ci95_lo_deg"),
+            num("rms_median_deg"),
+            num("rms_median_ci95_hi_deg"),
+        );
+        assert!(lo <= med && med <= hi, "{row}");
+    }
     let svg = std::fs::read_to_string(dir.path().join("evaluate.svg")).unwrap();
     let doc = roxmltree::Document::parse(&svg).unwrap();
     assert_eq!(doc.root_element().tag_name().name(), "svg");

@@ -23,7 +23,10 @@
 //! * [`montecarlo`]: [`evaluate_serial`] (and `evaluate_parallel` with the
 //!   `parallel` feature).
 //! * [`advise`]: which block angles minimise the expected full-range RMS.
-//! * [`mod@reference`]: the notes' reference figures.
+//! * [`mod@reference`]: the notes' reference figures, and how our order of
+//!   the methods compares with theirs.
+//! * [`uncertainty`]: bootstrap intervals of the medians and paired
+//!   comparisons; the ranking says which neighbours the data cannot order.
 //!
 //! **This crate does no I/O and reads no clock.** Every random number comes
 //! from a ChaCha8 stream keyed by the caller's seed, its purpose and the
@@ -54,6 +57,7 @@ pub mod reference;
 pub mod setting;
 pub mod simulate;
 pub mod stats;
+pub mod uncertainty;
 
 pub use error::EvalError;
 pub use method::{Estimator, MethodSpec};

@@ -7,6 +7,7 @@ use crate::method::{Estimator, MethodSpec};
 use crate::setting::{JOINT, Setting};
 use crate::simulate::{self, TrialHand};
 use crate::stats::Summary;
+use crate::uncertainty::{Interval, Ranking, median_interval};
 use exoglove_calib::{
     Bounds, CalibError, GaOptions, JointProblem, Method, Objective, Options, calibrate_joint,
     samples,
@@ -148,6 +149,10 @@ pub struct MethodSummary {
     pub rms: Summary,
     /// Full-range max, radians (failures count as infinite).
     pub max: Summary,
+    /// 95% bootstrap interval of the median RMS, radians.
+    pub rms_median_interval: Interval,
+    /// 95% bootstrap interval of the median max, radians.
+    pub max_median_interval: Interval,
 }
 
 /// A finished run.
@@ -157,6 +162,28 @@ pub struct Evaluation {
     pub trials: Vec<TrialOutcome>,
     /// One per method, in plan order.
     pub summaries: Vec<MethodSummary>,
+    /// The methods by median RMS, with paired-bootstrap steps.
+    pub ranking: Ranking,
+}
+
+/// Bootstrap stream indices: intervals of method `i` use `2 i` (RMS) and
+/// `2 i + 1` (max); ranking steps start at this base.
+const RANKING_STREAMS: u64 = 1 << 32;
+
+impl Evaluation {
+    /// Every method's per-trial RMS, radians (failures infinite), in plan
+    /// order: `figures[method][trial]`.
+    pub fn rms_figures(&self) -> Vec<Vec<f64>> {
+        let methods = self.summaries.len();
+        (0..methods)
+            .map(|i| {
+                self.trials
+                    .iter()
+                    .map(|t| t.outcomes[i].rms_rad())
+                    .collect()
+            })
+            .collect()
+    }
 }
 
 /// The true hand's alpha on the scoring grid.
@@ -370,9 +397,10 @@ pub fn run_trial(plan: &Plan, trial: usize) -> Result<TrialOutcome, EvalError> {
     })
 }
 
-/// Summaries per method of finished trials.
-pub fn summarise(plan: &Plan, trials: &[TrialOutcome]) -> Vec<MethodSummary> {
-    plan.methods
+/// Summaries per method of finished trials, and their ranking.
+pub fn summarise(plan: &Plan, trials: Vec<TrialOutcome>) -> Evaluation {
+    let summaries = plan
+        .methods
         .iter()
         .enumerate()
         .map(|(i, m)| {
@@ -388,9 +416,21 @@ pub fn summarise(plan: &Plan, trials: &[TrialOutcome]) -> Vec<MethodSummary> {
                 first_failure: failed.into_iter().next().cloned(),
                 rms: Summary::of(&rms),
                 max: Summary::of(&max),
+                rms_median_interval: median_interval(&rms, plan.seed, 2 * i as u64),
+                max_median_interval: median_interval(&max, plan.seed, 2 * i as u64 + 1),
             }
         })
-        .collect()
+        .collect();
+    let mut eval = Evaluation {
+        trials,
+        summaries,
+        ranking: Ranking {
+            order: Vec::new(),
+            steps: Vec::new(),
+        },
+    };
+    eval.ranking = Ranking::of(&eval.rms_figures(), plan.seed, RANKING_STREAMS);
+    eval
 }
 
 /// Runs every trial on this thread, calling `progress` after each.
@@ -403,8 +443,7 @@ pub fn evaluate_serial(plan: &Plan, progress: &dyn Fn()) -> Result<Evaluation, E
             r
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let summaries = summarise(plan, &trials);
-    Ok(Evaluation { trials, summaries })
+    Ok(summarise(plan, trials))
 }
 
 /// Runs every trial on rayon's pool, calling `progress` after each (from
@@ -426,6 +465,5 @@ pub fn evaluate_parallel(
             r
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let summaries = summarise(plan, &trials);
-    Ok(Evaluation { trials, summaries })
+    Ok(summarise(plan, trials))
 }

@@ -31,6 +31,7 @@ pub(crate) enum Purpose {
     Sensor = 3,
     Truth = 4,
     Ga = 5,
+    Bootstrap = 6,
 }
 
 /// The generator for `(seed, purpose, index)` on stream `trial`.

@@ -209,3 +209,34 @@ fn advice_respects_the_range_and_gap_and_more_blocks_help() {
     // Same seed, same advice.
     assert_eq!(a, advise(&s, &spec, 4, &|_| {}).unwrap());
 }
+
+#[test]
+fn the_same_protocol_twice_is_tied_and_more_postures_are_significantly_better() {
+    // optimal-lsq and lsq@0/30/60/90 are one protocol under two names: the
+    // same sessions (common random numbers), so exactly the same figures.
+    let plan = Plan::new(
+        reference(0.5),
+        methods(&["optimal-lsq", "lsq@0/30/60/90", "three-posture"]),
+        120,
+        5,
+    );
+    let e = evaluate_serial(&plan, &|| {}).unwrap();
+    let same =
+        exoglove_eval::uncertainty::compare(&e.rms_figures()[0], &e.rms_figures()[1], plan.seed, 0);
+    assert_eq!(same.difference, 0.0);
+    assert_eq!((same.interval.lo, same.interval.hi), (0.0, 0.0));
+    assert!(same.tied());
+    // Three postures extrapolate 60..90 deg: worse, and the paired interval
+    // says so with 120 trials.
+    assert_eq!(*e.ranking.order.last().unwrap(), 2, "{:?}", e.ranking);
+    let last = e.ranking.steps.last().unwrap();
+    assert!(!last.comparison.tied(), "{last:?}");
+    assert!(last.comparison.share_a_better > 0.7, "{last:?}");
+    assert_eq!(e.ranking.groups().len(), 2);
+    // The median's interval holds the median.
+    for s in &e.summaries {
+        let iv = s.rms_median_interval;
+        assert!(iv.lo <= s.rms.median && s.rms.median <= iv.hi, "{s:?}");
+        assert!(iv.hi - iv.lo > 0.0, "{s:?}");
+    }
+}

@@ -274,6 +274,14 @@ fn cell(rad: f64) -> String {
     }
 }
 
+fn opt_cell(deg: Option<f64>) -> String {
+    deg.map_or_else(|| "fail".into(), |d| format!("{d:+.3}"))
+}
+
+fn interval_out(i: exoglove_eval::uncertainty::Interval) -> [Option<f64>; 2] {
+    [fin(i.lo), fin(i.hi)]
+}
+
 #[derive(Serialize)]
 struct SummaryOut {
     median_deg: Option<f64>,
@@ -316,7 +324,43 @@ struct MethodOut {
     first_failure: Option<String>,
     rms: SummaryOut,
     max: SummaryOut,
+    /// 95% bootstrap interval of the median RMS (seeded; failures count as
+    /// infinite, shown as null).
+    rms_median_ci95_deg: [Option<f64>; 2],
+    /// 95% bootstrap interval of the median max.
+    max_median_ci95_deg: [Option<f64>; 2],
     reference: Option<ReferenceOut>,
+}
+
+/// One step of the ranking: `better` against the next method.
+#[derive(Serialize)]
+struct StepOut {
+    better: String,
+    worse: String,
+    /// Median RMS of `worse` minus that of `better`.
+    median_rms_difference_deg: Option<f64>,
+    /// Paired-bootstrap 95% interval of that difference.
+    ci95_deg: [Option<f64>; 2],
+    /// The interval contains zero: the data do not order the two.
+    tied: bool,
+    /// Share of the trials in which `better` had the smaller RMS.
+    share_of_trials_better: f64,
+}
+
+/// A pair of the notes' columns: their order and ours.
+#[derive(Serialize)]
+struct OrderCheckOut {
+    better_by_reference: String,
+    worse_by_reference: String,
+    reference_gap_deg: f64,
+    /// 95% Monte Carlo error of the reference's gap (two independent
+    /// 300-trial medians), estimated from our intervals.
+    reference_error_deg: f64,
+    /// Ours, paired: median RMS of `worse_by_reference` minus `better_by_reference`.
+    ours_difference_deg: Option<f64>,
+    ours_ci95_deg: [Option<f64>; 2],
+    verdict: &'static str,
+    consistent: bool,
 }
 
 #[derive(Serialize)]
@@ -350,6 +394,13 @@ struct EvaluateOut {
     methods: Vec<MethodOut>,
     /// Methods by median RMS, best first.
     ranking_by_rms: Vec<String>,
+    /// The ranking with `~` between neighbours the data do not order (the
+    /// paired 95% interval of their difference contains zero).
+    ranking_by_rms_text: String,
+    ranking_steps: Vec<StepOut>,
+    /// Our order of the methods that reproduce the notes' columns against
+    /// theirs (empty off the notes' settings).
+    reference_order: Vec<OrderCheckOut>,
     files: Option<FilesOut>,
 }
 
@@ -458,11 +509,18 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
         .map(|(m, sm)| MethodOut {
             id: m.id.clone(),
             estimator: m.estimator.id(),
-            blocks_deg: m.blocks.iter().map(|b| b.deg()).collect(),
+            // Rounded to 1e-9 deg: 30 deg, not 29.999999999999996.
+            blocks_deg: m
+                .blocks
+                .iter()
+                .map(|b| (b.deg() * 1e9).round() / 1e9)
+                .collect(),
             failures: sm.failures,
             first_failure: sm.first_failure.clone(),
             rms: summary_out(&sm.rms),
             max: summary_out(&sm.max),
+            rms_median_ci95_deg: interval_out(sm.rms_median_interval),
+            max_median_ci95_deg: interval_out(sm.max_median_interval),
             reference: reference::figure(&plan.setting, m).map(|(c, f)| ReferenceOut {
                 column: c.label(),
                 rms_median_deg: f.rms_deg,
@@ -472,25 +530,54 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
             }),
         })
         .collect();
-    let mut ranking: Vec<&exoglove_eval::MethodSummary> = eval.summaries.iter().collect();
-    ranking.sort_by(|a, b| a.rms.median.total_cmp(&b.rms.median));
+    let id = |i: usize| plan.methods[i].id.clone();
+    let ranking_steps = eval
+        .ranking
+        .steps
+        .iter()
+        .map(|s| StepOut {
+            better: id(s.better),
+            worse: id(s.worse),
+            median_rms_difference_deg: fin(s.comparison.difference),
+            ci95_deg: interval_out(s.comparison.interval),
+            tied: s.comparison.tied(),
+            share_of_trials_better: s.comparison.share_a_better,
+        })
+        .collect();
+    let reference_order = reference::order_checks(&plan, &eval)
+        .into_iter()
+        .map(|c| OrderCheckOut {
+            better_by_reference: id(c.better_by_reference),
+            worse_by_reference: id(c.worse_by_reference),
+            reference_gap_deg: c.reference_gap_deg,
+            reference_error_deg: c.reference_error_deg,
+            ours_difference_deg: fin(c.ours.difference),
+            ours_ci95_deg: interval_out(c.ours.interval),
+            verdict: c.verdict.text(),
+            consistent: c.verdict.consistent(),
+        })
+        .collect();
     let summary = EvaluateOut {
         seed: args.seed,
         trials: args.trials,
         setting: setting_out(&plan.setting),
         methods: method_out,
-        ranking_by_rms: ranking.iter().map(|m| m.id.clone()).collect(),
+        ranking_by_rms: eval.ranking.order.iter().map(|&i| id(i)).collect(),
+        ranking_by_rms_text: eval.ranking.text(id),
+        ranking_steps,
+        reference_order,
         files,
     };
     if args.json {
         return out::json(&summary);
     }
     let mut text = describe(&plan.setting, args.trials, args.seed);
-    text += "\nfull-range theta error of the calibrated theta(alpha), deg (median over trials; IQR = quartiles)";
+    text += "\nfull-range theta error of the calibrated theta(alpha), deg (median over trials; CI = 95% bootstrap interval of the median; IQR = quartiles)";
     text += &format!(
-        "\n{:<22} {:>7} {:>15} {:>7} {:>8} {:>6}  {}",
+        "\n{:<22} {:>7} {:>13} {:>15} {:>7} {:>8} {:>6}  {}",
         "method",
         "RMS",
+        "RMS CI",
         "RMS IQR",
         "RMS p90",
         "max",
@@ -504,6 +591,11 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
             .find(|x| x.id == m.id)
             .context("summary")?;
         let iqr = format!("{}..{}", cell(sm.rms.q1), cell(sm.rms.q3));
+        let ci = format!(
+            "{}..{}",
+            cell(sm.rms_median_interval.lo),
+            cell(sm.rms_median_interval.hi)
+        );
         let vs = match &m.reference {
             Some(r) => {
                 let word = |p: Option<f64>| match p {
@@ -523,9 +615,10 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
             None => "-".into(),
         };
         text += &format!(
-            "\n{:<22} {:>7} {:>15} {:>7} {:>8} {:>6}  {}",
+            "\n{:<22} {:>7} {:>13} {:>15} {:>7} {:>8} {:>6}  {}",
             m.id,
             cell(sm.rms.median),
+            ci,
             iqr,
             cell(sm.rms.p90),
             cell(sm.max.median),
@@ -534,9 +627,37 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
         );
     }
     text += &format!(
-        "\nranking by median RMS: {}",
-        summary.ranking_by_rms.join(" < ")
+        "\nranking by median RMS ('~': the paired 95% interval of the difference contains zero): {}",
+        summary.ranking_by_rms_text
     );
+    if !summary.reference_order.is_empty() {
+        let agree = summary
+            .reference_order
+            .iter()
+            .filter(|c| c.verdict == reference::Verdict::Agrees.text())
+            .count();
+        text += &format!(
+            "\nvs the notes' order of their columns: {agree} of {} pairs agree significantly",
+            summary.reference_order.len()
+        );
+        for c in summary
+            .reference_order
+            .iter()
+            .filter(|c| c.verdict != reference::Verdict::Agrees.text())
+        {
+            text += &format!(
+                "\n  notes: {} < {} by {:.2} deg (their Monte Carlo error +-{:.2}); here the difference is {} deg, 95% [{}..{}]: {}",
+                c.better_by_reference,
+                c.worse_by_reference,
+                c.reference_gap_deg,
+                c.reference_error_deg,
+                opt_cell(c.ours_difference_deg),
+                opt_cell(c.ours_ci95_deg[0]),
+                opt_cell(c.ours_ci95_deg[1]),
+                c.verdict
+            );
+        }
+    }
     if let Some(f) = &summary.files {
         text += &format!(
             "\nwrote {}\n      {}\n      {}",
@@ -593,6 +714,8 @@ fn write_files(dir: &Path, plan: &Plan, eval: &Evaluation) -> Result<FilesOut> {
         "blocks_deg",
         "failures",
         "rms_median_deg",
+        "rms_median_ci95_lo_deg",
+        "rms_median_ci95_hi_deg",
         "rms_q1_deg",
         "rms_q3_deg",
         "rms_p10_deg",
@@ -612,6 +735,8 @@ fn write_files(dir: &Path, plan: &Plan, eval: &Evaluation) -> Result<FilesOut> {
             blocks_text(&m.blocks),
             s.failures.to_string(),
             c(s.rms.median),
+            c(s.rms_median_interval.lo),
+            c(s.rms_median_interval.hi),
             c(s.rms.q1),
             c(s.rms.q3),
             c(s.rms.p10),
