@@ -67,8 +67,10 @@ mod calibrate;
 pub mod error;
 mod family;
 pub mod finger;
+pub mod fit;
 mod ga;
 mod lp;
+pub mod map;
 pub mod problem;
 pub mod report;
 mod residual;
@@ -77,8 +79,8 @@ pub mod samples;
 pub use calibrate::calibrate_joint;
 pub use error::CalibError;
 pub use problem::{
-    Bounds, GaOptions, HParam, JointProblem, Method, Objective, Options, Posture, Relation,
-    STRICT_MARGIN_MM,
+    Bounds, GaOptions, HParam, JointProblem, MapOptions, Method, Objective, Options, Posture,
+    Relation, STRICT_MARGIN_MM,
 };
 pub use report::{Certificate, CertificateKind, GaStats, JointCalibration};
 pub use samples::CombinedPosture;

@@ -214,15 +214,42 @@ pub enum Method {
     /// The earlier two-posture method: h1, h3 from `nominal_mm`; h2, h4 from
     /// the postures at 0 and 90 deg.
     TwoPosture,
+    /// Ruler values as a prior: maximum a posteriori over h1..h4 with the
+    /// postures' theta errors and `nominal_mm` weighted by the stated noise
+    /// ([`crate::map`]). Needs `nominal_mm` and 3 postures or more.
+    Map(MapOptions),
+}
+
+/// The noise model [`Method::Map`] weighs the data with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MapOptions {
+    /// How far the finger sits off a block, one standard deviation.
+    pub placement_sd: Angle,
+    /// Sensor noise of one alpha sample, one standard deviation (divided by
+    /// the square root of the samples kept per posture).
+    pub sensor_sd: Angle,
+    /// Error of one ruler value of `nominal_mm`, one standard deviation, mm.
+    pub ruler_sd_mm: f64,
+}
+
+impl MapOptions {
+    /// The notes' reference protocol: 0.5 deg placement, 0.1 deg sensor
+    /// noise, 1 mm ruler.
+    pub const REFERENCE: MapOptions = MapOptions {
+        placement_sd: Angle::from_rad(0.5 * core::f64::consts::PI / 180.0),
+        sensor_sd: Angle::from_rad(0.1 * core::f64::consts::PI / 180.0),
+        ruler_sd_mm: 1.0,
+    };
 }
 
 impl Method {
-    /// `optimal`, `ga` or `two-posture`.
+    /// `optimal`, `ga`, `two-posture` or `map`.
     pub fn name(&self) -> &'static str {
         match self {
             Method::Optimal => "optimal",
             Method::Ga(_) => "ga",
             Method::TwoPosture => "two-posture",
+            Method::Map(_) => "map",
         }
     }
 }

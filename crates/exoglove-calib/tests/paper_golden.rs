@@ -220,3 +220,63 @@ fn nominal_values_pick_the_nearest_equally_good_h() {
     );
     assert!((c.e_max.deg() - base.e_max.deg()).abs() < 1e-9);
 }
+
+#[test]
+fn map_uses_the_ruler_values_and_says_what_it_needs() {
+    let map = Method::Map(exoglove_calib::MapOptions::REFERENCE);
+    // No ruler values: a structured error naming the field.
+    match calibrate_joint(&pip(), &map, &Options::default()) {
+        Err(exoglove_calib::CalibError::MissingInput { field, method, .. }) => {
+            assert_eq!((field, method), ("nominal_mm", "map"));
+        }
+        other => panic!("{other:?}"),
+    }
+    // Table 1's h, rounded as a ruler would read them: the MAP stays near
+    // them (within the spread a 1 mm ruler allows) and inside the paper's
+    // bounds and relations, while its posture fit stays within 0.05 deg
+    // RMS of the best possible.
+    let mut p = pip();
+    let ruler = [22.4, 7.0, 25.0, 10.5];
+    p.nominal_mm = Some(ruler);
+    let c = calibrate_joint(&p, &map, &Options::default()).unwrap();
+    assert_eq!(c.method, "map");
+    assert_inside(&p, &c);
+    for (h, r) in c.geometry.h_mm.iter().zip(ruler) {
+        assert!((h - r).abs() < 0.2, "{:?}", c.geometry.h_mm);
+    }
+    let lsq = calibrate_joint(
+        &p,
+        &Method::Optimal,
+        &Options {
+            objective: Objective::LeastSquares,
+            ..Options::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        c.e_rms.deg() < lsq.e_rms.deg() + 0.05,
+        "{} vs {}",
+        c.e_rms.deg(),
+        lsq.e_rms.deg()
+    );
+    // A ruler sd of zero pins h to the ruler values (projected into reach).
+    let pinned = Method::Map(exoglove_calib::MapOptions {
+        ruler_sd_mm: 0.0,
+        ..exoglove_calib::MapOptions::REFERENCE
+    });
+    let c0 = calibrate_joint(&p, &pinned, &Options::default()).unwrap();
+    for (h, r) in c0.geometry.h_mm.iter().zip(ruler) {
+        assert!((h - r).abs() < 1e-3, "{:?}", c0.geometry.h_mm);
+    }
+    // Invalid noise is an error naming it.
+    let bad = Method::Map(exoglove_calib::MapOptions {
+        sensor_sd: Angle::from_deg(f64::NAN),
+        ..exoglove_calib::MapOptions::REFERENCE
+    });
+    match calibrate_joint(&p, &bad, &Options::default()) {
+        Err(exoglove_calib::CalibError::InvalidValue { field, .. }) => {
+            assert_eq!(field, "sensor_sd_deg");
+        }
+        other => panic!("{other:?}"),
+    }
+}

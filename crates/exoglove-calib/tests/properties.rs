@@ -139,3 +139,69 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+
+    /// Method::Map: with the ruler on the truth and exact postures, the MAP
+    /// is the truth; with noisy postures and a noisy ruler, the result stays
+    /// inside bounds, relations and Eqs 7-10; with a vague prior (ruler sd
+    /// 1 km, no sensor term), the fit of the postures equals the certified
+    /// least squares.
+    #[test]
+    fn map_recovers_the_truth_keeps_the_constraints_and_tends_to_least_squares(
+        (g, bounds, rels) in case(),
+        noise in [-0.3..0.3f64, -0.3..0.3, -0.3..0.3, -0.3..0.3],
+        ruler_err in [-1.0..1.0f64, -1.0..1.0, -1.0..1.0, -1.0..1.0],
+    ) {
+        let map = |sd_mm: f64| Method::Map(exoglove_calib::MapOptions {
+            ruler_sd_mm: sd_mm,
+            ..exoglove_calib::MapOptions::REFERENCE
+        });
+        let exact = problem(&g, bounds, rels.clone(), [0.0; 4]);
+        prop_assume!(exact.is_some(), "a posture out of reach");
+        let mut exact = exact.unwrap();
+        exact.nominal_mm = Some(g.h_mm);
+        let c = calibrate_joint(&exact, &map(1.0), &Options::default()).unwrap();
+        for k in 0..4 {
+            prop_assert!((c.geometry.h_mm[k] - g.h_mm[k]).abs() < 1e-5, "{:?} vs {:?}", c.geometry.h_mm, g.h_mm);
+        }
+
+        let noisy = problem(&g, bounds, rels, noise);
+        prop_assume!(noisy.is_some(), "a posture out of reach");
+        let mut noisy = noisy.unwrap();
+        let mut ruler = g.h_mm;
+        for (r, e) in ruler.iter_mut().zip(ruler_err) {
+            *r = (*r + e).max(0.0);
+        }
+        noisy.nominal_mm = Some(ruler);
+        match calibrate_joint(&noisy, &map(1.0), &Options::default()) {
+            Ok(c) => assert_inside(&noisy, &c.geometry.h_mm, &c),
+            Err(CalibError::AlphaOutOfReach { .. } | CalibError::ResultViolates { .. }) => {}
+            Err(e) => prop_assert!(false, "{e}"),
+        }
+
+        // A vague prior: the postures decide, as least squares does (when the
+        // least-squares optimum lies inside the bounds, where both agree).
+        let lsq = calibrate_joint(&noisy, &Method::Optimal, &Options {
+            objective: exoglove_calib::Objective::LeastSquares,
+            ..Options::default()
+        });
+        // Sensor sd 0: every posture weighs the same, so the posterior's data
+        // term is the plain sum of squares.
+        let vague = calibrate_joint(&noisy, &Method::Map(exoglove_calib::MapOptions {
+            ruler_sd_mm: 1e6,
+            sensor_sd: Angle::ZERO,
+            ..exoglove_calib::MapOptions::REFERENCE
+        }), &Options::default());
+        if let (Ok(l), Ok(v)) = (lsq, vague) {
+            let inside = (0..4).all(|k| {
+                let (lo, hi) = noisy.bounds.h_mm[k];
+                v.geometry.h_mm[k] > lo + 1e-3 && v.geometry.h_mm[k] < hi - 1e-3
+            });
+            if inside {
+                prop_assert!(v.e_rms.deg() <= l.e_rms.deg() + 1e-6, "map {} vs lsq {}", v.e_rms.deg(), l.e_rms.deg());
+            }
+        }
+    }
+}

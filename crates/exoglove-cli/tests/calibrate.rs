@@ -201,6 +201,57 @@ fn least_squares_and_two_posture_run() {
 }
 
 #[test]
+fn map_takes_the_ruler_values_as_a_prior() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("ruler.toml");
+    let ruler = [22.4, 7.0, 25.0, 10.5];
+    let text = std::fs::read_to_string(examples().join("index_pip.toml"))
+        .unwrap()
+        .replace(
+            "l1_mm = 30.0",
+            "l1_mm = 30.0\nnominal_mm = [22.4, 7.0, 25.0, 10.5]",
+        );
+    std::fs::write(&file, text).unwrap();
+    let path = file.to_str().unwrap();
+    let run = |extra: &[&str]| {
+        let mut args = vec!["calibrate", path, "--method", "map", "--json"];
+        args.extend_from_slice(extra);
+        json(&args)
+    };
+    let v = run(&[]);
+    assert_eq!(v["method"], "map");
+    assert_eq!(v["objective"], "lsq + ruler prior");
+    assert_eq!(v["prior"]["ruler_sd_mm"], 1.0);
+    assert_eq!(v["prior"]["placement_sd_deg"], 0.5);
+    let j = &v["joints"][0];
+    check_joint(j, 30.0, PIP_BOUNDS, &[(0, 2), (1, 3)], &PIP_POSTURES);
+    let h = |v: &Value, k: usize| f(&v["joints"][0]["h_mm"][k]);
+    // Near the ruler (the postures pull it less than a millimetre), and a
+    // member of the equally good family the output reports.
+    for k in 0..4 {
+        assert!((h(&v, k) - ruler[k]).abs() < 0.2, "{j}");
+        let r = &j["h_range_mm"][k];
+        assert!(f(&r[0]) <= h(&v, k) && h(&v, k) <= f(&r[1]), "{j}");
+    }
+    // A tighter ruler pulls h closer to it; a vaguer one lets the postures
+    // fit better.
+    let dist = |v: &Value| (0..4).map(|k| (h(v, k) - ruler[k]).powi(2)).sum::<f64>();
+    let tight = run(&["--ruler-sd-mm", "0.1"]);
+    let vague = run(&["--ruler-sd-mm", "10"]);
+    assert!(dist(&tight) < dist(&v) && dist(&v) < dist(&vague));
+    let rms = |v: &Value| f(&v["joints"][0]["e_rms_deg"]);
+    assert!(rms(&vague) < rms(&v) && rms(&v) < rms(&tight));
+    // The human output says what chose h.
+    let o = exoglove(&["calibrate", path, "--method", "map"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("ruler sd 1 mm"), "{text}");
+    assert!(
+        text.contains("the ruler values (nominal_mm) chose h"),
+        "{text}"
+    );
+}
+
+#[test]
 fn whole_finger_reports_phalanges() {
     let v = json(&["calibrate", &example("index_finger.toml"), "--json"]);
     let joints = v["joints"].as_array().unwrap();
@@ -369,6 +420,29 @@ fn rejects(text: &str, extra: &[&str], needles: &[&str]) {
     for n in needles {
         assert!(err.contains(n), "{n:?} not in {err}");
     }
+}
+
+#[test]
+fn map_without_ruler_values_or_with_a_bad_sd_is_named() {
+    rejects(
+        BASE,
+        &["--method", "map"],
+        &["index.pip", "nominal_mm", "map"],
+    );
+    let with_ruler = BASE.replace(
+        "l1_mm = 30.0",
+        "l1_mm = 30.0\nnominal_mm = [22.4, 7.0, 25.0, 10.5]",
+    );
+    rejects(
+        &with_ruler,
+        &["--method", "map", "--ruler-sd-mm=-1"],
+        &["index.pip", "ruler_sd_mm"],
+    );
+    rejects(
+        &with_ruler,
+        &["--method", "map", "--placement-sd-deg", "nan"],
+        &["index.pip", "placement_sd_deg"],
+    );
 }
 
 #[test]

@@ -49,8 +49,11 @@
 
 pub mod advise;
 pub mod error;
-pub mod fit;
-pub mod map;
+/// The small fits, now in `exoglove-calib` (re-exported for the evaluation
+/// API and its tests).
+pub use exoglove_calib::fit;
+/// The ruler-prior estimator, now `exoglove_calib::Method::Map`.
+pub use exoglove_calib::map;
 pub mod method;
 pub mod montecarlo;
 pub mod reference;

@@ -2,15 +2,14 @@
 //! session per method, calibrated and scored over the full flexion range.
 
 use crate::error::EvalError;
-use crate::map::{self, MapWeights};
 use crate::method::{Estimator, MethodSpec};
 use crate::setting::{JOINT, Setting};
 use crate::simulate::{self, TrialHand};
 use crate::stats::Summary;
 use crate::uncertainty::{Interval, Ranking, median_interval};
 use exoglove_calib::{
-    Bounds, CalibError, GaOptions, JointProblem, Method, Objective, Options, calibrate_joint,
-    samples,
+    Bounds, CalibError, GaOptions, JointProblem, MapOptions, Method, Objective, Options,
+    calibrate_joint, samples,
 };
 use exoglove_core::{Angle, Geometry, Identifiable, JointModel};
 
@@ -272,25 +271,14 @@ pub fn calibrate(
             Objective::Minimax,
         ),
         Estimator::TwoPosture => (Method::TwoPosture, Objective::Minimax),
-        Estimator::RulerMap => {
-            let opts = engine_options(plan, Objective::LeastSquares);
-            let mut t = Vec::with_capacity(postures.len());
-            let mut a = Vec::with_capacity(postures.len());
-            for (j, p) in postures.iter().enumerate() {
-                let c = samples::combine(JOINT, j, p, &opts).map_err(|e| e.to_string())?;
-                t.push(c.theta.rad());
-                a.push(c.alpha.rad());
-            }
-            let n = s.noise;
-            let w = MapWeights {
-                placement_rad: n.placement_sd.rad(),
-                alpha_rad: n.sensor_sd.rad() / (n.samples as f64).sqrt(),
-                ruler_mm: n.ruler_sd_mm,
-            };
-            return map::fit(l1, &t, &a, &hand.ruler_mm, &bounds, &w)
-                .map(|(_, id)| id)
-                .ok_or_else(|| "map: no start point within the linkage's reach".into());
-        }
+        Estimator::RulerMap => (
+            Method::Map(MapOptions {
+                placement_sd: s.noise.placement_sd,
+                sensor_sd: s.noise.sensor_sd,
+                ruler_sd_mm: s.noise.ruler_sd_mm,
+            }),
+            Objective::LeastSquares,
+        ),
     };
     let problem = JointProblem {
         name: JOINT.into(),

@@ -13,7 +13,9 @@ pub mod calfile;
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use exoglove_calib::finger::{self, JointKind, Phalanges};
-use exoglove_calib::{GaOptions, JointCalibration, Method, Objective, Options, calibrate_joint};
+use exoglove_calib::{
+    GaOptions, JointCalibration, MapOptions, Method, Objective, Options, calibrate_joint,
+};
 use exoglove_core::Angle;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -31,6 +33,9 @@ pub enum MethodArg {
     Ga,
     /// The earlier two-posture method (h1, h3 from nominal_mm; h2, h4 from 0 and 90 deg).
     TwoPosture,
+    /// Least squares with the ruler values (nominal_mm) as a prior, weighted by
+    /// --placement-sd-deg, --sensor-sd-deg and --ruler-sd-mm.
+    Map,
 }
 
 /// Objective of `optimal` and `ga`.
@@ -89,6 +94,15 @@ pub struct CalibrateArgs {
     /// Branch and bound: stop when the certified gap is below this (degrees).
     #[arg(long = "gap-tol", value_name = "DEG", default_value_t = Options::default().gap_tol.deg())]
     pub gap_tol_deg: f64,
+    /// With --method map: how far the finger sits off a block, one sd, degrees.
+    #[arg(long, value_name = "DEG", default_value_t = MapOptions::REFERENCE.placement_sd.deg())]
+    pub placement_sd_deg: f64,
+    /// With --method map: sensor noise of one alpha sample, one sd, degrees.
+    #[arg(long, value_name = "DEG", default_value_t = MapOptions::REFERENCE.sensor_sd.deg())]
+    pub sensor_sd_deg: f64,
+    /// With --method map: error of each ruler value in nominal_mm, one sd, mm.
+    #[arg(long, value_name = "MM", default_value_t = MapOptions::REFERENCE.ruler_sd_mm)]
+    pub ruler_sd_mm: f64,
     /// Branch and bound: budget of boxes per joint.
     #[arg(long, default_value_t = Options::default().max_boxes)]
     pub max_boxes: usize,
@@ -167,9 +181,19 @@ struct FingerOut {
 struct Output {
     method: &'static str,
     objective: &'static str,
+    /// With `map`: the noise model the prior weighs with.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    prior: Option<PriorOut>,
     seed: u64,
     joints: Vec<JointOut>,
     fingers: Vec<FingerOut>,
+}
+
+#[derive(Debug, Serialize)]
+struct PriorOut {
+    placement_sd_deg: f64,
+    sensor_sd_deg: f64,
+    ruler_sd_mm: f64,
 }
 
 fn method_name(m: MethodArg) -> &'static str {
@@ -177,6 +201,7 @@ fn method_name(m: MethodArg) -> &'static str {
         MethodArg::Optimal => "optimal",
         MethodArg::Ga => "ga",
         MethodArg::TwoPosture => "two-posture",
+        MethodArg::Map => "map",
     }
 }
 
@@ -224,6 +249,11 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
             ..GaOptions::default()
         }),
         MethodArg::TwoPosture => Method::TwoPosture,
+        MethodArg::Map => Method::Map(MapOptions {
+            placement_sd: Angle::from_deg(args.placement_sd_deg),
+            sensor_sd: Angle::from_deg(args.sensor_sd_deg),
+            ruler_sd_mm: args.ruler_sd_mm,
+        }),
     };
 
     let mut results: Vec<(JointCalibration, u64)> = Vec::with_capacity(parsed.joints.len());
@@ -265,9 +295,21 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
             }
         }
     }
+    let map = args.method == MethodArg::Map;
     let output = Output {
         method: method_name(args.method),
-        objective: objective.name(),
+        // Map minimises the posterior: squared theta errors and squared
+        // ruler deviations, each over its variance.
+        objective: if map {
+            "lsq + ruler prior"
+        } else {
+            objective.name()
+        },
+        prior: map.then_some(PriorOut {
+            placement_sd_deg: args.placement_sd_deg,
+            sensor_sd_deg: args.sensor_sd_deg,
+            ruler_sd_mm: args.ruler_sd_mm,
+        }),
         seed: args.seed,
         joints,
         fingers: fingers.iter().map(|(f, ph)| finger_out(f, ph)).collect(),
@@ -399,6 +441,13 @@ fn human(o: &Output, args: &CalibrateArgs) -> String {
     if args.method == MethodArg::Ga {
         let _ = write!(s, ", seed {}", o.seed);
     }
+    if let Some(p) = &o.prior {
+        let _ = write!(
+            s,
+            " (ruler sd {} mm, placement sd {} deg, sensor sd {} deg per sample)",
+            p.ruler_sd_mm, p.placement_sd_deg, p.sensor_sd_deg
+        );
+    }
     s.push_str("\n\n");
     let _ = writeln!(
         s,
@@ -415,8 +464,16 @@ fn human(o: &Output, args: &CalibrateArgs) -> String {
     for j in &o.joints {
         let _ = writeln!(
             s,
-            "\n{}: r1 = {:.4} mm, r2 = {:.4} mm, phi = {:.4} deg (all the postures determine)",
-            j.name, j.r1_mm, j.r2_mm, j.phi_deg
+            "\n{}: r1 = {:.4} mm, r2 = {:.4} mm, phi = {:.4} deg ({})",
+            j.name,
+            j.r1_mm,
+            j.r2_mm,
+            j.phi_deg,
+            if o.prior.is_some() {
+                "from the postures and the ruler prior"
+            } else {
+                "all the postures determine"
+            }
         );
         let res: Vec<String> = j
             .postures
@@ -432,6 +489,12 @@ fn human(o: &Output, args: &CalibrateArgs) -> String {
             .map(|(k, [a, b])| format!("h{} {a:.4}..{b:.4}", k + 1))
             .collect();
         let _ = writeln!(s, "  equally good h (mm): {}", rng.join(", "));
+        if o.prior.is_some() {
+            let _ = writeln!(
+                s,
+                "  the postures cannot choose among those; the ruler values (nominal_mm) chose h"
+            );
+        }
         if j.postures.len() == 3 {
             let _ = writeln!(
                 s,

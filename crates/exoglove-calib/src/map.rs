@@ -20,14 +20,13 @@
 //! three combinations. It uses the placement, sensor and ruler sds of the
 //! setting: a user states them as the noise model of the protocol.
 //!
-//! Relations and Eqs 7-10 are not imposed here (the result's `(r1, r2, phi)`
-//! is what the score uses).
-// todo: move this estimator into exoglove-calib as `Method::Map`, so that
-// `exoglove calibrate` can use the ruler values the same way and choose a
-// member of the family that satisfies relations and Eqs 7-10.
+//! Relations and Eqs 7-10 are not imposed by [`fit()`]; [`crate::Method::Map`]
+//! (through [`crate::calibrate_joint`]) keeps the MAP `h` when it satisfies
+//! them, and otherwise returns the member of its `(r1, r2, phi)` family
+//! nearest to the ruler values that does.
 
+use crate::Bounds;
 use crate::fit::{self, levenberg_marquardt, theta_and_grad};
-use exoglove_calib::Bounds;
 use exoglove_core::{Angle, Identifiable};
 
 /// The noise model the estimator weighs with.
@@ -76,6 +75,22 @@ pub fn fit(
     bounds: &Bounds,
     w: &MapWeights,
 ) -> Option<([f64; 4], Identifiable)> {
+    fit_from(l1_mm, t, alpha, ruler_mm, bounds, w, None)
+}
+
+/// [`fit()`] started from `start_mm` when given (e.g. the certified
+/// least-squares optimum inside bounds and relations, which a projected
+/// Levenberg-Marquardt started outside them can miss), else from the
+/// unconstrained least-squares member nearest the ruler values.
+pub fn fit_from(
+    l1_mm: f64,
+    t: &[f64],
+    alpha: &[f64],
+    ruler_mm: &[f64; 4],
+    bounds: &Bounds,
+    w: &MapWeights,
+    start_mm: Option<[f64; 4]>,
+) -> Option<([f64; 4], Identifiable)> {
     let d: Vec<f64> = alpha
         .iter()
         .map(|a| fit::ac2(l1_mm, Angle::from_rad(*a)))
@@ -85,10 +100,14 @@ pub fn fit(
             *x = x.clamp(lo.max(1e-6), *hi);
         }
     };
-    let start_id = fit::lsq_identifiable(l1_mm, t, &d);
-    let x0 = match &start_id {
-        Some(id) => nearest_member(id, ruler_mm),
-        None => *ruler_mm,
+    let start_id = match start_mm {
+        Some(h) => Some(exoglove_core::Geometry::new(l1_mm, h).identifiable()),
+        None => fit::lsq_identifiable(l1_mm, t, &d),
+    };
+    let x0 = match (start_mm, &start_id) {
+        (Some(h), _) => h,
+        (None, Some(id)) => nearest_member(id, ruler_mm),
+        (None, None) => *ruler_mm,
     };
     // Weights from the start model's slope (or the placement sd alone).
     let sd: Vec<f64> = alpha

@@ -1,4 +1,5 @@
-//! Small nonlinear least-squares fits used by the evaluation:
+//! Small nonlinear least-squares fits (used by [`crate::map`] and by the
+//! Monte Carlo of `exoglove-eval`):
 //!
 //! * [`lsq_identifiable`]: unconstrained least squares of the theta errors
 //!   in `(r1, r2, phi)`, started from the linear fit of Eq 11. Inside the
@@ -129,7 +130,7 @@ pub fn ac2(l1_mm: f64, alpha: Angle) -> f64 {
 }
 
 /// Linear least squares of Eq 11 in `(A, B, C)`, converted to `(r1, r2, phi)`.
-pub(crate) fn linear_identifiable(l1_mm: f64, t: &[f64], d: &[f64]) -> Option<Identifiable> {
+pub fn linear_identifiable(l1_mm: f64, t: &[f64], d: &[f64]) -> Option<Identifiable> {
     let mut m = [[0.0; 3]; 3];
     let mut b = [0.0; 3];
     for (ti, di) in t.iter().zip(d) {
