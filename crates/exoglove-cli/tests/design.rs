@@ -1,37 +1,14 @@
 //! `exoglove design sweep` and `exoglove design optimize`, run as a user
 //! would: exit status, stdout, and the files they write.
 
+mod support;
+
 use exoglove_core::{ConstraintReport, Geometry};
 use exoglove_design::ThetaGrid;
 use exoglove_design::checks;
 use serde_json::Value;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn exoglove(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_exoglove"))
-        .args(args)
-        .output()
-        .expect("run exoglove")
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = exoglove(args);
-    assert!(
-        o.status.success(),
-        "{args:?} failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8(o.stdout).unwrap()
-}
-
-fn bad_input(args: &[&str]) -> String {
-    let o = exoglove(args);
-    assert_eq!(o.status.code(), Some(2), "{args:?}: {o:?}");
-    let err = String::from_utf8(o.stderr).unwrap();
-    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
-    err
-}
+use support::{bad_input, json, ok};
 
 /// The SVG parses as XML with an `svg` root of the expected size and
 /// contains `text`.
@@ -113,7 +90,7 @@ fn sweep_fig4_writes_csv_svg_png_and_says_where() {
 #[test]
 fn sweep_json_reports_the_fig6_finding() {
     let dir = tempfile::tempdir().unwrap();
-    let stdout = ok(&[
+    let v = json(&[
         "design",
         "sweep",
         "--preset",
@@ -122,7 +99,6 @@ fn sweep_json_reports_the_fig6_finding() {
         dir.path().to_str().unwrap(),
         "--json",
     ]);
-    let v: Value = serde_json::from_str(&stdout).unwrap();
     let k = v["trend"]["k"].as_array().unwrap();
     let dirs: Vec<&str> = k.iter().map(|s| s["direction"].as_str().unwrap()).collect();
     assert_eq!(dirs, ["increasing", "mixed", "decreasing"]);
@@ -139,7 +115,7 @@ fn sweep_json_reports_the_fig6_finding() {
 #[test]
 fn sweep_of_lists_marks_where_the_links_cannot_close() {
     let dir = tempfile::tempdir().unwrap();
-    let stdout = ok(&[
+    let v = json(&[
         "design",
         "sweep",
         "--l1",
@@ -152,7 +128,6 @@ fn sweep_of_lists_marks_where_the_links_cannot_close() {
         "short",
         "--json",
     ]);
-    let v: Value = serde_json::from_str(&stdout).unwrap();
     let c = &v["curves"][0];
     assert_eq!(c["label"], "l1 = 17 mm");
     let checks: Vec<&str> = c["violations"]

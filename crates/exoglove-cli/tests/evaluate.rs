@@ -6,37 +6,10 @@
 //! every check below can still fail: the tolerances are several sampling
 //! standard deviations of a median at that count, no more.
 
+mod support;
+
 use serde_json::Value;
-use std::process::{Command, Output};
-
-fn exoglove(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_exoglove"))
-        .args(args)
-        .output()
-        .expect("run exoglove")
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = exoglove(args);
-    assert!(
-        o.status.success(),
-        "{args:?} failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8(o.stdout).unwrap()
-}
-
-fn json(args: &[&str]) -> Value {
-    serde_json::from_str(&ok(args)).unwrap()
-}
-
-fn bad_input(args: &[&str]) -> String {
-    let o = exoglove(args);
-    assert_eq!(o.status.code(), Some(2), "{args:?}: {o:?}");
-    let err = String::from_utf8(o.stderr).unwrap();
-    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
-    err
-}
+use support::{bad_input, json, ok};
 
 /// `method -> (median RMS, median max)` in deg.
 fn medians(v: &Value) -> std::collections::HashMap<String, (f64, f64)> {

@@ -5,15 +5,16 @@
 use exoglove_core::{Angle, Geometry, JointModel};
 use std::io::{BufRead, BufReader};
 use std::net::UdpSocket;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 fn exoglove() -> Command {
     Command::new(env!("CARGO_BIN_EXE_exoglove"))
 }
 
-/// Starts `exoglove sim ARGS` and returns it with the device string it printed.
-fn start_sim(args: &[&str]) -> (Child, String) {
+/// Starts `exoglove sim ARGS` and returns it (killed when dropped) with the
+/// device string it printed.
+fn start_sim(args: &[&str]) -> (Kill, String) {
     let mut child = exoglove()
         .arg("sim")
         .args(args)
@@ -26,7 +27,7 @@ fn start_sim(args: &[&str]) -> (Child, String) {
         .read_line(&mut line)
         .unwrap();
     let device = line.split_whitespace().next().unwrap().to_owned();
-    (child, device)
+    (Kill(child), device)
 }
 
 struct Kill(Child);
@@ -35,6 +36,15 @@ impl Drop for Kill {
         let _ = self.0.kill();
         let _ = self.0.wait();
     }
+}
+
+/// Asserts that a finished command succeeded, showing its stderr if not.
+fn assert_success(out: &Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 fn udp_listener() -> (UdpSocket, String) {
@@ -57,6 +67,27 @@ fn receive_json(s: &UdpSocket, until: Duration, max: usize) -> Vec<serde_json::V
     out
 }
 
+/// Starts `exoglove ARGS --udp-out ADDR` (stderr discarded) on a fresh
+/// listener and returns it (killed when dropped) with the JSON messages it
+/// published within `until`, at most `max` of them.
+fn published(
+    args: &[&str],
+    stdout: Stdio,
+    until: Duration,
+    max: usize,
+) -> (Kill, Vec<serde_json::Value>) {
+    let (rx, addr) = udp_listener();
+    let child = exoglove()
+        .args(args)
+        .args(["--udp-out", &addr])
+        .stdout(stdout)
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let child = Kill(child);
+    (child, receive_json(&rx, until, max))
+}
+
 fn theta_deg(v: &serde_json::Value, joint: &str) -> f64 {
     v["joints"][joint]["theta_rad"]
         .as_f64()
@@ -66,28 +97,22 @@ fn theta_deg(v: &serde_json::Value, joint: &str) -> f64 {
 
 #[test]
 fn sim_process_on_a_pty_to_run_to_a_udp_client() {
-    let (sim, device) = start_sim(&["--script", "hold", "--theta", "40", "--duration", "30"]);
-    let _sim = Kill(sim);
+    let (_sim, device) = start_sim(&["--script", "hold", "--theta", "40", "--duration", "30"]);
     assert!(device.starts_with("serial:/dev/pts/"), "{device}");
-    let (rx, addr) = udp_listener();
-    let run = exoglove()
-        .args([
+    let (_run, msgs) = published(
+        &[
             "run",
             "--device",
             &device,
             "--no-web",
-            "--udp-out",
-            &addr,
             "--duration",
             "2.5",
             "-q",
-        ])
-        .stderr(Stdio::piped())
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let _run = Kill(run);
-    let msgs = receive_json(&rx, Duration::from_secs(6), 1500);
+        ],
+        Stdio::null(),
+        Duration::from_secs(6),
+        1500,
+    );
     assert!(msgs.len() >= 1000, "only {} samples", msgs.len());
     // Without a profile the host measures with the nominal (ruler) geometry of
     // config/glove.toml; the sim's hidden truth for the index is Table 1.
@@ -120,7 +145,7 @@ fn sim_process_on_a_pty_to_run_to_a_udp_client() {
 
 #[test]
 fn sim_over_udp_recorded_to_csv() {
-    let (sim, device) = start_sim(&[
+    let (_sim, device) = start_sim(&[
         "--udp",
         "127.0.0.1:0",
         "--script",
@@ -128,7 +153,6 @@ fn sim_over_udp_recorded_to_csv() {
         "--duration",
         "30",
     ]);
-    let _sim = Kill(sim);
     assert!(device.starts_with("udp:127.0.0.1:"), "{device}");
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("rec.csv");
@@ -138,11 +162,7 @@ fn sim_over_udp_recorded_to_csv() {
         .args(["--duration", "1.5", "-q"])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
     let header = lines.next().unwrap();
@@ -161,26 +181,21 @@ fn sim_over_udp_recorded_to_csv() {
 
 #[test]
 fn run_device_sim_calibrates_itself_and_measures_within_the_calibration_error() {
-    let (rx, addr) = udp_listener();
-    let run = exoglove()
-        .args([
+    let (mut run, msgs) = published(
+        &[
             "run",
             "--device",
             "sim",
             "--no-web",
             "--script",
             "hold",
-            "--udp-out",
-            &addr,
             "--duration",
             "12",
-        ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut run = Kill(run);
-    let msgs = receive_json(&rx, Duration::from_secs(20), 800);
+        ],
+        Stdio::piped(),
+        Duration::from_secs(20),
+        800,
+    );
     let _ = run.0.kill();
     let mut table = String::new();
     std::io::Read::read_to_string(run.0.stdout.as_mut().unwrap(), &mut table).unwrap();
@@ -208,8 +223,7 @@ fn run_device_sim_calibrates_itself_and_measures_within_the_calibration_error() 
 #[test]
 fn a_recording_killed_mid_run_holds_only_whole_rows() {
     let dir = tempfile::tempdir().unwrap();
-    let (sim, device) = start_sim(&["--script", "open-close", "--duration", "30"]);
-    let _sim = Kill(sim);
+    let (_sim, device) = start_sim(&["--script", "open-close", "--duration", "30"]);
     let csv = dir.path().join("killed.csv");
     let mut run = exoglove()
         .args([
@@ -262,8 +276,7 @@ fn bad_device_and_taken_port_are_one_line_errors_with_status_2() {
 #[test]
 fn replay_plays_a_recording_back_at_its_pace() {
     let dir = tempfile::tempdir().unwrap();
-    let (sim, device) = start_sim(&["--script", "open-close", "--duration", "30"]);
-    let _sim = Kill(sim);
+    let (_sim, device) = start_sim(&["--script", "open-close", "--duration", "30"]);
     let csv = dir.path().join("r.csv");
     let out = exoglove()
         .args([
@@ -279,19 +292,14 @@ fn replay_plays_a_recording_back_at_its_pace() {
         .arg(&csv)
         .output()
         .unwrap();
-    assert!(out.status.success());
-    let (rx, addr) = udp_listener();
+    assert_success(&out);
     let t = Instant::now();
-    let replay = exoglove()
-        .arg("replay")
-        .arg(&csv)
-        .args(["--udp-out", &addr, "--speed", "2"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let _replay = Kill(replay);
-    let msgs = receive_json(&rx, Duration::from_secs(5), 800);
+    let (_replay, msgs) = published(
+        &["replay", csv.to_str().unwrap(), "--speed", "2"],
+        Stdio::piped(),
+        Duration::from_secs(5),
+        800,
+    );
     let took = t.elapsed().as_secs_f64();
     assert!(msgs.len() >= 800, "{} replayed", msgs.len());
     // 800 samples at 1 kHz recorded = 0.8 s, at 2x = 0.4 s; not instantaneous, not 1x.
@@ -339,11 +347,7 @@ fn guided_calibration_saves_a_profile_that_run_loads_and_checks() {
         .arg(dir.path())
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
         stdout.contains("E_max_deg") && stdout.contains("profile saved"),
@@ -372,11 +376,7 @@ fn guided_calibration_saves_a_profile_that_run_loads_and_checks() {
         .arg(dir.path())
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     assert!(String::from_utf8_lossy(&out.stderr).contains("profile:"));
 
     // ... a profile made on another device is refused ...
@@ -399,9 +399,8 @@ fn guided_calibration_saves_a_profile_that_run_loads_and_checks() {
 
 #[test]
 fn force_feedback_renders_the_ball_and_stop_reaches_the_glove() {
-    let (rx, addr) = udp_listener();
-    let run = exoglove()
-        .args([
+    let (_run, msgs) = published(
+        &[
             "run",
             "--device",
             "sim",
@@ -409,18 +408,14 @@ fn force_feedback_renders_the_ball_and_stop_reaches_the_glove() {
             "--script",
             "grasp",
             "--no-web",
-            "--udp-out",
-            &addr,
             "--duration",
             "9",
             "-q",
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let _run = Kill(run);
-    let msgs = receive_json(&rx, Duration::from_secs(25), 4000);
+        ],
+        Stdio::null(),
+        Duration::from_secs(25),
+        4000,
+    );
     assert!(msgs.len() >= 2000, "{} samples", msgs.len());
     let forces: Vec<&serde_json::Value> = msgs.iter().filter_map(|m| m.get("force")).collect();
     assert!(!forces.is_empty(), "no force-feedback state in the stream");
@@ -452,16 +447,11 @@ fn force_feedback_renders_the_ball_and_stop_reaches_the_glove() {
     }
 
     // `exoglove stop` on a separate simulated glove.
-    let (sim, device) = start_sim(&["--duration", "30"]);
-    let _sim = Kill(sim);
+    let (_sim, device) = start_sim(&["--duration", "30"]);
     let out = exoglove()
         .args(["stop", "--device", &device])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     assert!(String::from_utf8_lossy(&out.stdout).contains("vented"));
 }

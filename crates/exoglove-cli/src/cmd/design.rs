@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use crate::exit::RuntimeFailure;
+use crate::cmd::common::{self, OutDir};
 use crate::out;
 
 /// Arguments of `exoglove design`.
@@ -39,6 +39,39 @@ pub enum DesignCommand {
     /// Pareto front of (min k, min torque per newton, size) over ranges of
     /// l1, h1..h4, subject to Eqs 7-10 over the whole flexion range.
     Optimize(OptimizeArgs),
+}
+
+/// `--theta-from` and `--theta-to`, deg: the flexion range of both
+/// subcommands.
+#[derive(Debug, Args)]
+pub struct FlexionArgs {
+    /// Start of the flexion range, deg.
+    #[arg(
+        long = "theta-from",
+        value_name = "DEG",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    pub theta_from_deg: f64,
+    /// End of the flexion range, deg.
+    #[arg(
+        long = "theta-to",
+        value_name = "DEG",
+        default_value_t = 90.0,
+        allow_negative_numbers = true
+    )]
+    pub theta_to_deg: f64,
+}
+
+impl FlexionArgs {
+    /// The range as a grid of `step_deg` steps.
+    fn grid(&self, step_deg: f64) -> Result<ThetaGrid> {
+        Ok(ThetaGrid::new(
+            Angle::from_deg(self.theta_from_deg),
+            Angle::from_deg(self.theta_to_deg),
+            Angle::from_deg(step_deg),
+        )?)
+    }
 }
 
 /// Arguments of `exoglove design sweep`.
@@ -70,22 +103,9 @@ pub struct SweepArgs {
     /// `h_mm = [h1, h2, h3, h4]` and optional `label`.
     #[arg(long, value_name = "PATH", conflicts_with_all = ["l1_mm", "h_sets"])]
     pub file: Option<PathBuf>,
-    /// Start of the flexion range, deg.
-    #[arg(
-        long = "theta-from",
-        value_name = "DEG",
-        default_value_t = 0.0,
-        allow_negative_numbers = true
-    )]
-    pub theta_from_deg: f64,
-    /// End of the flexion range, deg.
-    #[arg(
-        long = "theta-to",
-        value_name = "DEG",
-        default_value_t = 90.0,
-        allow_negative_numbers = true
-    )]
-    pub theta_to_deg: f64,
+    /// The flexion range.
+    #[command(flatten)]
+    pub flexion: FlexionArgs,
     /// Flexion step, deg.
     #[arg(long = "step", value_name = "DEG", default_value_t = 0.5)]
     pub step_deg: f64,
@@ -123,22 +143,9 @@ pub struct OptimizeArgs {
     /// Range of h4, mm.
     #[arg(long, value_name = "RANGE", default_value = "7..15")]
     pub h4: String,
-    /// Start of the flexion range, deg.
-    #[arg(
-        long = "theta-from",
-        value_name = "DEG",
-        default_value_t = 0.0,
-        allow_negative_numbers = true
-    )]
-    pub theta_from_deg: f64,
-    /// End of the flexion range, deg.
-    #[arg(
-        long = "theta-to",
-        value_name = "DEG",
-        default_value_t = 90.0,
-        allow_negative_numbers = true
-    )]
-    pub theta_to_deg: f64,
+    /// The flexion range.
+    #[command(flatten)]
+    pub flexion: FlexionArgs,
     /// Flexion step for evaluating the objectives, deg.
     #[arg(long = "step", value_name = "DEG", default_value_t = 1.0)]
     pub step_deg: f64,
@@ -220,17 +227,11 @@ fn fmt_mm(v: f64) -> String {
 }
 
 fn parse_h(s: &str) -> Result<[f64; 4]> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|p| {
-            p.trim()
-                .parse::<f64>()
-                .with_context(|| format!("--h {s:?}: {p:?} is not a number"))
-        })
-        .collect::<Result<_>>()?;
-    v.as_slice()
-        .try_into()
-        .map_err(|_| anyhow::anyhow!("--h {s:?} needs exactly four values h1,h2,h3,h4"))
+    common::list(
+        s,
+        |p| common::number(p, || format!("--h {s:?}: {p:?} is not a number")),
+        |_| format!("--h {s:?} needs exactly four values h1,h2,h3,h4"),
+    )
 }
 
 fn family(args: &SweepArgs) -> Result<Family> {
@@ -405,11 +406,7 @@ fn run_sweep(args: &SweepArgs) -> Result<()> {
         );
     }
     check_stem(&fam.name)?;
-    let grid = ThetaGrid::new(
-        Angle::from_deg(args.theta_from_deg),
-        Angle::from_deg(args.theta_to_deg),
-        Angle::from_deg(args.step_deg),
-    )?;
+    let grid = args.flexion.grid(args.step_deg)?;
     let curves = sweep_all(&fam.members, &grid)?;
     // todo: a sweep over l1 x h (both lists longer than one) has no single
     // swept parameter, so no trend is reported; group it by l1 or by h.
@@ -425,8 +422,8 @@ fn run_sweep(args: &SweepArgs) -> Result<()> {
     let summary = SweepOut {
         name: fam.name.clone(),
         title: fam.title.clone(),
-        theta_from_deg: args.theta_from_deg,
-        theta_to_deg: args.theta_to_deg,
+        theta_from_deg: args.flexion.theta_from_deg,
+        theta_to_deg: args.flexion.theta_to_deg,
         theta_step_deg: args.step_deg,
         curves: curves.iter().map(curve_out).collect(),
         trend: trend.as_ref().map(|t: &Trend| TrendOut {
@@ -458,7 +455,7 @@ fn run_sweep(args: &SweepArgs) -> Result<()> {
         if c.violations.is_empty() {
             text += &format!(
                 "; Eqs 7-10 hold on {}..{} deg",
-                args.theta_from_deg, args.theta_to_deg
+                args.flexion.theta_from_deg, args.flexion.theta_to_deg
             );
         }
         for v in &c.violations {
@@ -581,14 +578,8 @@ fn write_outputs(
 ) -> Result<FilesOut> {
     let svg = exoglove_plot::render_svg(figure)?;
     let png = exoglove_plot::render_png(figure)?;
-    std::fs::create_dir_all(dir)
-        .map_err(|e| RuntimeFailure(format!("cannot create {}: {e}", dir.display())))?;
-    let write = |ext: &str, bytes: &[u8]| -> Result<String> {
-        let path = dir.join(format!("{stem}.{ext}"));
-        std::fs::write(&path, bytes)
-            .map_err(|e| RuntimeFailure(format!("cannot write {}: {e}", path.display())))?;
-        Ok(path.display().to_string())
-    };
+    let dir = OutDir::create(dir)?;
+    let write = |ext: &str, bytes: &[u8]| dir.write(&format!("{stem}.{ext}"), bytes);
     Ok(FilesOut {
         csv: write("csv", csv)?,
         svg: write("svg", svg.as_bytes())?,
@@ -599,18 +590,11 @@ fn write_outputs(
 // ------------------------------------------------------------- optimize ---
 
 fn parse_range(name: &'static str, s: &str) -> Result<ParamRange> {
-    let num = |p: &str| {
-        p.trim().parse::<f64>().with_context(|| {
+    let (lo, hi) = common::lo_hi(s, |p| {
+        common::number(p, || {
             format!("--{name} {s:?}: {p:?} is not a number (use LO..HI or one value)")
         })
-    };
-    let (lo, hi) = match s.split_once("..") {
-        Some((a, b)) => (num(a)?, num(b)?),
-        None => {
-            let v = num(s)?;
-            (v, v)
-        }
-    };
+    })?;
     Ok(ParamRange::new(name, lo, hi)?)
 }
 
@@ -750,11 +734,7 @@ fn run_optimize(args: &OptimizeArgs) -> Result<()> {
             parse_range("h3", &args.h3)?,
             parse_range("h4", &args.h4)?,
         ],
-        flexion: ThetaGrid::new(
-            Angle::from_deg(args.theta_from_deg),
-            Angle::from_deg(args.theta_to_deg),
-            Angle::from_deg(args.step_deg),
-        )?,
+        flexion: args.flexion.grid(args.step_deg)?,
         margin_mm: args.margin_mm,
         grid_points: args.grid,
         rounds: args.rounds,
@@ -785,8 +765,8 @@ fn run_optimize(args: &OptimizeArgs) -> Result<()> {
         args.h2,
         args.h3,
         args.h4,
-        args.theta_from_deg,
-        args.theta_to_deg,
+        args.flexion.theta_from_deg,
+        args.flexion.theta_to_deg,
         args.margin_mm,
         args.seed
     );
@@ -800,8 +780,8 @@ fn run_optimize(args: &OptimizeArgs) -> Result<()> {
         seed: args.seed,
         l1_mm: rng_out(&spec.l1_mm),
         h_mm: spec.h_mm.each_ref().map(rng_out),
-        theta_from_deg: args.theta_from_deg,
-        theta_to_deg: args.theta_to_deg,
+        theta_from_deg: args.flexion.theta_from_deg,
+        theta_to_deg: args.flexion.theta_to_deg,
         theta_step_deg: args.step_deg,
         margin_mm: args.margin_mm,
         evaluated: front.evaluated,
@@ -825,8 +805,8 @@ fn run_optimize(args: &OptimizeArgs) -> Result<()> {
         args.h2,
         args.h3,
         args.h4,
-        args.theta_from_deg,
-        args.theta_to_deg,
+        args.flexion.theta_from_deg,
+        args.flexion.theta_to_deg,
         args.step_deg,
         args.margin_mm
     );

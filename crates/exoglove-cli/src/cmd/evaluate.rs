@@ -22,6 +22,7 @@ use serde::Serialize;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
+use crate::cmd::common::{self, OutDir};
 use crate::exit::RuntimeFailure;
 use crate::out;
 
@@ -143,26 +144,16 @@ pub struct EvaluateArgs {
 }
 
 fn num(what: &str, s: &str) -> Result<f64> {
-    s.trim()
-        .parse::<f64>()
-        .with_context(|| format!("{what}: {s:?} is not a number"))
+    common::number(s, || format!("{what}: {s:?} is not a number"))
 }
 
 fn range(what: &str, s: &str) -> Result<(f64, f64)> {
-    match s.split_once("..") {
-        Some((a, b)) => Ok((num(what, a)?, num(what, b)?)),
-        None => {
-            let v = num(what, s)?;
-            Ok((v, v))
-        }
-    }
+    common::lo_hi(s, |p| num(what, p))
 }
 
 fn five<T>(what: &str, s: &str, f: impl Fn(&str) -> Result<T>) -> Result<[T; 5]> {
-    let v: Vec<T> = s.split(',').map(f).collect::<Result<_>>()?;
-    let n = v.len();
-    v.try_into().map_err(|_| {
-        anyhow::anyhow!("{what} {s:?}: expected L1,H1,H2,H3,H4 (five values), got {n}")
+    common::list(s, f, |n| {
+        format!("{what} {s:?}: expected L1,H1,H2,H3,H4 (five values), got {n}")
     })
 }
 
@@ -753,21 +744,14 @@ fn write_files(dir: &Path, plan: &Plan, eval: &Evaluation) -> Result<FilesOut> {
     let fig = box_figure(plan, eval);
     let svg = exoglove_plot::render_svg(&fig)?;
     let png = exoglove_plot::render_png(&fig)?;
-    std::fs::create_dir_all(dir)
-        .map_err(|e| RuntimeFailure(format!("cannot create {}: {e}", dir.display())))?;
-    let write = |name: &str, bytes: &[u8]| -> Result<String> {
-        let path = dir.join(name);
-        std::fs::write(&path, bytes)
-            .map_err(|e| RuntimeFailure(format!("cannot write {}: {e}", path.display())))?;
-        Ok(path.display().to_string())
-    };
+    let dir = OutDir::create(dir)?;
     Ok(FilesOut {
         csv: vec![
-            write("evaluate-trials.csv", &trials_csv)?,
-            write("evaluate-summary.csv", &summary_csv)?,
+            dir.write("evaluate-trials.csv", &trials_csv)?,
+            dir.write("evaluate-summary.csv", &summary_csv)?,
         ],
-        svg: write("evaluate.svg", svg.as_bytes())?,
-        png: write("evaluate.png", &png)?,
+        svg: dir.write("evaluate.svg", svg.as_bytes())?,
+        png: dir.write("evaluate.png", &png)?,
     })
 }
 

@@ -3,6 +3,7 @@
 
 pub mod calibrate;
 pub mod calibrate_live;
+pub mod common;
 pub mod demo;
 pub mod design;
 pub mod evaluate;
