@@ -4,11 +4,11 @@
 //! place the simulated fingers).
 
 use exoglove_calib::finger::PhalanxOptions;
-use exoglove_calib::{JointCalibration, Method, Options, Posture, calibrate_joint};
+use exoglove_calib::{JointCalibration, Posture, calibrate_joint};
 use exoglove_core::Angle;
 use exoglove_device::SimHandle;
 use exoglove_glove::{FingerJoint, GloveDescription, HandModel};
-use exoglove_live::guided::joint_problem;
+use exoglove_live::guided::{GuidedConfig, joint_problem};
 use exoglove_live::profile::{JointProfile, Profile, ProfileStore, device_id_hex, now_rfc3339};
 use exoglove_publish::{HelloMsg, JointInfo};
 use exoglove_server::Hub;
@@ -195,8 +195,9 @@ impl Control for LiveControl {
                     alpha_samples: p.alpha_deg.iter().map(|a| Angle::from_deg(*a)).collect(),
                 })
                 .collect();
-            let c = calibrate_joint(&problem, &Method::Optimal, &Options::default())
-                .map_err(|e| e.to_string())?;
+            // The same method and objective as the guided calibration.
+            let g = GuidedConfig::default();
+            let c = calibrate_joint(&problem, &g.method, &g.options).map_err(|e| e.to_string())?;
             joints.insert(
                 name.clone(),
                 JointFit {

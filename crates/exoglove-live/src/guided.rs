@@ -8,7 +8,8 @@
 
 use exoglove_calib::finger::{PhalanxOptions, dip_posture, phalanges};
 use exoglove_calib::{
-    Bounds, CalibError, JointCalibration, JointProblem, Method, Options, Posture, calibrate_joint,
+    Bounds, CalibError, JointCalibration, JointProblem, Method, Objective, Options, Posture,
+    calibrate_joint,
 };
 use exoglove_core::Angle;
 use exoglove_device::{Captured, GloveSession, SessionError};
@@ -110,7 +111,13 @@ impl Default for GuidedConfig {
             min_settle: Duration::from_millis(300),
             bounds_margin_mm: 5.0,
             method: Method::Optimal,
-            options: Options::default(),
+            // Least squares, not the paper's minimax: over the whole flexion
+            // range it is 8-16% more accurate on the same postures
+            // (`exoglove evaluate`, README "Accuracy").
+            options: Options {
+                objective: Objective::LeastSquares,
+                ..Options::default()
+            },
             phalanx: PhalanxOptions::default(),
         }
     }
