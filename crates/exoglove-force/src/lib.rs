@@ -13,7 +13,8 @@
 //!   joint torques.
 //! * Eq 5 of each calibrated joint ([`exoglove_core::JointModel::force_for_torque_n`])
 //!   turns a joint torque into a muscle force, and the Chou-Hannaford model
-//!   ([`Pam`]) a muscle force into a pressure.
+//!   ([`Pam`], of the muscle the glove description gives the joint,
+//!   [`exoglove_glove::MuscleSpec`]) a muscle force into a pressure.
 //! * [`ForceChannel`]: PI on the measured force with anti-windup, set-point
 //!   slew limit, force and pressure limits. [`ForceLoop`]: the whole chain per
 //!   sample, off unless enabled, venting on stale or invalid input.
@@ -61,7 +62,7 @@ pub use kinematics::{Contact, Finger, Pose};
 pub use loop_::{ForceLoop, JointForce, LoopMode, SetPoints, StepFault};
 pub use pam::Pam;
 pub use scene::{Scene, SceneObject, Shape};
-pub use settings::{ControllerSettings, ForceSettings, MuscleSettings};
+pub use settings::{ControllerSettings, ForceSettings, MuscleLimits};
 pub use vec3::Vec3;
 
 /// The example scene shipped with exoglove (`examples/scenes/sphere.toml`):

@@ -165,7 +165,9 @@ const KINDS: [FingerJoint; 3] = [FingerJoint::Mp, FingerJoint::Pip, FingerJoint:
 impl ForceLoop {
     /// A loop for the joints of `hand` (the calibrated models; the order of
     /// its joints is the order of `step`'s inputs), rendering `scene`, tuned
-    /// by `settings`. Starts disabled.
+    /// by `settings`. Each joint's muscle (model and limits) is the one its
+    /// [`exoglove_glove::JointSpec::muscle`] describes; `settings` may only
+    /// lower its limits. Starts disabled.
     pub fn new(
         hand: &HandModel,
         scene: &Scene,
@@ -196,16 +198,15 @@ impl ForceLoop {
                 });
             }
             muscle_channels = muscle_channels.max(spec.muscle_channel + 1);
-            let m = settings.muscle_for(&name);
-            let pam = Pam::new(&name, m.resting_length_mm, m.braid_angle, m.diameter_mm)?;
-            let max_p = m
-                .max_pressure_kpa
-                .map_or(spec.max_pressure_kpa, |p| p.min(spec.max_pressure_kpa));
+            // The muscle as the glove description has it; the settings may
+            // only lower its limits.
+            let m = &spec.muscle;
+            let limits = settings.limits_for(&name);
             let channel = ForceChannel::new(
-                pam,
+                Pam::from_spec(&name, m)?,
                 m.operating_contraction,
-                m.max_force_n,
-                max_p,
+                limits.max_force_n(m),
+                limits.max_pressure_kpa(m),
                 &settings.controller,
             )?;
             let finger = spec.name.finger();

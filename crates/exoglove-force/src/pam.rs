@@ -25,6 +25,7 @@
 
 use crate::error::{ForceError, invalid};
 use exoglove_core::Angle;
+use exoglove_glove::MuscleSpec;
 
 /// A pneumatic artificial muscle's static parameters.
 #[derive(Debug, Clone, PartialEq)]
@@ -87,6 +88,18 @@ impl Pam {
             b: 1.0 / (s * s),
             max_contraction: 1.0 - 1.0 / (3f64.sqrt() * th.cos()),
         })
+    }
+
+    /// The muscle `name` the glove description describes (its resting
+    /// length, braid angle and diameter; the limits and operating contraction
+    /// are the controller's business).
+    pub fn from_spec(name: impl Into<String>, spec: &MuscleSpec) -> Result<Pam, ForceError> {
+        Pam::new(
+            name,
+            spec.resting_length_mm,
+            spec.braid_angle,
+            spec.diameter_mm,
+        )
     }
 
     /// The muscle's name.

@@ -1,5 +1,12 @@
-//! Settings of the force loop: controller gains and timing, muscle
-//! parameters and per-channel limits, with defaults, optionally from TOML.
+//! Settings of the force loop: controller gains and timing, and optional
+//! extra force and pressure limits for this session, with defaults,
+//! optionally from TOML.
+//!
+//! The muscles themselves (resting length, diameter, braid angle, operating
+//! contraction, and the glove's own force and pressure limits) belong to the
+//! glove, so they are in the glove description (`[muscle_defaults]` and
+//! `[[muscle]]` of `config/glove.toml`, [`exoglove_glove::MuscleSpec`]); a
+//! settings file that still sets one is an error saying where it went.
 //!
 //! ```toml
 //! [controller]
@@ -14,20 +21,16 @@
 //! sensor_range_n = 200.0    # |force reading| above this is garbage
 //! command_headroom = 1.5    # the PI may command at most 1.5 x the force limit (model force)
 //!
-//! [muscle]                  # every muscle, unless overridden per joint
-//! resting_length_mm = 120.0
-//! braid_angle_deg = 25.0
-//! diameter_mm = 6.0
-//! operating_contraction = 0.05
-//! max_force_n = 15.0
-//! # max_pressure_kpa = 300.0   # optional; the glove description's limit always applies
+//! [muscle]                  # optional extra limits for every muscle; the stricter of
+//! max_force_n = 12.0        # these and the glove description's applies
+//! # max_pressure_kpa = 300.0
 //!
-//! [joint."index.pip"]      # overrides, same keys as [muscle]
+//! [joint."index.pip"]      # per joint, same keys as [muscle]
 //! max_force_n = 10.0
 //! ```
 
 use crate::error::{ForceError, invalid};
-use exoglove_core::Angle;
+use exoglove_glove::MuscleSpec;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 
@@ -81,51 +84,58 @@ impl Default for ControllerSettings {
     }
 }
 
-/// One muscle's model parameters and limits.
-///
-/// todo(issue 6): issue 6 wants these in the glove description
-/// (`config/glove.toml`, `[muscle_defaults]`); they live here until the
-/// exoglove-glove crate grows the fields.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MuscleSettings {
-    /// Resting length, mm.
-    pub resting_length_mm: f64,
-    /// Resting braid angle.
-    pub braid_angle: Angle,
-    /// Resting diameter, mm.
-    pub diameter_mm: f64,
-    /// Contraction ratio of the muscle while its brake holds it (isometric).
-    pub operating_contraction: f64,
+/// Extra limits on one muscle for this session: they can only lower the
+/// glove description's ([`exoglove_glove::MuscleSpec`]), whose limits always
+/// apply. `None`: the description's.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct MuscleLimits {
     /// Largest force set-point, N.
-    pub max_force_n: f64,
-    /// Extra pressure limit, kPa (the glove description's always applies).
+    pub max_force_n: Option<f64>,
+    /// Largest pressure, kPa.
     pub max_pressure_kpa: Option<f64>,
 }
 
-impl Default for MuscleSettings {
-    /// A small McKibben muscle (6 mm, 25 deg braid, 120 mm): about 5 N per
-    /// 25 kPa at 5 % contraction, so the default 15 N limit needs ~78 kPa.
-    fn default() -> Self {
-        MuscleSettings {
-            resting_length_mm: 120.0,
-            braid_angle: Angle::from_deg(25.0),
-            diameter_mm: 6.0,
-            operating_contraction: 0.05,
-            max_force_n: 15.0,
-            max_pressure_kpa: None,
+impl MuscleLimits {
+    /// The force limit for a muscle described as `muscle`: the stricter of
+    /// this and the description's, N.
+    pub fn max_force_n(&self, muscle: &MuscleSpec) -> f64 {
+        self.max_force_n
+            .map_or(muscle.max_force_n, |f| f.min(muscle.max_force_n))
+    }
+
+    /// The pressure limit for a muscle described as `muscle`: the stricter of
+    /// this and the description's, kPa.
+    pub fn max_pressure_kpa(&self, muscle: &MuscleSpec) -> f64 {
+        self.max_pressure_kpa
+            .map_or(muscle.max_pressure_kpa, |p| p.min(muscle.max_pressure_kpa))
+    }
+
+    /// Checks every value.
+    pub fn validate(&self, location: &str) -> Result<(), ForceError> {
+        for (field, v) in [
+            ("max_force_n", self.max_force_n),
+            ("max_pressure_kpa", self.max_pressure_kpa),
+        ] {
+            if let Some(v) = v
+                && !(v.is_finite() && v > 0.0)
+            {
+                return Err(invalid(location, field, v, "must be finite and > 0"));
+            }
         }
+        Ok(())
     }
 }
 
-/// Everything the force loop is tuned by.
+/// Everything the force loop is tuned by (the muscles are in the glove
+/// description).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ForceSettings {
     /// Gains, timing, thresholds.
     pub controller: ControllerSettings,
-    /// The muscle of every joint without an override.
-    pub muscle: MuscleSettings,
-    /// Per-joint muscle overrides (`index.pip`).
-    pub joints: BTreeMap<String, MuscleSettings>,
+    /// Extra limits on every joint's muscle without an override.
+    pub muscle: MuscleLimits,
+    /// Per-joint extra limits (`index.pip`), instead of `muscle`.
+    pub joints: BTreeMap<String, MuscleLimits>,
 }
 
 #[derive(Debug, Deserialize, Default)]
@@ -154,31 +164,48 @@ struct ControllerDto {
     command_headroom: Option<f64>,
 }
 
-#[derive(Debug, Deserialize, Default, Clone, Copy)]
+#[derive(Debug, Deserialize, Default, Clone)]
 #[serde(deny_unknown_fields)]
 struct MuscleDto {
-    resting_length_mm: Option<f64>,
-    braid_angle_deg: Option<f64>,
-    diameter_mm: Option<f64>,
-    operating_contraction: Option<f64>,
     max_force_n: Option<f64>,
     max_pressure_kpa: Option<f64>,
+    // Moved to the glove description: read only to say so.
+    resting_length_mm: Option<toml::Value>,
+    braid_angle_deg: Option<toml::Value>,
+    diameter_mm: Option<toml::Value>,
+    operating_contraction: Option<toml::Value>,
+    operating_contraction_ratio: Option<toml::Value>,
 }
 
 impl MuscleDto {
-    fn over(self, base: &MuscleSettings) -> MuscleSettings {
-        MuscleSettings {
-            resting_length_mm: self.resting_length_mm.unwrap_or(base.resting_length_mm),
-            braid_angle: self
-                .braid_angle_deg
-                .map_or(base.braid_angle, Angle::from_deg),
-            diameter_mm: self.diameter_mm.unwrap_or(base.diameter_mm),
-            operating_contraction: self
-                .operating_contraction
-                .unwrap_or(base.operating_contraction),
-            max_force_n: self.max_force_n.unwrap_or(base.max_force_n),
-            max_pressure_kpa: self.max_pressure_kpa.or(base.max_pressure_kpa),
+    /// These limits over `base`; an error for a key that moved to the glove
+    /// description.
+    fn over(&self, base: &MuscleLimits, location: &str) -> Result<MuscleLimits, ForceError> {
+        for (field, v) in [
+            ("resting_length_mm", &self.resting_length_mm),
+            ("braid_angle_deg", &self.braid_angle_deg),
+            ("diameter_mm", &self.diameter_mm),
+            ("operating_contraction", &self.operating_contraction),
+            (
+                "operating_contraction_ratio",
+                &self.operating_contraction_ratio,
+            ),
+        ] {
+            if let Some(v) = v {
+                return Err(invalid(
+                    location,
+                    field,
+                    v,
+                    "the muscle is part of the glove now: set it in the glove description \
+                     ([muscle_defaults] or [[muscle]] of glove.toml; the contraction is \
+                     operating_contraction_ratio there)",
+                ));
+            }
         }
+        Ok(MuscleLimits {
+            max_force_n: self.max_force_n.or(base.max_force_n),
+            max_pressure_kpa: self.max_pressure_kpa.or(base.max_pressure_kpa),
+        })
     }
 }
 
@@ -231,48 +258,6 @@ impl ControllerSettings {
     }
 }
 
-impl MuscleSettings {
-    /// Checks every value (the muscle model checks its own parameters).
-    pub fn validate(&self, location: &str) -> Result<(), ForceError> {
-        if !(self.max_force_n.is_finite() && self.max_force_n > 0.0) {
-            return Err(invalid(
-                location,
-                "max_force_n",
-                self.max_force_n,
-                "must be > 0",
-            ));
-        }
-        if let Some(p) = self.max_pressure_kpa
-            && !(p.is_finite() && p > 0.0)
-        {
-            return Err(invalid(location, "max_pressure_kpa", p, "must be > 0"));
-        }
-        if !(self.operating_contraction.is_finite() && self.operating_contraction >= 0.0) {
-            return Err(invalid(
-                location,
-                "operating_contraction",
-                self.operating_contraction,
-                "must be >= 0",
-            ));
-        }
-        let pam = crate::pam::Pam::new(
-            location,
-            self.resting_length_mm,
-            self.braid_angle,
-            self.diameter_mm,
-        )?;
-        if self.operating_contraction >= pam.max_contraction() {
-            return Err(invalid(
-                location,
-                "operating_contraction",
-                self.operating_contraction,
-                "must be below the muscle's largest contraction",
-            ));
-        }
-        Ok(())
-    }
-}
-
 impl ForceSettings {
     /// Parses and validates settings from TOML text (see the module docs);
     /// every key is optional.
@@ -295,18 +280,20 @@ impl ForceSettings {
             sensor_range_n: c.sensor_range_n.unwrap_or(d.sensor_range_n),
             command_headroom: c.command_headroom.unwrap_or(d.command_headroom),
         };
-        let muscle = dto.muscle.over(&MuscleSettings::default());
+        let muscle = dto.muscle.over(&MuscleLimits::default(), "muscle")?;
         let mut joints = BTreeMap::new();
         for (name, m) in dto.joint {
+            let location = format!("joint {name}");
             if exoglove_glove::JointName::parse(&name).is_none() {
                 return Err(invalid(
-                    format!("joint {name}"),
+                    location,
                     "name",
                     &name,
                     "must be finger.joint in lower case",
                 ));
             }
-            joints.insert(name, m.over(&muscle));
+            let limits = m.over(&muscle, &location)?;
+            joints.insert(name, limits);
         }
         let s = ForceSettings {
             controller,
@@ -327,8 +314,8 @@ impl ForceSettings {
         Ok(())
     }
 
-    /// The muscle settings of joint `name`.
-    pub fn muscle_for(&self, name: &str) -> &MuscleSettings {
+    /// The extra limits on the muscle of joint `name`.
+    pub fn limits_for(&self, name: &str) -> &MuscleLimits {
         self.joints.get(name).unwrap_or(&self.muscle)
     }
 }
@@ -346,14 +333,46 @@ mod tests {
     }
 
     #[test]
-    fn overrides_inherit_from_the_muscle_table() {
+    #[allow(clippy::float_cmp, reason = "the limits are chosen values, not computed")]
+    fn overrides_inherit_from_the_muscle_table_and_only_lower_the_glove() {
         let s = ForceSettings::from_toml_str(
-            "[muscle]\ndiameter_mm = 8.0\n[joint.\"index.pip\"]\nmax_force_n = 5.0\n",
+            "[muscle]\nmax_pressure_kpa = 300.0\n[joint.\"index.pip\"]\nmax_force_n = 5.0\n",
         )
         .unwrap();
-        let m = s.muscle_for("index.pip");
-        assert!((m.diameter_mm - 8.0).abs() < 1e-15 && (m.max_force_n - 5.0).abs() < 1e-15);
-        assert!((s.muscle_for("index.mp").max_force_n - 15.0).abs() < 1e-15);
+        let glove = MuscleSpec::default();
+        let m = s.limits_for("index.pip");
+        assert_eq!(m.max_force_n(&glove), 5.0);
+        assert_eq!(m.max_pressure_kpa(&glove), 300.0);
+        let other = s.limits_for("index.mp");
+        assert_eq!(other.max_force_n(&glove), glove.max_force_n);
+        assert_eq!(other.max_pressure_kpa(&glove), 300.0);
+        // Above the glove's own limit: the glove's applies.
+        let high = MuscleLimits {
+            max_force_n: Some(1e3),
+            max_pressure_kpa: Some(1e4),
+        };
+        assert_eq!(high.max_force_n(&glove), 15.0);
+        assert_eq!(high.max_pressure_kpa(&glove), 400.0);
+    }
+
+    #[test]
+    fn muscle_parameters_here_point_to_the_glove_description() {
+        for (t, field) in [
+            ("[muscle]\ndiameter_mm = 8.0", "diameter_mm"),
+            ("[muscle]\nbraid_angle_deg = 25.0", "braid_angle_deg"),
+            ("[muscle]\nresting_length_mm = 120.0", "resting_length_mm"),
+            (
+                "[joint.\"index.pip\"]\noperating_contraction = 0.05",
+                "operating_contraction",
+            ),
+        ] {
+            let e = ForceSettings::from_toml_str(t).unwrap_err();
+            assert!(
+                matches!(&e, ForceError::Invalid { field: f, .. } if *f == field),
+                "{e}"
+            );
+            assert!(e.to_string().contains("glove description"), "{e}");
+        }
     }
 
     #[test]
@@ -362,11 +381,7 @@ mod tests {
             ("[controller]\nkp = -1.0", "kp"),
             ("[controller]\nperiod_us = 0", "period_us"),
             ("[controller]\nstale_after_us = 10", "stale_after_us"),
-            ("[muscle]\nbraid_angle_deg = 70.0", "braid_angle"),
-            (
-                "[muscle]\noperating_contraction = 0.5",
-                "operating_contraction",
-            ),
+            ("[muscle]\nmax_pressure_kpa = -1.0", "max_pressure_kpa"),
             ("[joint.\"index.knee\"]\nmax_force_n = 1.0", "index.knee"),
             ("[joint.\"index.pip\"]\nmax_force_n = 0.0", "max_force_n"),
             ("[controller]\ngain = 1.0", "gain"),

@@ -222,8 +222,8 @@ proptest! {
                 Ok(Some(sp)) => {
                     for ((spec, _), j) in models.iter().zip(&sp.joints) {
                         let p = sp.pressures_kpa[spec.muscle_channel];
-                        prop_assert!(p.is_finite() && p >= 0.0 && p <= spec.max_pressure_kpa);
-                        prop_assert!(j.output.setpoint_n <= settings.muscle.max_force_n);
+                        prop_assert!(p.is_finite() && p >= 0.0 && p <= spec.muscle.max_pressure_kpa);
+                        prop_assert!(j.output.setpoint_n <= spec.muscle.max_force_n);
                         prop_assert!(j.output.setpoint_n.is_finite() && j.target_n.is_finite());
                     }
                     prop_assert!(sp.to_actuate().is_ok());

@@ -162,6 +162,110 @@ impl ForceSensor {
     }
 }
 
+/// The pneumatic artificial muscle (McKibben) that drives one joint: the
+/// parameters of its Chou-Hannaford static model and its limits.
+///
+/// In the file: `[muscle_defaults]` for every joint, a `[[muscle]]` with
+/// `joint = "finger.joint"` for one joint; keys `resting_length_mm`,
+/// `diameter_mm`, `braid_angle_deg`, `operating_contraction_ratio`,
+/// `max_force_n`, `max_pressure_kpa`. Absent keys take the built-in
+/// [`MuscleSpec::default`] (the reference glove's muscle).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MuscleSpec {
+    /// Resting (uninflated, uncontracted) length, mm.
+    pub resting_length_mm: f64,
+    /// Resting diameter, mm.
+    pub diameter_mm: f64,
+    /// Resting braid angle, between the threads and the muscle's axis; below
+    /// `acos(1 / sqrt 3)` = 54.74 deg (at or above it the muscle cannot pull).
+    pub braid_angle: Angle,
+    /// Contraction ratio `(L0 - L) / L0` of the muscle while its brake holds
+    /// the tendon (it then pulls isometrically); below
+    /// [`MuscleSpec::max_contraction`].
+    pub operating_contraction: f64,
+    /// Largest force set-point, N.
+    pub max_force_n: f64,
+    /// Largest pressure the muscle may be commanded, kPa.
+    pub max_pressure_kpa: f64,
+}
+
+impl Default for MuscleSpec {
+    /// The reference glove's muscle: a small McKibben muscle (120 mm, 6 mm,
+    /// 25 deg braid) held at 5 % contraction, 15 N and 400 kPa limits; about
+    /// 5 N per 25 kPa.
+    fn default() -> Self {
+        MuscleSpec {
+            resting_length_mm: 120.0,
+            diameter_mm: 6.0,
+            braid_angle: Angle::from_deg(25.0),
+            operating_contraction: 0.05,
+            max_force_n: 15.0,
+            max_pressure_kpa: 400.0,
+        }
+    }
+}
+
+impl MuscleSpec {
+    /// The contraction at which the Chou-Hannaford force vanishes,
+    /// `1 - 1 / (sqrt 3 cos theta0)`.
+    pub fn max_contraction(&self) -> f64 {
+        1.0 - 1.0 / (3f64.sqrt() * self.braid_angle.cos())
+    }
+
+    /// Checks every field; `location` names the muscle in the error
+    /// (`muscle index.pip`).
+    pub fn validate(&self, location: &str) -> Result<(), GloveError> {
+        let invalid = |field, value: f64, reason| GloveError::Invalid {
+            location: location.to_owned(),
+            field,
+            value: value.to_string(),
+            reason,
+        };
+        for (field, v) in [
+            ("resting_length_mm", self.resting_length_mm),
+            ("diameter_mm", self.diameter_mm),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(invalid(field, v, "must be finite and > 0"));
+            }
+        }
+        // 3 cos^2 - 1 > 0  <=>  theta0 < acos(1/sqrt 3).
+        let limit = (1.0 / 3f64.sqrt()).acos();
+        let th = self.braid_angle.rad();
+        if !(th.is_finite() && th > 0.0 && th < limit) {
+            return Err(invalid(
+                "braid_angle_deg",
+                self.braid_angle.deg(),
+                "must be in (0, 54.74) deg: at or above it the muscle cannot pull",
+            ));
+        }
+        let eps = self.operating_contraction;
+        if !(eps.is_finite() && eps >= 0.0) {
+            return Err(invalid(
+                "operating_contraction_ratio",
+                eps,
+                "must be finite and >= 0",
+            ));
+        }
+        if eps >= self.max_contraction() {
+            return Err(invalid(
+                "operating_contraction_ratio",
+                eps,
+                "must be below the largest contraction of the muscle, 1 - 1/(sqrt 3 cos braid_angle)",
+            ));
+        }
+        for (field, v) in [
+            ("max_force_n", self.max_force_n),
+            ("max_pressure_kpa", self.max_pressure_kpa),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(invalid(field, v, "must be finite and > 0"));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// One joint of the glove.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JointSpec {
@@ -173,8 +277,8 @@ pub struct JointSpec {
     pub sensor: AngleSensor,
     /// Pneumatic muscle (and brake chamber) channel.
     pub muscle_channel: usize,
-    /// Largest pressure the muscle may be commanded, kPa.
-    pub max_pressure_kpa: f64,
+    /// The muscle on that channel: model parameters and limits.
+    pub muscle: MuscleSpec,
     /// Force sensor on this joint's tendon.
     pub force: ForceSensor,
 }
@@ -202,6 +306,8 @@ struct FileDto {
     #[serde(default)]
     force_sensor_defaults: ForceDto,
     joint: Vec<JointDto>,
+    #[serde(default)]
+    muscle: Vec<MuscleEntryDto>,
 }
 
 #[derive(Debug, Default, Deserialize, Clone, Copy)]
@@ -216,7 +322,58 @@ struct SensorDto {
 #[derive(Debug, Default, Deserialize, Clone, Copy)]
 #[serde(deny_unknown_fields)]
 struct MuscleDto {
+    resting_length_mm: Option<f64>,
+    diameter_mm: Option<f64>,
+    braid_angle_deg: Option<f64>,
+    operating_contraction_ratio: Option<f64>,
+    max_force_n: Option<f64>,
     max_pressure_kpa: Option<f64>,
+}
+
+impl MuscleDto {
+    /// These values over `base`.
+    fn over(self, base: &MuscleSpec) -> MuscleSpec {
+        MuscleSpec {
+            resting_length_mm: self.resting_length_mm.unwrap_or(base.resting_length_mm),
+            diameter_mm: self.diameter_mm.unwrap_or(base.diameter_mm),
+            braid_angle: self
+                .braid_angle_deg
+                .map_or(base.braid_angle, Angle::from_deg),
+            operating_contraction: self
+                .operating_contraction_ratio
+                .unwrap_or(base.operating_contraction),
+            max_force_n: self.max_force_n.unwrap_or(base.max_force_n),
+            max_pressure_kpa: self.max_pressure_kpa.unwrap_or(base.max_pressure_kpa),
+        }
+    }
+}
+
+/// A `[[muscle]]` entry: the joint it drives and its own values (the keys
+/// of [`MuscleDto`]; spelled out because serde's `flatten` would lose
+/// `deny_unknown_fields`).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MuscleEntryDto {
+    joint: String,
+    resting_length_mm: Option<f64>,
+    diameter_mm: Option<f64>,
+    braid_angle_deg: Option<f64>,
+    operating_contraction_ratio: Option<f64>,
+    max_force_n: Option<f64>,
+    max_pressure_kpa: Option<f64>,
+}
+
+impl MuscleEntryDto {
+    fn values(&self) -> MuscleDto {
+        MuscleDto {
+            resting_length_mm: self.resting_length_mm,
+            diameter_mm: self.diameter_mm,
+            braid_angle_deg: self.braid_angle_deg,
+            operating_contraction_ratio: self.operating_contraction_ratio,
+            max_force_n: self.max_force_n,
+            max_pressure_kpa: self.max_pressure_kpa,
+        }
+    }
 }
 
 #[derive(Debug, Default, Deserialize, Clone, Copy)]
@@ -242,6 +399,63 @@ struct JointDto {
     force_sensor: ForceDto,
 }
 
+/// Checks the `[[muscle]]` entries: each names a joint of the file, at most once.
+fn check_muscle_entries(dto: &FileDto) -> Result<(), GloveError> {
+    for (i, m) in dto.muscle.iter().enumerate() {
+        let invalid = |reason| GloveError::Invalid {
+            location: format!("muscle {}", m.joint),
+            field: "joint",
+            value: m.joint.clone(),
+            reason,
+        };
+        if JointName::parse(&m.joint).is_none() {
+            return Err(invalid(
+                "must be finger.joint in lower case (thumb|index|middle|ring|little . mp|pip|dip)",
+            ));
+        }
+        if !dto.joint.iter().any(|j| j.name == m.joint) {
+            return Err(invalid(
+                "names no [[joint]] of this glove: a muscle drives one of its joints",
+            ));
+        }
+        if dto.muscle[..i].iter().any(|o| o.joint == m.joint) {
+            return Err(GloveError::Duplicate {
+                what: "[[muscle]] joint",
+                value: m.joint.clone(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The muscle of joint `j`: its `[[muscle]]` entry over the joint's own
+/// `max_pressure_kpa` over `[muscle_defaults]` (already over the built-in
+/// defaults), validated.
+fn muscle_of(
+    j: &JointDto,
+    defaults: &MuscleSpec,
+    entries: &[MuscleEntryDto],
+) -> Result<MuscleSpec, GloveError> {
+    let location = format!("muscle {}", j.name);
+    let entry = entries.iter().find(|m| m.joint == j.name);
+    if let (Some(p), Some(_)) = (j.max_pressure_kpa, entry.and_then(|e| e.max_pressure_kpa)) {
+        return Err(GloveError::Invalid {
+            location,
+            field: "max_pressure_kpa",
+            value: p.to_string(),
+            reason: "is set both in the [[joint]] and in its [[muscle]]: keep one",
+        });
+    }
+    let base = MuscleDto {
+        max_pressure_kpa: j.max_pressure_kpa,
+        ..MuscleDto::default()
+    }
+    .over(defaults);
+    let muscle = entry.map_or(base, |e| e.values().over(&base));
+    muscle.validate(&location)?;
+    Ok(muscle)
+}
+
 impl GloveDescription {
     /// The description shipped with exoglove.
     pub fn default_glove() -> GloveDescription {
@@ -254,6 +468,9 @@ impl GloveDescription {
         let dto: FileDto = toml::from_str(text).map_err(|e| GloveError::Parse {
             message: e.to_string().replace('\n', " "),
         })?;
+        let muscle_defaults = dto.muscle_defaults.over(&MuscleSpec::default());
+        muscle_defaults.validate("muscle_defaults")?;
+        check_muscle_entries(&dto)?;
         let mut joints = Vec::with_capacity(dto.joint.len());
         for j in &dto.joint {
             let location = format!("joint {}", j.name);
@@ -312,17 +529,7 @@ impl GloveDescription {
                     "must be 1 or -1",
                 ));
             }
-            let max_pressure_kpa = j
-                .max_pressure_kpa
-                .or(dto.muscle_defaults.max_pressure_kpa)
-                .unwrap_or(400.0);
-            if !(max_pressure_kpa.is_finite() && max_pressure_kpa > 0.0) {
-                return Err(invalid(
-                    "max_pressure_kpa",
-                    max_pressure_kpa.to_string(),
-                    "must be > 0",
-                ));
-            }
+            let muscle = muscle_of(j, &muscle_defaults, &dto.muscle)?;
             let gain_n = j
                 .force_sensor
                 .gain_n_per_count
@@ -346,7 +553,7 @@ impl GloveDescription {
                     resolution_bits: bits,
                 },
                 muscle_channel: j.muscle_channel.unwrap_or(j.channel),
-                max_pressure_kpa,
+                muscle,
                 force: ForceSensor {
                     channel: j.force_channel.unwrap_or(j.channel),
                     gain_n_per_count: gain_n,
@@ -358,6 +565,10 @@ impl GloveDescription {
                 },
             });
         }
+        // todo(issue 6): two joints on one muscle channel (explicit
+        // `muscle_channel`s) are refused only by `ForceLoop::new`
+        // (exoglove-force): such a file loads but cannot run force feedback.
+        // Refuse it here on load, naming both joints.
         for (i, a) in joints.iter().enumerate() {
             for b in &joints[..i] {
                 if a.name == b.name {

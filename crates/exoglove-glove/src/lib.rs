@@ -1,8 +1,9 @@
 //! # exoglove-glove
 //!
 //! The glove description (joints, sensor channels and their count-to-alpha
-//! conversion, muscles, force sensors) and the hand model that turns one
-//! frame of raw counts into alpha and theta for every joint.
+//! conversion, the pneumatic muscles with their Chou-Hannaford parameters
+//! and limits, force sensors) and the hand model that turns one frame of raw
+//! counts into alpha and theta for every joint.
 //!
 //! **Pure: no I/O, no clock.** [`GloveDescription::from_toml_str`] parses a
 //! string; reading the file is the caller's job. Times enter as arguments.
@@ -25,6 +26,7 @@ pub mod hand;
 
 pub use description::{
     AngleSensor, FingerJoint, ForceSensor, GloveDescription, Handedness, JointName, JointSpec,
+    MuscleSpec,
 };
 pub use filter::OneEuro;
 pub use hand::{HandModel, JointReading, ReadingStatus};

@@ -75,7 +75,7 @@ impl SimDevice {
         let max_kpa = desc
             .joints
             .iter()
-            .map(|j| j.max_pressure_kpa)
+            .map(|j| j.muscle.max_pressure_kpa)
             .fold(0.0, f64::max);
         // Force-sensor noise seeded from the caller's device id.
         let force = GloveForce::new(

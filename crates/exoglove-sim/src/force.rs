@@ -26,27 +26,33 @@
 //!   glove description's gain and offset, plus seeded Gaussian noise, rounded
 //!   to counts.
 //!
-//! The defaults make the "true" muscle differ from the host's nominal model
-//! (a 6.2 mm, 26 deg muscle instead of 6 mm, 25 deg; 88 % transmission), so
-//! the host's feed-forward is off by about 10 % and the closed loop must
-//! remove the difference.
+//! Each joint's muscle is the one the glove description gives it
+//! ([`exoglove_glove::MuscleSpec`], the same the host's model uses), built
+//! with an error: by default 0.2 mm wider and with a braid 1 deg steeper than
+//! described (6.2 mm and 26 deg for the default 6 mm, 25 deg), and 88 %
+//! transmission, so the host's feed-forward is off by about 10 % and the
+//! closed loop must remove the difference.
 
 use crate::hand::VirtualHand;
 use exoglove_core::{Angle, JointModel};
-use exoglove_force::Pam;
-use exoglove_glove::{AngleSensor, ForceSensor, GloveDescription};
+use exoglove_force::{ForceError, Pam};
+use exoglove_glove::{AngleSensor, ForceSensor, GloveDescription, MuscleSpec};
 use exoglove_protocol::{ArrayVec, ChannelMask, MAX_FORCE_CHANNELS};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-/// Parameters of the simulated force path.
+/// Parameters of the simulated force path: how the built glove differs
+/// from its description, and its transmission and sensors.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimForceParams {
-    /// The true muscle (every joint's).
-    pub muscle: Pam,
-    /// The muscle's contraction ratio when its brake locks.
-    pub contraction_at_lock: f64,
+    /// Every built muscle's diameter minus the described one, mm.
+    pub diameter_error_mm: f64,
+    /// Every built muscle's braid angle minus the described one.
+    pub braid_angle_error: Angle,
+    /// The contraction ratio at which a brake locks the muscle minus the
+    /// described operating contraction.
+    pub contraction_error: f64,
     /// Tendon stiffness between carriage and finger, N/mm.
     pub tendon_stiffness_n_per_mm: f64,
     /// Fraction of the muscle force that reaches the joint (sheath friction).
@@ -59,12 +65,10 @@ pub struct SimForceParams {
 
 impl Default for SimForceParams {
     fn default() -> Self {
-        #[allow(clippy::expect_used, reason = "constant, valid parameters")]
-        let muscle = Pam::new("sim muscle", 120.0, Angle::from_deg(26.0), 6.2)
-            .expect("valid muscle parameters");
         SimForceParams {
-            muscle,
-            contraction_at_lock: 0.05,
+            diameter_error_mm: 0.2,
+            braid_angle_error: Angle::from_deg(1.0),
+            contraction_error: 0.0,
             tendon_stiffness_n_per_mm: 20.0,
             sheath_efficiency: 0.88,
             force_noise_sd_n: 0.05,
@@ -73,11 +77,33 @@ impl Default for SimForceParams {
     }
 }
 
+impl SimForceParams {
+    /// The muscle built for the description `spec` of joint `name`, with
+    /// this error, and its contraction ratio when the brake locks. An error
+    /// if the error leaves no muscle that can pull (diameter <= 0, braid at
+    /// or above 54.74 deg).
+    pub fn built_muscle(&self, name: &str, spec: &MuscleSpec) -> Result<(Pam, f64), ForceError> {
+        let pam = Pam::new(
+            name,
+            spec.resting_length_mm,
+            spec.braid_angle + self.braid_angle_error,
+            spec.diameter_mm + self.diameter_error_mm,
+        )?;
+        Ok((pam, spec.operating_contraction + self.contraction_error))
+    }
+}
+
 #[derive(Debug, Clone)]
 struct ForceJoint {
+    name: String,
     muscle_channel: usize,
     force: ForceSensor,
     sensor: AngleSensor,
+    /// The muscle as described.
+    described: MuscleSpec,
+    /// The muscle as built, and its contraction ratio at lock (`None`: no
+    /// muscle that can pull, the joint gets no force).
+    muscle: Option<(Pam, f64)>,
     /// The joint's true linkage (the hand's hidden geometry).
     model: Option<JointModel>,
     lock: Option<Angle>,
@@ -93,7 +119,10 @@ pub struct GloveForce {
 }
 
 impl GloveForce {
-    /// The force path of the glove `desc` around `hand`, noise seeded by `seed`.
+    /// The force path of the glove `desc` around `hand`, noise seeded by
+    /// `seed`. A joint whose muscle `params` cannot build (an error that
+    /// takes it past what a muscle can be) gets its muscle as described; see
+    /// [`GloveForce::muscle`].
     pub fn new(
         desc: &GloveDescription,
         hand: &VirtualHand,
@@ -105,13 +134,17 @@ impl GloveForce {
             .iter()
             .map(|spec| {
                 let name = spec.name.to_string();
+                let muscle = built_or_described(&params, &name, &spec.muscle);
                 ForceJoint {
                     muscle_channel: spec.muscle_channel,
                     force: spec.force,
                     sensor: spec.sensor,
+                    described: spec.muscle,
+                    muscle,
                     model: hand
                         .truth(&name)
-                        .and_then(|g| JointModel::new(name, &g).ok()),
+                        .and_then(|g| JointModel::new(name.clone(), &g).ok()),
+                    name,
                     lock: None,
                 }
             })
@@ -129,9 +162,28 @@ impl GloveForce {
         &self.params
     }
 
-    /// Replaces the parameters (locks are kept).
-    pub fn set_params(&mut self, params: SimForceParams) {
+    /// Replaces the parameters and rebuilds every muscle (locks are kept);
+    /// an error, changing nothing, if some joint's muscle cannot be built.
+    pub fn set_params(&mut self, params: SimForceParams) -> Result<(), ForceError> {
+        let built = self
+            .joints
+            .iter()
+            .map(|j| params.built_muscle(&j.name, &j.described))
+            .collect::<Result<Vec<_>, _>>()?;
+        for (j, muscle) in self.joints.iter_mut().zip(built) {
+            j.muscle = Some(muscle);
+        }
         self.params = params;
+        Ok(())
+    }
+
+    /// The built muscle of joint `i` (description order) and its
+    /// contraction ratio when the brake locks.
+    pub fn muscle(&self, i: usize) -> Option<(&Pam, f64)> {
+        self.joints
+            .get(i)
+            .and_then(|j| j.muscle.as_ref())
+            .map(|(m, eps)| (m, *eps))
     }
 
     /// The flexion joint `i` (description order) is locked at, if its brake holds.
@@ -189,14 +241,17 @@ impl GloveForce {
         self.thetas = thetas;
     }
 
-    /// The muscle's isometric pull at gauge pressure `pressure_kpa` with its
-    /// brake engaged, N (the tendon's stretch included).
-    pub fn muscle_force_n(&self, pressure_kpa: f64) -> f64 {
-        let p = &self.params;
-        let m = &p.muscle;
+    /// The isometric pull of joint `i`'s muscle (description order) at gauge
+    /// pressure `pressure_kpa` with its brake engaged, N (the tendon's
+    /// stretch included); 0 for a joint the glove does not have or without a
+    /// muscle that can pull.
+    pub fn muscle_force_n(&self, i: usize, pressure_kpa: f64) -> f64 {
+        let Some((m, eps_lock)) = self.muscle(i) else {
+            return 0.0;
+        };
+        let k = self.params.tendon_stiffness_n_per_mm.max(1e-9);
         let force_at = |f: f64| {
-            let eps = p.contraction_at_lock
-                + f / (p.tendon_stiffness_n_per_mm.max(1e-9) * m.resting_length_mm());
+            let eps = eps_lock + f / (k * m.resting_length_mm());
             if eps >= m.max_contraction() {
                 0.0
             } else {
@@ -226,7 +281,7 @@ impl GloveForce {
             return 0.0;
         }
         let p = pressures_kpa.get(j.muscle_channel).copied().unwrap_or(0.0);
-        self.params.sheath_efficiency * self.muscle_force_n(p)
+        self.params.sheath_efficiency * self.muscle_force_n(i, p)
     }
 
     /// The force sensors' counts for `channels` force channels (sensor noise
@@ -258,4 +313,19 @@ impl GloveForce {
             *slot = counts;
         }
     }
+}
+
+/// The muscle `params` build for `spec`, or (if they cannot) `spec` itself
+/// with its operating contraction; `None` only for a description that was not
+/// validated (a hand-made [`MuscleSpec`] no muscle can have).
+fn built_or_described(
+    params: &SimForceParams,
+    name: &str,
+    spec: &MuscleSpec,
+) -> Option<(Pam, f64)> {
+    params.built_muscle(name, spec).ok().or_else(|| {
+        Pam::from_spec(name, spec)
+            .ok()
+            .map(|pam| (pam, spec.operating_contraction))
+    })
 }

@@ -282,19 +282,12 @@ fn steady_state_force_error_is_within_5_percent_of_the_set_point() {
     cmd(&mut dev, CommandBody::StartStreaming, 0);
     let j = desc.joint("index.pip").unwrap().clone();
     let settings = ForceSettings::default();
-    let m = &settings.muscle;
-    let pam = Pam::new(
-        "index.pip",
-        m.resting_length_mm,
-        m.braid_angle,
-        m.diameter_mm,
-    )
-    .unwrap();
+    let m = &j.muscle;
     let mut ch = ForceChannel::new(
-        pam,
+        Pam::from_spec("index.pip", m).unwrap(),
         m.operating_contraction,
         m.max_force_n,
-        j.max_pressure_kpa,
+        m.max_pressure_kpa,
         &settings.controller,
     )
     .unwrap();
@@ -506,7 +499,7 @@ fn limits_hold_under_a_step_and_a_noisy_sensor() {
     )
     .unwrap();
     let mut settings = ForceSettings::default();
-    settings.muscle.max_force_n = 4.0;
+    settings.muscle.max_force_n = Some(4.0);
     settings.muscle.max_pressure_kpa = Some(60.0);
     let mut rig = Rig::new(grasp(), &scene, &settings, 21);
     let (p, f) = check_limits(&mut rig, 2500, 4.0, 60.0);
@@ -518,7 +511,7 @@ fn limits_hold_under_a_step_and_a_noisy_sensor() {
     let mut rig = Rig::new(grasp(), &scene, &settings, 22);
     let mut params = rig.dev.force().params().clone();
     params.force_noise_sd_n = 1.0;
-    rig.dev.force_mut().set_params(params);
+    rig.dev.force_mut().set_params(params).unwrap();
     let (p, f) = check_limits(&mut rig, 2500, 4.0, 60.0);
     eprintln!("noisy sensor: highest pressure {p:.2} kPa, highest true joint force {f:.3} N");
     // The commands hold their limits (checked every step above); the true
@@ -571,9 +564,11 @@ fn garbage_commands_never_drive_the_glove_past_its_limits() {
     let max_kpa = desc
         .joints
         .iter()
-        .map(|j| j.max_pressure_kpa)
+        .map(|j| j.muscle.max_pressure_kpa)
         .fold(0.0, f64::max);
-    let max_force = dev.force().params().sheath_efficiency * dev.force().muscle_force_n(max_kpa);
+    let max_force = (0..desc.joints.len())
+        .map(|i| dev.force().params().sheath_efficiency * dev.force().muscle_force_n(i, max_kpa))
+        .fold(0.0, f64::max);
     let mut rng = ChaCha8Rng::seed_from_u64(0x6A2B);
     let mut replies = Vec::new();
     let mut frames = Vec::new();

@@ -79,7 +79,8 @@ pub struct RunArgs {
     /// The virtual scene (TOML); default: a 60 mm ball (examples/scenes/sphere.toml).
     #[arg(long, value_name = "FILE", requires = "force_feedback")]
     pub scene: Option<PathBuf>,
-    /// Force-loop settings (TOML: gains, limits, muscle parameters); default: built in.
+    /// Force-loop settings (TOML: controller gains and timing, lower force/pressure limits;
+    /// the muscles are in the glove description, --glove); default: built in.
     #[arg(long, value_name = "FILE", requires = "force_feedback")]
     pub force_settings: Option<PathBuf>,
     /// Less output.
