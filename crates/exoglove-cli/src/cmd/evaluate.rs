@@ -14,6 +14,7 @@ use exoglove_core::{Angle, Geometry};
 use exoglove_eval::advise::{self, AdviceEstimator, AdviceSpec, Candidate};
 use exoglove_eval::method::blocks_text;
 use exoglove_eval::stats::Summary;
+use exoglove_eval::uncertainty::Interval;
 use exoglove_eval::{
     BoundsRule, Evaluation, MethodSpec, NoiseModel, Outcome, Plan, Setting, Truth, reference,
 };
@@ -269,7 +270,7 @@ fn opt_cell(deg: Option<f64>) -> String {
     deg.map_or_else(|| "fail".into(), |d| format!("{d:+.3}"))
 }
 
-fn interval_out(i: exoglove_eval::uncertainty::Interval) -> [Option<f64>; 2] {
+fn interval_out(i: Interval) -> [Option<f64>; 2] {
     [fin(i.lo), fin(i.hi)]
 }
 
@@ -761,12 +762,12 @@ fn write_files(dir: &Path, plan: &Plan, eval: &Evaluation) -> Result<FilesOut> {
 fn box_figure(plan: &Plan, eval: &Evaluation) -> Figure {
     let cap = |v: f64, top: f64| if v.is_finite() { v.to_degrees() } else { top };
     let panel = |title: &str,
-                 pick: fn(&exoglove_eval::MethodSummary) -> &Summary,
+                 pick: fn(&exoglove_eval::MethodSummary) -> (&Summary, Interval),
                  ref_of: fn(&reference::Figure) -> f64| {
         let top = eval
             .summaries
             .iter()
-            .map(|s| pick(s).p90)
+            .map(|s| pick(s).0.p90)
             .filter(|v| v.is_finite())
             .fold(0.0f64, f64::max)
             .to_degrees()
@@ -776,7 +777,7 @@ fn box_figure(plan: &Plan, eval: &Evaluation) -> Figure {
         let mut refs = Vec::new();
         for (i, (m, s)) in plan.methods.iter().zip(&eval.summaries).enumerate() {
             let x = (i + 1) as f64;
-            let q = pick(s);
+            let (q, ci) = pick(s);
             let (p10, q1, med, q3, p90) = (
                 cap(q.p10, top),
                 cap(q.q1, top),
@@ -784,18 +785,27 @@ fn box_figure(plan: &Plan, eval: &Evaluation) -> Figure {
                 cap(q.q3, top),
                 cap(q.p90, top),
             );
-            let w = 0.3;
+            // The notch: the median's 95% bootstrap interval (kept inside
+            // the box); two notches that do not overlap differ.
+            let (lo, hi) = (cap(ci.lo, top).clamp(q1, q3), cap(ci.hi, top).clamp(q1, q3));
+            let (w, n) = (0.3, 0.15);
             lines.push(Line {
                 label: format!("{} {}", i + 1, m.id),
                 segments: vec![
                     vec![
                         (x - w, q1),
                         (x + w, q1),
+                        (x + w, lo),
+                        (x + n, med),
+                        (x + w, hi),
                         (x + w, q3),
                         (x - w, q3),
+                        (x - w, hi),
+                        (x - n, med),
+                        (x - w, lo),
                         (x - w, q1),
                     ],
-                    vec![(x - w, med), (x + w, med)],
+                    vec![(x - n, med), (x + n, med)],
                     vec![(x, p10), (x, q1)],
                     vec![(x, q3), (x, p90)],
                 ],
@@ -841,12 +851,20 @@ fn box_figure(plan: &Plan, eval: &Evaluation) -> Figure {
             plan.seed
         ),
         panels: vec![
-            panel("full-range RMS error", |s| &s.rms, |f| f.rms_deg),
-            panel("full-range max error", |s| &s.max, |f| f.max_deg),
+            panel(
+                "full-range RMS error",
+                |s| (&s.rms, s.rms_median_interval),
+                |f| f.rms_deg,
+            ),
+            panel(
+                "full-range max error",
+                |s| (&s.max, s.max_median_interval),
+                |f| f.max_deg,
+            ),
         ],
         size: (1500, 650),
         note: Some(
-            "boxes: quartiles and median; whiskers: p10..p90; failed trials count as worst".into(),
+            "boxes: quartiles and median, notched at the median's 95% bootstrap interval; whiskers: p10..p90; failed trials count as worst".into(),
         ),
     }
 }
