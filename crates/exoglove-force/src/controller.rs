@@ -28,6 +28,10 @@ use crate::error::{ForceError, finite};
 use crate::pam::Pam;
 use crate::settings::ControllerSettings;
 
+/// How long (time constant, s) the integral outlives a zero set-point: a
+/// flicker of a few milliseconds keeps it, a released contact forgets it.
+pub const INTEGRAL_HOLD_S: f64 = 0.1;
+
 /// What one controller step produced.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ChannelOutput {
@@ -190,24 +194,26 @@ impl ForceChannel {
         self.setpoint_n += (goal - self.setpoint_n).clamp(-max_step, max_step);
         // Rounding must never leave the set-point outside [0, limit].
         self.setpoint_n = self.setpoint_n.clamp(0.0, self.max_force_n);
-        // todo(issue 6): a set-point that flickers through zero (angle noise on a
-        // light contact) clears the integral each time and leaves a bias (the
-        // thumb in the sim's grasp test: 0.29 N set, 0.24 N measured); keep the
-        // integral while the channel's brake stays engaged.
-        if self.setpoint_n <= 0.0 {
-            self.integral_n = 0.0;
-            self.expected_n = 0.0;
-            return Ok(ChannelOutput {
-                force_limited,
-                ..ChannelOutput::default()
-            });
-        }
         // The force the muscle should show by now: the set-point through the pressure lag.
         let lag = if self.plant_tau_s > 0.0 {
             1.0 - (-dt / self.plant_tau_s).exp()
         } else {
             1.0
         };
+        if self.setpoint_n <= 0.0 {
+            // No force wanted: command none. The integral (what the muscle
+            // model gets wrong at this contact) fades instead of being
+            // cleared, so a set-point that flickers through zero on a light
+            // contact keeps it, while a released contact forgets it within
+            // a few INTEGRAL_HOLD_S. A vent, a fault or a stale stream
+            // clears it at once (`reset`).
+            self.integral_n *= (-dt / INTEGRAL_HOLD_S).exp();
+            self.expected_n -= self.expected_n * lag;
+            return Ok(ChannelOutput {
+                force_limited,
+                ..ChannelOutput::default()
+            });
+        }
         self.expected_n += (self.setpoint_n - self.expected_n) * lag;
         let e = self.expected_n - measured;
         self.integral_n += self.ki_per_s * e * dt;

@@ -55,7 +55,7 @@ pub mod scene;
 pub mod settings;
 mod vec3;
 
-pub use controller::{ChannelOutput, ForceChannel};
+pub use controller::{ChannelOutput, ForceChannel, INTEGRAL_HOLD_S};
 pub use error::ForceError;
 pub use hand::{FingerLayout, HandLayout, phalanx_lengths_mm};
 pub use kinematics::{Contact, Finger, Pose};

@@ -333,7 +333,10 @@ mod tests {
     }
 
     #[test]
-    #[allow(clippy::float_cmp, reason = "the limits are chosen values, not computed")]
+    #[allow(
+        clippy::float_cmp,
+        reason = "the limits are chosen values, not computed"
+    )]
     fn overrides_inherit_from_the_muscle_table_and_only_lower_the_glove() {
         let s = ForceSettings::from_toml_str(
             "[muscle]\nmax_pressure_kpa = 300.0\n[joint.\"index.pip\"]\nmax_force_n = 5.0\n",

@@ -259,7 +259,8 @@ fn a_step_far_above_the_limit_is_cut_and_slewed() {
     let out = ch.step(10.0, 0.0, 1e-3).unwrap();
     assert!(out.saturated);
     assert!((out.command_n - 15.0).abs() < 1e-9, "{out:?}");
-    // Set-point back to zero: vented at once after the slew, integral cleared.
+    // Set-point back to zero: vented at once after the slew (the integral
+    // fades, see the flicker test below).
     for _ in 0..100 {
         ch.step(0.0, 0.0, 1e-3).unwrap();
     }
@@ -319,4 +320,46 @@ fn stale_stream_then_recovery() {
             .unwrap()
             .is_none()
     );
+}
+
+/// Regression (issue 6, the thumb in the sim's grasp): a set-point that
+/// flickers through zero on a light contact used to clear the integral every
+/// time, so a muscle weaker than its model never got its bias corrected
+/// (0.29 N set, 0.24 N measured). The integral now fades with
+/// `INTEGRAL_HOLD_S` instead: a short dip keeps it, a released contact
+/// loses it.
+#[test]
+fn a_set_point_flickering_through_zero_keeps_the_integral() {
+    let s = ControllerSettings::default();
+    let pam = Pam::new("m", 120.0, Angle::from_deg(25.0), 6.0).unwrap();
+    // A muscle that gives 80% of its model's force, through the pressure lag
+    // the controller models; `on` ms at 0.3 N, then
+    // `off` ms at zero, over and over. Returns the mean measured force over
+    // the last 10 ms of each contact in the last second.
+    let cycle = |on: usize, off: usize| {
+        let mut ch = ForceChannel::new(pam.clone(), 0.05, 10.0, 400.0, &s).unwrap();
+        let (target, mut measured) = (0.3, 0.0);
+        let lag = 1.0 - (-1e-3 / (s.plant_tau_us as f64 * 1e-6)).exp();
+        let (mut sum, mut n) = (0.0, 0usize);
+        for ms in 0..3000 {
+            let t = if ms % (on + off) < on { target } else { 0.0 };
+            let out = ch.step(t, measured, 1e-3).unwrap();
+            measured += (0.8 * out.command_n - measured) * lag;
+            let phase = ms % (on + off);
+            if ms >= 2000 && phase + 10 >= on && phase < on {
+                sum += measured;
+                n += 1;
+            }
+        }
+        sum / n as f64
+    };
+    let steady = cycle(3000, 0);
+    assert!((steady - 0.3).abs() < 0.003, "steady {steady}");
+    // Dips of 3 ms every 50 ms: the correction survives them.
+    let flicker = cycle(47, 3);
+    assert!((flicker - 0.3).abs() < 0.01, "flicker {flicker}");
+    // Released for 1 s between contacts: each contact starts afresh (at its
+    // 100th ms the integral has not yet rebuilt).
+    let released = cycle(100, 1000);
+    assert!(released < 0.3 - 0.02, "released {released}");
 }

@@ -378,6 +378,11 @@ fn grasp_forces_track_their_set_points() {
         if sp > 0.5 {
             checked += 1;
             assert!((me - sp).abs() <= 0.05 * sp, "{}", rig.desc.joints[i].name);
+        } else if sp > 0.05 {
+            // Light contacts (the thumb): the set-point flickers through
+            // zero; the integral must survive it (it did not: 0.286 N set,
+            // 0.240 N measured).
+            assert!((me - sp).abs() <= 0.025, "{}", rig.desc.joints[i].name);
         }
     }
     assert!(checked >= 3, "only {checked} joints carried force");
