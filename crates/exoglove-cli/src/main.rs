@@ -26,7 +26,7 @@ enum Command {
     Model(cmd::model::ModelArgs),
     /// Design analysis: k and torque sweeps (the paper's Figs 4-6) and a Pareto search over l1, h1..h4.
     Design(cmd::design::DesignArgs),
-    /// Four-posture calibration of the joints in a TOML file (optimal, the paper's GA, two-posture).
+    /// Four-posture calibration of the joints in a TOML file (optimal, the paper's GA, two-posture, map), or guided on a live glove.
     Calibrate(cmd::calibrate::CalibrateArgs),
     /// The simulated glove on a pseudo-terminal or UDP port (no hardware needed).
     Sim(cmd::sim::SimArgs),

@@ -273,6 +273,31 @@ fn bad_device_and_taken_port_are_one_line_errors_with_status_2() {
     assert!(err.contains(&port) && err.contains("--port"), "{err}");
 }
 
+/// Regression: a run whose device never answered used to end with status 0
+/// ("published 0 samples"), so a script could not tell it had measured
+/// nothing.
+#[test]
+fn a_run_that_never_got_a_sample_fails_with_status_1() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("no-such-tty");
+    let device = format!("serial:{}", missing.display());
+    let out = exoglove()
+        .args(["run", "--device", &device, "--no-web", "--duration", "1"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("disconnected") && err.contains("retrying"),
+        "{err}"
+    );
+    let last = err.trim().lines().last().unwrap();
+    assert!(
+        last.contains("no sample arrived") && last.contains(&device),
+        "{err}"
+    );
+}
+
 #[test]
 fn replay_plays_a_recording_back_at_its_pace() {
     let dir = tempfile::tempdir().unwrap();

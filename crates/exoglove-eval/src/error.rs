@@ -2,12 +2,24 @@
 
 use exoglove_core::ModelError;
 
+/// `" deg"` for `"deg"`, nothing for a unitless value.
+fn unit_suffix(unit: &str) -> String {
+    if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    }
+}
+
 /// An error of the Monte Carlo evaluation or the posture advice.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum EvalError {
     /// A number of the setting is out of its domain.
-    #[error("{quantity} = {value} {unit} is invalid (must be {requirement})")]
+    #[error(
+        "{quantity} = {value}{} is invalid (must be {requirement})",
+        unit_suffix(unit)
+    )]
     InvalidValue {
         /// Which value (`placement sd`, `trials`, ...).
         quantity: &'static str,
@@ -51,4 +63,24 @@ pub enum EvalError {
     /// The measurement model rejected a geometry.
     #[error(transparent)]
     Model(#[from] ModelError),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_unitless_value_has_no_stray_space() {
+        let e = |unit| EvalError::InvalidValue {
+            quantity: "trials",
+            value: 0.0,
+            unit,
+            requirement: "1..=10",
+        };
+        assert_eq!(e("").to_string(), "trials = 0 is invalid (must be 1..=10)");
+        assert_eq!(
+            e("deg").to_string(),
+            "trials = 0 deg is invalid (must be 1..=10)"
+        );
+    }
 }

@@ -402,6 +402,15 @@ pub fn run(args: &RunArgs) -> Result<()> {
         report.latency_p99_us,
         report.latency_max_us
     ))?;
+    if report.published == 0 {
+        // A script that ran for its --duration and got nothing should not
+        // see success (the reason was printed as the link was retried).
+        return Err(crate::exit::RuntimeFailure(format!(
+            "no sample arrived from {} in the whole run: is the glove connected, powered and streaming?",
+            args.device
+        ))
+        .into());
+    }
     Ok(())
 }
 
