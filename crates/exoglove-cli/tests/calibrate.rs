@@ -157,6 +157,24 @@ fn human_output_prints_the_seed_and_a_table() {
     assert!(s.contains("E_max(deg)") && s.contains("index.pip"), "{s}");
 }
 
+/// Table 1's index PIP h as a ruler would read them.
+const RULER_MM: [f64; 4] = [22.4, 7.0, 25.0, 10.5];
+
+/// The paper's PIP example with `nominal_mm = RULER_MM`, in a temporary
+/// directory (kept alive by the returned guard).
+fn pip_with_ruler() -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("ruler.toml");
+    let text = std::fs::read_to_string(examples().join("index_pip.toml"))
+        .unwrap()
+        .replace(
+            "l1_mm = 30.0",
+            &format!("l1_mm = 30.0\nnominal_mm = {RULER_MM:?}"),
+        );
+    std::fs::write(&file, text).unwrap();
+    (dir, file)
+}
+
 #[test]
 fn least_squares_and_two_posture_run() {
     let v = json(&[
@@ -175,15 +193,7 @@ fn least_squares_and_two_posture_run() {
     assert!(f(&j["e_rms_deg"]) <= f(&m["joints"][0]["e_rms_deg"]) + 1e-9);
     assert!(f(&j["e_max_deg"]) >= f(&m["joints"][0]["e_max_deg"]) - 1e-9);
 
-    let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("two.toml");
-    let text = std::fs::read_to_string(examples().join("index_pip.toml"))
-        .unwrap()
-        .replace(
-            "l1_mm = 30.0",
-            "l1_mm = 30.0\nnominal_mm = [22.4, 7.0, 25.0, 10.5]",
-        );
-    std::fs::write(&file, text).unwrap();
+    let (_dir, file) = pip_with_ruler();
     let v = json(&[
         "calibrate",
         file.to_str().unwrap(),
@@ -202,16 +212,8 @@ fn least_squares_and_two_posture_run() {
 
 #[test]
 fn map_takes_the_ruler_values_as_a_prior() {
-    let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("ruler.toml");
-    let ruler = [22.4, 7.0, 25.0, 10.5];
-    let text = std::fs::read_to_string(examples().join("index_pip.toml"))
-        .unwrap()
-        .replace(
-            "l1_mm = 30.0",
-            "l1_mm = 30.0\nnominal_mm = [22.4, 7.0, 25.0, 10.5]",
-        );
-    std::fs::write(&file, text).unwrap();
+    let (_dir, file) = pip_with_ruler();
+    let ruler = RULER_MM;
     let path = file.to_str().unwrap();
     let run = |extra: &[&str]| {
         let mut args = vec!["calibrate", path, "--method", "map", "--json"];
