@@ -425,6 +425,51 @@ fn rejects(text: &str, extra: &[&str], needles: &[&str]) {
 }
 
 #[test]
+fn expected_error_is_a_seeded_monte_carlo_that_grows_with_the_noise() {
+    let file = example("index_pip.toml");
+    let run = |extra: &[&str]| {
+        let mut args = vec!["calibrate", &file, "--json", "--expected-error"];
+        args.extend_from_slice(extra);
+        let v = json(&args);
+        v["joints"][0]["expected_error"].clone()
+    };
+    let e = run(&[]);
+    assert_eq!(e["trials"], 200);
+    assert_eq!(
+        (e["scored_from_deg"].as_f64(), e["scored_to_deg"].as_f64()),
+        (Some(0.0), Some(90.0))
+    );
+    // The notes' reference (0.5 deg placement, 4 postures): about 0.29 deg RMS
+    // for least squares; minimax is a little worse.
+    let rms = f(&e["rms_median_deg"]);
+    assert!(rms > 0.2 && rms < 0.45, "{e}");
+    assert!(
+        f(&e["rms_p90_deg"]) > rms && f(&e["max_median_deg"]) > rms,
+        "{e}"
+    );
+    // Seeded: the same again; another seed, another draw.
+    assert_eq!(run(&[]), e);
+    assert_ne!(run(&["--seed", "7"])["rms_median_deg"], e["rms_median_deg"]);
+    // A steadier hand on the block, a smaller error; a shakier one, larger.
+    let steady = f(&run(&["--placement-sd-deg", "0.1"])["rms_median_deg"]);
+    let shaky = f(&run(&["--placement-sd-deg", "1.0"])["rms_median_deg"]);
+    assert!(
+        steady < 0.5 * rms && shaky > 1.5 * rms,
+        "{steady} {rms} {shaky}"
+    );
+    // Off unless asked for.
+    let v = json(&["calibrate", &file, "--json"]);
+    assert!(v["joints"][0].get("expected_error").is_none());
+    // And said in words.
+    let o = exoglove(&["calibrate", &file, "--expected-error"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("expected full-range error over 0..90 deg"),
+        "{text}"
+    );
+}
+
+#[test]
 fn map_without_ruler_values_or_with_a_bad_sd_is_named() {
     rejects(
         BASE,

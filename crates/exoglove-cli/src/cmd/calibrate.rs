@@ -94,13 +94,22 @@ pub struct CalibrateArgs {
     /// Branch and bound: stop when the certified gap is below this (degrees).
     #[arg(long = "gap-tol", value_name = "DEG", default_value_t = Options::default().gap_tol.deg())]
     pub gap_tol_deg: f64,
-    /// With --method map: how far the finger sits off a block, one sd, degrees.
+    /// Also estimate each joint's expected full-range theta error: a Monte
+    /// Carlo of this protocol (the file's blocks, this method) on the
+    /// calibrated linkage, with the noise of --placement-sd-deg,
+    /// --sensor-sd-deg and --ruler-sd-mm, seeded by --seed.
+    #[arg(long)]
+    pub expected_error: bool,
+    /// With --expected-error: simulated sessions per joint.
+    #[arg(long, value_name = "N", default_value_t = 200)]
+    pub expected_error_trials: usize,
+    /// With --method map or --expected-error: how far the finger sits off a block, one sd, degrees.
     #[arg(long, value_name = "DEG", default_value_t = MapOptions::REFERENCE.placement_sd.deg())]
     pub placement_sd_deg: f64,
-    /// With --method map: sensor noise of one alpha sample, one sd, degrees.
+    /// With --method map or --expected-error: sensor noise of one alpha sample, one sd, degrees.
     #[arg(long, value_name = "DEG", default_value_t = MapOptions::REFERENCE.sensor_sd.deg())]
     pub sensor_sd_deg: f64,
-    /// With --method map: error of each ruler value in nominal_mm, one sd, mm.
+    /// With --method map or --expected-error: error of each ruler value in nominal_mm, one sd, mm.
     #[arg(long, value_name = "MM", default_value_t = MapOptions::REFERENCE.ruler_sd_mm)]
     pub ruler_sd_mm: f64,
     /// Branch and bound: budget of boxes per joint.
@@ -167,7 +176,28 @@ struct JointOut {
     phalanx_mm: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     phalanx_range_mm: Option<[f64; 2]>,
+    /// With --expected-error.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    expected_error: Option<ExpectedOut>,
     solve_time_us: u64,
+}
+
+/// The Monte Carlo estimate of a joint's full-range error.
+#[derive(Debug, Serialize)]
+struct ExpectedOut {
+    /// The flexion range scored (the blocks' range), deg.
+    scored_from_deg: f64,
+    scored_to_deg: f64,
+    trials: usize,
+    seed: u64,
+    placement_sd_deg: f64,
+    sensor_sd_deg: f64,
+    samples_per_posture: usize,
+    rms_median_deg: Option<f64>,
+    rms_p90_deg: Option<f64>,
+    max_median_deg: Option<f64>,
+    max_p90_deg: Option<f64>,
+    failures: usize,
 }
 
 #[derive(Debug, Serialize)]
@@ -257,6 +287,8 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
     };
 
     let mut results: Vec<(JointCalibration, u64)> = Vec::with_capacity(parsed.joints.len());
+    // The problems as solved (chained bounds included), for --expected-error.
+    let mut problems = Vec::with_capacity(parsed.joints.len());
     for spec in &parsed.joints {
         let mut problem = spec.problem.clone();
         for c in &spec.chain {
@@ -274,6 +306,7 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
         let cal = calibrate_joint(&problem, &method, &options)?;
         let us = u64::try_from(start.elapsed().as_micros()).unwrap_or(u64::MAX);
         results.push((cal, us));
+        problems.push(problem);
     }
 
     let fingers = complete_fingers(&results, &parsed.phalanx);
@@ -293,6 +326,11 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
                     j.phalanx_range_mm = Some([l.range_mm.0, l.range_mm.1]);
                 }
             }
+        }
+    }
+    if args.expected_error {
+        for ((j, (cal, _)), problem) in joints.iter_mut().zip(&results).zip(&problems) {
+            j.expected_error = Some(expected_error(cal, problem, args, objective, &method)?);
         }
     }
     let map = args.method == MethodArg::Map;
@@ -354,6 +392,80 @@ fn complete_fingers(
     out
 }
 
+/// A Monte Carlo of this joint's protocol on its calibrated linkage: what
+/// the same blocks, method and stated noise would get wrong over the range
+/// of the blocks, if the calibrated linkage were the truth.
+fn expected_error(
+    cal: &JointCalibration,
+    problem: &exoglove_calib::JointProblem,
+    args: &CalibrateArgs,
+    objective: Objective,
+    method: &Method,
+) -> Result<ExpectedOut> {
+    use exoglove_eval::{
+        BoundsRule, Estimator, MethodSpec, NoiseModel, Plan, Setting, Truth, evaluate_parallel,
+    };
+    let blocks: Vec<Angle> = cal.postures.iter().map(|p| p.theta).collect();
+    let estimator = match (method, objective) {
+        (Method::Optimal, Objective::Minimax) => Estimator::Minimax,
+        (Method::Optimal, Objective::LeastSquares) => Estimator::LeastSquares,
+        (Method::Ga(_), _) => Estimator::Ga,
+        (Method::TwoPosture, _) => Estimator::TwoPosture,
+        (Method::Map(_), _) => Estimator::RulerMap,
+    };
+    let samples = cal
+        .postures
+        .iter()
+        .map(|p| p.samples_used)
+        .min()
+        .unwrap_or(1)
+        .max(1);
+    let (from, to) = blocks
+        .iter()
+        .fold((Angle::RIGHT * 2.0, -Angle::RIGHT * 2.0), |(lo, hi), b| {
+            (lo.min(*b), hi.max(*b))
+        });
+    let setting = Setting {
+        name: cal.name.clone(),
+        truth: Truth::Fixed(cal.geometry),
+        bounds: BoundsRule::Fixed(problem.bounds),
+        relations: problem.relations.clone(),
+        noise: NoiseModel {
+            placement_sd: Angle::from_deg(args.placement_sd_deg),
+            sensor_sd: Angle::from_deg(args.sensor_sd_deg),
+            samples,
+            ruler_sd_mm: args.ruler_sd_mm,
+        },
+        score_from: from,
+        score_to: to,
+        score_step: Angle::from_deg(0.5),
+    };
+    let spec = MethodSpec::new(estimator, blocks)
+        .with_context(|| format!("{}: --expected-error", cal.name))?;
+    let mut plan = Plan::new(setting, vec![spec], args.expected_error_trials, args.seed);
+    if let Method::Ga(o) = method {
+        plan.ga = *o;
+    }
+    let eval = evaluate_parallel(&plan, &|| {})
+        .with_context(|| format!("{}: --expected-error", cal.name))?;
+    let s = &eval.summaries[0];
+    let fin = |r: f64| r.is_finite().then(|| r.to_degrees());
+    Ok(ExpectedOut {
+        scored_from_deg: from.deg(),
+        scored_to_deg: to.deg(),
+        trials: plan.trials,
+        seed: plan.seed,
+        placement_sd_deg: args.placement_sd_deg,
+        sensor_sd_deg: args.sensor_sd_deg,
+        samples_per_posture: samples,
+        rms_median_deg: fin(s.rms.median),
+        rms_p90_deg: fin(s.rms.p90),
+        max_median_deg: fin(s.max.median),
+        max_p90_deg: fin(s.max.p90),
+        failures: s.failures,
+    })
+}
+
 fn joint_out(c: &JointCalibration, us: u64) -> JointOut {
     let id = c.identifiable;
     let m = c.constraints;
@@ -402,6 +514,7 @@ fn joint_out(c: &JointCalibration, us: u64) -> JointOut {
         }),
         phalanx_mm: None,
         phalanx_range_mm: None,
+        expected_error: None,
         solve_time_us: us,
     }
 }
@@ -536,6 +649,29 @@ fn human(o: &Output, args: &CalibrateArgs) -> String {
             "  bounds, relations, Eqs 7-10 hold (margins mm: Eq7 {:.3}, Eq8 {:.3}, Eq9 {:.3}, Eq10 {:.3}); {} us",
             m.eq7_mm, m.eq8_mm, m.eq9_mm, m.eq10_mm, j.solve_time_us
         );
+        if let Some(e) = &j.expected_error {
+            let d = |v: Option<f64>| v.map_or_else(|| "fail".to_owned(), |v| format!("{v:.3}"));
+            let _ = writeln!(
+                s,
+                "  expected full-range error over {:.0}..{:.0} deg: RMS {} deg (90% of sessions below {}), max {} deg \
+                 ({} simulated sessions of this protocol on this linkage: placement sd {} deg, sensor sd {} deg x {} samples, seed {}{})",
+                e.scored_from_deg,
+                e.scored_to_deg,
+                d(e.rms_median_deg),
+                d(e.rms_p90_deg),
+                d(e.max_median_deg),
+                e.trials,
+                e.placement_sd_deg,
+                e.sensor_sd_deg,
+                e.samples_per_posture,
+                e.seed,
+                if e.failures > 0 {
+                    format!("; {} failed", e.failures)
+                } else {
+                    String::new()
+                }
+            );
+        }
     }
     for f in &o.fingers {
         let parts: Vec<String> = ["mp", "pip", "dip"]
