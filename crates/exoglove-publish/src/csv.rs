@@ -26,18 +26,25 @@
 //! which Linux may end early), the reader drops the trailing partial line:
 //! [`read_recording`] returns only whole rows and says how many bytes it
 //! skipped.
+//!
+//! ## The `hello` sidecar
+//!
+//! The rows say what was measured, not what with: the calibration, device
+//! and phalanx lengths of the stream's `hello` go to a sidecar
+//! `FILE.hello.json`, written atomically whenever the recorder is passed a
+//! `hello` ([`Publisher::hello`], [`CsvRecorder::record_hello`]) and read
+//! back by [`read_recording`] into [`Recording::hello`]. The CSV itself is
+//! the same with or without it. Format, kill safety and checks: [`crate::sidecar`].
 
 use crate::replay::Recording;
-use crate::{JointValue, PublishError, Publisher, SampleMsg};
+use crate::sidecar::{self, SidecarError};
+use crate::{HelloMsg, JointValue, PublishError, Publisher, SampleMsg};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::fs::File;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-// todo: a recording holds no `hello` (geometry, phalanx lengths, device id),
-// so `exoglove replay` rebuilds one from the glove description; a sidecar
-// `FILE.hello.json` would let a replay show the recorded calibration.
 const NAME: &str = "csv";
 /// A batch is written once it holds this many bytes (or at the next flush).
 const BATCH_BYTES: usize = 64 * 1024;
@@ -53,24 +60,54 @@ pub struct CsvRecorder {
     layout: Option<(Vec<String>, usize)>,
     batch: String,
     rows: u64,
+    /// The `hello` in the sidecar, once one was written.
+    hello: Option<HelloMsg>,
 }
 
 impl CsvRecorder {
     /// Creates (or truncates) the recording at `path`. The header is written
-    /// with the first batch, from the first sample's joints.
+    /// with the first batch, from the first sample's joints. The sidecar of
+    /// the recording being truncated, if any, is removed: it described
+    /// another recording.
     pub fn create(path: impl AsRef<Path>) -> Result<CsvRecorder, PublishError> {
         let path = path.as_ref().to_path_buf();
         let file = File::create(&path).map_err(|source| PublishError::Io {
             publisher: format!("{NAME} {}", path.display()),
             source,
         })?;
-        Ok(CsvRecorder {
+        let rec = CsvRecorder {
             file,
             path,
             layout: None,
             batch: String::with_capacity(BATCH_BYTES + 4096),
             rows: 0,
-        })
+            hello: None,
+        };
+        sidecar::remove_hello_sidecar(&rec.path).map_err(|e| rec.sidecar_error(&e))?;
+        Ok(rec)
+    }
+
+    /// Writes `hello` to the recording's sidecar (`FILE.hello.json`),
+    /// atomically, replacing the previous one; a `hello` equal to the one
+    /// already written is not written again. Call it when the recording
+    /// starts and whenever the calibration or the device changes (the
+    /// [`Publisher::hello`] of this recorder does).
+    // todo: `exoglove run` (exoglove-cli cmd/run.rs) does not call this yet,
+    // nor does the pipeline pass hellos on, so its recordings get no sidecar:
+    // it needs `rec.record_hello(&state.hello())` before pushing the recorder,
+    // and a way to pass later hellos (device id on connect, recalibration).
+    pub fn record_hello(&mut self, hello: &HelloMsg) -> Result<(), PublishError> {
+        if self.hello.as_ref() == Some(hello) {
+            return Ok(());
+        }
+        sidecar::write_hello_sidecar(&self.path, hello).map_err(|e| self.sidecar_error(&e))?;
+        self.hello = Some(hello.clone());
+        Ok(())
+    }
+
+    /// The recording's sidecar file (written once a `hello` is recorded).
+    pub fn sidecar_path(&self) -> PathBuf {
+        sidecar::sidecar_path(&self.path)
     }
 
     /// The file being written.
@@ -81,6 +118,10 @@ impl CsvRecorder {
     /// Rows accepted so far (written or still in the batch).
     pub fn rows(&self) -> u64 {
         self.rows
+    }
+
+    fn sidecar_error(&self, e: &SidecarError) -> PublishError {
+        self.other(e.to_string())
     }
 
     fn other(&self, message: String) -> PublishError {
@@ -178,6 +219,10 @@ impl Publisher for CsvRecorder {
         Ok(())
     }
 
+    fn hello(&mut self, hello: &HelloMsg, _json: &str) -> Result<(), PublishError> {
+        self.record_hello(hello)
+    }
+
     fn flush(&mut self) -> Result<(), PublishError> {
         self.write_batch()?;
         self.file.flush().map_err(|source| PublishError::Io {
@@ -237,22 +282,38 @@ pub enum RecordingError {
         /// What the CSV parser said.
         message: String,
     },
+    /// The recording's `hello` sidecar is unreadable or does not fit it.
+    #[error(transparent)]
+    Sidecar(#[from] SidecarError),
 }
 
-/// Reads the recording at `path` (see [`parse_recording`]).
+/// Reads the recording at `path` (see [`parse_recording`]) and its `hello`
+/// sidecar, if there is one, into [`Recording::hello`]. A sidecar that is
+/// unreadable, invalid, or lists other joints than the recording's columns
+/// is an error ([`RecordingError::Sidecar`]), not ignored: a replay would
+/// otherwise show a calibration that was not the recorded one.
 pub fn read_recording(path: impl AsRef<Path>) -> Result<Recording, RecordingError> {
     let path = path.as_ref();
     let bytes = std::fs::read(path).map_err(|source| RecordingError::Io {
         path: path.to_path_buf(),
         source,
     })?;
-    parse_recording(&bytes)
+    let mut rec = parse_recording(&bytes)?;
+    if let Some(hello) = sidecar::read_hello_sidecar(path)? {
+        // A recording killed before its first batch has no header to check against.
+        if !rec.joints.is_empty() {
+            sidecar::check_joints(&hello, &sidecar::sidecar_path(path), &rec.joints)?;
+        }
+        rec.hello = Some(hello);
+    }
+    Ok(rec)
 }
 
 /// Parses a recording: the header, then every **whole** row. A trailing line
 /// without its `\n` (a write cut short) is skipped and counted in
 /// [`Recording::skipped_partial_bytes`]; anything malformed before it is an
-/// error naming the line and column.
+/// error naming the line and column. The bytes are the CSV alone:
+/// [`Recording::hello`] is `None` ([`read_recording`] reads the sidecar).
 pub fn parse_recording(bytes: &[u8]) -> Result<Recording, RecordingError> {
     let whole = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
     let skipped_partial_bytes = bytes.len() - whole;
@@ -266,6 +327,7 @@ pub fn parse_recording(bytes: &[u8]) -> Result<Recording, RecordingError> {
             force_channels: 0,
             samples: Vec::new(),
             skipped_partial_bytes,
+            hello: None,
         });
     }
     let (joints, force_channels) = parse_header(&headers)?;
@@ -342,6 +404,7 @@ pub fn parse_recording(bytes: &[u8]) -> Result<Recording, RecordingError> {
         force_channels,
         samples,
         skipped_partial_bytes,
+        hello: None,
     })
 }
 

@@ -9,7 +9,7 @@
 //! |---|---|---|
 //! | [`OscPublisher`] | [`OscPublisher::new`]`(target)` | one OSC bundle per sample over UDP (address space below) |
 //! | [`UdpJsonPublisher`] | [`UdpJsonPublisher::new`]`(target)` | one JSON line per datagram (`sample`, and `hello`/`status` when the pipeline passes them on) |
-//! | [`CsvRecorder`] | [`CsvRecorder::create`]`(path)` | a CSV recording, whole rows only; [`replay`] reads it back |
+//! | [`CsvRecorder`] | [`CsvRecorder::create`]`(path)` | a CSV recording, whole rows only, and its `hello` in a [`sidecar`] `FILE.hello.json`; [`replay`] reads both back |
 //!
 //! ## OSC address space
 //!
@@ -33,12 +33,14 @@ pub mod csv;
 pub mod message;
 pub mod osc;
 pub mod replay;
+pub mod sidecar;
 pub mod udp_json;
 
 pub use crate::csv::{CsvRecorder, RecordingError, read_recording};
 pub use message::{HelloMsg, JointInfo, JointValue, Message, SampleMsg, StatusMsg};
 pub use osc::OscPublisher;
 pub use replay::{Recording, ReplayClock, ReplayError};
+pub use sidecar::SidecarError;
 pub use udp_json::UdpJsonPublisher;
 
 /// A sink for published samples. The pipeline thread calls every publisher

@@ -153,6 +153,12 @@ impl MessageRef<'_> {
     }
 }
 
+/// `hello` as pretty-printed tagged JSON (the recording's sidecar).
+pub(crate) fn hello_json_pretty(hello: &HelloMsg) -> String {
+    // As for `Message::to_json`: these plain structs always serialise.
+    serde_json::to_string_pretty(&MessageRef::Hello(hello)).unwrap_or_default()
+}
+
 /// `sample` as one line of tagged JSON (`{"type":"sample",...}`), the form
 /// [`Publisher::publish`](crate::Publisher::publish) receives.
 pub fn sample_json(sample: &SampleMsg) -> String {

@@ -5,6 +5,8 @@
 //! received each frame), so gaps where the device was away replay as gaps.
 //! [`Recording::play`] yields each sample when it is due; what the caller
 //! does with it (re-stamping `publish_ns`, publishing) is up to the caller.
+//! [`Recording::hello`] is the recorded `hello` from the recording's
+//! sidecar, to send before the samples; `None` for a recording without one.
 //!
 //! ```no_run
 //! let rec = exoglove_publish::Recording::open("session.csv")?;
@@ -15,8 +17,8 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-use crate::SampleMsg;
 use crate::csv::{RecordingError, read_recording};
+use crate::{HelloMsg, SampleMsg};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -32,6 +34,10 @@ pub struct Recording {
     /// Bytes of a trailing partial line that were skipped (0 for a file
     /// closed normally).
     pub skipped_partial_bytes: usize,
+    /// The recorded `hello` (calibration, device, phalanx lengths) from the
+    /// recording's sidecar `FILE.hello.json` ([`crate::sidecar`]); `None`
+    /// for a recording without one.
+    pub hello: Option<HelloMsg>,
 }
 
 /// An invalid replay request.
@@ -49,7 +55,8 @@ pub enum ReplayError {
 }
 
 impl Recording {
-    /// Reads the recording at `path`.
+    /// Reads the recording at `path` and its `hello` sidecar
+    /// ([`read_recording`]).
     pub fn open(path: impl AsRef<Path>) -> Result<Recording, RecordingError> {
         read_recording(path)
     }

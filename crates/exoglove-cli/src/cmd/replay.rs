@@ -1,5 +1,20 @@
 //! `exoglove replay`: plays a CSV recording back through the publishers at
 //! the recorded pace (or `--speed X`), as if the glove were live.
+//!
+//! The recording's `hello` sidecar (`FILE.hello.json`, written by the CSV
+//! recorder) is the dashboard's `hello`: it draws the recorded calibration
+//! (h1..h4, E_max, phalanx lengths, device). `--udp-out` and `--osc` carry
+//! samples only, as they do live (`exoglove run` sends them no `hello`), so
+//! a client reads the same stream from a replay as from the glove; the
+//! sidecar itself is that `hello` message, for a client that wants it.
+//!
+//! A recording without a sidecar (made before sidecars existed) replays
+//! exactly as before, with a one-line note: the dashboard draws the glove
+//! description's nominal geometry. A sidecar that cannot be read or does not
+//! fit the recording stops the replay with an error naming it, rather than
+//! falling back: a researcher looking at a replay must not be shown,
+//! silently, a calibration other than the recorded one. Moving the sidecar
+//! aside replays on the nominal geometry, deliberately.
 
 use crate::dashboard::{DeviceIdentity, LiveControl, LiveState};
 use crate::live_common;
@@ -9,7 +24,8 @@ use exoglove_device::unix_ns;
 use exoglove_glove::HandModel;
 use exoglove_live::profile::ProfileStore;
 use exoglove_publish::message::sample_json;
-use exoglove_publish::{Publisher, Recording};
+use exoglove_publish::sidecar::sidecar_path;
+use exoglove_publish::{HelloMsg, Publisher, Recording, RecordingError};
 use std::net::{IpAddr, SocketAddr};
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
@@ -35,14 +51,25 @@ pub struct ReplayArgs {
     /// Address the dashboard binds.
     #[arg(long, default_value = "127.0.0.1")]
     pub bind: IpAddr,
-    /// Glove description (for drawing the hand); default: the shipped one.
+    /// Glove description (for drawing the hand when the recording has no
+    /// hello sidecar); default: the shipped one.
     #[arg(long, value_name = "FILE")]
     pub glove: Option<PathBuf>,
 }
 
 /// Runs `exoglove replay`.
 pub fn run(args: &ReplayArgs) -> Result<()> {
-    let rec = Recording::open(&args.file)?;
+    let rec = match Recording::open(&args.file) {
+        Ok(rec) => rec,
+        Err(RecordingError::Sidecar(e)) => {
+            return Err(anyhow::Error::new(e).context(format!(
+                "cannot replay {} with its recorded calibration (move {} aside to replay on the glove description's nominal geometry)",
+                args.file.display(),
+                sidecar_path(&args.file).display()
+            )));
+        }
+        Err(e) => return Err(e.into()),
+    };
     if rec.samples.is_empty() {
         bail!("recording {} holds no samples", args.file.display());
     }
@@ -70,7 +97,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
                 store: ProfileStore::new(None),
                 force_pause: None,
             });
-            hub.set_hello(state.hello());
+            hub.set_hello(rec.hello.clone().unwrap_or_else(|| state.hello()));
             publishers.push(Box::new(hub.publisher()));
             let addr = SocketAddr::new(args.bind, port);
             let s = exoglove_server::serve(addr, hub, Arc::new(LiveControl(state))).with_context(
@@ -83,6 +110,14 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     };
     if publishers.is_empty() {
         bail!("nothing to publish to: give --udp-out, --osc or --port");
+    }
+    match &rec.hello {
+        Some(h) => eprintln!("calibration: {}", describe(h, &args.file)),
+        None => eprintln!(
+            "note: {} has no hello sidecar ({}): the calibration shown comes from the glove description (nominal geometry), not from the recording",
+            args.file.display(),
+            sidecar_path(&args.file).display()
+        ),
     }
     eprintln!(
         "replaying {} samples ({:.1} s recorded, {} joints) at {}x",
@@ -109,4 +144,16 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         p.flush()?;
     }
     crate::out::line(&format!("replayed {n} samples"))
+}
+
+/// One line on the recorded hello: where from, how much of it is calibrated, which device.
+fn describe(h: &HelloMsg, file: &std::path::Path) -> String {
+    let calibrated = h.joints.iter().filter(|j| j.calibrated).count();
+    format!(
+        "recorded, from {} ({calibrated} of {} joints calibrated; device {}, firmware {})",
+        sidecar_path(file).display(),
+        h.joints.len(),
+        h.device_id.as_deref().unwrap_or("unknown"),
+        h.firmware.as_deref().unwrap_or("unknown"),
+    )
 }
