@@ -2,6 +2,7 @@
 //! structs first (clap), then each subcommand builds the real objects.
 //! This is the edge: degrees are parsed and printed here, and only here.
 
+mod accuracy;
 mod cmd;
 mod dashboard;
 mod exit;

@@ -367,6 +367,9 @@ fn guided_calibration_saves_a_profile_that_run_loads_and_checks() {
             "bob",
             "--samples",
             "60",
+            "--expected-error",
+            "--expected-error-trials",
+            "60",
             "--profile-dir",
         ])
         .arg(dir.path())
@@ -378,6 +381,34 @@ fn guided_calibration_saves_a_profile_that_run_loads_and_checks() {
         stdout.contains("E_max_deg") && stdout.contains("profile saved"),
         "{stdout}"
     );
+    // --expected-error: per joint, the Monte Carlo's median and p90 of the
+    // full-range RMS next to the error against the simulator's truth.
+    let header: Vec<&str> = stdout.lines().next().unwrap().split_whitespace().collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (med, p90, truth) = (
+        col("expected_rms_deg"),
+        col("expected_p90_deg"),
+        col("truth_rms_deg"),
+    );
+    let rows: Vec<Vec<f64>> = stdout
+        .lines()
+        .filter(|l| l.starts_with("thumb.") || l.starts_with("index.") || l.starts_with("middle."))
+        .map(|l| {
+            l.split_whitespace()
+                .skip(1)
+                .map(|v| v.parse().unwrap())
+                .collect()
+        })
+        .collect();
+    assert_eq!(rows.len(), 8, "{stdout}");
+    for r in &rows {
+        // Columns after the joint name are shifted by one.
+        let (m, p, t) = (r[med - 1], r[p90 - 1], r[truth - 1]);
+        assert!(m > 0.05 && m < 1.0 && p > m, "{stdout}");
+        // The truth is one draw of what the Monte Carlo simulates: far
+        // beyond its p90 would mean the estimate is not honest.
+        assert!(t < 2.0 * p, "{stdout}");
+    }
     let latest = dir.path().join("profiles/bob/latest.json");
     let profile: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&latest).unwrap()).unwrap();

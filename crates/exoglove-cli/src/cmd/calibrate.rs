@@ -178,26 +178,8 @@ struct JointOut {
     phalanx_range_mm: Option<[f64; 2]>,
     /// With --expected-error.
     #[serde(skip_serializing_if = "Option::is_none")]
-    expected_error: Option<ExpectedOut>,
+    expected_error: Option<crate::accuracy::ExpectedOut>,
     solve_time_us: u64,
-}
-
-/// The Monte Carlo estimate of a joint's full-range error.
-#[derive(Debug, Serialize)]
-struct ExpectedOut {
-    /// The flexion range scored (the blocks' range), deg.
-    scored_from_deg: f64,
-    scored_to_deg: f64,
-    trials: usize,
-    seed: u64,
-    placement_sd_deg: f64,
-    sensor_sd_deg: f64,
-    samples_per_posture: usize,
-    rms_median_deg: Option<f64>,
-    rms_p90_deg: Option<f64>,
-    max_median_deg: Option<f64>,
-    max_p90_deg: Option<f64>,
-    failures: usize,
 }
 
 #[derive(Debug, Serialize)]
@@ -248,6 +230,14 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
             glove: args.glove.clone(),
             seed: args.seed,
             samples: args.samples,
+            expected: args.expected_error.then_some((
+                crate::accuracy::Noise {
+                    placement_sd_deg: args.placement_sd_deg,
+                    sensor_sd_deg: args.sensor_sd_deg,
+                    ruler_sd_mm: args.ruler_sd_mm,
+                },
+                args.expected_error_trials,
+            )),
         });
     }
     let Some(file) = &args.file else {
@@ -328,9 +318,22 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
             }
         }
     }
+    let noise = crate::accuracy::Noise {
+        placement_sd_deg: args.placement_sd_deg,
+        sensor_sd_deg: args.sensor_sd_deg,
+        ruler_sd_mm: args.ruler_sd_mm,
+    };
     if args.expected_error {
         for ((j, (cal, _)), problem) in joints.iter_mut().zip(&results).zip(&problems) {
-            j.expected_error = Some(expected_error(cal, problem, args, objective, &method)?);
+            j.expected_error = Some(crate::accuracy::expected_error(
+                cal,
+                problem,
+                &method,
+                objective,
+                &noise,
+                args.expected_error_trials,
+                args.seed,
+            )?);
         }
     }
     let map = args.method == MethodArg::Map;
@@ -390,80 +393,6 @@ fn complete_fingers(
         }
     }
     out
-}
-
-/// A Monte Carlo of this joint's protocol on its calibrated linkage: what
-/// the same blocks, method and stated noise would get wrong over the range
-/// of the blocks, if the calibrated linkage were the truth.
-fn expected_error(
-    cal: &JointCalibration,
-    problem: &exoglove_calib::JointProblem,
-    args: &CalibrateArgs,
-    objective: Objective,
-    method: &Method,
-) -> Result<ExpectedOut> {
-    use exoglove_eval::{
-        BoundsRule, Estimator, MethodSpec, NoiseModel, Plan, Setting, Truth, evaluate_parallel,
-    };
-    let blocks: Vec<Angle> = cal.postures.iter().map(|p| p.theta).collect();
-    let estimator = match (method, objective) {
-        (Method::Optimal, Objective::Minimax) => Estimator::Minimax,
-        (Method::Optimal, Objective::LeastSquares) => Estimator::LeastSquares,
-        (Method::Ga(_), _) => Estimator::Ga,
-        (Method::TwoPosture, _) => Estimator::TwoPosture,
-        (Method::Map(_), _) => Estimator::RulerMap,
-    };
-    let samples = cal
-        .postures
-        .iter()
-        .map(|p| p.samples_used)
-        .min()
-        .unwrap_or(1)
-        .max(1);
-    let (from, to) = blocks
-        .iter()
-        .fold((Angle::RIGHT * 2.0, -Angle::RIGHT * 2.0), |(lo, hi), b| {
-            (lo.min(*b), hi.max(*b))
-        });
-    let setting = Setting {
-        name: cal.name.clone(),
-        truth: Truth::Fixed(cal.geometry),
-        bounds: BoundsRule::Fixed(problem.bounds),
-        relations: problem.relations.clone(),
-        noise: NoiseModel {
-            placement_sd: Angle::from_deg(args.placement_sd_deg),
-            sensor_sd: Angle::from_deg(args.sensor_sd_deg),
-            samples,
-            ruler_sd_mm: args.ruler_sd_mm,
-        },
-        score_from: from,
-        score_to: to,
-        score_step: Angle::from_deg(0.5),
-    };
-    let spec = MethodSpec::new(estimator, blocks)
-        .with_context(|| format!("{}: --expected-error", cal.name))?;
-    let mut plan = Plan::new(setting, vec![spec], args.expected_error_trials, args.seed);
-    if let Method::Ga(o) = method {
-        plan.ga = *o;
-    }
-    let eval = evaluate_parallel(&plan, &|| {})
-        .with_context(|| format!("{}: --expected-error", cal.name))?;
-    let s = &eval.summaries[0];
-    let fin = |r: f64| r.is_finite().then(|| r.to_degrees());
-    Ok(ExpectedOut {
-        scored_from_deg: from.deg(),
-        scored_to_deg: to.deg(),
-        trials: plan.trials,
-        seed: plan.seed,
-        placement_sd_deg: args.placement_sd_deg,
-        sensor_sd_deg: args.sensor_sd_deg,
-        samples_per_posture: samples,
-        rms_median_deg: fin(s.rms.median),
-        rms_p90_deg: fin(s.rms.p90),
-        max_median_deg: fin(s.max.median),
-        max_p90_deg: fin(s.max.p90),
-        failures: s.failures,
-    })
 }
 
 fn joint_out(c: &JointCalibration, us: u64) -> JointOut {
@@ -650,27 +579,7 @@ fn human(o: &Output, args: &CalibrateArgs) -> String {
             m.eq7_mm, m.eq8_mm, m.eq9_mm, m.eq10_mm, j.solve_time_us
         );
         if let Some(e) = &j.expected_error {
-            let d = |v: Option<f64>| v.map_or_else(|| "fail".to_owned(), |v| format!("{v:.3}"));
-            let _ = writeln!(
-                s,
-                "  expected full-range error over {:.0}..{:.0} deg: RMS {} deg (90% of sessions below {}), max {} deg \
-                 ({} simulated sessions of this protocol on this linkage: placement sd {} deg, sensor sd {} deg x {} samples, seed {}{})",
-                e.scored_from_deg,
-                e.scored_to_deg,
-                d(e.rms_median_deg),
-                d(e.rms_p90_deg),
-                d(e.max_median_deg),
-                e.trials,
-                e.placement_sd_deg,
-                e.sensor_sd_deg,
-                e.samples_per_posture,
-                e.seed,
-                if e.failures > 0 {
-                    format!("; {} failed", e.failures)
-                } else {
-                    String::new()
-                }
-            );
+            let _ = writeln!(s, "  {}", e.describe());
         }
     }
     for f in &o.fingers {

@@ -31,6 +31,8 @@ pub struct LiveCalibration {
     pub seed: u64,
     /// Samples per posture.
     pub samples: usize,
+    /// With `--expected-error`: the stated noise and the sessions per joint.
+    pub expected: Option<(crate::accuracy::Noise, usize)>,
 }
 
 /// Runs guided calibration and saves the profile.
@@ -83,7 +85,15 @@ pub fn run(c: &LiveCalibration) -> Result<()> {
     };
     let result = guided::run(&mut session, &desc, &mut user, &gcfg)?;
     session.close();
-    live_common::print_calibration(&desc, &result, sim.as_deref())?;
+    let expected = c.expected.map(|(noise, trials)| live_common::ExpectedSpec {
+        noise,
+        trials,
+        seed: c.seed,
+        method: gcfg.method,
+        objective: gcfg.options.objective,
+        bounds_margin_mm: gcfg.bounds_margin_mm,
+    });
+    live_common::print_calibration(&desc, &result, sim.as_deref(), expected.as_ref())?;
     let state = LiveState {
         hand: Arc::new(RwLock::new(HandModel::nominal(&desc)?)),
         desc,

@@ -301,7 +301,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
             )?;
             session.close();
             h.device().hand_mut().release();
-            live_common::print_calibration(&desc, &result, Some(h))?;
+            live_common::print_calibration(&desc, &result, Some(h), None)?;
             state.install(result.joints).map_err(anyhow::Error::msg)?;
             h.device().hand_mut().set_script(script.clone());
         }
