@@ -34,8 +34,9 @@ pub struct LiveState {
     pub desc: GloveDescription,
     /// The model the pipeline uses (swapped on recalibration).
     pub hand: Arc<RwLock<HandModel>>,
-    /// Calibrations in use, by joint name.
-    pub calibrations: Mutex<BTreeMap<String, JointCalibration>>,
+    /// Calibrations in use, by joint name (from a calibration just made,
+    /// or from a profile).
+    pub calibrations: Mutex<BTreeMap<String, JointProfile>>,
     /// Who is connected.
     pub device: Mutex<DeviceIdentity>,
     /// The dashboard hub, when serving.
@@ -46,6 +47,9 @@ pub struct LiveState {
     pub store: ProfileStore,
     /// Force feedback's pause lease, when force feedback runs.
     pub force_pause: Option<exoglove_live::force::PauseLease>,
+    /// The CSV recording in progress, whose `hello` sidecar follows every
+    /// change of calibration or device.
+    pub recording: Mutex<Option<std::path::PathBuf>>,
 }
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
@@ -67,7 +71,7 @@ impl LiveState {
                 .find(|j| j.name.finger() == finger && j.name.joint() == kind)?;
             Some(
                 cals.get(&spec.name.to_string())
-                    .map_or(spec.nominal.h_mm, |c| c.geometry.h_mm),
+                    .map_or(spec.nominal.h_mm, |c| c.h_mm),
             )
         };
         let mut out = BTreeMap::new();
@@ -117,9 +121,9 @@ impl LiveState {
                     JointInfo {
                         name,
                         l1_mm: j.nominal.l1_mm,
-                        h_mm: cal.map_or(j.nominal.h_mm, |c| c.geometry.h_mm),
+                        h_mm: cal.map_or(j.nominal.h_mm, |c| c.h_mm),
                         calibrated: cal.is_some(),
-                        e_max_deg: cal.map(|c| c.e_max.deg()),
+                        e_max_deg: cal.map(|c| c.e_max_deg),
                     }
                 })
                 .collect(),
@@ -129,22 +133,41 @@ impl LiveState {
 
     /// Installs calibrations: the pipeline measures with them from its next batch.
     pub fn install(&self, new: Vec<JointCalibration>) -> Result<(), String> {
+        self.install_profile(new.iter().map(JointProfile::from_calibration).collect())
+    }
+
+    /// Installs the joints of a profile: the pipeline measures with them
+    /// and the dashboard's `hello` shows them as calibrated.
+    pub fn install_profile(&self, new: Vec<JointProfile>) -> Result<(), String> {
         {
             let mut cals = lock(&self.calibrations);
             for c in new {
                 cals.insert(c.name.clone(), c);
             }
-            let model = HandModel::with_geometry(&self.desc, |n| cals.get(n).map(|c| c.geometry))
+            let model = HandModel::with_geometry(&self.desc, |n| cals.get(n).map(|c| c.geometry()))
                 .map_err(|e| e.to_string())?;
             *self
                 .hand
                 .write()
                 .unwrap_or_else(std::sync::PoisonError::into_inner) = model;
         }
-        if let Some(hub) = &self.hub {
-            hub.set_hello(self.hello());
-        }
+        self.announce();
         Ok(())
+    }
+
+    /// Sends the current `hello` to the dashboard and, when recording, to
+    /// the recording's sidecar (`FILE.hello.json`, replaced atomically; a
+    /// failure to write it is reported and the run goes on).
+    pub fn announce(&self) {
+        let hello = self.hello();
+        if let Some(path) = lock(&self.recording).as_ref()
+            && let Err(e) = exoglove_publish::sidecar::write_hello_sidecar(path, &hello)
+        {
+            eprintln!("warning: {e}");
+        }
+        if let Some(hub) = &self.hub {
+            hub.set_hello(hello);
+        }
     }
 
     /// The current calibrations as a profile of `user`.
@@ -164,10 +187,7 @@ impl LiveState {
                 .desc
                 .joints
                 .iter()
-                .filter_map(|j| {
-                    cals.get(&j.name.to_string())
-                        .map(JointProfile::from_calibration)
-                })
+                .filter_map(|j| cals.get(&j.name.to_string()).cloned())
                 .collect(),
             phalanx_mm,
         }
@@ -299,6 +319,7 @@ mod tests {
             // Never written: the test saves no profile.
             store: ProfileStore::new(Some(std::env::temp_dir().join("exoglove-dashboard-test"))),
             force_pause: None,
+            recording: Mutex::new(None),
         }
     }
 

@@ -417,6 +417,7 @@ fn guided_calibration_saves_a_profile_that_run_loads_and_checks() {
     assert!(profile["joints"][3]["e_max_deg"].as_f64().unwrap() < 1.5);
 
     // run with that user's profile on the same (simulated) device works ...
+    let rec = dir.path().join("bob.csv");
     let out = exoglove()
         .args([
             "run",
@@ -430,10 +431,30 @@ fn guided_calibration_saves_a_profile_that_run_loads_and_checks() {
             "--profile-dir",
         ])
         .arg(dir.path())
+        .arg("--record")
+        .arg(&rec)
         .output()
         .unwrap();
     assert_success(&out);
     assert!(String::from_utf8_lossy(&out.stderr).contains("profile:"));
+    // ... and its recording's sidecar carries the profile and the device
+    // (regression: a --profile run measured with the profile but announced
+    // the nominal geometry, uncalibrated, and no device id).
+    let sidecar: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("bob.csv.hello.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(sidecar["device_id"], profile["device_id"], "{sidecar}");
+    for pj in profile["joints"].as_array().unwrap() {
+        let sj = sidecar["joints"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|j| j["name"] == pj["name"])
+            .unwrap();
+        assert_eq!(sj["calibrated"], true, "{sj}");
+        assert_eq!(sj["h_mm"], pj["h_mm"], "{sj}");
+    }
 
     // ... a profile made on another device is refused ...
     let mut other = profile.clone();

@@ -240,7 +240,6 @@ fn hello_of(v: &Value) -> HelloMsg {
 }
 
 #[test]
-#[ignore = "todo: exoglove run does not pass its hello to the recorder yet (cmd/run.rs: record_hello at start, see exoglove_publish::sidecar)"]
 fn replay_sends_the_calibration_that_run_recorded() {
     let desc = GloveDescription::default_glove();
     let dir = tempfile::tempdir().unwrap();

@@ -92,10 +92,9 @@ impl CsvRecorder {
     /// already written is not written again. Call it when the recording
     /// starts and whenever the calibration or the device changes (the
     /// [`Publisher::hello`] of this recorder does).
-    // todo: `exoglove run` (exoglove-cli cmd/run.rs) does not call this yet,
-    // nor does the pipeline pass hellos on, so its recordings get no sidecar:
-    // it needs `rec.record_hello(&state.hello())` before pushing the recorder,
-    // and a way to pass later hellos (device id on connect, recalibration).
+    // `exoglove run` calls it when the recording starts; later hellos (the
+    // device on connect, a recalibration) go to the same file through the
+    // CLI's live state, which the pipeline's publishers do not see.
     pub fn record_hello(&mut self, hello: &HelloMsg) -> Result<(), PublishError> {
         if self.hello.as_ref() == Some(hello) {
             return Ok(());

@@ -106,6 +106,7 @@ pub fn run(c: &LiveCalibration) -> Result<()> {
         sim: None,
         store,
         force_pause: None,
+        recording: Mutex::new(None),
     };
     state.install(result.joints).map_err(anyhow::Error::msg)?;
     let profile = state.profile(&c.user);

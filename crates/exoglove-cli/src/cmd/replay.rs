@@ -96,6 +96,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
                 sim: None,
                 store: ProfileStore::new(None),
                 force_pause: None,
+                recording: Mutex::new(None),
             });
             hub.set_hello(rec.hello.clone().unwrap_or_else(|| state.hello()));
             publishers.push(Box::new(hub.publisher()));

@@ -124,9 +124,8 @@ impl Observer for StatusLine {
             id: Some(device_id),
             firmware: Some(firmware.to_owned()),
         };
-        if let Some(h) = &self.hub {
-            h.set_hello(self.state.hello());
-        }
+        // The dashboard and the recording's sidecar learn the device.
+        self.state.announce();
         if !self.quiet {
             eprintln!(
                 "device: connected {link}: id {}, firmware {firmware}",
@@ -225,6 +224,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         force_pause: args
             .force_feedback
             .then(exoglove_live::force::PauseLease::default),
+        recording: Mutex::new(None),
     });
 
     // The dashboard first, so a port in use fails before anything else happens.
@@ -269,12 +269,9 @@ pub fn run(args: &RunArgs) -> Result<()> {
                 }
                 cals.push(j.clone());
             }
-            let model = HandModel::with_geometry(&desc, |n| {
-                cals.iter().find(|c| c.name == n).map(|c| c.geometry())
-            })?;
-            *hand
-                .write()
-                .unwrap_or_else(std::sync::PoisonError::into_inner) = model;
+            // Into the shared state, not only the model: the dashboard's
+            // hello and the recording's sidecar show the profile too.
+            state.install_profile(cals).map_err(anyhow::Error::msg)?;
             if !args.quiet {
                 eprintln!(
                     "profile: {} (user {}, {})",
@@ -324,7 +321,15 @@ pub fn run(args: &RunArgs) -> Result<()> {
         )?));
     }
     if let Some(p) = &args.record {
-        publishers.push(Box::new(exoglove_publish::csv::CsvRecorder::create(p)?));
+        let mut rec = exoglove_publish::csv::CsvRecorder::create(p)?;
+        // The calibration the recording is measured with, beside it
+        // (`FILE.hello.json`), so a replay shows it.
+        rec.record_hello(&state.hello())?;
+        *state
+            .recording
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner) = Some(p.clone());
+        publishers.push(Box::new(rec));
     }
     if let Some(h) = &hub {
         h.set_hello(state.hello());
