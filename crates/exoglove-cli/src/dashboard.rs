@@ -19,6 +19,16 @@ use std::sync::{Arc, Mutex, RwLock};
 /// Bounds of a dashboard calibration: nominal h plus and minus this, mm.
 const WIZARD_BOUNDS_MARGIN_MM: f64 = 5.0;
 
+/// The noise the wizard's expected error assumes: the notes' reference.
+const WIZARD_NOISE: crate::accuracy::Noise = crate::accuracy::Noise {
+    placement_sd_deg: 0.5,
+    sensor_sd_deg: 0.1,
+    ruler_sd_mm: 1.0,
+};
+
+/// Simulated sessions per joint for the wizard's expected error.
+const WIZARD_EXPECTED_TRIALS: usize = 100;
+
 /// Device identity once connected.
 #[derive(Debug, Clone, Default)]
 pub struct DeviceIdentity {
@@ -218,6 +228,18 @@ impl Control for LiveControl {
             // The same method and objective as the guided calibration.
             let g = GuidedConfig::default();
             let c = calibrate_joint(&problem, &g.method, &g.options).map_err(|e| e.to_string())?;
+            // How accurate it is over the whole range, at the reference noise
+            // (a steady 0.5 deg placement): 100 simulated sessions.
+            let expected = crate::accuracy::expected_error(
+                &c,
+                &problem,
+                &g.method,
+                g.options.objective,
+                &WIZARD_NOISE,
+                WIZARD_EXPECTED_TRIALS,
+                1,
+            )
+            .map_err(|e| e.to_string())?;
             joints.insert(
                 name.clone(),
                 JointFit {
@@ -227,6 +249,8 @@ impl Control for LiveControl {
                     r1_mm: c.identifiable.r1_mm,
                     r2_mm: c.identifiable.r2_mm,
                     phi_deg: c.identifiable.phi.deg(),
+                    expected_rms_deg: expected.rms_median_deg,
+                    expected_rms_p90_deg: expected.rms_p90_deg,
                 },
             );
             results.push(c);

@@ -1034,11 +1034,14 @@
       return '<tr data-joint="' + esc(name) + '"><td>' + esc(name) + '</td><td class="emax ' + grade + '">' + fmt(fit.e_max_deg, 3) + '°</td>' +
         '<td>' + fit.residuals_deg.map((x) => (x >= 0 ? '+' : '') + fmt(x, 3)).join(' · ') + '</td>' +
         '<td>' + fit.h_mm.map((x) => fmt(x, 2)).join(' · ') + '</td>' +
-        '<td>' + fmt(fit.r1_mm, 2) + '</td><td>' + fmt(fit.r2_mm, 2) + '</td><td>' + fmt(fit.phi_deg, 2) + '°</td></tr>';
+        '<td>' + fmt(fit.r1_mm, 2) + '</td><td>' + fmt(fit.r2_mm, 2) + '</td><td>' + fmt(fit.phi_deg, 2) + '°</td>' +
+        '<td class="expected">' + (Number.isFinite(fit.expected_rms_deg)
+          ? fmt(fit.expected_rms_deg, 3) + '°' + (Number.isFinite(fit.expected_rms_p90_deg) ? ' (90% &lt; ' + fmt(fit.expected_rms_p90_deg, 2) + '°)' : '')
+          : '—') + '</td></tr>';
     }).join('');
     return '<p class="instruction" id="wiz-done">Calibration of the ' + esc(wiz.finger) + ' finger done.</p>' +
-      '<table class="results" id="wiz-results"><thead><tr><th>joint</th><th>E<sub>max</sub></th><th>residual at ' + POSTURES_DEG.join(' / ') + '° (deg)</th><th>h₁ · h₂ · h₃ · h₄ (mm)</th><th>r₁ (mm)</th><th>r₂ (mm)</th><th>φ</th></tr></thead><tbody>' + rows + '</tbody></table>' +
-      '<p class="hint">h₁…h₄ is one point of the family of geometries that fit the postures equally well; r₁, r₂ and φ are what the data determine.</p>' +
+      '<table class="results" id="wiz-results"><thead><tr><th>joint</th><th>E<sub>max</sub></th><th>residual at ' + POSTURES_DEG.join(' / ') + '° (deg)</th><th>h₁ · h₂ · h₃ · h₄ (mm)</th><th>r₁ (mm)</th><th>r₂ (mm)</th><th>φ</th><th title="median full-range RMS error of 100 simulated sessions of this protocol on the calibrated linkage, finger placed within 0.5° (sd) of each block">expected RMS, 0–90°</th></tr></thead><tbody>' + rows + '</tbody></table>' +
+      '<p class="hint">h₁…h₄ is one point of the family of geometries that fit the postures equally well; r₁, r₂ and φ are what the data determine. The residuals at the blocks do not say how wrong θ is between them: the expected RMS does (a Monte Carlo of the same protocol, placement sd 0.5°).</p>' +
       '<div class="wiz-row"><button class="primary" id="wiz-save">Save profile for “' + esc(wiz.user) + '”</button><button id="wiz-restart">Calibrate another finger</button></div>' +
       (wiz.saved ? '<div class="msg ok" id="wiz-saved">Profile saved to <code>' + esc(wiz.saved) + '</code></div>' : '');
   }

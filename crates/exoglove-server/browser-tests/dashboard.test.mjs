@@ -224,6 +224,16 @@ test('the wizard calibrates one joint against the simulated device and shows E_m
     assert.ok(emax > 0 && emax < 1.5, `E_max ${emax}`);
     const residuals = await page.locator('#wiz-results tr[data-joint="index.pip"] td').nth(2).textContent();
     assert.equal(residuals.split('·').length, 4, 'one residual per posture');
+    // The expected full-range error: estimated by the real pipeline (a Monte
+    // Carlo on the calibrated linkage), absent from the synthetic server.
+    const expected = await page.locator('#wiz-results tr[data-joint="index.pip"] .expected').textContent();
+    if (EXTERNAL_CMD) {
+      assert.match(expected, /^\d+\.\d{3}° \(90% < \d+\.\d{2}°\)$/);
+      const e = parseFloat(expected);
+      assert.ok(e > 0.05 && e < 1.5, `expected RMS ${e}`);
+    } else {
+      assert.equal(expected, '—');
+    }
     // The request carried the four postures with captured samples.
     const sent = await page.evaluate(() => window.exoglove.wiz.captures['index.pip']);
     assert.deepEqual(sent.map((p) => p.theta_deg), [0, 30, 60, 90]);

@@ -346,6 +346,8 @@ impl Control for Mock {
                     r1_mm: id.r1_mm,
                     r2_mm: id.r2_mm,
                     phi_deg: id.phi.deg(),
+                    expected_rms_deg: None,
+                    expected_rms_p90_deg: None,
                 },
             );
         }

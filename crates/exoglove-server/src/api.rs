@@ -102,6 +102,14 @@ pub struct JointFit {
     pub r2_mm: f64,
     /// phi = beta2 + beta3, degrees.
     pub phi_deg: f64,
+    /// Expected full-range RMS error of this calibration (the median over a
+    /// Monte Carlo of the protocol on the calibrated linkage), degrees;
+    /// absent where the server does not estimate it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub expected_rms_deg: Option<f64>,
+    /// The 90th percentile of that RMS, degrees.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub expected_rms_p90_deg: Option<f64>,
 }
 
 /// The answer to [`CalibrateRequest`].

@@ -39,6 +39,8 @@ impl Control for MockControl {
                         r1_mm: 23.09,
                         r2_mm: 27.12,
                         phi_deg: 139.57,
+                        expected_rms_deg: None,
+                        expected_rms_p90_deg: None,
                     },
                 )
             })
