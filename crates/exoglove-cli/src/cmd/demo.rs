@@ -1,7 +1,7 @@
 //! `exoglove demo`: one command, no hardware. Starts the simulated glove,
 //! calibrates every joint (the simulated user places the fingers on the
-//! block), prints the calibration table with the error against the
-//! simulator's hidden truth, then runs the live pipeline with the dashboard
+//! block), prints the calibration table with the expected full-range error
+//! and the error against the simulator's hidden truth, then runs the live pipeline with the dashboard
 //! on http://127.0.0.1:8080 until Ctrl-C.
 
 use crate::cmd::run::{RunArgs, run as run_live};
@@ -55,5 +55,6 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         scene: None,
         force_settings: None,
         quiet: false,
+        expected_error: true,
     })
 }

@@ -86,6 +86,12 @@ pub struct RunArgs {
     /// Less output.
     #[arg(long, short)]
     pub quiet: bool,
+    /// With --device sim and no profile: add the expected full-range error
+    /// (a Monte Carlo of the protocol on each calibrated linkage, 100
+    /// sessions, placement sd 0.5 deg) to the startup calibration's table,
+    /// next to the error against the simulator's truth.
+    #[arg(long)]
+    pub expected_error: bool,
 }
 
 /// Prints a status line to stderr every interval.
@@ -290,15 +296,23 @@ pub fn run(args: &RunArgs) -> Result<()> {
             let link = connect()?;
             let mut session = GloveSession::open(link, &session_cfg)?;
             let mut user = TerminalUser::new(Some(Arc::clone(h)), args.quiet);
-            let result = guided::run(
-                &mut session,
-                &desc,
-                &mut user,
-                &guided::GuidedConfig::default(),
-            )?;
+            let gcfg = guided::GuidedConfig::default();
+            let result = guided::run(&mut session, &desc, &mut user, &gcfg)?;
             session.close();
             h.device().hand_mut().release();
-            live_common::print_calibration(&desc, &result, Some(h), None)?;
+            let expected = args.expected_error.then(|| live_common::ExpectedSpec {
+                noise: crate::accuracy::Noise {
+                    placement_sd_deg: 0.5,
+                    sensor_sd_deg: 0.1,
+                    ruler_sd_mm: 1.0,
+                },
+                trials: 100,
+                seed: args.seed,
+                method: gcfg.method,
+                objective: gcfg.options.objective,
+                bounds_margin_mm: gcfg.bounds_margin_mm,
+            });
+            live_common::print_calibration(&desc, &result, Some(h), expected.as_ref())?;
             state.install(result.joints).map_err(anyhow::Error::msg)?;
             h.device().hand_mut().set_script(script.clone());
         }
