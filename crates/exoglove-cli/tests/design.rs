@@ -113,6 +113,64 @@ fn sweep_json_reports_the_fig6_finding() {
 }
 
 #[test]
+fn a_sweep_over_l1_and_h_reports_one_trend_per_group() {
+    // Regression: an l1 x h sweep had no single swept parameter and so
+    // reported no trend at all. Fig 4's claim (k falls as l1 grows, torque
+    // does not change) must hold for each h; Fig 5's (k and torque grow
+    // with h1, h3) for each l1.
+    let dir = tempfile::tempdir().unwrap();
+    let v = json(&[
+        "design",
+        "sweep",
+        "--l1",
+        "25,30,35",
+        "--h",
+        "12,10,12,10",
+        "--h",
+        "15,10,15,10",
+        "--out",
+        dir.path().to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(v["trend"].is_null());
+    let groups = v["trends_by_group"].as_array().unwrap();
+    assert_eq!(groups.len(), 2 + 3, "one per h, one per l1: {groups:?}");
+    let only = |g: &Value, q: &str| {
+        let spans = g[q].as_array().unwrap();
+        assert_eq!(spans.len(), 1, "{g}");
+        spans[0]["direction"].as_str().unwrap().to_owned()
+    };
+    for g in groups {
+        match g["swept"].as_str().unwrap() {
+            "l1" => {
+                assert!(g["fixed"].as_str().unwrap().starts_with("h = "), "{g}");
+                assert_eq!(only(g, "k"), "decreasing", "{g}");
+                assert_eq!(only(g, "torque"), "unchanged", "{g}");
+            }
+            "h" => {
+                assert!(g["fixed"].as_str().unwrap().starts_with("l1 = "), "{g}");
+                assert_eq!(only(g, "k"), "increasing", "{g}");
+                assert_eq!(only(g, "torque"), "increasing", "{g}");
+            }
+            other => panic!("swept {other}"),
+        }
+    }
+    // One parameter swept: no groups.
+    let v = json(&[
+        "design",
+        "sweep",
+        "--l1",
+        "25,30",
+        "--h",
+        "15,10,15,10",
+        "--out",
+        dir.path().to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(v.get("trends_by_group").is_none() && !v["trend"].is_null());
+}
+
+#[test]
 fn sweep_of_lists_marks_where_the_links_cannot_close() {
     let dir = tempfile::tempdir().unwrap();
     let v = json(&[

@@ -216,6 +216,19 @@ struct Family {
     /// Whether the curves are ordered by one growing parameter (trend makes sense).
     ordered: bool,
     preset: Option<Preset>,
+    /// For a sweep over l1 x h: the curves of each fixed h (l1 growing) and
+    /// of each fixed l1 (h in the order given), each with its own trend.
+    groups: Vec<Group>,
+}
+
+/// Curves of a cross sweep that share all but one parameter.
+struct Group {
+    /// What is fixed, e.g. `h = 15/10/15/10 mm`.
+    fixed: String,
+    /// What varies: `l1` or `h`.
+    swept: &'static str,
+    /// Indices into the members, in the order of the varying parameter.
+    members: Vec<usize>,
 }
 
 /// Most curves one sweep may draw (beyond this the legend is unreadable).
@@ -243,6 +256,7 @@ fn family(args: &SweepArgs) -> Result<Family> {
             members: p.members(),
             ordered: true,
             preset: Some(p),
+            groups: Vec::new(),
         });
     }
     if let Some(path) = &args.file {
@@ -276,6 +290,7 @@ fn family(args: &SweepArgs) -> Result<Family> {
             members,
             ordered: true,
             preset: None,
+            groups: Vec::new(),
         });
     }
     let hs: Vec<[f64; 4]> = args
@@ -305,12 +320,32 @@ fn family(args: &SweepArgs) -> Result<Family> {
             (false, false) => "Sensitivity and torque of one linkage".to_owned(),
             (true, true) => "Sweep of l1 and h".to_owned(),
         });
+    // Members are h-major: index = ih * (number of l1) + il.
+    let n_l1 = args.l1_mm.len();
+    let mut groups = Vec::new();
+    if many_l1 && many_h {
+        for (ih, h) in hs.iter().enumerate() {
+            groups.push(Group {
+                fixed: format!("h = {} mm", h.map(fmt_mm).join("/")),
+                swept: "l1",
+                members: (0..n_l1).map(|il| ih * n_l1 + il).collect(),
+            });
+        }
+        for (il, l1) in args.l1_mm.iter().enumerate() {
+            groups.push(Group {
+                fixed: format!("l1 = {} mm", fmt_mm(*l1)),
+                swept: "h",
+                members: (0..hs.len()).map(|ih| ih * n_l1 + il).collect(),
+            });
+        }
+    }
     Ok(Family {
         name: args.name.clone().unwrap_or_else(|| "sweep".to_owned()),
         title,
         members,
         ordered: !(many_l1 && many_h),
         preset: None,
+        groups,
     })
 }
 
@@ -349,6 +384,16 @@ struct TrendOut {
 }
 
 #[derive(Serialize)]
+struct GroupTrendOut {
+    fixed: String,
+    swept: &'static str,
+    k: Vec<SpanOut>,
+    torque: Vec<SpanOut>,
+    #[serde(skip)]
+    text: (String, String),
+}
+
+#[derive(Serialize)]
 struct FilesOut {
     csv: String,
     svg: String,
@@ -364,6 +409,10 @@ struct SweepOut {
     theta_step_deg: f64,
     curves: Vec<CurveOut>,
     trend: Option<TrendOut>,
+    /// With l1 x h sweeps: a trend per group of curves that differ in one
+    /// parameter.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    trends_by_group: Vec<GroupTrendOut>,
     paper_claim: Option<&'static str>,
     files: FilesOut,
 }
@@ -408,13 +457,27 @@ fn run_sweep(args: &SweepArgs) -> Result<()> {
     check_stem(&fam.name)?;
     let grid = args.flexion.grid(args.step_deg)?;
     let curves = sweep_all(&fam.members, &grid)?;
-    // todo: a sweep over l1 x h (both lists longer than one) has no single
-    // swept parameter, so no trend is reported; group it by l1 or by h.
     let trend = if fam.ordered && curves.len() > 1 {
         Some(trend(&curves)?)
     } else {
         None
     };
+    // A sweep over l1 x h has no single swept parameter: one trend per
+    // group of curves that differ in one parameter only.
+    let group_trends = fam
+        .groups
+        .iter()
+        .map(|g| {
+            let members: Vec<Curve> = g.members.iter().map(|&i| curves[i].clone()).collect();
+            exoglove_design::trend::trend(&members).map(|t| GroupTrendOut {
+                fixed: g.fixed.clone(),
+                swept: g.swept,
+                k: spans_out(&t.k),
+                torque: spans_out(&t.torque),
+                text: (describe_spans(&t.k), describe_spans(&t.torque)),
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
 
     let figure = exoglove_plot::design::sweep_figure(&fam.title, &curves);
     let files = write_outputs(&args.out, &fam.name, &sweep_csv(&curves)?, &figure)?;
@@ -430,6 +493,7 @@ fn run_sweep(args: &SweepArgs) -> Result<()> {
             k: spans_out(&t.k),
             torque: spans_out(&t.torque),
         }),
+        trends_by_group: group_trends,
         paper_claim: fam.preset.map(|p| p.paper_claim().text),
         files,
     };
@@ -469,6 +533,14 @@ fn run_sweep(args: &SweepArgs) -> Result<()> {
         text += "\n  as the parameter grows (curves in the order listed):";
         text += &format!("\n    k:      {}", describe_spans(&t.k));
         text += &format!("\n    torque: {}", describe_spans(&t.torque));
+    }
+    for g in &summary.trends_by_group {
+        text += &format!(
+            "\n  with {}, as {} changes in the order listed:",
+            g.fixed, g.swept
+        );
+        text += &format!("\n    k:      {}", g.text.0);
+        text += &format!("\n    torque: {}", g.text.1);
     }
     if let Some(claim) = summary.paper_claim {
         text += &format!("\n  the paper says: {claim}");
