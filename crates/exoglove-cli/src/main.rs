@@ -39,6 +39,8 @@ enum Command {
     Stop(cmd::stop::StopArgs),
     /// Play a CSV recording back through the publishers at the recorded pace.
     Replay(cmd::replay::ReplayArgs),
+    /// The calibration profiles on this machine: users, their wearings, the latest joint by joint.
+    Profiles(cmd::profiles::ProfilesArgs),
     /// Monte Carlo of calibration protocols (full-range theta error per method) and posture advice.
     Evaluate(cmd::evaluate::EvaluateArgs),
 }
@@ -69,6 +71,7 @@ fn main() -> ExitCode {
         Command::Demo(args) => cmd::demo::run(&args),
         Command::Stop(args) => cmd::stop::run(&args),
         Command::Replay(args) => cmd::replay::run(&args),
+        Command::Profiles(args) => cmd::profiles::run(&args),
         Command::Evaluate(args) => cmd::evaluate::run(&args),
         Command::Calibrate(args) => cmd::calibrate::run(&args),
     };

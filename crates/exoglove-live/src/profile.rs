@@ -320,6 +320,63 @@ impl ProfileStore {
         let p = Profile::load(&path)?;
         Ok((path, p))
     }
+
+    /// The users with a profile directory, sorted (an absent store has none).
+    pub fn users(&self) -> Result<Vec<String>, ProfileError> {
+        let dir = self.root.join("profiles");
+        let entries = match std::fs::read_dir(&dir) {
+            Ok(e) => e,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+            Err(source) => return Err(ProfileError::Io { path: dir, source }),
+        };
+        let mut users = Vec::new();
+        for e in entries {
+            let e = e.map_err(|source| ProfileError::Io {
+                path: dir.clone(),
+                source,
+            })?;
+            let name = e.file_name().to_string_lossy().into_owned();
+            if e.path().is_dir() && valid_user(&name).is_ok() {
+                users.push(name);
+            }
+        }
+        users.sort();
+        Ok(users)
+    }
+
+    /// Every wearing of `user` (the timestamped files, oldest first; not
+    /// `latest.json`, which repeats the newest).
+    pub fn history(&self, user: &str) -> Result<Vec<PathBuf>, ProfileError> {
+        valid_user(user)?;
+        let dir = self.root.join("profiles").join(user);
+        let entries = std::fs::read_dir(&dir).map_err(|source| match source.kind() {
+            std::io::ErrorKind::NotFound => ProfileError::NotFound {
+                user: user.to_owned(),
+                dir: dir.clone(),
+            },
+            _ => ProfileError::Io {
+                path: dir.clone(),
+                source,
+            },
+        })?;
+        let mut files = Vec::new();
+        for e in entries {
+            let path = e
+                .map_err(|source| ProfileError::Io {
+                    path: dir.clone(),
+                    source,
+                })?
+                .path();
+            let is_json = path.extension().is_some_and(|x| x == "json");
+            let is_latest = path.file_name().is_some_and(|n| n == "latest.json");
+            if is_json && !is_latest {
+                files.push(path);
+            }
+        }
+        // The names are RFC 3339 stamps: lexical order is time order.
+        files.sort();
+        Ok(files)
+    }
 }
 
 /// Now, RFC 3339 UTC to the second.

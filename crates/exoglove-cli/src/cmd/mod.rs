@@ -8,6 +8,7 @@ pub mod demo;
 pub mod design;
 pub mod evaluate;
 pub mod model;
+pub mod profiles;
 pub mod replay;
 pub mod run;
 pub mod sim;
