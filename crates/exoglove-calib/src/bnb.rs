@@ -1,5 +1,5 @@
 //! Deterministic global optimisation with a certificate: branch and bound
-//! over `(r1, r2)`, with `phi` handled in closed form.
+//! over `(s, q) = (r1 + r2, r1 - r2)`, with `phi` handled in closed form.
 //!
 //! The residuals are `a_i(r1, r2) + phi`, so for fixed `(r1, r2)` the best
 //! `phi` is known exactly (centre of the spread, or minus the mean) and the
@@ -7,33 +7,49 @@
 //! to an interval `I2(r1)` and `beta3` to `I3(r2)`, both with monotone ends, so
 //! `phi = beta2 + beta3` lies in `I2(r1) + I3(r2)`.
 //!
-//! On a box of `(r1, r2)`:
-//! * **Lower bound.** `g_i = (r1^2 + r2^2 - AC_i^2) / (2 r1 r2)` has no interior
-//!   stationary point, so its exact range is found from the corners and the
-//!   stationary points on the edges; `acos` is monotone, giving an interval for
-//!   every `a_i`. The range of `phi` over the box comes from the ends of `I2`, `I3`
-//!   (exact, from their monotone pieces), narrowed by a grid of `(beta2, beta3)`
-//!   cells on which relations and Eqs 7, 8, 10 are checked in interval arithmetic.
-//!   The minimum over `phi` of the relaxed objective is then exact, a valid lower
-//!   bound of the objective on every feasible point of the box.
+//! **Why `(s, q)`.** The residuals depend on `(r1, r2)` through
+//! `g_i = (s^2 + q^2 - 2 AC_i^2) / (s^2 - q^2)`: fast along `s`, slowly along `q`,
+//! so the nearly equally good `(r1, r2)` form a valley along `r1 + r2 = const`.
+//! Boxes axis-aligned in `(r1, r2)` must be small in both directions there;
+//! boxes in `(s, q)` are split along the side that carries more of the
+//! remainder (below) and stay long in `q`. `g_i` is also monotone in `s` and in
+//! `|q|`, so its range over a box is exact at the corners. The root box covers
+//! the `(r1, r2)` root box; each box works with the `(r1, r2)` ranges of its
+//! points inside the root box.
+//!
+//! On a box:
+//! * **Lower bound.** Exact ranges of every `g_i` (corners in `(s, |q|)`, and
+//!   corners plus edge stationary points in `(r1, r2)`, intersected), so an
+//!   interval for every `a_i`. The range of `phi` comes from the ends of `I2`,
+//!   `I3` (exact, from their monotone pieces), narrowed by a search over
+//!   `(beta2, beta3)` cells on which relations and Eqs 7, 8, 10 are checked in
+//!   interval arithmetic. The minimum over `phi` of the relaxed objective is
+//!   exact, a valid but first-order bound. The second-order bound uses the
+//!   centred form `a_i = a_i(c) + grad a_i(c) . delta + e_i`, `|e_i| <= w_i`,
+//!   with the bound-limited ends of `phi` linearised the same way: for minimax
+//!   by LP duality on the affine pieces, for least squares by Lagrangian
+//!   duality on the per-residual relaxation `sum dist(0, [L_i - w_i, L_i + w_i])^2`
+//!   (valid for any multipliers; they come from a small active-set solve).
 //! * **Pruning.** A box is dropped when a posture is out of reach everywhere in
 //!   it, when no `(beta2, beta3)` cell can be feasible, or when its bound is
 //!   within the tolerance of the incumbent.
-//! * **Incumbent.** At every box centre, the best `phi` for the bounds is taken
-//!   and checked with the exact feasible set of the family ([`crate::family`]);
-//!   if a relation or Eq 7-10 cuts it, the nearest feasible `phi` is searched.
+//! * **Incumbent.** At every box centre and at the minimiser of the box's
+//!   affine model, the best `phi` for the bounds is taken and checked with the
+//!   exact feasible set of the family ([`crate::family`]); if a relation or
+//!   Eq 7-10 cuts it, the nearest feasible `phi` is searched.
 //!
 //! Boxes are processed best bound first; the certified gap is the incumbent
 //! minus the smallest bound left (or dropped within tolerance).
 //!
 //! todo: where a relation (`h1 < h3`, ...) is active at the optimum, the `phi`
-//! enclosure from the cell search is first order, so those joints need a few
-//! hundred boxes more than bound-only ones (and a gap below ~1e-6 deg becomes
-//! costly). Linearising the relation-limited end of `phi` like the bound-limited
-//! ends (`phi_bounds_linear`) would make it second order too.
-//! todo: the remainder `w_i` uses a naive interval enclosure of the gradient;
-//! a tighter one (monotonicity of `dg/dr`) would cut the least-squares boxes in
-//! ill-conditioned valleys (up to ~10^4 seen on random noisy joints).
+//! enclosure from the cell search is first order, so those joints need many
+//! more boxes than bound-only ones; on random noisy joints where a bound and a
+//! relation pin the family together, the least-squares gap can stay open at
+//! the 50 000-box budget (as it did before). Linearising the relation-limited
+//! end of `phi` like the bound-limited ends (`phi_bounds_linear`) would make
+//! it second order too; it needs the active vertex of the `(beta2, beta3)`
+//! region with an upper bound valid over the whole box (a Lagrangian one is
+//! not, the region being non-convex).
 
 use crate::family;
 use crate::problem::{Objective, Prepared, STRICT_MARGIN_MM};
@@ -101,11 +117,13 @@ fn beta_hull(ra: f64, rb: f64, ls: f64, hs: f64, lc: f64, hc: f64) -> (f64, f64)
     (lo, hi)
 }
 
+/// A box of `(s, q) = (r1 + r2, r1 - r2)` with its bound and the side to split.
 #[derive(Debug, Clone, Copy)]
 struct Cell {
-    r1: (f64, f64),
-    r2: (f64, f64),
+    s: (f64, f64),
+    q: (f64, f64),
     lb: f64,
+    split_s: bool,
 }
 
 impl PartialEq for Cell {
@@ -133,9 +151,14 @@ struct Solver<'a> {
     buf: Vec<f64>,
     lo_a: Vec<f64>,
     hi_a: Vec<f64>,
+    /// Range of every `g_i` over the whole `(s, q)` box (for the centred form).
     g_rng: Vec<(f64, f64)>,
     pieces: Vec<(f64, f64, f64)>,
     best: Option<(f64, f64, f64, f64)>,
+    /// The root ranges of `r1` and `r2` (from the bounds).
+    root: ((f64, f64), (f64, f64)),
+    /// The minimiser of the last box's affine model, `(delta_s, delta_q)`.
+    guess: Option<(f64, f64)>,
 }
 
 /// Postures up to which the centred (second-order) bounds are used.
@@ -150,25 +173,55 @@ type BetaCell = ((f64, f64), (f64, f64), f64);
 /// An affine bound on a box: value at the centre, gradient (d/dr1, d/dr2), remainder.
 type Linear = (f64, f64, f64, f64);
 
-/// The centred form of the `a_i` on a box (see `Solver::centred`).
+/// The centred form of the `a_i` on a box (see `Solver::centred`), in
+/// `delta = (s, q) - centre`.
 struct Centred {
     n: usize,
     rows: [[f64; 4]; MAX_CENTRED],
     w: [f64; MAX_CENTRED],
     half: (f64, f64),
+    /// The parts of `sum w_i` due to the `s` and the `q` extent of the box.
+    share: (f64, f64),
+}
+
+/// What [`Solver::lower_bound`] finds on a box.
+struct Bound {
+    /// The lower bound.
+    lb: f64,
+    /// Whether to split along `s` (else `q`).
+    split_s: bool,
+    /// The minimiser of the box's affine model, `(r1, r2)`: a candidate incumbent.
+    guess: Option<(f64, f64)>,
+}
+
+/// Largest ratio of the sides of a box before the longer one is split whatever the bound says.
+const MAX_ASPECT: f64 = 32.0;
+
+/// `x` rounded down / up by a few ulps (the result of one rounded operation lies within).
+fn down(x: f64) -> f64 {
+    x - x.abs() * 4.0 * f64::EPSILON
+}
+fn up(x: f64) -> f64 {
+    x + x.abs() * 4.0 * f64::EPSILON
+}
+
+/// `g = (r1^2 + r2^2 - d) / (2 r1 r2)` in `s = r1 + r2`, `q = r1 - r2`.
+fn g_sq(s: f64, q: f64, d: f64) -> f64 {
+    (s * s + q * q - 2.0 * d) / (s * s - q * q)
+}
+
+/// The range of `|q|` over `[q.0, q.1]`.
+fn abs_range(q: (f64, f64)) -> (f64, f64) {
+    let lo = if q.0 <= 0.0 && q.1 >= 0.0 {
+        0.0
+    } else {
+        q.0.abs().min(q.1.abs())
+    };
+    (lo, q.0.abs().max(q.1.abs()))
 }
 
 fn ineg(a: (f64, f64)) -> (f64, f64) {
     (-a.1, -a.0)
-}
-
-/// Interval quotient, `b` strictly positive.
-fn idiv(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
-    let c = [a.0 / b.0, a.0 / b.1, a.1 / b.0, a.1 / b.1];
-    (
-        c.iter().fold(f64::INFINITY, |m, x| m.min(*x)),
-        c.iter().fold(f64::NEG_INFINITY, |m, x| m.max(*x)),
-    )
 }
 
 fn imul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
@@ -177,172 +230,6 @@ fn imul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
         c.iter().fold(f64::INFINITY, |m, x| m.min(*x)),
         c.iter().fold(f64::NEG_INFINITY, |m, x| m.max(*x)),
     )
-}
-
-/// Exact minimum over the box `[lo, hi]` of `sum_i (r_i0 + r_i1 x1 + r_i2 x2 + r_i3 x3)^2`.
-///
-/// A convex quadratic attains its minimum over a box in the relative interior
-/// of some face, where it is the face's stationary point: trying the 27 faces
-/// (each variable at its lower end, upper end or free) finds it. Faces whose
-/// reduced Hessian is singular are skipped; the minimum is then attained on
-/// a smaller face as well.
-fn box_qp_min(rows: &[[f64; 4]], lo: [f64; 3], hi: [f64; 3]) -> (f64, [f64; 3]) {
-    // H = sum m m^T, g = sum r0 m, c = sum r0^2 with m = (r1, r2, r3).
-    let mut h = [[0.0f64; 3]; 3];
-    let mut g = [0.0f64; 3];
-    let mut c = 0.0;
-    for r in rows {
-        for a in 0..3 {
-            for b in 0..3 {
-                h[a][b] += r[a + 1] * r[b + 1];
-            }
-            g[a] += r[0] * r[a + 1];
-        }
-        c += r[0] * r[0];
-    }
-    let f = |x: &[f64; 3]| -> f64 {
-        let mut v = c;
-        for a in 0..3 {
-            v += 2.0 * g[a] * x[a];
-            for b in 0..3 {
-                v += h[a][b] * x[a] * x[b];
-            }
-        }
-        v
-    };
-    let mut best = f64::INFINITY;
-    let mut arg = [0.0; 3];
-    for code in 0..27u32 {
-        let state = [code % 3, (code / 3) % 3, code / 9];
-        let mut x = [0.0; 3];
-        let mut free = [0usize; 3];
-        let mut nf = 0;
-        for a in 0..3 {
-            match state[a] {
-                0 => x[a] = lo[a],
-                1 => x[a] = hi[a],
-                _ => {
-                    free[nf] = a;
-                    nf += 1;
-                }
-            }
-        }
-        if nf > 0 {
-            // Solve H_FF x_F = -(g_F + H_F,fixed x_fixed).
-            let mut m = [[0.0f64; 4]; 3];
-            for (i, &a) in free[..nf].iter().enumerate() {
-                let mut rhs = -g[a];
-                for b in 0..3 {
-                    if !free[..nf].contains(&b) {
-                        rhs -= h[a][b] * x[b];
-                    }
-                }
-                for (k, &b) in free[..nf].iter().enumerate() {
-                    m[i][k] = h[a][b];
-                }
-                m[i][3] = rhs;
-            }
-            let Some(sol) = solve_small(&mut m, nf) else {
-                continue;
-            };
-            let mut inside = true;
-            for (i, &a) in free[..nf].iter().enumerate() {
-                let span = (hi[a] - lo[a]).abs() + 1.0;
-                if sol[i] < lo[a] - 1e-12 * span || sol[i] > hi[a] + 1e-12 * span {
-                    inside = false;
-                }
-                x[a] = sol[i].clamp(lo[a], hi[a]);
-            }
-            if !inside {
-                continue;
-            }
-        }
-        let v = f(&x);
-        if v < best {
-            best = v;
-            arg = x;
-        }
-    }
-    (best.max(0.0), arg)
-}
-
-/// Exact minimum of `sum_i (r_i0 + r_i1 x1 + r_i2 x2 + r_i3 x3)^2` over the
-/// bounded polytope `{a . x <= b}`, or `None` if no candidate is feasible.
-///
-/// Active-set enumeration: the minimiser lies in the relative interior of a
-/// face, where it solves the KKT system of that face's (at most 3) active
-/// constraints; faces with a singular system are skipped, since the minimum
-/// is then attained on a smaller face too. Every feasible candidate is a
-/// point of the polytope, so the smallest is the minimum.
-fn poly_qp_min(rows: &[[f64; 4]], cons: &[([f64; 3], f64)]) -> Option<f64> {
-    let mut h = [[0.0f64; 3]; 3];
-    let mut g = [0.0f64; 3];
-    let mut c = 0.0;
-    for r in rows {
-        for a in 0..3 {
-            for b in 0..3 {
-                h[a][b] += r[a + 1] * r[b + 1];
-            }
-            g[a] += r[0] * r[a + 1];
-        }
-        c += r[0] * r[0];
-    }
-    let f = |x: &[f64; 3]| -> f64 {
-        let mut v = c;
-        for a in 0..3 {
-            v += 2.0 * g[a] * x[a];
-            for b in 0..3 {
-                v += h[a][b] * x[a] * x[b];
-            }
-        }
-        v
-    };
-    let m = cons.len();
-    let feasible = |x: &[f64; 3]| {
-        cons.iter().all(|(a, b)| {
-            let lhs = a[0] * x[0] + a[1] * x[1] + a[2] * x[2];
-            lhs <= b + 1e-10 * (b.abs() + 1.0)
-        })
-    };
-    let mut best: Option<f64> = None;
-    let mut active = [0usize; 3];
-    let mut consider = |set: &[usize]| {
-        let k = set.len();
-        let n = 3 + k;
-        let mut mat = [[0.0f64; 7]; 6];
-        for a in 0..3 {
-            mat[a][..3].copy_from_slice(&h[a]);
-            for (j, &ci) in set.iter().enumerate() {
-                mat[a][3 + j] = cons[ci].0[a];
-            }
-            mat[a][n] = -g[a];
-        }
-        for (j, &ci) in set.iter().enumerate() {
-            mat[3 + j][..3].copy_from_slice(&cons[ci].0);
-            mat[3 + j][n] = cons[ci].1;
-        }
-        if let Some(sol) = solve_dense(&mut mat, n) {
-            let x = [sol[0], sol[1], sol[2]];
-            if feasible(&x) {
-                let v = f(&x);
-                best = Some(best.map_or(v, |b: f64| b.min(v)));
-            }
-        }
-    };
-    consider(&[]);
-    for i in 0..m {
-        active[0] = i;
-        consider(&active[..1]);
-        for j in i + 1..m {
-            active[1] = j;
-            consider(&active[..2]);
-            for k in j + 1..m {
-                active[2] = k;
-                consider(&active[..3]);
-            }
-        }
-    }
-    best.map(|b| b.max(0.0))
 }
 
 /// Gaussian elimination with partial pivoting on an `n x (n+1)` system (n <= 6).
@@ -375,33 +262,383 @@ fn solve_dense(m: &mut [[f64; 7]; 6], n: usize) -> Option<[f64; 6]> {
     Some(x)
 }
 
-/// Gaussian elimination with partial pivoting on an `n x (n+1)` system (n <= 3).
-fn solve_small(m: &mut [[f64; 4]; 3], n: usize) -> Option<[f64; 3]> {
-    let scale = (0..n)
-        .map(|i| m[i][i].abs())
-        .fold(0.0, f64::max)
-        .max(1e-300);
-    for c in 0..n {
-        let piv = (c..n).max_by(|&a, &b| m[a][c].abs().total_cmp(&m[b][c].abs()))?;
-        m.swap(c, piv);
-        if m[c][c].abs() <= 1e-12 * scale {
-            return None;
+/// An affine function `[c, a_s, a_q, a_phi]` of `x = (delta_s, delta_q, phi)`.
+type Affine = [f64; 4];
+
+fn aff(a: &Affine, x: &[f64; 3]) -> f64 {
+    a[0] + a[1] * x[0] + a[2] * x[1] + a[3] * x[2]
+}
+
+/// The lower and the upper affine bound of one residual.
+type Pieces = [Affine; 2];
+
+/// The relaxation `sum_i max(l_i, 0)^2 + max(-u_i, 0)^2` at `x`.
+fn lsq_relaxed(pieces: &[Pieces], x: &[f64; 3]) -> f64 {
+    pieces
+        .iter()
+        .map(|p| {
+            let (a, b) = (aff(&p[0], x).max(0.0), (-aff(&p[1], x)).max(0.0));
+            a * a + b * b
+        })
+        .sum()
+}
+
+/// The box of `x = (delta_s, delta_q, phi)`.
+struct Domain {
+    lo: [f64; 3],
+    hi: [f64; 3],
+}
+
+impl Domain {
+    /// The box rows `x_d <= hi_d`, `-x_d <= -lo_d` followed by `lin`.
+    fn constraints(&self, lin: &[([f64; 3], f64)]) -> ([([f64; 3], f64); 8], usize) {
+        let mut out = [([0.0; 3], 0.0); 8];
+        for d in 0..3 {
+            let mut e = [0.0; 3];
+            e[d] = 1.0;
+            out[2 * d] = (e, self.hi[d]);
+            e[d] = -1.0;
+            out[2 * d + 1] = (e, -self.lo[d]);
         }
-        for r in 0..n {
-            if r != c {
-                let f = m[r][c] / m[c][c];
-                let pivot = m[c];
-                for (x, y) in m[r].iter_mut().zip(pivot).skip(c) {
-                    *x -= f * y;
+        for (k, c) in lin.iter().enumerate() {
+            out[6 + k] = *c;
+        }
+        (out, 6 + lin.len())
+    }
+
+    /// A point of the box satisfying `lin`: the centre or a corner of
+    /// `delta` (the first with room, else the one with the most room), with
+    /// `phi` the mean best of the pieces clipped into the allowed range.
+    /// `None` when none of those has room (which does not prove that no
+    /// point of the box has).
+    fn feasible_start(&self, lin: &[([f64; 3], f64)], pieces: &[Pieces]) -> Option<[f64; 3]> {
+        let mean = -pieces
+            .iter()
+            .map(|p| 0.5 * (p[0][0] + p[1][0]))
+            .sum::<f64>()
+            / pieces.len().max(1) as f64;
+        let mut best: Option<([f64; 3], f64)> = None;
+        for (fs, fq) in [
+            (0.0, 0.0),
+            (-1.0, -1.0),
+            (-1.0, 1.0),
+            (1.0, -1.0),
+            (1.0, 1.0),
+        ] {
+            let (ds, dq) = (fs * self.hi[0], fq * self.hi[1]);
+            // The range of phi allowed at delta.
+            let (mut a, mut b) = (self.lo[2], self.hi[2]);
+            for (c, rhs) in lin {
+                let rest = rhs - c[0] * ds - c[1] * dq;
+                if c[2] > 0.0 {
+                    b = b.min(rest / c[2]);
+                } else if c[2] < 0.0 {
+                    a = a.max(rest / c[2]);
+                } else if rest < 0.0 {
+                    b = f64::NEG_INFINITY;
+                }
+            }
+            if a <= b && best.is_none_or(|(_, room)| b - a > room) {
+                best = Some(([ds, dq, mean.clamp(a, b)], b - a));
+            }
+            if best.is_some() && fs == 0.0 {
+                break;
+            }
+        }
+        best.map(|(x, _)| x)
+    }
+}
+
+/// An approximate minimiser of the convex relaxation [`lsq_relaxed`] over the
+/// box and `lin`, from the feasible `x0`: Newton steps, each minimising the
+/// sum of squares of the pieces active at the current point
+/// ([`qp_active_set`]), with a line search on the relaxation itself. Also
+/// returns the multipliers of `lin` of the last step that was taken whole.
+fn lsq_minimise(
+    pieces: &[Pieces],
+    bx: &Domain,
+    lin: &[([f64; 3], f64)],
+    x0: [f64; 3],
+) -> ([f64; 3], [f64; 2]) {
+    let (cons, nc) = bx.constraints(lin);
+    let cons = &cons[..nc];
+    let mut x = x0;
+    let mut mu = [0.0; 2];
+    let mut fx = lsq_relaxed(pieces, &x);
+    let mut rows = [[0.0f64; 4]; 2 * MAX_CENTRED];
+    for _ in 0..8 {
+        if fx <= 0.0 {
+            break;
+        }
+        let mut nr = 0;
+        for p in pieces {
+            for (k, piece) in p.iter().enumerate() {
+                let v = aff(piece, &x);
+                if (k == 0 && v > 0.0) || (k == 1 && v < 0.0) {
+                    rows[nr] = *piece;
+                    nr += 1;
                 }
             }
         }
+        let Some((xn, lam)) = qp_active_set(&rows[..nr], cons, x) else {
+            break;
+        };
+        let fnew = lsq_relaxed(pieces, &xn);
+        let (xt, ft) = if fnew <= fx {
+            mu = [lam[6], lam[7]];
+            (xn, fnew)
+        } else {
+            // Golden-section search on the segment (the relaxation is convex).
+            let at = |t: f64| -> [f64; 3] { core::array::from_fn(|d| x[d] + t * (xn[d] - x[d])) };
+            let (mut a, mut b) = (0.0, 1.0);
+            let r = 0.5 * (5.0f64.sqrt() - 1.0);
+            let (mut c, mut d) = (b - r * (b - a), a + r * (b - a));
+            let (mut fc, mut fd) = (lsq_relaxed(pieces, &at(c)), lsq_relaxed(pieces, &at(d)));
+            for _ in 0..30 {
+                if fc <= fd {
+                    b = d;
+                    d = c;
+                    fd = fc;
+                    c = b - r * (b - a);
+                    fc = lsq_relaxed(pieces, &at(c));
+                } else {
+                    a = c;
+                    c = d;
+                    fc = fd;
+                    d = a + r * (b - a);
+                    fd = lsq_relaxed(pieces, &at(d));
+                }
+            }
+            let xt = at(0.5 * (a + b));
+            (xt, lsq_relaxed(pieces, &xt))
+        };
+        let done = ft >= fx * (1.0 - 1e-12);
+        if ft < fx {
+            x = xt;
+            fx = ft;
+        }
+        if done {
+            break;
+        }
     }
-    let mut x = [0.0; 3];
-    for i in 0..n {
-        x[i] = m[i][3] / m[i][i];
+    (x, mu)
+}
+
+/// A lower bound of the minimum of [`lsq_relaxed`] over the box and `lin`,
+/// by Lagrangian duality, with multipliers read off the point `x`.
+///
+/// The relaxation is `min sum_i p_i^2 + m_i^2` over `p_i >= 0`, `m_i >= 0`,
+/// `p_i >= l_ik(x)`, `m_i >= -u_ik(x)`, `x` in the box and `a_j . x <= b_j`.
+/// For multipliers `rho_i, sigma_i, mu_j >= 0`, minimising the Lagrangian
+/// over `p, m` and over the box (kept as a domain) gives
+/// `-sum (rho_i^2 + sigma_i^2) / 4 + Lin`, with `Lin` the minimum over the box
+/// of an affine function: a valid bound for any multipliers. They are set as
+/// at a minimiser (`rho_i = 2 max(l_i, 0)`, `sigma_i = 2 max(-u_i, 0)`, `mu`
+/// from the KKT system of the last Newton step), `mu` is then improved
+/// coordinate-wise (the bound is concave and piecewise linear in each
+/// `mu_j`), and the common scale of all multipliers is optimal in closed
+/// form: `Lin^2 / (4 Q)`.
+fn lsq_dual(
+    pieces: &[Pieces],
+    bx: &Domain,
+    lin: &[([f64; 3], f64)],
+    x: &[f64; 3],
+    mu0: [f64; 2],
+) -> f64 {
+    // sum rho_i l_i - sum sigma_i u_i as one affine function, with the sum of
+    // the absolute values of its terms (for the rounding allowance).
+    let mut t = [0.0f64; 4];
+    let mut mag = [0.0f64; 4];
+    let mut quad = 0.0;
+    for p in pieces {
+        let (l, u) = (aff(&p[0], x), aff(&p[1], x));
+        if l > 0.0 {
+            let rho = 2.0 * l;
+            quad += 0.25 * rho * rho;
+            for d in 0..4 {
+                t[d] += rho * p[0][d];
+                mag[d] += (rho * p[0][d]).abs();
+            }
+        }
+        if u < 0.0 {
+            let sigma = -2.0 * u;
+            quad += 0.25 * sigma * sigma;
+            for d in 0..4 {
+                t[d] -= sigma * p[1][d];
+                mag[d] += (sigma * p[1][d]).abs();
+            }
+        }
     }
-    Some(x)
+    if quad <= 0.0 {
+        return 0.0;
+    }
+    // Lin(mu): the minimum over the box of t + sum mu_j (a_j . x - b_j).
+    let lin_value = |mu: &[f64; 2]| -> f64 {
+        let mut c = t;
+        for (j, (a, b)) in lin.iter().enumerate() {
+            c[0] -= mu[j] * b;
+            for d in 0..3 {
+                c[d + 1] += mu[j] * a[d];
+            }
+        }
+        let mut v = c[0];
+        for d in 0..3 {
+            v += (c[d + 1] * bx.lo[d]).min(c[d + 1] * bx.hi[d]);
+        }
+        v
+    };
+    let mut mu = [mu0[0].max(0.0), mu0[1].max(0.0)];
+    for _ in 0..2 {
+        for j in 0..lin.len() {
+            // Kinks of Lin in mu_j: where a coefficient of x changes sign.
+            let mut best = (lin_value(&mu), mu[j]);
+            let base = {
+                let mut m = mu;
+                m[j] = 0.0;
+                m
+            };
+            let mut c = t;
+            for (k, (a, _)) in lin.iter().enumerate() {
+                for d in 0..3 {
+                    c[d + 1] += base[k] * a[d];
+                }
+            }
+            for d in 0..3 {
+                let a = lin[j].0[d];
+                if a != 0.0 {
+                    let m = -c[d + 1] / a;
+                    if m > 0.0 && m.is_finite() {
+                        let mut trial = base;
+                        trial[j] = m;
+                        let v = lin_value(&trial);
+                        if v > best.0 {
+                            best = (v, m);
+                        }
+                    }
+                }
+            }
+            let mut trial = base;
+            trial[j] = 0.0;
+            let v = lin_value(&trial);
+            if v > best.0 {
+                best = (v, 0.0);
+            }
+            mu[j] = best.1;
+        }
+    }
+    let value = lin_value(&mu);
+    // Rounding allowance: the terms summed, times a few ulps.
+    let mut size = mag[0];
+    for d in 0..3 {
+        size += mag[d + 1] * bx.lo[d].abs().max(bx.hi[d].abs());
+    }
+    for (j, (a, b)) in lin.iter().enumerate() {
+        size += mu[j]
+            * (b.abs()
+                + (0..3)
+                    .map(|d| a[d].abs() * bx.lo[d].abs().max(bx.hi[d].abs()))
+                    .sum::<f64>());
+    }
+    let value = value - 1e-14 * size;
+    if value <= 0.0 {
+        return 0.0;
+    }
+    value * value / (4.0 * quad) * (1.0 - 1e-9)
+}
+
+/// Approximately minimises `sum_k (r_k . (1, x))^2` over `{x : a_j . x <= b_j}`
+/// (bounded) from a feasible `x0`: a primal active-set method on the KKT
+/// systems of the working set, with a tiny Tikhonov term towards `x0` so that
+/// every system is regular. `None` if a system is singular all the same.
+/// Also returns the KKT multipliers of the constraints (`grad q + sum lam_j a_j = 0`)
+/// where it stops. The result need only be good: [`lsq_dual`] certifies
+/// whatever it gets.
+fn qp_active_set(
+    rows: &[[f64; 4]],
+    cons: &[([f64; 3], f64)],
+    x0: [f64; 3],
+) -> Option<([f64; 3], [f64; 8])> {
+    // q(x) = x' H x + 2 g' x + const.
+    let mut h = [[0.0f64; 3]; 3];
+    let mut g = [0.0f64; 3];
+    for r in rows {
+        for a in 0..3 {
+            for b in 0..3 {
+                h[a][b] += r[a + 1] * r[b + 1];
+            }
+            g[a] += r[0] * r[a + 1];
+        }
+    }
+    let eps = 1e-10 * (h[0][0] + h[1][1] + h[2][2]) + 1e-300;
+    for a in 0..3 {
+        h[a][a] += eps;
+        g[a] -= eps * x0[a];
+    }
+    let mut x = x0;
+    let mut work = [0usize; 3];
+    let mut nw = 0;
+    for _ in 0..32 {
+        // [H A'; A 0] [p; nu] = [-(H x + g); 0]
+        let n = 3 + nw;
+        let mut m = [[0.0f64; 7]; 6];
+        for a in 0..3 {
+            m[a][..3].copy_from_slice(&h[a]);
+            for (j, &c) in work[..nw].iter().enumerate() {
+                m[a][3 + j] = cons[c].0[a];
+            }
+            m[a][n] = -(g[a] + (0..3).map(|b| h[a][b] * x[b]).sum::<f64>());
+        }
+        for (j, &c) in work[..nw].iter().enumerate() {
+            m[3 + j][..3].copy_from_slice(&cons[c].0);
+        }
+        let sol = solve_dense(&mut m, n)?;
+        let p = [sol[0], sol[1], sol[2]];
+        let scale = 1.0 + x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        if p.iter().all(|v| v.abs() <= 1e-13 * scale) {
+            // Stationary on the working set: drop the most negative multiplier.
+            let (k, nu) = (0..nw)
+                .map(|j| (j, sol[3 + j]))
+                .fold((usize::MAX, 0.0), |b, c| if c.1 < b.1 { c } else { b });
+            if k == usize::MAX || nu >= -1e-15 {
+                let mut lam = [0.0; 8];
+                for (j, &c) in work[..nw].iter().enumerate() {
+                    lam[c] = 2.0 * sol[3 + j];
+                }
+                return Some((x, lam));
+            }
+            work.copy_within(k + 1..nw, k);
+            nw -= 1;
+            continue;
+        }
+        let mut step = 1.0;
+        let mut block = None;
+        for (j, (a, b)) in cons.iter().enumerate() {
+            if work[..nw].contains(&j) {
+                continue;
+            }
+            let ap = a[0] * p[0] + a[1] * p[1] + a[2] * p[2];
+            if ap > 0.0 {
+                let slack = b - (a[0] * x[0] + a[1] * x[1] + a[2] * x[2]);
+                let t = (slack / ap).max(0.0);
+                if t < step {
+                    step = t;
+                    block = Some(j);
+                }
+            }
+        }
+        for d in 0..3 {
+            x[d] += step * p[d];
+        }
+        match block {
+            Some(j) if nw < 3 => {
+                work[nw] = j;
+                nw += 1;
+            }
+            Some(_) => return Some((x, [0.0; 8])),
+            None => {}
+        }
+    }
+    Some((x, [0.0; 8]))
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -423,12 +660,36 @@ impl<'a> Solver<'a> {
         ]
     }
 
-    /// The lower bound of the objective on a box, or `None` if it is infeasible.
-    fn lower_bound(&mut self, r1: (f64, f64), r2: (f64, f64)) -> Option<f64> {
+    /// The `(r1, r2)` ranges of the points of an `(s, q)` box that lie in the
+    /// root box (rounded outwards), or `None` when there are none.
+    fn r_ranges(&self, s: (f64, f64), q: (f64, f64)) -> Option<((f64, f64), (f64, f64))> {
+        let (a, b) = self.root;
+        let r1 = (
+            down(0.5 * (s.0 + q.0)).max(a.0),
+            up(0.5 * (s.1 + q.1)).min(a.1),
+        );
+        let r2 = (
+            down(0.5 * (s.0 - q.1)).max(b.0),
+            up(0.5 * (s.1 - q.0)).min(b.1),
+        );
+        (r1.0 <= r1.1 && r2.0 <= r2.1).then_some((r1, r2))
+    }
+
+    /// The lower bound of the objective on an `(s, q)` box and whether to
+    /// split it along `s`, or `None` if it is infeasible.
+    fn lower_bound(&mut self, s: (f64, f64), q: (f64, f64)) -> Option<Bound> {
         let p = self.p;
+        self.guess = None;
+        let (r1, r2) = self.r_ranges(s, q)?;
         self.lo_a.clear();
         self.hi_a.clear();
         self.g_rng.clear();
+        // g is increasing in s and in |q| (dg/d(s^2) = 2 (d - q^2) / D^2 and
+        // dg/d(q^2) = 2 (s^2 - d) / D^2 with D = s^2 - q^2, each of one sign
+        // along an edge, and no interior stationary point): over the box its
+        // range is at the corners, as long as s > |q| on the whole box.
+        let (qa, qb) = abs_range(q);
+        let whole = s.0 > qb * (1.0 + 1e-9);
         for (t, d) in p.t.iter().zip(&p.d) {
             let g = |x: f64, y: f64| (x * x + y * y - d) / (2.0 * x * y);
             let mut gmin = f64::INFINITY;
@@ -453,13 +714,29 @@ impl<'a> Solver<'a> {
                     take(g(x, y));
                 }
             }
+            let sq = if whole {
+                let c = [
+                    g_sq(s.0, qa, *d),
+                    g_sq(s.0, qb, *d),
+                    g_sq(s.1, qa, *d),
+                    g_sq(s.1, qb, *d),
+                ];
+                (
+                    c.iter().fold(f64::INFINITY, |m, x| m.min(*x)),
+                    c.iter().fold(f64::NEG_INFINITY, |m, x| m.max(*x)),
+                )
+            } else {
+                (f64::NEG_INFINITY, f64::INFINITY)
+            };
+            // Both enclose g over the points of the box inside the root box.
+            let (gmin, gmax) = (gmin.max(sq.0), gmax.min(sq.1));
             let slack = 1e-12;
-            if gmin > 1.0 + slack || gmax < -1.0 - slack {
+            if gmin > 1.0 + slack || gmax < -1.0 - slack || gmin > gmax + slack {
                 return None;
             }
             self.lo_a.push(gmax.min(1.0).acos() - PI - t - slack);
             self.hi_a.push(gmin.max(-1.0).acos() - PI - t + slack);
-            self.g_rng.push((gmin, gmax));
+            self.g_rng.push(sq);
         }
         let [c2, c3] = self.betas();
         let b2 = beta_hull(r1.0, r1.1, c2.0, c2.1, c2.2, c2.3);
@@ -469,34 +746,69 @@ impl<'a> Solver<'a> {
         }
         let (plo, phi_hi) = self.grid_phi(r1, r2, b2, b3)?;
         let lb = self.relaxed_min(plo, phi_hi);
-        let Some(c) = self.centred(r1, r2) else {
-            return Some(lb);
+        let (ws, wq) = (s.1 - s.0, q.1 - q.0);
+        let Some(c) = self.centred(s, q) else {
+            return Some(Bound {
+                lb,
+                split_s: ws >= wq,
+                guess: None,
+            });
         };
-        Some(match self.obj {
-            Objective::LeastSquares => lb.max(self.centred_lsq(r1, r2, &c, plo, phi_hi)),
-            Objective::Minimax => lb.max(self.centred_minimax(r1, r2, &c, plo, phi_hi)),
-        })
+        let split_s = if ws > MAX_ASPECT * wq {
+            true
+        } else if wq > MAX_ASPECT * ws {
+            false
+        } else {
+            c.share.0 >= c.share.1
+        };
+        let lin = self.phi_bounds_linear(s, q, r1, r2);
+        let lb = match self.obj {
+            Objective::LeastSquares => lb.max(self.centred_lsq(&c, plo, phi_hi, lin)),
+            Objective::Minimax => lb.max(self.centred_minimax(&c, plo, phi_hi, lin)),
+        };
+        let (cs, cq) = (0.5 * (s.0 + s.1), 0.5 * (q.0 + q.1));
+        let guess = self.guess.map(|(ds, dq)| {
+            let (x, y) = (cs + ds, cq + dq);
+            (0.5 * (x + y), 0.5 * (x - y))
+        });
+        Some(Bound { lb, split_s, guess })
     }
 
-    /// Mean-value form of every `a_i` on a box: with `c` the box centre and
-    /// `[D_i]` an interval enclosure of the gradient of `a_i` over the box,
-    /// `a_i(r) = a_i(c) + grad a_i(c) . (r - c) + e_i` with
-    /// `|e_i| <= w_i = |[D_i] - grad a_i(c)| . |r - c|`, which is second order in
-    /// the box size. Rows are `[a_i(c), da/dr1, da/dr2, 1]`. `None` near the
+    /// Mean-value form of every `a_i` on an `(s, q)` box: with `c` the box
+    /// centre and `[D_i]` an interval enclosure of the gradient of `a_i` over
+    /// the box, `a_i = a_i(c) + grad a_i(c) . delta + e_i` with
+    /// `|e_i| <= w_i = |[D_i] - grad a_i(c)| . |delta|`, which is second order in
+    /// the box size. Rows are `[a_i(c), da/ds, da/dq, 1]`. `None` near the
     /// reach limit, where the gradient is unbounded.
-    fn centred(&self, r1: (f64, f64), r2: (f64, f64)) -> Option<Centred> {
+    ///
+    /// In `(s, q)`, `da/ds = -k 4 s (d - q^2) / D^2` and `da/dq = -k 4 q (s^2 - d) / D^2`
+    /// (`k = 1 / sqrt(1 - g^2)`, `D = s^2 - q^2`): each factor is monotone in
+    /// `s` and in `q`, so its range over the box is exact at the corners.
+    /// The residuals change fast along `s` and slowly along `q` (the valley of
+    /// nearly equally good `(r1, r2)` runs along `r1 + r2 = const`), so boxes
+    /// long in `q` still have small remainders.
+    fn centred(&self, s: (f64, f64), q: (f64, f64)) -> Option<Centred> {
         let p = self.p;
         let n = p.t.len();
         if n > MAX_CENTRED {
             return None;
         }
-        let (c1, c2) = (0.5 * (r1.0 + r1.1), 0.5 * (r2.0 + r2.1));
-        let (h1, h2) = (0.5 * (r1.1 - r1.0), 0.5 * (r2.1 - r2.0));
+        let (qa, qb) = abs_range(q);
+        if s.0 <= qb * (1.0 + 1e-9) || s.0.is_nan() {
+            return None;
+        }
+        let (cs, cq) = (0.5 * (s.0 + s.1), 0.5 * (q.0 + q.1));
+        let (hs, hq) = (0.5 * (s.1 - s.0), 0.5 * (q.1 - q.0));
         let mut out = Centred {
             n,
             rows: [[0.0; 4]; MAX_CENTRED],
             w: [0.0; MAX_CENTRED],
-            half: (h1, h2),
+            half: (hs, hq),
+            share: (0.0, 0.0),
+        };
+        let sq2 = |x: f64, y: f64| {
+            let den = x * x - y * y;
+            den * den
         };
         for i in 0..n {
             let (d, t) = (p.d[i], p.t[i]);
@@ -515,79 +827,88 @@ impl<'a> Solver<'a> {
                 1.0 / (1.0 - abs_min * abs_min).sqrt(),
                 1.0 / (1.0 - abs_max * abs_max).sqrt(),
             );
-            // dg/dr1 = (r1^2 - r2^2 + d) / (2 r1^2 r2), dg/dr2 = (r2^2 - r1^2 + d) / (2 r1 r2^2).
-            let n1 = (r1.0 * r1.0 - r2.1 * r2.1 + d, r1.1 * r1.1 - r2.0 * r2.0 + d);
-            let q1 = (2.0 * r1.0 * r1.0 * r2.0, 2.0 * r1.1 * r1.1 * r2.1);
-            let n2 = (r2.0 * r2.0 - r1.1 * r1.1 + d, r2.1 * r2.1 - r1.0 * r1.0 + d);
-            let q2 = (2.0 * r1.0 * r2.0 * r2.0, 2.0 * r1.1 * r2.1 * r2.1);
-            let da1 = imul(ineg(idiv(n1, q1)), k);
-            let da2 = imul(ineg(idiv(n2, q2)), k);
+            // dg/ds = 4 (d - q^2) * s / D^2: s / D^2 decreases in s, increases in q^2.
+            let f1 = (d - qb * qb, d - qa * qa);
+            let f2 = (s.1 / sq2(s.1, qa), s.0 / sq2(s.0, qb));
+            let gs = imul(f1, f2);
+            // dg/dq = 4 (s^2 - d) * q / D^2: q / D^2 increases in q; |.| decreases in s.
+            let f3 = (s.0 * s.0 - d, s.1 * s.1 - d);
+            let f4 = (
+                q.0 / sq2(if q.0 >= 0.0 { s.1 } else { s.0 }, q.0),
+                q.1 / sq2(if q.1 >= 0.0 { s.0 } else { s.1 }, q.1),
+            );
+            let gq = imul(f3, f4);
+            let da_s = ineg(imul(k, (4.0 * gs.0, 4.0 * gs.1)));
+            let da_q = ineg(imul(k, (4.0 * gq.0, 4.0 * gq.1)));
             // Values at the centre.
-            let g = (c1 * c1 + c2 * c2 - d) / (2.0 * c1 * c2);
+            let g = g_sq(cs, cq, d);
             if g.abs() >= 1.0 {
                 return None;
             }
             let kc = 1.0 / (1.0 - g * g).sqrt();
-            let g1 = (c1 * c1 - c2 * c2 + d) / (2.0 * c1 * c1 * c2);
-            let g2 = (c2 * c2 - c1 * c1 + d) / (2.0 * c1 * c2 * c2);
-            let (d1, d2) = (-g1 * kc, -g2 * kc);
-            let w = (da1.1 - d1).max(d1 - da1.0).max(0.0) * h1
-                + (da2.1 - d2).max(d2 - da2.0).max(0.0) * h2;
-            out.w[i] = w * (1.0 + 1e-9) + 1e-15;
-            out.rows[i] = [g.acos() - PI - t, d1, d2, 1.0];
+            let den = sq2(cs, cq);
+            let d_s = -kc * 4.0 * cs * (d - cq * cq) / den;
+            let d_q = -kc * 4.0 * cq * (cs * cs - d) / den;
+            let w_s = (da_s.1 - d_s).max(d_s - da_s.0).max(0.0) * hs;
+            let w_q = (da_q.1 - d_q).max(d_q - da_q.0).max(0.0) * hq;
+            out.share.0 += w_s;
+            out.share.1 += w_q;
+            out.w[i] = (w_s + w_q) * (1.0 + 1e-9) + 1e-15;
+            out.rows[i] = [g.acos() - PI - t, d_s, d_q, 1.0];
         }
         Some(out)
     }
 
-    /// A second-order lower bound of the least-squares objective on a box
-    /// (the interval bound is only first order, so it cannot close the gap at
-    /// a smooth minimum). With `L_i` the affine part of the centred form,
-    /// `sum (L_i + e_i)^2 >= G - 2 |w| sqrt(G)` where `G` is the minimum over the
-    /// box of the convex quadratic `sum L_i^2`, found exactly on the 27 faces.
+    /// A second-order lower bound of the least-squares objective on a box.
+    ///
+    /// In `x = (delta_s, delta_q, phi)` every residual `e_i = a_i + phi` lies
+    /// in `[l_i(x), u_i(x)] = [L_i - w_i, L_i + w_i]` (the centred form), so
+    /// `e_i^2 >= max(l_i, 0)^2 + max(-u_i, 0)^2`. The minimum of that convex
+    /// relaxation over the box and the linearised bounds of `phi` is bounded
+    /// below by Lagrangian duality ([`lsq_dual`]), with multipliers from an
+    /// approximate minimiser found by a few Newton steps on the active pieces
+    /// ([`qp_active_set`]). Whatever the accuracy of that minimiser, the dual
+    /// value is a valid bound. (Much tighter than `(sqrt(G) - |w|)^2` with `G`
+    /// the minimum of `sum L_i^2`: each remainder only relaxes its own residual.)
     fn centred_lsq(
-        &self,
-        r1: (f64, f64),
-        r2: (f64, f64),
+        &mut self,
         c: &Centred,
         plo: f64,
         phi_hi: f64,
+        (lo_lin, hi_lin): (Option<Linear>, Option<Linear>),
     ) -> f64 {
-        let (h1, h2) = c.half;
-        let lo = [-h1, -h2, plo];
-        let hi = [h1, h2, phi_hi];
-        let (mut gmin, xmin) = box_qp_min(&c.rows[..c.n], lo, hi);
-        // Where the bounds of phi are smooth on the box, they are also
-        // linearised (phi >= Plo(c) + grad . delta - w, phi <= Phi(c) + grad . delta + w):
-        // the minimum over that smaller polytope is a valid, tighter bound.
-        let (lo_lin, hi_lin) = self.phi_bounds_linear(r1, r2);
-        if lo_lin.is_some() || hi_lin.is_some() {
-            let mut cons: Vec<([f64; 3], f64)> = vec![
-                ([1.0, 0.0, 0.0], h1),
-                ([-1.0, 0.0, 0.0], h1),
-                ([0.0, 1.0, 0.0], h2),
-                ([0.0, -1.0, 0.0], h2),
-                ([0.0, 0.0, 1.0], phi_hi),
-                ([0.0, 0.0, -1.0], -plo),
-            ];
-            if let Some((v, g1, g2, w)) = lo_lin {
-                // -phi + g . delta <= -(v - w)
-                cons.push(([g1, g2, -1.0], w - v));
-            }
-            if let Some((v, g1, g2, w)) = hi_lin {
-                // phi - g . delta <= v + w
-                cons.push(([-g1, -g2, 1.0], v + w));
-            }
-            // If the box minimiser already satisfies them, it is the minimum
-            // over the smaller polytope too.
-            let inside = cons[6..]
-                .iter()
-                .all(|(a, b)| a[0] * xmin[0] + a[1] * xmin[1] + a[2] * xmin[2] <= *b);
-            if !inside && let Some(m) = poly_qp_min(&c.rows[..c.n], &cons) {
-                gmin = gmin.max(m);
-            }
+        let n = c.n;
+        let (hs, hq) = c.half;
+        let bx = Domain {
+            lo: [-hs, -hq, plo],
+            hi: [hs, hq, phi_hi],
+        };
+        let mut pieces = [[[0.0f64; 4]; 2]; MAX_CENTRED];
+        for ((p, r), w) in pieces.iter_mut().zip(&c.rows).zip(&c.w).take(n) {
+            *p = [[r[0] - w, r[1], r[2], 1.0], [r[0] + w, r[1], r[2], 1.0]];
         }
-        let wn = c.w[..c.n].iter().map(|w| w * w).sum::<f64>().sqrt();
-        (gmin - 2.0 * wn * gmin.sqrt()).max(0.0) * (1.0 - 1e-9)
+        let pieces = &pieces[..n];
+        // Linear constraints a . x <= b.
+        let mut lin = [([0.0f64; 3], 0.0f64); 2];
+        let mut nl = 0;
+        if let Some((v, g1, g2, w)) = lo_lin {
+            // phi >= v - w + g . delta
+            lin[nl] = ([g1, g2, -1.0], w - v);
+            nl += 1;
+        }
+        if let Some((v, g1, g2, w)) = hi_lin {
+            // phi <= v + w + g . delta
+            lin[nl] = ([-g1, -g2, 1.0], v + w);
+            nl += 1;
+        }
+        let lin = &lin[..nl];
+        let Some(x0) = bx.feasible_start(lin, pieces) else {
+            // None found (which proves nothing): no bound from this part.
+            return 0.0;
+        };
+        let (x, mu) = lsq_minimise(pieces, &bx, lin, x0);
+        self.guess = Some((x[0], x[1]));
+        lsq_dual(pieces, &bx, lin, &x, mu)
     }
 
     /// A second-order lower bound of `E_max` on a box. For every `r` the best
@@ -602,11 +923,10 @@ impl<'a> Solver<'a> {
     /// largest at the centre; each gives a valid bound and the best is kept.
     fn centred_minimax(
         &mut self,
-        r1: (f64, f64),
-        r2: (f64, f64),
         c: &Centred,
         plo: f64,
         phi_hi: f64,
+        (lo_lin, hi_lin): (Option<Linear>, Option<Linear>),
     ) -> f64 {
         let n = c.n;
         // Affine pieces (value at the centre minus remainder, gradient).
@@ -628,7 +948,6 @@ impl<'a> Solver<'a> {
             f.push((a[0] + plo - c.w[i], a[1], a[2]));
             f.push((-a[0] - phi_hi - c.w[i], -a[1], -a[2]));
         }
-        let (lo_lin, hi_lin) = self.phi_bounds_linear(r1, r2);
         for i in 0..n {
             let a = row(i);
             if let Some((v, g1, g2, w)) = lo_lin {
@@ -668,6 +987,7 @@ impl<'a> Solver<'a> {
         }
         let idx = &top[..nt];
         let mut best = f64::NEG_INFINITY;
+        let mut vertex = None;
         for (ai, &k) in idx.iter().enumerate() {
             best = best.max(dual(&[(k, 1.0)]));
             for (bi, &l) in idx.iter().enumerate().skip(ai + 1) {
@@ -691,63 +1011,87 @@ impl<'a> Solver<'a> {
                     if den.abs() > 1e-300 {
                         let lam = [x / den, y / den, z / den];
                         if lam.iter().all(|v| *v >= 0.0) {
-                            best = best.max(dual(&[(k, lam[0]), (l, lam[1]), (m, lam[2])]));
+                            let v = dual(&[(k, lam[0]), (l, lam[1]), (m, lam[2])]);
+                            if v > best {
+                                best = v;
+                                vertex = Some((k, l, m));
+                            }
                         }
                     }
                 }
             }
         }
+        // Where the three pieces of the best dual meet: the minimiser of the
+        // affine model, a candidate incumbent.
+        self.guess = vertex.and_then(|(k, l, m)| {
+            let (a1, a2, b1) = (f[k].1 - f[l].1, f[k].2 - f[l].2, f[l].0 - f[k].0);
+            let (c1, c2, e1) = (f[k].1 - f[m].1, f[k].2 - f[m].2, f[m].0 - f[k].0);
+            let det = a1 * c2 - a2 * c1;
+            (det.abs() > 1e-300).then(|| {
+                (
+                    ((b1 * c2 - a2 * e1) / det).clamp(-h1, h1),
+                    ((a1 * e1 - b1 * c1) / det).clamp(-h2, h2),
+                )
+            })
+        });
         self.pieces = f;
         best.max(0.0) * (1.0 - 1e-9)
     }
 
     /// `Plo(r) = lo2(r1) + lo3(r2)` bounded below and `Phi(r) = hi2(r1) + hi3(r2)`
-    /// bounded above by affine functions of `delta` plus/minus a remainder, on
-    /// the branch of each `max`/`min` largest/smallest at the centre (a max is
-    /// above each of its branches, a min below). `None` where a branch is
-    /// singular or clamped on the box.
+    /// bounded above by affine functions of `delta = (s, q) - centre` plus/minus
+    /// a remainder, on the branch of each `max`/`min` largest/smallest at the
+    /// centre (a max is above each of its branches, a min below). `r1`, `r2`
+    /// are the ranges of the box's points in the root box. `None` where a
+    /// branch is singular or clamped on the box.
     fn phi_bounds_linear(
         &self,
+        s: (f64, f64),
+        q: (f64, f64),
         r1: (f64, f64),
         r2: (f64, f64),
     ) -> (Option<Linear>, Option<Linear>) {
         let [c2, c3] = self.betas();
-        // (value at centre, derivative at centre, remainder) of asin(x/r) or acos(x/r).
-        let branch = |asin: bool, x: f64, r: (f64, f64)| -> Option<(f64, f64, f64)> {
-            if !(r.0 > x * (1.0 + 1e-9) && x > 0.0) {
+        let (cs, cq) = (0.5 * (s.0 + s.1), 0.5 * (q.0 + q.1));
+        let (k1, k2) = (0.5 * (cs + cq), 0.5 * (cs - cq));
+        // (value at c, derivative at c, remainder over r in `ri`) of asin(x/r) or acos(x/r):
+        // f(r) - f(c) - f'(c) (r - c) = (f'(xi) - f'(c)) (r - c) with xi in hull(ri, c).
+        let branch = |asin: bool, x: f64, c: f64, ri: (f64, f64)| -> Option<(f64, f64, f64)> {
+            let j = (ri.0.min(c), ri.1.max(c));
+            if !(j.0 > x * (1.0 + 1e-9) && x > 0.0) {
                 return None;
             }
-            let c = 0.5 * (r.0 + r.1);
-            let h = 0.5 * (r.1 - r.0);
             let der = |rr: f64| x / (rr * (rr * rr - x * x).sqrt());
-            // |derivative| is decreasing in r: range [der(r.1), der(r.0)].
-            let (dl, dh, dc) = (der(r.1), der(r.0), der(c));
-            let w = (dh - dc).max(dc - dl) * h * (1.0 + 1e-9) + 1e-15;
+            // |derivative| is decreasing in r: range [der(j.1), der(j.0)].
+            let (dl, dh, dc) = (der(j.1), der(j.0), der(c));
+            let ext = (ri.1 - c).max(c - ri.0).max(0.0);
+            let w = (dh - dc).max(dc - dl) * ext * (1.0 + 1e-9) + 1e-15;
             Some(if asin {
                 ((x / c).asin(), -dc, w)
             } else {
                 ((x / c).acos(), dc, w)
             })
         };
-        let pick = |lower: bool, (ls, hs, lc, hc): (f64, f64, f64, f64), r: (f64, f64)| {
+        let pick = |lower: bool, (ls, hs, lc, hc): (f64, f64, f64, f64), c: f64, ri: (f64, f64)| {
             // lower end: max(asin(ls/r), acos(hc/r)); upper end: min(asin(hs/r), acos(lc/r)).
             let (a, b) = if lower {
-                (branch(true, ls, r), branch(false, hc, r))
+                (branch(true, ls, c, ri), branch(false, hc, c, ri))
             } else {
-                (branch(true, hs, r), branch(false, lc, r))
+                (branch(true, hs, c, ri), branch(false, lc, c, ri))
             };
             match (a, b) {
                 (Some(x), Some(y)) => Some(if (x.0 >= y.0) == lower { x } else { y }),
                 (x, y) => x.or(y),
             }
         };
+        // r1 - k1 = (ds + dq) / 2, r2 - k2 = (ds - dq) / 2.
         let combine = |x: Option<(f64, f64, f64)>, y: Option<(f64, f64, f64)>| {
             let (x, y) = (x?, y?);
-            Some((x.0 + y.0, x.1, y.1, x.2 + y.2))
+            Some((x.0 + y.0, 0.5 * (x.1 + y.1), 0.5 * (x.1 - y.1), x.2 + y.2))
         };
         (
-            combine(pick(true, c2, r1), pick(true, c3, r2)),
-            combine(pick(false, c2, r1), pick(false, c3, r2)),
+            combine(pick(true, c2, k1, r1), pick(true, c3, k2, r2)),
+            combine(pick(false, c2, k1, r1), pick(false, c3, k2, r2)),
         )
     }
 
@@ -1060,6 +1404,8 @@ pub(crate) fn solve(
         g_rng: Vec::new(),
         pieces: Vec::new(),
         best: None,
+        root: (r1, r2),
+        guess: None,
     };
     for &(x, y) in start {
         if x >= r1.0 && x <= r1.1 && y >= r2.0 && y <= r2.1 {
@@ -1072,12 +1418,28 @@ pub(crate) fn solve(
             Objective::LeastSquares => (u / s.n).sqrt() - (l.max(0.0) / s.n).sqrt(),
         }
     };
+    // The centre of an (s, q) box, tried as an incumbent when it lies in the root box.
+    let centre = |s: &mut Solver, bs: (f64, f64), bq: (f64, f64)| {
+        let (cs, cq) = (0.5 * (bs.0 + bs.1), 0.5 * (bq.0 + bq.1));
+        let (x, y) = (0.5 * (cs + cq), 0.5 * (cs - cq));
+        if x >= r1.0 && x <= r1.1 && y >= r2.0 && y <= r2.1 {
+            s.try_point(x, y);
+        }
+    };
+    // Every (r1, r2) of the root box has (r1 + r2, r1 - r2) in this box.
+    let root_s = (down(r1.0 + r2.0), up(r1.1 + r2.1));
+    let root_q = (down(r1.0 - r2.1), up(r1.1 - r2.0));
     let mut heap = BinaryHeap::new();
     let mut boxes = 1usize;
     let mut dropped_floor = f64::INFINITY;
-    if let Some(lb) = s.lower_bound(r1, r2) {
-        heap.push(Cell { r1, r2, lb });
-        s.try_point(0.5 * (r1.0 + r1.1), 0.5 * (r2.0 + r2.1));
+    if let Some(bd) = s.lower_bound(root_s, root_q) {
+        heap.push(Cell {
+            s: root_s,
+            q: root_q,
+            lb: bd.lb,
+            split_s: bd.split_s,
+        });
+        centre(&mut s, root_s, root_q);
     }
     let mut closed_floor = f64::INFINITY;
     while let Some(cell) = heap.pop() {
@@ -1093,32 +1455,45 @@ pub(crate) fn solve(
             heap.push(cell);
             break;
         }
-        let (w1, w2) = (cell.r1.1 - cell.r1.0, cell.r2.1 - cell.r2.0);
-        if w1.max(w2) < 1e-12 {
+        let (ws, wq) = (cell.s.1 - cell.s.0, cell.q.1 - cell.q.0);
+        if ws.max(wq) < 1e-12 {
             // Too small to split further: keep its bound as part of the floor.
             dropped_floor = dropped_floor.min(cell.lb);
             continue;
         }
-        let children = if w1 >= w2 {
-            let m = 0.5 * (cell.r1.0 + cell.r1.1);
-            [((cell.r1.0, m), cell.r2), ((m, cell.r1.1), cell.r2)]
+        let children = if cell.split_s {
+            let m = 0.5 * (cell.s.0 + cell.s.1);
+            [((cell.s.0, m), cell.q), ((m, cell.s.1), cell.q)]
         } else {
-            let m = 0.5 * (cell.r2.0 + cell.r2.1);
-            [(cell.r1, (cell.r2.0, m)), (cell.r1, (m, cell.r2.1))]
+            let m = 0.5 * (cell.q.0 + cell.q.1);
+            [(cell.s, (cell.q.0, m)), (cell.s, (m, cell.q.1))]
         };
-        for (c1, c2) in children {
+        for (cs, cq) in children {
             boxes += 1;
-            let Some(lb) = s.lower_bound(c1, c2) else {
+            let Some(Bound { lb, split_s, guess }) = s.lower_bound(cs, cq) else {
                 continue;
             };
             if s.best.is_none_or(|(.., u)| lb < u) {
-                s.try_point(0.5 * (c1.0 + c1.1), 0.5 * (c2.0 + c2.1));
+                centre(&mut s, cs, cq);
+                if let Some((x, y)) = guess
+                    && x >= r1.0
+                    && x <= r1.1
+                    && y >= r2.0
+                    && y <= r2.1
+                {
+                    s.try_point(x, y);
+                }
             }
             match s.best {
                 Some((.., u)) if gap(&s, u, lb) <= tol => {
                     dropped_floor = dropped_floor.min(lb);
                 }
-                _ => heap.push(Cell { r1: c1, r2: c2, lb }),
+                _ => heap.push(Cell {
+                    s: cs,
+                    q: cq,
+                    lb,
+                    split_s,
+                }),
             }
         }
     }
@@ -1141,5 +1516,133 @@ pub(crate) fn solve(
         }
         None if heap.is_empty() && !dropped_floor.is_finite() => BnbOutcome::Infeasible { boxes },
         None => BnbOutcome::NoneFound { boxes },
+    }
+}
+
+/// The branch and bound as it was before the `(s, q)` boxes (commit c70ba47),
+/// kept verbatim as the reference the tests compare the current one with.
+#[cfg(test)]
+#[allow(dead_code)]
+#[path = "../tests/legacy/bnb_v0.rs"]
+mod legacy;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::{Bounds, HParam, JointProblem, Options, Posture, Relation};
+    use exoglove_core::{Angle, Geometry, JointModel};
+    use proptest::prelude::*;
+
+    /// A noisy four-posture problem around a random valid geometry (as in
+    /// `tests/properties.rs`), prepared, or `None` when a posture is out of reach.
+    fn noisy(
+        l1: f64,
+        h: [f64; 4],
+        below: [f64; 4],
+        above: [f64; 4],
+        noise_deg: [f64; 4],
+    ) -> Option<Prepared> {
+        let g = Geometry::new(l1, h);
+        let m = JointModel::new("t", &g).ok()?;
+        if !g.constraints().all_hold() || g.constraints().eq9_margin_mm < 1e-3 {
+            return None;
+        }
+        let bounds = Bounds {
+            h_mm: core::array::from_fn(|k| ((h[k] - below[k]).max(0.0), h[k] + above[k])),
+        };
+        let mut relations = Vec::new();
+        for (a, b) in [
+            (HParam::H1, HParam::H3),
+            (HParam::H2, HParam::H4),
+            (HParam::H4, HParam::H2),
+        ] {
+            if h[a.index()] < h[b.index()] - 0.05 {
+                relations.push(Relation { lhs: a, rhs: b });
+            }
+        }
+        let mut postures = Vec::new();
+        for (t, n) in [0.0, 30.0, 60.0, 90.0].iter().zip(noise_deg) {
+            let a = m.alpha(Angle::from_deg(*t)).ok()?;
+            postures.push(Posture {
+                theta: Angle::from_deg(*t),
+                alpha_samples: vec![a + Angle::from_deg(n)],
+            });
+        }
+        JointProblem {
+            name: "t.pip".into(),
+            l1_mm: l1,
+            postures,
+            bounds,
+            relations,
+            nominal_mm: None,
+        }
+        .prepare(&Options::default())
+        .ok()
+    }
+
+    /// The starts `optimal()` gives the branch and bound for minimax.
+    fn starts(p: &Prepared) -> Vec<(f64, f64)> {
+        crate::lp::unconstrained_minimax(p)
+            .map(|r| vec![(r.r1, r.r2), (r.r2, r.r1)])
+            .unwrap_or_default()
+    }
+
+    /// Boxes allowed to each solver (the reference needs ~14 us per
+    /// least-squares box in release builds, much more in debug ones).
+    const BUDGET: usize = 5_000;
+
+    /// Gap tolerance (rad, of E_max or of the RMS error), as `Options::default()`.
+    const TOL: f64 = 1e-5 * core::f64::consts::PI / 180.0;
+
+    /// `value` and `lower` in the gap metric (rad): E_max, or the RMS error.
+    fn metric(obj: Objective, n: f64, v: f64) -> f64 {
+        match obj {
+            Objective::Minimax => v,
+            Objective::LeastSquares => (v.max(0.0) / n).sqrt(),
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+        /// On random noisy joints the current branch and bound certifies the
+        /// same optimum as the reference one within the gap tolerance whenever
+        /// the reference closes its gap within the budget, and each one's lower
+        /// bound is below the other's feasible value (so neither bound is too
+        /// high), closed or not.
+        #[test]
+        fn certified_optimum_equals_the_reference(
+            l1 in 25.0..35.0f64,
+            h in [15.0..30.0f64, 4.0..25.0, 15.0..30.0, 4.0..20.0],
+            below in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+            above in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+            noise in [-0.5..0.5f64, -0.5..0.5, -0.5..0.5, -0.5..0.5],
+            lsq in any::<bool>(),
+        ) {
+            let p = noisy(l1, h, below, above, noise);
+            prop_assume!(p.is_some(), "no valid problem");
+            let p = p.unwrap();
+            let obj = if lsq { Objective::LeastSquares } else { Objective::Minimax };
+            let st = if lsq { Vec::new() } else { starts(&p) };
+            let n = p.t.len() as f64;
+            let new = solve(&p, obj, TOL, BUDGET, &st);
+            let old = legacy::solve(&p, obj, TOL, BUDGET, &st);
+            match (new, old) {
+                (BnbOutcome::Found(a), legacy::BnbOutcome::Found(b)) => {
+                    let (av, al) = (metric(obj, n, a.value), metric(obj, n, a.lower));
+                    let (bv, bl) = (metric(obj, n, b.value), metric(obj, n, b.lower));
+                    prop_assert!(al <= bv + 1e-12, "new bound {al} above the reference's value {bv}");
+                    prop_assert!(bl <= av + 1e-12, "reference bound {bl} above the new value {av}");
+                    if bv - bl <= TOL {
+                        prop_assert!(av - al <= TOL, "open gap {av} >= {al} where the reference closed ({bv} >= {bl})");
+                        prop_assert!((av - bv).abs() <= TOL, "new {av} vs reference {bv}");
+                    }
+                }
+                // Both budgets exhausted before a feasible point (rare).
+                (BnbOutcome::NoneFound { .. }, legacy::BnbOutcome::NoneFound { .. }) => {}
+                (BnbOutcome::Infeasible { .. }, legacy::BnbOutcome::Infeasible { .. }) => {}
+                (a, b) => prop_assert!(false, "new {a:?} vs reference {b:?}"),
+            }
+        }
     }
 }
