@@ -22,12 +22,13 @@ pub enum ModelError {
         /// What it must be ("> 0", ">= 0").
         requirement: &'static str,
     },
-    /// An angle or force is NaN or infinite.
+    /// An angle or force is NaN or infinite, or a model coefficient is
+    /// (lengths so far out of scale that it overflows).
     #[error("{joint}: {quantity} is not a finite number ({value})")]
     NotFinite {
         /// Joint name.
         joint: String,
-        /// Which input (`alpha`, `theta`, `force`).
+        /// Which input (`alpha`, `theta`, `force`) or coefficient (`c0 = ...`).
         quantity: &'static str,
         /// The offending raw value (radians for angles, N for forces).
         value: f64,

@@ -45,8 +45,9 @@ pub struct LinkagePoints {
 impl JointModel {
     /// Builds the model of joint `name` from the paper's parameters.
     ///
-    /// Errors when a length is invalid or the linkage cannot be assembled.
-    /// The design constraints (Eqs 7-10) are *not* required here; see
+    /// Errors when a length is invalid, the linkage cannot be assembled, or
+    /// the lengths are so far out of scale that the model's coefficients
+    /// overflow ([`ModelError::NotFinite`]). The design constraints (Eqs 7-10) are *not* required here; see
     /// [`ConstraintReport`].
     pub fn new(name: impl Into<String>, geometry: &Geometry) -> Result<Self, ModelError> {
         let name = name.into();
@@ -91,6 +92,24 @@ impl JointModel {
         let two_r1r2 = 2.0 * r1 * r2;
         let c0 = (a - 2.0 * l1 * l1) / two_r1r2;
         let c1 = 2.0 * l1 * l1 / two_r1r2;
+        // Finite, positive lengths far from a hand's (l1 = 1e308 mm, h1 =
+        // 5e-324 mm) overflow or underflow l1^2 or r1 r2: theta would be NaN
+        // for every alpha. With both coefficients finite it never is.
+        for (quantity, value) in [
+            (
+                "c0 = (r1^2 + r2^2 - 2 l1^2) / (2 r1 r2), lengths out of range",
+                c0,
+            ),
+            ("c1 = 2 l1^2 / (2 r1 r2), lengths out of range", c1),
+        ] {
+            if !value.is_finite() {
+                return Err(ModelError::NotFinite {
+                    joint: name,
+                    quantity,
+                    value,
+                });
+            }
+        }
         let alpha_min = Angle::from_rad(2.0 * (gap / reach).asin());
         let alpha_max = Angle::from_rad(2.0 * ((r1 + r2).min(reach) / reach).asin());
         let offset_rad = id.phi.rad() - PI;

@@ -48,3 +48,25 @@ fn degrees_given_where_radians_are_meant_are_out_of_reach() {
     let j = JointModel::new("index.pip", &Geometry::PAPER_INDEX_PIP).unwrap();
     assert!(j.theta(Angle::from_rad(58.34)).is_err());
 }
+
+#[test]
+fn lengths_whose_squares_overflow_are_an_error_not_nan_theta() {
+    // l1 = 1e308 mm (a glove description's number replaced by a huge one) and
+    // h1 = 5e-324 mm (subnormal) are finite and positive, but l1^2 and r1 r2
+    // overflow and underflow: the model took them and gave NaN theta.
+    for g in [
+        Geometry::new(1e308, [22.0, 7.0, 25.0, 10.5]),
+        Geometry::new(1e160, [22.0, 7.0, 25.0, 10.5]),
+        Geometry::new(30.0, [5e-324, 0.0, 25.0, 10.5]),
+    ] {
+        match JointModel::new("index.pip", &g) {
+            Err(ModelError::NotFinite {
+                joint, quantity, ..
+            }) => {
+                assert_eq!(joint, "index.pip");
+                assert!(quantity.starts_with('c'), "{quantity}");
+            }
+            other => panic!("{g:?}: expected NotFinite, got {other:?}"),
+        }
+    }
+}

@@ -3,6 +3,7 @@
 
 use crate::GloveError;
 use exoglove_core::{Angle, Geometry};
+use exoglove_protocol::{MAX_ANGLE_CHANNELS, MAX_FORCE_CHANNELS, MAX_MUSCLE_CHANNELS};
 use serde::Deserialize;
 use std::fmt;
 
@@ -91,7 +92,8 @@ impl fmt::Display for JointName {
 /// `alpha = offset + direction * gain * counts`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AngleSensor {
-    /// Index of this sensor in a sample frame's angle channels.
+    /// Index of this sensor in a sample frame's angle channels (below
+    /// [`exoglove_protocol::MAX_ANGLE_CHANNELS`], checked on load).
     pub channel: usize,
     /// alpha at zero counts.
     pub offset: Angle,
@@ -147,7 +149,8 @@ impl AngleSensor {
 /// A force sensor: `force = gain * (counts - offset)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ForceSensor {
-    /// Index in a sample frame's force channels.
+    /// Index in a sample frame's force channels (below
+    /// [`exoglove_protocol::MAX_FORCE_CHANNELS`], checked on load).
     pub channel: usize,
     /// Newtons per count.
     pub gain_n_per_count: f64,
@@ -275,7 +278,8 @@ pub struct JointSpec {
     pub nominal: Geometry,
     /// Angle sensor.
     pub sensor: AngleSensor,
-    /// Pneumatic muscle (and brake chamber) channel.
+    /// Pneumatic muscle (and brake chamber) channel (below
+    /// [`exoglove_protocol::MAX_MUSCLE_CHANNELS`], checked on load).
     pub muscle_channel: usize,
     /// The muscle on that channel: model parameters and limits.
     pub muscle: MuscleSpec,
@@ -399,6 +403,15 @@ struct JointDto {
     force_sensor: ForceDto,
 }
 
+// The reasons below name the wire protocol's channel maxima; this fails to
+// build when those change, so that the messages are updated with them.
+const _: () =
+    assert!(MAX_ANGLE_CHANNELS == 32 && MAX_MUSCLE_CHANNELS == 16 && MAX_FORCE_CHANNELS == 16);
+const ANGLE_CHANNEL_REASON: &str =
+    "must be below 32, the most angle channels a sample frame carries";
+const MUSCLE_CHANNEL_REASON: &str = "must be below 16, the most muscle channels an actuate frame carries (it defaults to the joint's channel)";
+const FORCE_CHANNEL_REASON: &str = "must be below 16, the most force channels a sample frame carries (it defaults to the joint's channel)";
+
 /// Checks the `[[muscle]]` entries: each names a joint of the file, at most once.
 fn check_muscle_entries(dto: &FileDto) -> Result<(), GloveError> {
     for (i, m) in dto.muscle.iter().enumerate() {
@@ -510,11 +523,12 @@ impl GloveDescription {
                 ));
             }
             let gain = s.gain_deg_per_count.unwrap_or(360.0 / 4096.0);
-            if !(gain.is_finite() && gain > 0.0) {
+            // Checked in radians too: a subnormal gain in degrees is 0 rad.
+            if !(gain.is_finite() && gain > 0.0 && Angle::from_deg(gain).rad() > 0.0) {
                 return Err(invalid(
                     "gain_deg_per_count",
                     gain.to_string(),
-                    "must be > 0",
+                    "must be > 0, also once converted to radians",
                 ));
             }
             let offset = s.offset_deg.unwrap_or(0.0);
@@ -528,6 +542,34 @@ impl GloveDescription {
                     direction.to_string(),
                     "must be 1 or -1",
                 ));
+            }
+            let muscle_channel = j.muscle_channel.unwrap_or(j.channel);
+            let force_channel = j.force_channel.unwrap_or(j.channel);
+            // A channel no frame can carry would load and never measure (or
+            // overflow `angle_channels()`, and size the simulator's frames).
+            for (field, value, max, reason) in [
+                (
+                    "channel",
+                    j.channel,
+                    MAX_ANGLE_CHANNELS,
+                    ANGLE_CHANNEL_REASON,
+                ),
+                (
+                    "muscle_channel",
+                    muscle_channel,
+                    MAX_MUSCLE_CHANNELS,
+                    MUSCLE_CHANNEL_REASON,
+                ),
+                (
+                    "force_channel",
+                    force_channel,
+                    MAX_FORCE_CHANNELS,
+                    FORCE_CHANNEL_REASON,
+                ),
+            ] {
+                if value >= max {
+                    return Err(invalid(field, value.to_string(), reason));
+                }
             }
             let muscle = muscle_of(j, &muscle_defaults, &dto.muscle)?;
             let gain_n = j
@@ -552,10 +594,10 @@ impl GloveDescription {
                     direction,
                     resolution_bits: bits,
                 },
-                muscle_channel: j.muscle_channel.unwrap_or(j.channel),
+                muscle_channel,
                 muscle,
                 force: ForceSensor {
-                    channel: j.force_channel.unwrap_or(j.channel),
+                    channel: force_channel,
                     gain_n_per_count: gain_n,
                     offset_counts: j
                         .force_sensor

@@ -133,7 +133,7 @@ impl CsvRecorder {
     fn start(&mut self, sample: &SampleMsg) -> Result<(), PublishError> {
         let mut header = FIXED.join(",");
         for name in sample.joints.keys() {
-            if name.is_empty() || name.contains([',', '"', '\n', '\r']) {
+            if !is_column_name(name) {
                 return Err(self.other(format!(
                     "joint name {name:?} cannot be a CSV column (empty, or holds a comma, quote or line break)"
                 )));
@@ -414,6 +414,12 @@ fn csv_error(e: ::csv::Error) -> RecordingError {
     }
 }
 
+/// Whether a joint name can head CSV columns as the recorder writes them
+/// (unquoted): not empty, no comma, quote or line break.
+fn is_column_name(name: &str) -> bool {
+    !name.is_empty() && !name.contains([',', '"', '\n', '\r'])
+}
+
 fn parse_header(headers: &::csv::StringRecord) -> Result<(Vec<String>, usize), RecordingError> {
     let bad = |column: usize, expected: String| RecordingError::Header {
         column: column + 1,
@@ -428,6 +434,20 @@ fn parse_header(headers: &::csv::StringRecord) -> Result<(Vec<String>, usize), R
     let mut joints = Vec::new();
     let mut i = FIXED.len();
     while let Some(name) = headers.get(i).and_then(|h| h.strip_suffix(".theta_rad")) {
+        // What the recorder cannot write is no recording's: refused the same.
+        if !is_column_name(name) {
+            return Err(bad(
+                i,
+                "<joint>.theta_rad with a joint name that is not empty and holds no comma, quote or line break".into(),
+            ));
+        }
+        // A repeated joint would keep only its last columns' values.
+        if joints.iter().any(|j| j == name) {
+            return Err(bad(
+                i,
+                format!("a joint not already in the header ({name} is repeated)"),
+            ));
+        }
         for (k, suffix) in [(1, "alpha_rad"), (2, "ok")] {
             let want = format!("{name}.{suffix}");
             if headers.get(i + k) != Some(want.as_str()) {
