@@ -50,6 +50,9 @@ const MAX_BURST: usize = 256;
 /// The glove's transmit FIFO: 64 KiB, about 80 ms of samples at 10 kHz.
 const TX_FIFO_BYTES: usize = 64 * 1024;
 
+/// How long `stop` waits for the runner thread before giving up on it.
+const STOP_GRACE: Duration = Duration::from_secs(2);
+
 /// A running simulator.
 pub struct SimHandle {
     device: Arc<Mutex<SimDevice>>,
@@ -59,8 +62,9 @@ pub struct SimHandle {
     origin: Instant,
     link: Option<PathBuf>,
     // Keeps the pseudo-terminal's slave side open while no host has it, so
-    // that the master does not see a hang-up between host connections.
-    _slave: Option<TTYPort>,
+    // that the master does not see a hang-up between host connections; at
+    // stop, it is drained so that a runner blocked writing can finish.
+    slave: Option<TTYPort>,
 }
 
 /// Starts simulators.
@@ -224,7 +228,7 @@ impl SimRunner {
             address,
             origin,
             link,
-            _slave: slave,
+            slave,
         })
     }
 }
@@ -334,12 +338,34 @@ impl SimHandle {
         if let Some(l) = &self.link {
             let _ = std::fs::remove_file(l);
         }
-        match self.thread.take() {
-            Some(t) => t
-                .join()
-                .unwrap_or_else(|_| Err(io::Error::other("simulator thread panicked"))),
-            None => Ok(()),
+        let Some(t) = self.thread.take() else {
+            return Ok(());
+        };
+        // Regression: with no host reading the pseudo-terminal any more (its
+        // session closed, or the process leaving on an error), the runner
+        // could sit in a blocking write of its transmit FIFO forever, and
+        // joining it hung the process. Read and discard what it writes until
+        // it sees the stop flag; give up on it after STOP_GRACE.
+        let deadline = Instant::now() + STOP_GRACE;
+        let mut buf = [0u8; 4096];
+        while !t.is_finished() && Instant::now() < deadline {
+            match self.slave.as_mut() {
+                Some(slave) => {
+                    use serialport::SerialPort;
+                    let _ = slave.set_timeout(Duration::from_millis(5));
+                    let _ = slave.read(&mut buf);
+                }
+                None => std::thread::sleep(Duration::from_millis(1)),
+            }
         }
+        if !t.is_finished() {
+            return Err(io::Error::other(format!(
+                "simulator thread did not stop within {} s",
+                STOP_GRACE.as_secs()
+            )));
+        }
+        t.join()
+            .unwrap_or_else(|_| Err(io::Error::other("simulator thread panicked")))
     }
 }
 

@@ -168,3 +168,36 @@ fn corrupted_and_dropped_bytes_are_counted_and_never_decoded_into_angles() {
     // And the decoded angles are the true ones.
     check_stream(&got[..1], &sim.device(), 0.0, 0.0);
 }
+
+/// Regression: the runner kept trying to flush its transmit FIFO into a
+/// pseudo-terminal nobody read any more, in a blocking write, and stopping
+/// it (its `Drop`) joined that thread forever: `exoglove run` hung on its
+/// way out of an error after the startup calibration.
+#[test]
+fn stopping_a_simulator_whose_host_stopped_reading_does_not_hang() {
+    let sim = SimRunner::start(sim_device(), SimEndpoint::Pty { link: None }).unwrap();
+    let link = SerialLink::open(Path::new(sim.address()), Duration::from_millis(20)).unwrap();
+    let cfg = SessionConfig {
+        rate_hz: 1000,
+        need_angle_channels: 8,
+        ..SessionConfig::default()
+    };
+    let mut session = GloveSession::open(Box::new(link), &cfg).unwrap();
+    assert!(!stream_for(&mut session, Duration::from_millis(100)).is_empty());
+    // The host stops reading while the glove streams: the line and the
+    // glove's FIFO fill. Then it reads a little (room on the line: the
+    // runner's next write of its whole FIFO starts, and blocks once the room
+    // is used up) and goes away.
+    std::thread::sleep(Duration::from_millis(400));
+    let mut got = Vec::new();
+    let _ = session.poll(&mut got);
+    std::thread::sleep(Duration::from_millis(50));
+    drop(session);
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let r = sim.stop();
+        let _ = tx.send(r.is_ok());
+    });
+    let stopped = rx.recv_timeout(Duration::from_secs(10));
+    assert_eq!(stopped, Ok(true), "the simulator did not stop");
+}
