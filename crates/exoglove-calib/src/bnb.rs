@@ -224,6 +224,16 @@ fn ineg(a: (f64, f64)) -> (f64, f64) {
     (-a.1, -a.0)
 }
 
+/// The range of `x^2` over `a`.
+fn isqr(a: (f64, f64)) -> (f64, f64) {
+    let (x, y) = (a.0 * a.0, a.1 * a.1);
+    if a.0 <= 0.0 && a.1 >= 0.0 {
+        (0.0, x.max(y))
+    } else {
+        (x.min(y), x.max(y))
+    }
+}
+
 fn imul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
     let c = [a.0 * b.0, a.0 * b.1, a.1 * b.0, a.1 * b.1];
     (
@@ -774,12 +784,18 @@ impl<'a> Solver<'a> {
         Some(Bound { lb, split_s, guess })
     }
 
-    /// Mean-value form of every `a_i` on an `(s, q)` box: with `c` the box
-    /// centre and `[D_i]` an interval enclosure of the gradient of `a_i` over
-    /// the box, `a_i = a_i(c) + grad a_i(c) . delta + e_i` with
-    /// `|e_i| <= w_i = |[D_i] - grad a_i(c)| . |delta|`, which is second order in
-    /// the box size. Rows are `[a_i(c), da/ds, da/dq, 1]`. `None` near the
-    /// reach limit, where the gradient is unbounded.
+    /// Centred form of every `a_i` on an `(s, q)` box: `c` the box centre,
+    /// `a_i = a_i(c) + grad a_i(c) . delta + e_i` with `e_i` in an interval
+    /// that is second order in the box size, the intersection of
+    /// * the mean-value one, `|e_i| <= |[D_i] - grad a_i(c)| . |delta|` with
+    ///   `[D_i]` an enclosure of the gradient over the box, and
+    /// * the Lagrange one, `e_i = delta' H(xi) delta / 2` with `H` in an
+    ///   enclosure `[H_i]` of the Hessian over the box (about four times
+    ///   narrower, and of one sign where every `H` of it is semi-definite).
+    ///
+    /// Rows are `[a_i(c) + mid e_i, da/ds, da/dq, 1]` and `w_i` the half-width of
+    /// the interval of `e_i`. `None` near the reach limit, where the gradient
+    /// is unbounded.
     ///
     /// In `(s, q)`, `da/ds = -k 4 s (d - q^2) / D^2` and `da/dq = -k 4 q (s^2 - d) / D^2`
     /// (`k = 1 / sqrt(1 - g^2)`, `D = s^2 - q^2`): each factor is monotone in
@@ -849,12 +865,78 @@ impl<'a> Solver<'a> {
             let den = sq2(cs, cq);
             let d_s = -kc * 4.0 * cs * (d - cq * cq) / den;
             let d_q = -kc * 4.0 * cq * (cs * cs - d) / den;
+            // Mean-value remainder: |e| <= |[D] - grad(c)| . |delta|.
             let w_s = (da_s.1 - d_s).max(d_s - da_s.0).max(0.0) * hs;
             let w_q = (da_q.1 - d_q).max(d_q - da_q.0).max(0.0) * hq;
-            out.share.0 += w_s;
-            out.share.1 += w_q;
-            out.w[i] = (w_s + w_q) * (1.0 + 1e-9) + 1e-15;
-            out.rows[i] = [g.acos() - PI - t, d_s, d_q, 1.0];
+            let w_mv = (w_s + w_q) * (1.0 + 1e-9) + 1e-15;
+            // Lagrange remainder: e = delta' H(xi) delta / 2 for some xi in the
+            // box, with H = -k H_g - k^3 g grad g grad g' (k' = g k^3).
+            let (s0, s1, qa2, qb2) = (s.0 * s.0, s.1 * s.1, qa * qa, qb * qb);
+            let cube = |x: f64| x * x * x;
+            // g_ss = -4 (d - q^2) (3 s^2 + q^2) / D^3, the last factor decreasing
+            // in s^2 and increasing in q^2.
+            let g_ss = ineg(imul(
+                (4.0 * f1.0, 4.0 * f1.1),
+                (
+                    (3.0 * s1 + qa2) / cube(s1 - qa2),
+                    (3.0 * s0 + qb2) / cube(s0 - qb2),
+                ),
+            ));
+            // g_qq = 4 (s^2 - d) (s^2 + 3 q^2) / D^3, likewise.
+            let g_qq = imul(
+                (4.0 * f3.0, 4.0 * f3.1),
+                (
+                    (s1 + 3.0 * qa2) / cube(s1 - qa2),
+                    (s0 + 3.0 * qb2) / cube(s0 - qb2),
+                ),
+            );
+            // g_sq = -8 g s q / D^2.
+            let g_sq = ineg(imul((8.0 * gmin, 8.0 * gmax), imul(s, f4)));
+            let gs4 = (4.0 * gs.0, 4.0 * gs.1);
+            let gq4 = (4.0 * gq.0, 4.0 * gq.1);
+            // k^3 g = g / (1 - g^2)^1.5 is increasing in g.
+            let m3 = |x: f64| x / (1.0 - x * x).powf(1.5);
+            let m = (m3(gmin), m3(gmax));
+            let hess = |gxy: (f64, f64), gxgy: (f64, f64)| {
+                let (a, b) = (imul(k, gxy), imul(m, gxgy));
+                (-a.1 - b.1, -a.0 - b.0)
+            };
+            let h_ss = hess(g_ss, isqr(gs4));
+            let h_qq = hess(g_qq, isqr(gq4));
+            let h_sq = hess(g_sq, imul(gs4, gq4));
+            let m_sq = h_sq.0.abs().max(h_sq.1.abs());
+            let cross = m_sq * hs * hq;
+            let mut e_lo = 0.5 * (h_ss.0.min(0.0) * hs * hs + h_qq.0.min(0.0) * hq * hq) - cross;
+            let mut e_hi = 0.5 * (h_ss.1.max(0.0) * hs * hs + h_qq.1.max(0.0) * hq * hq) + cross;
+            // Every H of the box semi-definite: e has one sign.
+            if h_ss.0 >= 0.0 && h_qq.0 >= 0.0 && h_ss.0 * h_qq.0 >= m_sq * m_sq {
+                e_lo = 0.0;
+            }
+            if h_ss.1 <= 0.0 && h_qq.1 <= 0.0 && h_ss.1 * h_qq.1 >= m_sq * m_sq {
+                e_hi = 0.0;
+            }
+            let (lo, hi) = if (e_lo - e_hi).is_finite() {
+                (
+                    (e_lo * (1.0 + 1e-9) - 1e-15).max(-w_mv),
+                    (e_hi * (1.0 + 1e-9) + 1e-15).min(w_mv),
+                )
+            } else {
+                (-w_mv, w_mv)
+            };
+            let a_c = g.acos() - PI - t;
+            // e in [lo, hi]: centre the row on it (the sum rounds by an ulp of a_c).
+            out.w[i] = 0.5 * (hi - lo) * (1.0 + 1e-9) + 2.0 * f64::EPSILON * (a_c.abs() + 1.0);
+            out.rows[i] = [a_c + 0.5 * (lo + hi), d_s, d_q, 1.0];
+            let (ms, mq) = if hi - lo < 2.0 * w_mv {
+                (
+                    0.5 * h_ss.0.abs().max(h_ss.1.abs()) * hs * hs + cross,
+                    0.5 * h_qq.0.abs().max(h_qq.1.abs()) * hq * hq + cross,
+                )
+            } else {
+                (w_s, w_q)
+            };
+            out.share.0 += ms;
+            out.share.1 += mq;
         }
         Some(out)
     }
@@ -1599,6 +1681,138 @@ mod tests {
         match obj {
             Objective::Minimax => v,
             Objective::LeastSquares => (v.max(0.0) / n).sqrt(),
+        }
+    }
+
+    /// A solver for `p` as `solve` sets it up.
+    fn solver(p: &Prepared, obj: Objective) -> Solver<'_> {
+        let b = &p.bounds.h_mm;
+        Solver {
+            p,
+            obj,
+            n: p.t.len() as f64,
+            buf: Vec::new(),
+            lo_a: Vec::new(),
+            hi_a: Vec::new(),
+            g_rng: Vec::new(),
+            pieces: Vec::new(),
+            best: None,
+            root: (
+                (b[0].0.hypot(b[1].0), b[0].1.hypot(b[1].1)),
+                (b[2].0.hypot(b[3].0), b[2].1.hypot(b[3].1)),
+            ),
+            guess: None,
+        }
+    }
+
+    /// An `(s, q)` box of sides `10^-e_s`, `10^-e_q` mm around the point `(s, q)`,
+    /// which sits at fractions `f` of its sides.
+    fn box_around(s: f64, q: f64, e: (f64, f64), f: (f64, f64)) -> ((f64, f64), (f64, f64)) {
+        let (ws, wq) = (10f64.powf(-e.0), 10f64.powf(-e.1));
+        (
+            (s - f.0 * ws, s + (1.0 - f.0) * ws),
+            (q - f.1 * wq, q + (1.0 - f.1) * wq),
+        )
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+        /// The centred form encloses every `a_i` at points of the box: the
+        /// remainder intervals (mean-value and Lagrange) are rigorous.
+        #[test]
+        fn centred_form_encloses_every_residual(
+            l1 in 25.0..35.0f64,
+            h in [15.0..30.0f64, 4.0..25.0, 15.0..30.0, 4.0..20.0],
+            below in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+            above in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+            noise in [-0.5..0.5f64, -0.5..0.5, -0.5..0.5, -0.5..0.5],
+            e in (-0.7..4.0f64, -0.7..4.0f64),
+            f in (0.0..1.0f64, 0.0..1.0f64),
+            pts in proptest::collection::vec((0.0..=1.0f64, 0.0..=1.0f64), 16),
+        ) {
+            let p = noisy(l1, h, below, above, noise);
+            prop_assume!(p.is_some(), "no valid problem");
+            let p = p.unwrap();
+            let s = solver(&p, Objective::Minimax);
+            let (bs, bq) = box_around(h[0].hypot(h[1]) + h[2].hypot(h[3]), h[0].hypot(h[1]) - h[2].hypot(h[3]), e, f);
+            let mut s = s;
+            prop_assume!(s.lower_bound(bs, bq).is_some());
+            let Some(c) = s.centred(bs, bq) else { return Ok(()) };
+            let (cs, cq) = (0.5 * (bs.0 + bs.1), 0.5 * (bq.0 + bq.1));
+            let mut a = Vec::new();
+            for (u, v) in pts.iter().copied().chain([(0.0, 0.0), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0)]) {
+                let (x, y) = (bs.0 + u * (bs.1 - bs.0), bq.0 + v * (bq.1 - bq.0));
+                if !residual::a_values(&p, 0.5 * (x + y), 0.5 * (x - y), &mut a) {
+                    continue;
+                }
+                for (i, (ai, (r, w))) in a.iter().zip(c.rows.iter().zip(&c.w)).enumerate() {
+                    let lin = r[0] + r[1] * (x - cs) + r[2] * (y - cq);
+                    prop_assert!((ai - lin).abs() <= w + 1e-14,
+                        "posture {i}: a = {ai} vs {lin} +- {w} on s {bs:?} q {bq:?} at ({x}, {y})");
+                }
+            }
+        }
+
+        /// No feasible point of a box beats its lower bound, on boxes of all
+        /// sizes around the optimum (where the bound is tightest) and around
+        /// the truth.
+        #[test]
+        fn no_feasible_point_of_a_box_beats_its_bound(
+            l1 in 25.0..35.0f64,
+            h in [15.0..30.0f64, 4.0..25.0, 15.0..30.0, 4.0..20.0],
+            below in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+            above in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+            noise in [-0.5..0.5f64, -0.5..0.5, -0.5..0.5, -0.5..0.5],
+            lsq in any::<bool>(),
+            at_truth in any::<bool>(),
+            e in (-0.7..5.0f64, -0.7..5.0f64),
+            f in (0.0..1.0f64, 0.0..1.0f64),
+            pts in proptest::collection::vec((0.0..=1.0f64, 0.0..=1.0f64), 12),
+        ) {
+            let p = noisy(l1, h, below, above, noise);
+            prop_assume!(p.is_some(), "no valid problem");
+            let p = p.unwrap();
+            let obj = if lsq { Objective::LeastSquares } else { Objective::Minimax };
+            let (r1, r2, phi) = if at_truth {
+                (h[0].hypot(h[1]), h[2].hypot(h[3]), h[0].atan2(h[1]) + h[2].atan2(h[3]))
+            } else {
+                match solve(&p, obj, TOL, 2_000, &starts(&p)) {
+                    BnbOutcome::Found(r) => (r.r1, r.r2, r.phi),
+                    _ => return Ok(()),
+                }
+            };
+            let mut s = solver(&p, obj);
+            let (bs, bq) = box_around(r1 + r2, r1 - r2, e, f);
+            let bound = s.lower_bound(bs, bq).map(|b| b.lb);
+            let mut a = Vec::new();
+            // The optimum (or truth) itself, then points of the box over a grid of phi.
+            let mut cands = vec![(r1, r2, Some(phi))];
+            for (u, v) in pts {
+                let (x, y) = (bs.0 + u * (bs.1 - bs.0), bq.0 + v * (bq.1 - bq.0));
+                cands.push((0.5 * (x + y), 0.5 * (x - y), None));
+            }
+            for (x, y, phi) in cands {
+                if !(x + y >= bs.0 && x + y <= bs.1 && x - y >= bq.0 && x - y <= bq.1) {
+                    continue;
+                }
+                if !(x > 0.0 && y > 0.0 && residual::a_values(&p, x, y, &mut a)) {
+                    continue;
+                }
+                let phis: Vec<f64> = match phi {
+                    Some(v) => vec![v],
+                    None => (0..=64).map(|k| 0.5 + 2.2 * f64::from(k) / 64.0).collect(),
+                };
+                for ph in phis {
+                    if family::is_feasible(&p, x, y, ph) {
+                        let v = residual::objective(&a, ph, obj);
+                        match bound {
+                            Some(lb) => prop_assert!(lb <= v, "bound {lb} above {v} at ({x}, {y}, {ph}) on s {bs:?} q {bq:?}"),
+                            None => prop_assert!(false, "box s {bs:?} q {bq:?} called infeasible, ({x}, {y}, {ph}) is feasible"),
+                        }
+                    }
+                }
+            }
         }
     }
 
