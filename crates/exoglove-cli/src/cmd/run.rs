@@ -300,7 +300,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
             let result = guided::run(&mut session, &desc, &mut user, &gcfg)?;
             session.close();
             h.device().hand_mut().release();
-            let expected = args.expected_error.then(|| live_common::ExpectedSpec {
+            let expected = args.expected_error.then_some(live_common::ExpectedSpec {
                 noise: crate::accuracy::Noise {
                     placement_sd_deg: 0.5,
                     sensor_sd_deg: 0.1,
