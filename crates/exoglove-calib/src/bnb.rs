@@ -33,23 +33,25 @@
 //! * **Pruning.** A box is dropped when a posture is out of reach everywhere in
 //!   it, when no `(beta2, beta3)` cell can be feasible, or when its bound is
 //!   within the tolerance of the incumbent.
-//! * **Incumbent.** At every box centre and at the minimiser of the box's
-//!   affine model, the best `phi` for the bounds is taken and checked with the
+//! * **Incumbent.** At the minimiser of the box's affine model (else at the
+//!   box centre), the best `phi` for the bounds is taken and checked with the
 //!   exact feasible set of the family ([`crate::family`]); if a relation or
-//!   Eq 7-10 cuts it, the nearest feasible `phi` is searched.
+//!   Eq 7-10 cuts it, the nearest feasible `phi` is searched, with the exact
+//!   test where the sampled one fails (near a pinned family it misses the few
+//!   feasible members, and the gap could not close).
 //!
 //! Boxes are processed best bound first; the certified gap is the incumbent
 //! minus the smallest bound left (or dropped within tolerance).
 //!
 //! todo: where a relation (`h1 < h3`, ...) is active at the optimum, the `phi`
 //! enclosure from the cell search is first order, so those joints need many
-//! more boxes than bound-only ones; on random noisy joints where a bound and a
-//! relation pin the family together, the least-squares gap can stay open at
-//! the 50 000-box budget (as it did before). Linearising the relation-limited
-//! end of `phi` like the bound-limited ends (`phi_bounds_linear`) would make
-//! it second order too; it needs the active vertex of the `(beta2, beta3)`
-//! region with an upper bound valid over the whole box (a Lagrangian one is
-//! not, the region being non-convex).
+//! more boxes than bound-only ones (random noisy joints where a bound and a
+//! relation pin the family together: up to ~3 000 boxes for least squares,
+//! ~1 500 for minimax, against a median of ~100). Linearising the
+//! relation-limited end of `phi` like the bound-limited ends
+//! (`phi_bounds_linear`) would make it second order too; it needs the active
+//! vertex of the `(beta2, beta3)` region with an upper bound valid over the
+//! whole box (a Lagrangian one is not, the region being non-convex).
 
 use crate::family;
 use crate::problem::{Objective, Prepared, STRICT_MARGIN_MM};
@@ -159,6 +161,8 @@ struct Solver<'a> {
     root: ((f64, f64), (f64, f64)),
     /// The minimiser of the last box's affine model, `(delta_s, delta_q)`.
     guess: Option<(f64, f64)>,
+    /// The cells of the search in [`Solver::phi_end`] (kept for their allocation).
+    cells: core::cell::RefCell<Vec<(BetaCell, f64)>>,
 }
 
 /// Postures up to which the centred (second-order) bounds are used.
@@ -167,8 +171,48 @@ const MAX_CENTRED: usize = 32;
 /// Pieces (largest at the box centre) combined in the minimax dual bound.
 const TOP_PIECES: usize = 6;
 
-/// A `(beta2, beta3)` cell with its bound.
-type BetaCell = ((f64, f64), (f64, f64), f64);
+/// A `(beta2, beta3)` cell with the sines and cosines of its ends
+/// (`((sin lo, sin hi), (cos lo, cos hi))`), kept so that a split computes one
+/// `sin_cos` only.
+#[derive(Debug, Clone, Copy)]
+struct BetaCell {
+    x: (f64, f64),
+    tx: ((f64, f64), (f64, f64)),
+    y: (f64, f64),
+    ty: ((f64, f64), (f64, f64)),
+}
+
+impl BetaCell {
+    fn new(x: (f64, f64), y: (f64, f64)) -> Self {
+        let trig = |a: (f64, f64)| {
+            let ((s0, c0), (s1, c1)) = (a.0.sin_cos(), a.1.sin_cos());
+            ((s0, s1), (c0, c1))
+        };
+        BetaCell {
+            x,
+            tx: trig(x),
+            y,
+            ty: trig(y),
+        }
+    }
+
+    /// The two halves across the longer side.
+    fn halves(&self) -> [BetaCell; 2] {
+        let split = |a: (f64, f64), ((s0, s1), (c0, c1)): ((f64, f64), (f64, f64))| {
+            let m = 0.5 * (a.0 + a.1);
+            let (sm, cm) = m.sin_cos();
+            [
+                ((a.0, m), ((s0, sm), (c0, cm))),
+                ((m, a.1), ((sm, s1), (cm, c1))),
+            ]
+        };
+        if self.x.1 - self.x.0 >= self.y.1 - self.y.0 {
+            split(self.x, self.tx).map(|(x, tx)| BetaCell { x, tx, ..*self })
+        } else {
+            split(self.y, self.ty).map(|(y, ty)| BetaCell { y, ty, ..*self })
+        }
+    }
+}
 
 /// An affine bound on a box: value at the centre, gradient (d/dr1, d/dr2), remainder.
 type Linear = (f64, f64, f64, f64);
@@ -300,22 +344,6 @@ struct Domain {
 }
 
 impl Domain {
-    /// The box rows `x_d <= hi_d`, `-x_d <= -lo_d` followed by `lin`.
-    fn constraints(&self, lin: &[([f64; 3], f64)]) -> ([([f64; 3], f64); 8], usize) {
-        let mut out = [([0.0; 3], 0.0); 8];
-        for d in 0..3 {
-            let mut e = [0.0; 3];
-            e[d] = 1.0;
-            out[2 * d] = (e, self.hi[d]);
-            e[d] = -1.0;
-            out[2 * d + 1] = (e, -self.lo[d]);
-        }
-        for (k, c) in lin.iter().enumerate() {
-            out[6 + k] = *c;
-        }
-        (out, 6 + lin.len())
-    }
-
     /// A point of the box satisfying `lin`: the centre or a corner of
     /// `delta` (the first with room, else the one with the most room), with
     /// `phi` the mean best of the pieces clipped into the allowed range.
@@ -370,11 +398,10 @@ fn lsq_minimise(
     lin: &[([f64; 3], f64)],
     x0: [f64; 3],
 ) -> ([f64; 3], [f64; 2]) {
-    let (cons, nc) = bx.constraints(lin);
-    let cons = &cons[..nc];
     let mut x = x0;
     let mut mu = [0.0; 2];
     let mut fx = lsq_relaxed(pieces, &x);
+    let mut work = Working::at(bx, &x);
     let mut rows = [[0.0f64; 4]; 2 * MAX_CENTRED];
     for _ in 0..8 {
         if fx <= 0.0 {
@@ -390,12 +417,12 @@ fn lsq_minimise(
                 }
             }
         }
-        let Some((xn, lam)) = qp_active_set(&rows[..nr], cons, x) else {
+        let Some((xn, lam)) = qp_active_set(&rows[..nr], bx, lin, x, &mut work) else {
             break;
         };
         let fnew = lsq_relaxed(pieces, &xn);
         let (xt, ft) = if fnew <= fx {
-            mu = [lam[6], lam[7]];
+            mu = lam;
             (xn, fnew)
         } else {
             // Golden-section search on the segment (the relaxation is convex).
@@ -420,6 +447,7 @@ fn lsq_minimise(
                 }
             }
             let xt = at(0.5 * (a + b));
+            work = Working::at(bx, &xt);
             (xt, lsq_relaxed(pieces, &xt))
         };
         let done = ft >= fx * (1.0 - 1e-12);
@@ -556,18 +584,46 @@ fn lsq_dual(
     value * value / (4.0 * quad) * (1.0 - 1e-9)
 }
 
-/// Approximately minimises `sum_k (r_k . (1, x))^2` over `{x : a_j . x <= b_j}`
-/// (bounded) from a feasible `x0`: a primal active-set method on the KKT
-/// systems of the working set, with a tiny Tikhonov term towards `x0` so that
-/// every system is regular. `None` if a system is singular all the same.
-/// Also returns the KKT multipliers of the constraints (`grad q + sum lam_j a_j = 0`)
-/// where it stops. The result need only be good: [`lsq_dual`] certifies
-/// whatever it gets.
+/// The working set of [`qp_active_set`]: each coordinate free (0) or fixed at
+/// its lower (-1) or upper (1) end, and which of `lin` hold with equality.
+#[derive(Debug, Clone, Copy)]
+struct Working {
+    at: [i8; 3],
+    on: [bool; 2],
+}
+
+impl Working {
+    /// The coordinates of `x` sitting exactly on an end of the box.
+    fn at(bx: &Domain, x: &[f64; 3]) -> Working {
+        Working {
+            // Exact equality: coordinates are set to an end, never rounded onto it.
+            at: core::array::from_fn(|d| {
+                match (x[d].total_cmp(&bx.lo[d]), x[d].total_cmp(&bx.hi[d])) {
+                    (Ordering::Equal, _) => -1,
+                    (_, Ordering::Equal) => 1,
+                    _ => 0,
+                }
+            }),
+            on: [false; 2],
+        }
+    }
+}
+
+/// Approximately minimises `sum_k (r_k . (1, x))^2` over the box and
+/// `{x : a_j . x <= b_j}` from a feasible `x0`: a primal active-set method
+/// (coordinates on an end of the box are fixed, active rows of `lin` enter
+/// the KKT system), started from the working set `work` and leaving the final
+/// one there, with a tiny Tikhonov term towards `x0` so that every system is
+/// regular. `None` if a system is singular all the same. Also returns the
+/// KKT multipliers of `lin` (`grad q + sum mu_j a_j + box terms = 0`) where it
+/// stops. The result need only be good: [`lsq_dual`] certifies whatever it gets.
 fn qp_active_set(
     rows: &[[f64; 4]],
-    cons: &[([f64; 3], f64)],
+    bx: &Domain,
+    lin: &[([f64; 3], f64)],
     x0: [f64; 3],
-) -> Option<([f64; 3], [f64; 8])> {
+    work: &mut Working,
+) -> Option<([f64; 3], [f64; 2])> {
     // q(x) = x' H x + 2 g' x + const.
     let mut h = [[0.0f64; 3]; 3];
     let mut g = [0.0f64; 3];
@@ -585,45 +641,109 @@ fn qp_active_set(
         g[a] -= eps * x0[a];
     }
     let mut x = x0;
-    let mut work = [0usize; 3];
-    let mut nw = 0;
+    for ((xd, at), (lo, hi)) in x.iter_mut().zip(work.at).zip(bx.lo.iter().zip(&bx.hi)) {
+        match at {
+            -1 => *xd = *lo,
+            1 => *xd = *hi,
+            _ => {}
+        }
+    }
     for _ in 0..32 {
-        // [H A'; A 0] [p; nu] = [-(H x + g); 0]
-        let n = 3 + nw;
+        // Half the gradient of q.
+        let grad: [f64; 3] =
+            core::array::from_fn(|a| g[a] + (0..3).map(|b| h[a][b] * x[b]).sum::<f64>());
+        let mut free = [0usize; 3];
+        let mut nf = 0;
+        for d in 0..3 {
+            if work.at[d] == 0 {
+                free[nf] = d;
+                nf += 1;
+            }
+        }
+        let mut on = [0usize; 2];
+        let mut ng = 0;
+        for j in 0..lin.len() {
+            if work.on[j] {
+                on[ng] = j;
+                ng += 1;
+            }
+        }
+        // [H_ff A_f'; A_f 0] [p_f; nu] = [-grad_f; 0]
+        let n = nf + ng;
         let mut m = [[0.0f64; 7]; 6];
-        for a in 0..3 {
-            m[a][..3].copy_from_slice(&h[a]);
-            for (j, &c) in work[..nw].iter().enumerate() {
-                m[a][3 + j] = cons[c].0[a];
+        for (i, &a) in free[..nf].iter().enumerate() {
+            for (k, &b) in free[..nf].iter().enumerate() {
+                m[i][k] = h[a][b];
             }
-            m[a][n] = -(g[a] + (0..3).map(|b| h[a][b] * x[b]).sum::<f64>());
+            for (k, &j) in on[..ng].iter().enumerate() {
+                m[i][nf + k] = lin[j].0[a];
+                m[nf + k][i] = lin[j].0[a];
+            }
+            m[i][n] = -grad[a];
         }
-        for (j, &c) in work[..nw].iter().enumerate() {
-            m[3 + j][..3].copy_from_slice(&cons[c].0);
+        let sol = if n == 0 {
+            [0.0; 6]
+        } else {
+            solve_dense(&mut m, n)?
+        };
+        let mut p = [0.0f64; 3];
+        for (i, &a) in free[..nf].iter().enumerate() {
+            p[a] = sol[i];
         }
-        let sol = solve_dense(&mut m, n)?;
-        let p = [sol[0], sol[1], sol[2]];
-        let scale = 1.0 + x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        if p.iter().all(|v| v.abs() <= 1e-13 * scale) {
-            // Stationary on the working set: drop the most negative multiplier.
-            let (k, nu) = (0..nw)
-                .map(|j| (j, sol[3 + j]))
-                .fold((usize::MAX, 0.0), |b, c| if c.1 < b.1 { c } else { b });
-            if k == usize::MAX || nu >= -1e-15 {
-                let mut lam = [0.0; 8];
-                for (j, &c) in work[..nw].iter().enumerate() {
-                    lam[c] = 2.0 * sol[3 + j];
+        if (0..3).all(|d| p[d].abs() <= 1e-12 * (bx.hi[d] - bx.lo[d]) + 1e-300) {
+            // Stationary on the working set: multipliers (halved) of the rows
+            // of lin and of the fixed coordinates; release the most negative.
+            let mut nu = [0.0f64; 2];
+            for (k, &j) in on[..ng].iter().enumerate() {
+                nu[j] = sol[nf + k];
+            }
+            let mut worst: Option<(f64, usize, bool)> = None;
+            for (d, gr) in grad.iter().enumerate() {
+                if work.at[d] != 0 {
+                    let gd = gr + (0..lin.len()).map(|j| nu[j] * lin[j].0[d]).sum::<f64>();
+                    let v = if work.at[d] > 0 { -gd } else { gd };
+                    if worst.is_none_or(|(w, ..)| v < w) {
+                        worst = Some((v, d, false));
+                    }
                 }
-                return Some((x, lam));
             }
-            work.copy_within(k + 1..nw, k);
-            nw -= 1;
-            continue;
+            for &j in &on[..ng] {
+                if worst.is_none_or(|(w, ..)| nu[j] < w) {
+                    worst = Some((nu[j], j, true));
+                }
+            }
+            match worst {
+                Some((v, k, is_lin))
+                    if v < -1e-15 * (1.0 + grad.iter().fold(0.0f64, |a, b| a.max(b.abs()))) =>
+                {
+                    if is_lin {
+                        work.on[k] = false;
+                    } else {
+                        work.at[k] = 0;
+                    }
+                    continue;
+                }
+                _ => return Some((x, [2.0 * nu[0], 2.0 * nu[1]])),
+            }
         }
+        // The longest step towards x + p that stays feasible.
         let mut step = 1.0;
-        let mut block = None;
-        for (j, (a, b)) in cons.iter().enumerate() {
-            if work[..nw].contains(&j) {
+        let mut block: Option<(usize, i8, bool)> = None;
+        for &d in &free[..nf] {
+            let t = if p[d] > 0.0 {
+                (bx.hi[d] - x[d]) / p[d]
+            } else if p[d] < 0.0 {
+                (bx.lo[d] - x[d]) / p[d]
+            } else {
+                f64::INFINITY
+            };
+            if t < step {
+                step = t.max(0.0);
+                block = Some((d, if p[d] > 0.0 { 1 } else { -1 }, false));
+            }
+        }
+        for (j, (a, b)) in lin.iter().enumerate() {
+            if work.on[j] {
                 continue;
             }
             let ap = a[0] * p[0] + a[1] * p[1] + a[2] * p[2];
@@ -632,7 +752,7 @@ fn qp_active_set(
                 let t = (slack / ap).max(0.0);
                 if t < step {
                     step = t;
-                    block = Some(j);
+                    block = Some((j, 0, true));
                 }
             }
         }
@@ -640,15 +760,15 @@ fn qp_active_set(
             x[d] += step * p[d];
         }
         match block {
-            Some(j) if nw < 3 => {
-                work[nw] = j;
-                nw += 1;
+            Some((j, _, true)) => work.on[j] = true,
+            Some((d, side, false)) => {
+                work.at[d] = side;
+                x[d] = if side > 0 { bx.hi[d] } else { bx.lo[d] };
             }
-            Some(_) => return Some((x, [0.0; 8])),
             None => {}
         }
     }
-    Some((x, [0.0; 8]))
+    Some((x, [0.0; 2]))
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -895,7 +1015,10 @@ impl<'a> Solver<'a> {
             let gs4 = (4.0 * gs.0, 4.0 * gs.1);
             let gq4 = (4.0 * gq.0, 4.0 * gq.1);
             // k^3 g = g / (1 - g^2)^1.5 is increasing in g.
-            let m3 = |x: f64| x / (1.0 - x * x).powf(1.5);
+            let m3 = |x: f64| {
+                let u = 1.0 - x * x;
+                x / (u * u.sqrt())
+            };
             let m = (m3(gmin), m3(gmax));
             let hess = |gxy: (f64, f64), gxgy: (f64, f64)| {
                 let (a, b) = (imul(k, gxy), imul(m, gxgy));
@@ -1195,32 +1318,22 @@ impl<'a> Solver<'a> {
     ) -> Option<(f64, f64)> {
         let b2 = (b2.0, b2.1.min(FRAC_PI_2));
         let b3 = (b3.0, b3.1.min(FRAC_PI_2));
-        match self.cell_of(r1, r2, b2, b3) {
+        let root = BetaCell::new(b2, b3);
+        match self.cell_at(r1, r2, &root) {
             CellState::Everywhere => return Some((b2.0 + b3.0, b2.1 + b3.1)),
             CellState::Nowhere => return None,
             CellState::Maybe => {}
         }
         // Resolution: the box's own size, as an angle.
         let eps = ((r1.1 - r1.0) / r1.0).max((r2.1 - r2.0) / r2.0).max(1e-10);
-        let hi = self.phi_end(r1, r2, b2, b3, true, eps)?;
-        let lo = self.phi_end(r1, r2, b2, b3, false, eps)?;
+        let hi = self.phi_end(r1, r2, root, true, eps)?;
+        let lo = self.phi_end(r1, r2, root, false, eps)?;
         // For a non-empty set lo <= min <= max <= hi; crossed ends prove it empty.
         (lo <= hi).then_some((lo, hi))
     }
 
-    fn cell_of(&self, r1: (f64, f64), r2: (f64, f64), x: (f64, f64), y: (f64, f64)) -> CellState {
-        let (sx0, cx0) = x.0.sin_cos();
-        let (sx1, cx1) = x.1.sin_cos();
-        let (sy0, cy0) = y.0.sin_cos();
-        let (sy1, cy1) = y.1.sin_cos();
-        self.cell(
-            r1,
-            r2,
-            x,
-            ((sx0, sx1), (cx0, cx1)),
-            y,
-            ((sy0, sy1), (cy0, cy1)),
-        )
+    fn cell_at(&self, r1: (f64, f64), r2: (f64, f64), c: &BetaCell) -> CellState {
+        self.cell(r1, r2, c.x, c.tx, c.y, c.ty)
     }
 
     /// The upper (`upper = true`) or lower end of `beta2 + beta3` over the
@@ -1229,41 +1342,50 @@ impl<'a> Solver<'a> {
         &self,
         r1: (f64, f64),
         r2: (f64, f64),
-        b2: (f64, f64),
-        b3: (f64, f64),
+        root: BetaCell,
         upper: bool,
         eps: f64,
     ) -> Option<f64> {
-        let key = |x: (f64, f64), y: (f64, f64)| if upper { x.1 + y.1 } else { -(x.0 + y.0) };
-        let mut cells: Vec<BetaCell> = vec![(b2, b3, key(b2, b3))];
+        let key = |c: &BetaCell| {
+            if upper {
+                c.x.1 + c.y.1
+            } else {
+                -(c.x.0 + c.y.0)
+            }
+        };
+        let mut cells = core::mem::take(&mut *self.cells.borrow_mut());
+        cells.clear();
+        cells.push((root, key(&root)));
+        let mut end = None;
         for _ in 0..PHI_END_STEPS {
             // The cell with the best bound.
-            let (k, _) = cells
+            let Some((k, _)) = cells
                 .iter()
                 .enumerate()
-                .max_by(|a, b| a.1.2.total_cmp(&b.1.2))?;
-            let (x, y, bound) = cells.swap_remove(k);
-            let st = self.cell_of(r1, r2, x, y);
+                .max_by(|a, b| a.1.1.total_cmp(&b.1.1))
+            else {
+                break;
+            };
+            let (c, bound) = cells.swap_remove(k);
+            let st = self.cell_at(r1, r2, &c);
             if st == CellState::Nowhere {
                 continue;
             }
-            if st == CellState::Everywhere || (x.1 - x.0).max(y.1 - y.0) < eps {
-                return Some(if upper { bound } else { -bound });
+            if st == CellState::Everywhere || (c.x.1 - c.x.0).max(c.y.1 - c.y.0) < eps {
+                end = Some(bound);
+                break;
             }
-            let halves = if x.1 - x.0 >= y.1 - y.0 {
-                let m = 0.5 * (x.0 + x.1);
-                [((x.0, m), y), ((m, x.1), y)]
-            } else {
-                let m = 0.5 * (y.0 + y.1);
-                [(x, (y.0, m)), (x, (m, y.1))]
-            };
-            for (cx, cy) in halves {
-                cells.push((cx, cy, key(cx, cy)));
+            for half in c.halves() {
+                cells.push((half, key(&half)));
             }
         }
         // Budget spent: the best remaining bound is still valid.
-        let best = cells.iter().map(|c| c.2).fold(f64::NEG_INFINITY, f64::max);
-        best.is_finite().then_some(if upper { best } else { -best })
+        let end = end.or_else(|| {
+            let best = cells.iter().map(|c| c.1).fold(f64::NEG_INFINITY, f64::max);
+            best.is_finite().then_some(best)
+        });
+        *self.cells.borrow_mut() = cells;
+        end.map(|b| if upper { b } else { -b })
     }
 
     /// Whether the constraints can hold somewhere / hold everywhere on a cell
@@ -1359,25 +1481,32 @@ impl<'a> Solver<'a> {
                         .map(|(l, h)| (l + phi).max(0.0) - (-(h + phi)).max(0.0))
                         .sum()
                 };
-                // f is convex: bisect on its (monotone) derivative.
+                // f is convex and df piecewise linear, with kinks where some
+                // l + phi or h + phi crosses 0: find the kinks around its zero,
+                // where it is linear.
                 let (mut a, mut b) = (plo, phi_hi);
-                if df(a) >= 0.0 {
-                    return f(a);
+                let (mut da, mut db) = (df(a), df(b));
+                if da >= 0.0 {
+                    return f(a) * (1.0 - 1e-12);
                 }
-                if df(b) <= 0.0 {
-                    return f(b);
+                if db <= 0.0 {
+                    return f(b) * (1.0 - 1e-12);
                 }
-                for _ in 0..60 {
-                    let m = 0.5 * (a + b);
-                    if df(m) > 0.0 {
-                        b = m;
-                    } else {
-                        a = m;
+                for k in lo.iter().chain(hi) {
+                    let x = -k;
+                    if x > a && x < b {
+                        let dx = df(x);
+                        if dx <= 0.0 {
+                            (a, da) = (x, dx);
+                        } else {
+                            (b, db) = (x, dx);
+                        }
                     }
                 }
-                // The minimum lies in [a, b]; a lower bound of f there by convexity:
-                // f(a) + f'(a) (b - a) with f'(a) <= 0 is below f on [a, b].
-                (f(a) + 2.0 * df(a) * (b - a)).max(0.0)
+                // f is exact at any phi; at the rounded zero of df it exceeds
+                // the minimum by O(ulp^2), far below the allowance.
+                let phi = (a - da * (b - a) / (db - da)).clamp(a, b);
+                (f(phi) * (1.0 - 1e-12) - 1e-28).max(0.0)
             }
         }
     }
@@ -1437,13 +1566,17 @@ impl<'a> Solver<'a> {
             return Some(phi0);
         }
         // A relation or Eq 7-10 cuts phi0: scan, then refine towards phi0, with
-        // the cheap sufficient test (an incumbent need only be feasible).
+        // the cheap sufficient test, else the exact one (where the family is
+        // nearly pinned, the sampled members miss the few feasible ones).
         const SCAN: usize = 8;
         const POINTS: usize = 9;
+        let ok = |phi: f64| {
+            family::quick_feasible(p, r1, r2, phi, POINTS) || family::is_feasible(p, r1, r2, phi)
+        };
         let mut found: Option<(f64, f64)> = None;
         for k in 0..=SCAN {
             let phi = plo + (phi_hi - plo) * k as f64 / SCAN as f64;
-            if family::quick_feasible(p, r1, r2, phi, POINTS) {
+            if ok(phi) {
                 let v = residual::objective(a, phi, self.obj);
                 if found.is_none_or(|(_, bv)| v < bv) {
                     found = Some((phi, v));
@@ -1454,7 +1587,7 @@ impl<'a> Solver<'a> {
         let mut bad = phi0;
         for _ in 0..30 {
             let m = 0.5 * (good + bad);
-            if family::quick_feasible(p, r1, r2, m, POINTS) {
+            if ok(m) {
                 good = m;
             } else {
                 bad = m;
@@ -1488,6 +1621,7 @@ pub(crate) fn solve(
         best: None,
         root: (r1, r2),
         guess: None,
+        cells: Default::default(),
     };
     for &(x, y) in start {
         if x >= r1.0 && x <= r1.1 && y >= r2.0 && y <= r2.1 {
@@ -1556,14 +1690,13 @@ pub(crate) fn solve(
                 continue;
             };
             if s.best.is_none_or(|(.., u)| lb < u) {
-                centre(&mut s, cs, cq);
-                if let Some((x, y)) = guess
-                    && x >= r1.0
-                    && x <= r1.1
-                    && y >= r2.0
-                    && y <= r2.1
-                {
-                    s.try_point(x, y);
+                // The model's minimiser first; the centre if there is none or
+                // it is not feasible (each try may search phi along a relation).
+                let tried = guess.is_some_and(|(x, y)| {
+                    x >= r1.0 && x <= r1.1 && y >= r2.0 && y <= r2.1 && s.try_point(x, y).is_some()
+                });
+                if !tried {
+                    centre(&mut s, cs, cq);
                 }
             }
             match s.best {
@@ -1702,6 +1835,7 @@ mod tests {
                 (b[2].0.hypot(b[3].0), b[2].1.hypot(b[3].1)),
             ),
             guess: None,
+            cells: Default::default(),
         }
     }
 
