@@ -126,6 +126,8 @@ struct Cell {
     q: (f64, f64),
     lb: f64,
     split_s: bool,
+    /// The minimiser of the box's relaxation (least squares), for its children.
+    hint: Option<[f64; 3]>,
 }
 
 impl PartialEq for Cell {
@@ -161,6 +163,9 @@ struct Solver<'a> {
     root: ((f64, f64), (f64, f64)),
     /// The minimiser of the last box's affine model, `(delta_s, delta_q)`.
     guess: Option<(f64, f64)>,
+    /// Least squares: where to start the relaxation's minimisation on the
+    /// next box (the parent's minimiser, `(s, q, phi)`); set to this box's.
+    hint: Option<[f64; 3]>,
     /// The cells of the search in [`Solver::phi_end`] (kept for their allocation).
     cells: core::cell::RefCell<Vec<(BetaCell, f64)>>,
 }
@@ -226,6 +231,8 @@ struct Centred {
     half: (f64, f64),
     /// The parts of `sum w_i` due to the `s` and the `q` extent of the box.
     share: (f64, f64),
+    /// The box centre `(s, q)`.
+    centre: (f64, f64),
 }
 
 /// What [`Solver::lower_bound`] finds on a box.
@@ -236,6 +243,8 @@ struct Bound {
     split_s: bool,
     /// The minimiser of the box's affine model, `(r1, r2)`: a candidate incumbent.
     guess: Option<(f64, f64)>,
+    /// See [`Cell::hint`].
+    hint: Option<[f64; 3]>,
 }
 
 /// Largest ratio of the sides of a box before the longer one is split whatever the bound says.
@@ -344,26 +353,42 @@ struct Domain {
 }
 
 impl Domain {
-    /// A point of the box satisfying `lin`: the centre or a corner of
-    /// `delta` (the first with room, else the one with the most room), with
-    /// `phi` the mean best of the pieces clipped into the allowed range.
+    /// A point of the box satisfying `lin`: the `hint` clipped into the box,
+    /// else the centre or a corner of `delta` (the first with room, else the
+    /// one with the most room), with `phi` the hint's or the mean best of the
+    /// pieces, clipped into the allowed range.
     /// `None` when none of those has room (which does not prove that no
     /// point of the box has).
-    fn feasible_start(&self, lin: &[([f64; 3], f64)], pieces: &[Pieces]) -> Option<[f64; 3]> {
+    fn feasible_start(
+        &self,
+        lin: &[([f64; 3], f64)],
+        pieces: &[Pieces],
+        hint: Option<[f64; 3]>,
+    ) -> Option<[f64; 3]> {
         let mean = -pieces
             .iter()
             .map(|p| 0.5 * (p[0][0] + p[1][0]))
             .sum::<f64>()
             / pieces.len().max(1) as f64;
         let mut best: Option<([f64; 3], f64)> = None;
-        for (fs, fq) in [
+        let hinted = hint.map(|h| {
+            (
+                (
+                    h[0].clamp(self.lo[0], self.hi[0]),
+                    h[1].clamp(self.lo[1], self.hi[1]),
+                ),
+                h[2],
+            )
+        });
+        let corners = [
             (0.0, 0.0),
             (-1.0, -1.0),
             (-1.0, 1.0),
             (1.0, -1.0),
             (1.0, 1.0),
-        ] {
-            let (ds, dq) = (fs * self.hi[0], fq * self.hi[1]);
+        ]
+        .map(|(fs, fq)| ((fs * self.hi[0], fq * self.hi[1]), mean));
+        for (k, ((ds, dq), phi)) in hinted.into_iter().chain(corners).enumerate() {
             // The range of phi allowed at delta.
             let (mut a, mut b) = (self.lo[2], self.hi[2]);
             for (c, rhs) in lin {
@@ -377,9 +402,10 @@ impl Domain {
                 }
             }
             if a <= b && best.is_none_or(|(_, room)| b - a > room) {
-                best = Some(([ds, dq, mean.clamp(a, b)], b - a));
+                best = Some(([ds, dq, phi.clamp(a, b)], b - a));
             }
-            if best.is_some() && fs == 0.0 {
+            // The hint, else the centre, when they have room.
+            if best.is_some() && (k == 0 || (k == 1 && hinted.is_some())) {
                 break;
             }
         }
@@ -403,6 +429,19 @@ fn lsq_minimise(
     let mut fx = lsq_relaxed(pieces, &x);
     let mut work = Working::at(bx, &x);
     let mut rows = [[0.0f64; 4]; 2 * MAX_CENTRED];
+    // Which pieces are active (positive lower, negative upper) at x, as bits.
+    let pattern = |x: &[f64; 3]| -> u64 {
+        let mut bits = 0u64;
+        for (i, p) in pieces.iter().enumerate() {
+            if aff(&p[0], x) > 0.0 {
+                bits |= 1 << (2 * i);
+            }
+            if aff(&p[1], x) < 0.0 {
+                bits |= 2 << (2 * i);
+            }
+        }
+        bits
+    };
     for _ in 0..8 {
         if fx <= 0.0 {
             break;
@@ -417,10 +456,16 @@ fn lsq_minimise(
                 }
             }
         }
+        let before = pattern(&x);
         let Some((xn, lam)) = qp_active_set(&rows[..nr], bx, lin, x, &mut work) else {
             break;
         };
         let fnew = lsq_relaxed(pieces, &xn);
+        if fnew <= fx && pattern(&xn) == before {
+            // The same pieces are active at xn, where their sum of squares is
+            // least: a KKT point of the (convex, C1) relaxation, its minimum.
+            return (xn, lam);
+        }
         let (xt, ft) = if fnew <= fx {
             mu = lam;
             (xn, fnew)
@@ -807,9 +852,15 @@ impl<'a> Solver<'a> {
 
     /// The lower bound of the objective on an `(s, q)` box and whether to
     /// split it along `s`, or `None` if it is infeasible.
-    fn lower_bound(&mut self, s: (f64, f64), q: (f64, f64)) -> Option<Bound> {
+    fn lower_bound(
+        &mut self,
+        s: (f64, f64),
+        q: (f64, f64),
+        hint: Option<[f64; 3]>,
+    ) -> Option<Bound> {
         let p = self.p;
         self.guess = None;
+        self.hint = hint;
         let (r1, r2) = self.r_ranges(s, q)?;
         self.lo_a.clear();
         self.hi_a.clear();
@@ -882,6 +933,7 @@ impl<'a> Solver<'a> {
                 lb,
                 split_s: ws >= wq,
                 guess: None,
+                hint: None,
             });
         };
         let split_s = if ws > MAX_ASPECT * wq {
@@ -901,7 +953,12 @@ impl<'a> Solver<'a> {
             let (x, y) = (cs + ds, cq + dq);
             (0.5 * (x + y), 0.5 * (x - y))
         });
-        Some(Bound { lb, split_s, guess })
+        Some(Bound {
+            lb,
+            split_s,
+            guess,
+            hint: self.hint,
+        })
     }
 
     /// Centred form of every `a_i` on an `(s, q)` box: `c` the box centre,
@@ -941,6 +998,7 @@ impl<'a> Solver<'a> {
             w: [0.0; MAX_CENTRED],
             half: (hs, hq),
             share: (0.0, 0.0),
+            centre: (cs, cq),
         };
         let sq2 = |x: f64, y: f64| {
             let den = x * x - y * y;
@@ -1107,12 +1165,15 @@ impl<'a> Solver<'a> {
             nl += 1;
         }
         let lin = &lin[..nl];
-        let Some(x0) = bx.feasible_start(lin, pieces) else {
+        let (cs, cq) = c.centre;
+        let hint = self.hint.map(|h| [h[0] - cs, h[1] - cq, h[2]]);
+        let Some(x0) = bx.feasible_start(lin, pieces, hint) else {
             // None found (which proves nothing): no bound from this part.
             return 0.0;
         };
         let (x, mu) = lsq_minimise(pieces, &bx, lin, x0);
         self.guess = Some((x[0], x[1]));
+        self.hint = Some([cs + x[0], cq + x[1], x[2]]);
         lsq_dual(pieces, &bx, lin, &x, mu)
     }
 
@@ -1621,6 +1682,7 @@ pub(crate) fn solve(
         best: None,
         root: (r1, r2),
         guess: None,
+        hint: None,
         cells: Default::default(),
     };
     for &(x, y) in start {
@@ -1648,12 +1710,13 @@ pub(crate) fn solve(
     let mut heap = BinaryHeap::new();
     let mut boxes = 1usize;
     let mut dropped_floor = f64::INFINITY;
-    if let Some(bd) = s.lower_bound(root_s, root_q) {
+    if let Some(bd) = s.lower_bound(root_s, root_q, None) {
         heap.push(Cell {
             s: root_s,
             q: root_q,
             lb: bd.lb,
             split_s: bd.split_s,
+            hint: bd.hint,
         });
         centre(&mut s, root_s, root_q);
     }
@@ -1686,7 +1749,13 @@ pub(crate) fn solve(
         };
         for (cs, cq) in children {
             boxes += 1;
-            let Some(Bound { lb, split_s, guess }) = s.lower_bound(cs, cq) else {
+            let Some(Bound {
+                lb,
+                split_s,
+                guess,
+                hint,
+            }) = s.lower_bound(cs, cq, cell.hint)
+            else {
                 continue;
             };
             if s.best.is_none_or(|(.., u)| lb < u) {
@@ -1708,6 +1777,7 @@ pub(crate) fn solve(
                     q: cq,
                     lb,
                     split_s,
+                    hint,
                 }),
             }
         }
@@ -1835,6 +1905,7 @@ mod tests {
                 (b[2].0.hypot(b[3].0), b[2].1.hypot(b[3].1)),
             ),
             guess: None,
+            hint: None,
             cells: Default::default(),
         }
     }
@@ -1871,7 +1942,7 @@ mod tests {
             let s = solver(&p, Objective::Minimax);
             let (bs, bq) = box_around(h[0].hypot(h[1]) + h[2].hypot(h[3]), h[0].hypot(h[1]) - h[2].hypot(h[3]), e, f);
             let mut s = s;
-            prop_assume!(s.lower_bound(bs, bq).is_some());
+            prop_assume!(s.lower_bound(bs, bq, None).is_some());
             let Some(c) = s.centred(bs, bq) else { return Ok(()) };
             let (cs, cq) = (0.5 * (bs.0 + bs.1), 0.5 * (bq.0 + bq.1));
             let mut a = Vec::new();
@@ -1918,7 +1989,7 @@ mod tests {
             };
             let mut s = solver(&p, obj);
             let (bs, bq) = box_around(r1 + r2, r1 - r2, e, f);
-            let bound = s.lower_bound(bs, bq).map(|b| b.lb);
+            let bound = s.lower_bound(bs, bq, None).map(|b| b.lb);
             let mut a = Vec::new();
             // The optimum (or truth) itself, then points of the box over a grid of phi.
             let mut cands = vec![(r1, r2, Some(phi))];
