@@ -201,6 +201,23 @@ impl BetaCell {
         }
     }
 
+    /// The `dx` by `dy` cell at the upper (or lower) corner.
+    fn corner(&self, upper: bool, dx: f64, dy: f64) -> BetaCell {
+        // One new end per side; the other keeps its sine and cosine.
+        let side = |a: (f64, f64), ((s0, s1), (c0, c1)): ((f64, f64), (f64, f64)), d: f64| {
+            if upper {
+                let (sm, cm) = (a.1 - d).sin_cos();
+                ((a.1 - d, a.1), ((sm, s1), (cm, c1)))
+            } else {
+                let (sm, cm) = (a.0 + d).sin_cos();
+                ((a.0, a.0 + d), ((s0, sm), (c0, cm)))
+            }
+        };
+        let (x, tx) = side(self.x, self.tx, dx);
+        let (y, ty) = side(self.y, self.ty, dy);
+        BetaCell { x, tx, y, ty }
+    }
+
     /// The two halves across the longer side.
     fn halves(&self) -> [BetaCell; 2] {
         let split = |a: (f64, f64), ((s0, s1), (c0, c1)): ((f64, f64), (f64, f64))| {
@@ -1414,6 +1431,19 @@ impl<'a> Solver<'a> {
                 -(c.x.0 + c.y.0)
             }
         };
+        // The search below returns the corner of the hull (its best bound)
+        // when the cells at that corner are not excluded, which the tests
+        // decide monotonically (a cell inside one not excluded is not
+        // excluded): try a corner cell below the resolution first.
+        let (dx, dy) = (
+            (0.5 * eps).min(root.x.1 - root.x.0),
+            (0.5 * eps).min(root.y.1 - root.y.0),
+        );
+        let corner = root.corner(upper, dx, dy);
+        if self.cell_at(r1, r2, &corner) != CellState::Nowhere {
+            let b = key(&root);
+            return Some(if upper { b } else { -b });
+        }
         let mut cells = core::mem::take(&mut *self.cells.borrow_mut());
         cells.clear();
         cells.push((root, key(&root)));
