@@ -1197,13 +1197,15 @@ impl<'a> Solver<'a> {
     /// A second-order lower bound of `E_max` on a box. For every `r` the best
     /// `phi` in `[Plo(r), Phi(r)]` gives `max((max a - min a)/2, max a + Plo, -min a - Phi)`;
     /// with the centred form each of the pieces `(a_i - a_j)/2`, `a_i + Plo`,
-    /// `-a_i - Phi` is bounded below by an affine function of `delta = r - c`
+    /// `-a_i - Phi` is bounded below by an affine function of `delta = (s, q) - c`
     /// minus its remainder (`Plo`, `Phi` both as box constants and, where the
     /// bound functions are smooth, linearised). The minimum over the box of the
     /// maximum of affine functions `f_k` is bounded below by LP duality: for any
     /// weights `lambda >= 0` summing to 1, `sum lambda_k f_k(0) - sum_d |sum lambda_k grad f_k|_d h_d`.
     /// Weights are tried on the single pieces, pairs and triples of the pieces
-    /// largest at the centre; each gives a valid bound and the best is kept.
+    /// largest at the centre; each gives a valid bound and the best is kept
+    /// (less a rounding allowance). Where the three pieces of the best triple
+    /// meet is the affine model's minimiser, a candidate incumbent.
     fn centred_minimax(
         &mut self,
         c: &Centred,
@@ -1318,7 +1320,8 @@ impl<'a> Solver<'a> {
             })
         });
         self.pieces = f;
-        best.max(0.0) * (1.0 - 1e-9)
+        // The pieces are sums of a few terms below 2 pi: a few ulps each.
+        (best.max(0.0) * (1.0 - 1e-9) - 1e-14).max(0.0)
     }
 
     /// `Plo(r) = lo2(r1) + lo3(r2)` bounded below and `Phi(r) = hi2(r1) + hi3(r2)`
