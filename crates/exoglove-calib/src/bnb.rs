@@ -52,6 +52,17 @@
 //! (`phi_bounds_linear`) would make it second order too; it needs the active
 //! vertex of the `(beta2, beta3)` region with an upper bound valid over the
 //! whole box (a Lagrangian one is not, the region being non-convex).
+//! Those endgames also cost ~40 us per box (against ~2 us on the paper
+//! joints), mostly in the incumbent's `phi` search with the exact
+//! feasibility test: one such joint in 1000 noisy ones still runs to the
+//! 50 000-box budget (gap 1.2e-5 deg, 2 s).
+//! todo: boxes wider than ~1.5 mm in `s` get a zero bound (the remainders
+//! exceed the residuals), about half of the boxes on the paper joints. An
+//! interval bound on slices of the box along `s` is tighter there but cost
+//! more than it saved (tried: 71 -> 57 boxes for MP minimax at 32 slices, +30%
+//! instructions); a relaxation exact in the data term (the LP of
+//! [`crate::lp`] in `(A, B, C)` with the box as constraints) would be the next
+//! thing to try.
 
 use crate::family;
 use crate::problem::{Objective, Prepared, STRICT_MARGIN_MM};
