@@ -14,7 +14,7 @@ use exoglove_eval::{
 use serde::Serialize;
 
 /// The noise the user states for the protocol.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Noise {
     /// The finger off each block, one sd, deg.
     pub placement_sd_deg: f64,
@@ -22,6 +22,26 @@ pub struct Noise {
     pub sensor_sd_deg: f64,
     /// Error of each ruler value, one sd, mm.
     pub ruler_sd_mm: f64,
+}
+
+impl Noise {
+    /// The notes' reference protocol (the defaults of `--placement-sd-deg`,
+    /// `--sensor-sd-deg` and `--ruler-sd-mm`, `exoglove_calib::MapOptions::REFERENCE`):
+    /// what the live estimates (startup calibration, the wizard) assume.
+    pub const REFERENCE: Noise = Noise {
+        placement_sd_deg: 0.5,
+        sensor_sd_deg: 0.1,
+        ruler_sd_mm: 1.0,
+    };
+}
+
+/// Simulated sessions per joint for the live estimates (the demo's startup
+/// calibration and the wizard, where a person waits for them).
+pub const LIVE_TRIALS: usize = 100;
+
+/// A degree figure for tables, or `fail` where every session failed.
+pub fn deg_cell(v: Option<f64>, decimals: usize) -> String {
+    v.map_or_else(|| "fail".to_owned(), |v| format!("{v:.decimals$}"))
 }
 
 /// The Monte Carlo estimate of a joint's full-range error.
@@ -56,7 +76,7 @@ pub struct ExpectedOut {
 impl ExpectedOut {
     /// One line for people.
     pub fn describe(&self) -> String {
-        let d = |v: Option<f64>| v.map_or_else(|| "fail".to_owned(), |v| format!("{v:.3}"));
+        let d = |v| deg_cell(v, 3);
         format!(
             "expected full-range error over {:.0}..{:.0} deg: RMS {} deg (90% of sessions below {}), max {} deg \
              ({} simulated sessions of this protocol on this linkage: placement sd {} deg, sensor sd {} deg x {} samples, seed {}{})",
@@ -148,4 +168,24 @@ pub fn expected_error(
         max_p90_deg: fin(s.max.p90),
         failures: s.failures,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_live_reference_noise_is_the_calibrators_reference() {
+        let m = exoglove_calib::MapOptions::REFERENCE;
+        let n = Noise::REFERENCE;
+        assert!((n.placement_sd_deg - m.placement_sd.deg()).abs() < 1e-12);
+        assert!((n.sensor_sd_deg - m.sensor_sd.deg()).abs() < 1e-12);
+        assert!((n.ruler_sd_mm - m.ruler_sd_mm).abs() < 1e-12);
+    }
+
+    #[test]
+    fn cells_say_fail_for_a_failed_estimate() {
+        assert_eq!(deg_cell(Some(0.12345), 3), "0.123");
+        assert_eq!(deg_cell(None, 3), "fail");
+    }
 }

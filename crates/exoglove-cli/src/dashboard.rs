@@ -19,16 +19,6 @@ use std::sync::{Arc, Mutex, RwLock};
 /// Bounds of a dashboard calibration: nominal h plus and minus this, mm.
 const WIZARD_BOUNDS_MARGIN_MM: f64 = 5.0;
 
-/// The noise the wizard's expected error assumes: the notes' reference.
-const WIZARD_NOISE: crate::accuracy::Noise = crate::accuracy::Noise {
-    placement_sd_deg: 0.5,
-    sensor_sd_deg: 0.1,
-    ruler_sd_mm: 1.0,
-};
-
-/// Simulated sessions per joint for the wizard's expected error.
-const WIZARD_EXPECTED_TRIALS: usize = 100;
-
 /// Device identity once connected.
 #[derive(Debug, Clone, Default)]
 pub struct DeviceIdentity {
@@ -235,8 +225,8 @@ impl Control for LiveControl {
                 &problem,
                 &g.method,
                 g.options.objective,
-                &WIZARD_NOISE,
-                WIZARD_EXPECTED_TRIALS,
+                &crate::accuracy::Noise::REFERENCE,
+                crate::accuracy::LIVE_TRIALS,
                 1,
             )
             .map_err(|e| e.to_string())?;

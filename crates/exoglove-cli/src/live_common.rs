@@ -285,7 +285,7 @@ pub fn print_calibration(
                 x.trials,
                 x.seed,
             )?;
-            let d = |v: Option<f64>| v.map_or_else(|| "fail".to_owned(), |v| format!("{v:.3}"));
+            let d = |v| crate::accuracy::deg_cell(v, 3);
             t += &format!(" {:>16} {:>16}", d(e.rms_median_deg), d(e.rms_p90_deg));
             first_expected.get_or_insert(e);
         }

@@ -173,15 +173,7 @@ impl Evaluation {
     /// Every method's per-trial RMS, radians (failures infinite), in plan
     /// order: `figures[method][trial]`.
     pub fn rms_figures(&self) -> Vec<Vec<f64>> {
-        let methods = self.summaries.len();
-        (0..methods)
-            .map(|i| {
-                self.trials
-                    .iter()
-                    .map(|t| t.outcomes[i].rms_rad())
-                    .collect()
-            })
-            .collect()
+        rms_figures(&self.trials, self.summaries.len())
     }
 }
 
@@ -387,12 +379,13 @@ pub fn run_trial(plan: &Plan, trial: usize) -> Result<TrialOutcome, EvalError> {
 
 /// Summaries per method of finished trials, and their ranking.
 pub fn summarise(plan: &Plan, trials: Vec<TrialOutcome>) -> Evaluation {
+    let rms_all = rms_figures(&trials, plan.methods.len());
     let summaries = plan
         .methods
         .iter()
+        .zip(&rms_all)
         .enumerate()
-        .map(|(i, m)| {
-            let rms: Vec<f64> = trials.iter().map(|t| t.outcomes[i].rms_rad()).collect();
+        .map(|(i, (m, rms))| {
             let max: Vec<f64> = trials.iter().map(|t| t.outcomes[i].max_rad()).collect();
             let failed = trials.iter().filter_map(|t| match &t.outcomes[i] {
                 Outcome::Failed(w) => Some(w),
@@ -402,23 +395,27 @@ pub fn summarise(plan: &Plan, trials: Vec<TrialOutcome>) -> Evaluation {
                 id: m.id.clone(),
                 failures: failed.clone().count(),
                 first_failure: failed.into_iter().next().cloned(),
-                rms: Summary::of(&rms),
+                rms: Summary::of(rms),
                 max: Summary::of(&max),
-                rms_median_interval: median_interval(&rms, plan.seed, 2 * i as u64),
+                rms_median_interval: median_interval(rms, plan.seed, 2 * i as u64),
                 max_median_interval: median_interval(&max, plan.seed, 2 * i as u64 + 1),
             }
         })
         .collect();
-    let mut eval = Evaluation {
+    let ranking = Ranking::of(&rms_all, plan.seed, RANKING_STREAMS);
+    Evaluation {
         trials,
         summaries,
-        ranking: Ranking {
-            order: Vec::new(),
-            steps: Vec::new(),
-        },
-    };
-    eval.ranking = Ranking::of(&eval.rms_figures(), plan.seed, RANKING_STREAMS);
-    eval
+        ranking,
+    }
+}
+
+/// `figures[method][trial]`: every method's per-trial RMS, radians
+/// (failures infinite).
+fn rms_figures(trials: &[TrialOutcome], methods: usize) -> Vec<Vec<f64>> {
+    (0..methods)
+        .map(|i| trials.iter().map(|t| t.outcomes[i].rms_rad()).collect())
+        .collect()
 }
 
 /// Runs every trial on this thread, calling `progress` after each.

@@ -301,12 +301,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
             session.close();
             h.device().hand_mut().release();
             let expected = args.expected_error.then_some(live_common::ExpectedSpec {
-                noise: crate::accuracy::Noise {
-                    placement_sd_deg: 0.5,
-                    sensor_sd_deg: 0.1,
-                    ruler_sd_mm: 1.0,
-                },
-                trials: 100,
+                noise: crate::accuracy::Noise::REFERENCE,
+                trials: crate::accuracy::LIVE_TRIALS,
                 seed: args.seed,
                 method: gcfg.method,
                 objective: gcfg.options.objective,
