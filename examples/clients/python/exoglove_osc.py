@@ -6,7 +6,7 @@ Start exoglove with ``--osc HOST:PORT``::
     exoglove run --device sim --no-web --osc 127.0.0.1:9000
     exoglove replay session.csv --osc 127.0.0.1:9000
 
-What exoglove sends (``crates/exoglove-publish/src/osc.rs``): every sample is
+What exoglove sends (``crates/edge/exoglove-publish/src/osc.rs``): every sample is
 **one OSC bundle** in one UDP datagram, its time tag the sample's capture
 time (NTP format), holding these messages:
 

@@ -1,5 +1,5 @@
 // Stand-ins for the few UnityEngine types ExogloveUdpReceiver.cs uses, so that Mono's `mcs` can
-// compile it outside Unity (crates/exoglove-cli/tests/clients.rs, the ignored test
+// compile it outside Unity (crates/edge/exoglove-cli/tests/clients.rs, the ignored test
 // `unity_receiver_compiles_and_follows_a_replay`). NOT for use in a Unity project: Unity has the
 // real ones. Only what the receiver touches is here; Quaternion.AngleAxis and the product follow
 // Unity's definitions (degrees in, Hamilton product), so the test can check the bone rotation.

@@ -1,0 +1,119 @@
+//! `exoglove calibrate --device DEVICE --user NAME`: guided calibration on
+//! a live glove. Walks through the standard block's postures (terminal
+//! prompts; a progress bar while the fingers settle and samples are
+//! captured), solves every joint, prints E_max per joint, and saves the
+//! profile. With `--device sim` the simulated user places the fingers, so
+//! it runs unattended and the table shows the error against the hidden truth.
+
+use crate::dashboard::{DeviceIdentity, LiveState};
+use crate::live_common::{self, SimSettings, TerminalUser};
+use anyhow::{Context, Result};
+use exoglove_device::{DeviceSpec, GloveSession, SessionConfig};
+use exoglove_glove::HandModel;
+use exoglove_live::guided;
+use exoglove_live::profile::ProfileStore;
+use exoglove_sim::{NoiseModel, Script};
+use exoglove_sim_runner::{SimEndpoint, SimHandle};
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex, RwLock};
+
+/// What guided calibration needs from the command line.
+#[derive(Debug, Clone)]
+pub struct LiveCalibration {
+    /// `serial:PATH`, `udp:HOST:PORT` or `sim`.
+    pub device: String,
+    /// Whose profile.
+    pub user: String,
+    /// Where profiles live.
+    pub profile_dir: Option<PathBuf>,
+    /// Glove description.
+    pub glove: Option<PathBuf>,
+    /// Simulator seed.
+    pub seed: u64,
+    /// Samples per posture.
+    pub samples: usize,
+    /// With `--expected-error`: the stated noise and the sessions per joint.
+    pub expected: Option<(crate::accuracy::Noise, usize)>,
+}
+
+/// Runs guided calibration and saves the profile.
+pub fn run(c: &LiveCalibration) -> Result<()> {
+    let spec: DeviceSpec = c.device.parse()?;
+    let desc = live_common::load_glove(c.glove.as_deref())?;
+    let store = ProfileStore::new(c.profile_dir.clone());
+    // Check the user name before asking anyone to hold still.
+    exoglove_live::profile::valid_user(&c.user)?;
+    let sim: Option<Arc<SimHandle>> = match spec {
+        DeviceSpec::Sim => {
+            let s = SimSettings {
+                script: Script::Hold {
+                    theta: exoglove_core::Angle::ZERO,
+                },
+                noise: NoiseModel::default(),
+                seed: c.seed,
+            };
+            let h = live_common::start_sim(
+                &desc,
+                &s,
+                SimEndpoint::Pty { link: None },
+                Default::default(),
+            )?;
+            eprintln!("sim: simulated glove on {} (seed {})", h.address(), c.seed);
+            Some(Arc::new(h))
+        }
+        _ => None,
+    };
+    let mut connect = match &sim {
+        Some(h) => live_common::sim_connector(PathBuf::from(h.address())),
+        None => live_common::connector_for(&spec)?,
+    };
+    let cfg = SessionConfig {
+        need_angle_channels: desc.angle_channels(),
+        ..SessionConfig::default()
+    };
+    let mut session = GloveSession::open(connect()?, &cfg)?;
+    let info = session.info().clone();
+    eprintln!(
+        "device: {} id {:016x}, firmware {}",
+        session.describe(),
+        info.device_id,
+        info.firmware
+    );
+    let mut user = TerminalUser::new(sim.clone(), false);
+    let gcfg = guided::GuidedConfig {
+        samples_per_posture: c.samples,
+        ..guided::GuidedConfig::default()
+    };
+    let result = guided::run(&mut session, &desc, &mut user, &gcfg)?;
+    session.close();
+    let expected = c.expected.map(|(noise, trials)| live_common::ExpectedSpec {
+        noise,
+        trials,
+        seed: c.seed,
+        method: gcfg.method,
+        objective: gcfg.options.objective,
+        bounds_margin_mm: gcfg.bounds_margin_mm,
+    });
+    live_common::print_calibration(&desc, &result, sim.as_deref(), expected.as_ref())?;
+    let state = LiveState {
+        hand: Arc::new(RwLock::new(HandModel::nominal(&desc)?)),
+        desc,
+        calibrations: Mutex::new(Default::default()),
+        device: Mutex::new(DeviceIdentity {
+            id: Some(info.device_id),
+            firmware: Some(info.firmware.to_string()),
+        }),
+        hub: None,
+        sim: None,
+        store,
+        force_pause: None,
+        recording: Mutex::new(None),
+    };
+    state.install(result.joints).map_err(anyhow::Error::msg)?;
+    let profile = state.profile(&c.user);
+    let path = state
+        .store
+        .save(&profile)
+        .with_context(|| format!("cannot save the profile of {}", c.user))?;
+    crate::out::line(&format!("profile saved: {}", path.display()))
+}

@@ -1,0 +1,435 @@
+//! `exoglove run`: the live pipeline, from a device to the publishers.
+
+use crate::dashboard::{DeviceIdentity, LiveControl, LiveState};
+use crate::live_common::{self, SimSettings, TerminalUser};
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use exoglove_device::{DeviceSpec, GloveSession, SessionConfig};
+use exoglove_glove::HandModel;
+use exoglove_live::pipeline::Observer;
+use exoglove_live::profile::{Profile, ProfileStore, device_id_hex};
+use exoglove_live::{Pipeline, PipelineConfig, Smoothing, guided};
+use exoglove_publish::{Publisher, StatusMsg};
+use exoglove_sim::{NoiseModel, Script};
+use exoglove_sim_runner::{SimEndpoint, SimHandle};
+use std::net::{IpAddr, SocketAddr};
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex, RwLock};
+use std::time::Duration;
+
+/// Arguments of `exoglove run`.
+#[derive(Debug, Args, Clone)]
+pub struct RunArgs {
+    /// The glove: serial:PATH, udp:HOST:PORT, or sim (an in-process simulated glove on a pseudo-terminal).
+    #[arg(long, value_name = "DEVICE")]
+    pub device: String,
+    /// Glove description (TOML); default: the shipped one.
+    #[arg(long, value_name = "FILE")]
+    pub glove: Option<PathBuf>,
+    /// Calibration profile to measure with.
+    #[arg(long, value_name = "FILE", conflicts_with = "user")]
+    pub profile: Option<PathBuf>,
+    /// Use the latest profile of this user.
+    #[arg(long, value_name = "NAME")]
+    pub user: Option<String>,
+    /// Where profiles live (default: $EXOGLOVE_DATA_DIR or the platform data directory).
+    #[arg(long, value_name = "DIR")]
+    pub profile_dir: Option<PathBuf>,
+    /// Sample rate to ask of the glove, Hz.
+    #[arg(long = "rate", value_name = "HZ", default_value_t = 1000)]
+    pub rate_hz: u32,
+    /// Dashboard and WebSocket port.
+    #[arg(long, default_value_t = 8080)]
+    pub port: u16,
+    /// Address the dashboard binds.
+    #[arg(long, default_value = "127.0.0.1")]
+    pub bind: IpAddr,
+    /// Do not serve the dashboard / WebSocket.
+    #[arg(long)]
+    pub no_web: bool,
+    /// Publish OSC to HOST:PORT (`/exoglove/<finger>/<joint>`, radians).
+    #[arg(long, value_name = "HOST:PORT")]
+    pub osc: Option<String>,
+    /// Publish one JSON line per sample over UDP to HOST:PORT.
+    #[arg(long, value_name = "HOST:PORT")]
+    pub udp_out: Option<String>,
+    /// Record every sample to a CSV file (play it back with `exoglove replay`).
+    #[arg(long, value_name = "FILE")]
+    pub record: Option<PathBuf>,
+    /// Smooth theta with a One Euro filter (adds about 1/(2 pi min_cutoff) of lag at rest).
+    #[arg(long)]
+    pub smooth: bool,
+    /// One Euro cutoff at rest, Hz.
+    #[arg(long, value_name = "HZ", default_value_t = 5.0)]
+    pub smooth_min_cutoff_hz: f64,
+    /// One Euro speed coefficient.
+    #[arg(long, default_value_t = 0.5)]
+    pub smooth_beta: f64,
+    /// Stop after this many seconds (default: until Ctrl-C).
+    #[arg(long = "duration", value_name = "SECS")]
+    pub duration_s: Option<f64>,
+    /// Seed of the simulated glove (with --device sim).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Motion script of the simulated glove after calibration: hold, open-close, grasp, blocks.
+    #[arg(long, default_value = "open-close")]
+    pub script: String,
+    /// Render a virtual scene through the muscles and brakes (off unless given).
+    #[arg(long)]
+    pub force_feedback: bool,
+    /// The virtual scene (TOML); default: a 60 mm ball (examples/scenes/sphere.toml).
+    #[arg(long, value_name = "FILE", requires = "force_feedback")]
+    pub scene: Option<PathBuf>,
+    /// Force-loop settings (TOML: controller gains and timing, lower force/pressure limits;
+    /// the muscles are in the glove description, --glove); default: built in.
+    #[arg(long, value_name = "FILE", requires = "force_feedback")]
+    pub force_settings: Option<PathBuf>,
+    /// Less output.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// With --device sim and no profile: add the expected full-range error
+    /// (a Monte Carlo of the protocol on each calibrated linkage, 100
+    /// sessions, placement sd 0.5 deg) to the startup calibration's table,
+    /// next to the error against the simulator's truth.
+    #[arg(long)]
+    pub expected_error: bool,
+}
+
+/// Prints a status line to stderr every interval.
+struct StatusLine {
+    quiet: bool,
+    hub: Option<exoglove_server::Hub>,
+    state: Arc<LiveState>,
+}
+
+impl Observer for StatusLine {
+    fn status(&mut self, s: &StatusMsg) {
+        if let Some(h) = &self.hub {
+            h.set_status(s.clone());
+        }
+        if !self.quiet {
+            match (&s.note, s.connected) {
+                (Some(n), false) => eprintln!("device: disconnected: {n}"),
+                _ => eprintln!(
+                    "status: {:.0} Hz, drops {}, corrupt {}, latency p50 {:.0} us p99 {:.0} us, reconnects {}",
+                    s.rate_hz,
+                    s.drops,
+                    s.corrupt_frames,
+                    s.latency_p50_us,
+                    s.latency_p99_us,
+                    s.reconnects
+                ),
+            }
+        }
+    }
+    fn connected(&mut self, device_id: u64, firmware: &str, link: &str) {
+        *self
+            .state
+            .device
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner) = DeviceIdentity {
+            id: Some(device_id),
+            firmware: Some(firmware.to_owned()),
+        };
+        // The dashboard and the recording's sidecar learn the device.
+        self.state.announce();
+        if !self.quiet {
+            eprintln!(
+                "device: connected {link}: id {}, firmware {firmware}",
+                device_id_hex(device_id)
+            );
+        }
+    }
+}
+
+fn duration(s: Option<f64>) -> Result<Option<Duration>> {
+    match s {
+        None => Ok(None),
+        Some(x) if x.is_finite() && x > 0.0 => Ok(Some(Duration::from_secs_f64(x))),
+        Some(x) => bail!("--duration must be a positive number of seconds, got {x}"),
+    }
+}
+
+/// Runs the pipeline as `args` say. `calibrate_sim_first` is the demo's
+/// path (and `run --device sim` without a profile): the simulated user
+/// goes through the block postures and the result is printed.
+pub fn run(args: &RunArgs) -> Result<()> {
+    let spec: DeviceSpec = args.device.parse()?;
+    let desc = live_common::load_glove(args.glove.as_deref())?;
+    let store = ProfileStore::new(args.profile_dir.clone());
+    let duration = duration(args.duration_s)?;
+    if args.rate_hz == 0 || args.rate_hz > 20_000 {
+        bail!("--rate must be 1..=20000 Hz, got {}", args.rate_hz);
+    }
+    let smoothing = args.smooth.then_some(Smoothing {
+        min_cutoff_hz: args.smooth_min_cutoff_hz,
+        beta: args.smooth_beta,
+    });
+    if let Some(s) = smoothing
+        && !(s.min_cutoff_hz.is_finite()
+            && s.min_cutoff_hz > 0.0
+            && s.beta.is_finite()
+            && s.beta >= 0.0)
+    {
+        bail!("--smooth-min-cutoff-hz must be > 0 and --smooth-beta >= 0");
+    }
+    // Profiles given on the command line are read before anything starts.
+    let profile: Option<(PathBuf, Profile)> = match (&args.profile, &args.user) {
+        (Some(p), _) => Some((p.clone(), Profile::load(p)?)),
+        (None, Some(u)) => Some(store.latest(u)?),
+        (None, None) => None,
+    };
+    let script = live_common::parse_script(&args.script, 45.0, 2.0)?;
+
+    // The simulator, if asked for, on a real pseudo-terminal.
+    let sim: Option<Arc<SimHandle>> = match spec {
+        DeviceSpec::Sim => {
+            let s = SimSettings {
+                script: Script::Hold {
+                    theta: exoglove_core::Angle::ZERO,
+                },
+                noise: NoiseModel::default(),
+                seed: args.seed,
+            };
+            let h = live_common::start_sim(
+                &desc,
+                &s,
+                SimEndpoint::Pty { link: None },
+                exoglove_sim_runner::LineFaults::default(),
+            )?;
+            if !args.quiet {
+                eprintln!(
+                    "sim: simulated glove on {} (seed {})",
+                    h.address(),
+                    args.seed
+                );
+            }
+            Some(Arc::new(h))
+        }
+        _ => None,
+    };
+    let mut connect = match &sim {
+        Some(h) => live_common::sim_connector(PathBuf::from(h.address())),
+        None => live_common::connector_for(&spec)?,
+    };
+    let session_cfg = SessionConfig {
+        rate_hz: args.rate_hz,
+        need_angle_channels: desc.angle_channels(),
+        ..SessionConfig::default()
+    };
+
+    let hand = Arc::new(RwLock::new(HandModel::nominal(&desc)?));
+    let hub = (!args.no_web).then(exoglove_server::Hub::new);
+    let state = Arc::new(LiveState {
+        desc: desc.clone(),
+        hand: Arc::clone(&hand),
+        calibrations: Mutex::new(Default::default()),
+        device: Mutex::new(DeviceIdentity::default()),
+        hub: hub.clone(),
+        sim: sim.clone(),
+        store,
+        force_pause: args
+            .force_feedback
+            .then(exoglove_live::force::PauseLease::default),
+        recording: Mutex::new(None),
+    });
+
+    // The dashboard first, so a port in use fails before anything else happens.
+    let _server = match &hub {
+        Some(h) => {
+            h.set_hello(state.hello());
+            let addr = SocketAddr::new(args.bind, args.port);
+            let server = exoglove_server::serve(
+                addr,
+                h.clone(),
+                Arc::new(LiveControl(Arc::clone(&state))),
+            )
+            .with_context(|| {
+                format!(
+                    "cannot serve the dashboard on {addr} (use --port to pick another, or --no-web)"
+                )
+            })?;
+            if !args.quiet {
+                eprintln!("dashboard: {}", server.url());
+            }
+            Some(server)
+        }
+        None => None,
+    };
+
+    // Geometry: the profile, or (simulator) calibrate now, or nominal with a warning.
+    match (&profile, &sim) {
+        (Some((path, p)), _) => {
+            // Check the profile belongs to this device before measuring with it.
+            let link = connect().context("cannot open the device to check the profile")?;
+            let session = GloveSession::open(link, &session_cfg)?;
+            p.check_device(path, session.info().device_id)?;
+            session.close();
+            let mut cals = Vec::new();
+            for j in &p.joints {
+                if desc.joint(&j.name).is_none() {
+                    bail!(
+                        "profile {}: joint {} is not in the glove description",
+                        path.display(),
+                        j.name
+                    );
+                }
+                cals.push(j.clone());
+            }
+            // Into the shared state, not only the model: the dashboard's
+            // hello and the recording's sidecar show the profile too.
+            state.install_profile(cals).map_err(anyhow::Error::msg)?;
+            if !args.quiet {
+                eprintln!(
+                    "profile: {} (user {}, {})",
+                    path.display(),
+                    p.user,
+                    p.created
+                );
+            }
+        }
+        (None, Some(h)) => {
+            if !args.quiet {
+                eprintln!(
+                    "calibrating against the simulated glove (four block postures; the simulated user places the fingers)"
+                );
+            }
+            let link = connect()?;
+            let mut session = GloveSession::open(link, &session_cfg)?;
+            let mut user = TerminalUser::new(Some(Arc::clone(h)), args.quiet);
+            let gcfg = guided::GuidedConfig::default();
+            let result = guided::run(&mut session, &desc, &mut user, &gcfg)?;
+            session.close();
+            h.device().hand_mut().release();
+            let expected = args.expected_error.then_some(live_common::ExpectedSpec {
+                noise: crate::accuracy::Noise::REFERENCE,
+                trials: crate::accuracy::LIVE_TRIALS,
+                seed: args.seed,
+                method: gcfg.method,
+                objective: gcfg.options.objective,
+                bounds_margin_mm: gcfg.bounds_margin_mm,
+            });
+            live_common::print_calibration(&desc, &result, Some(h), expected.as_ref())?;
+            state.install(result.joints).map_err(anyhow::Error::msg)?;
+            h.device().hand_mut().set_script(script.clone());
+        }
+        (None, None) => {
+            eprintln!(
+                "warning: no --profile or --user: measuring with the glove description's nominal geometry; angles may be off by degrees until you calibrate (exoglove calibrate --device {} --user NAME)",
+                args.device
+            );
+        }
+    }
+
+    // Publishers.
+    let mut publishers: Vec<Box<dyn Publisher>> = Vec::new();
+    if let Some(t) = &args.osc {
+        publishers.push(Box::new(exoglove_publish::osc::OscPublisher::new(t)?));
+    }
+    if let Some(t) = &args.udp_out {
+        publishers.push(Box::new(exoglove_publish::udp_json::UdpJsonPublisher::new(
+            t,
+        )?));
+    }
+    if let Some(p) = &args.record {
+        let mut rec = exoglove_publish::csv::CsvRecorder::create(p)?;
+        // The calibration the recording is measured with, beside it
+        // (`FILE.hello.json`), so a replay shows it.
+        rec.record_hello(&state.hello())?;
+        *state
+            .recording
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner) = Some(p.clone());
+        publishers.push(Box::new(rec));
+    }
+    if let Some(h) = &hub {
+        h.set_hello(state.hello());
+        publishers.push(Box::new(h.publisher()));
+    }
+    let stop = live_common::ctrl_c_flag();
+    let cfg = PipelineConfig {
+        session: session_cfg,
+        smoothing,
+        duration,
+        ..PipelineConfig::default()
+    };
+    if let Some(s) = smoothing
+        && !args.quiet
+    {
+        eprintln!(
+            "smoothing: One Euro, {:.1} Hz at rest (lag {:.0} ms for slow motion)",
+            s.min_cutoff_hz,
+            s.slow_motion_lag_s() * 1e3
+        );
+    }
+    let observer = StatusLine {
+        quiet: args.quiet,
+        hub: hub.clone(),
+        state: Arc::clone(&state),
+    };
+    let force = if args.force_feedback {
+        let scene_text = match &args.scene {
+            Some(p) => std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read scene {}", p.display()))?,
+            None => exoglove_force::SPHERE_SCENE_TOML.to_owned(),
+        };
+        let scene = exoglove_force::Scene::from_toml_str(&scene_text).with_context(|| {
+            args.scene
+                .as_ref()
+                .map_or("built-in scene".into(), |p| p.display().to_string())
+        })?;
+        let settings = match &args.force_settings {
+            Some(p) => exoglove_force::ForceSettings::from_toml_str(
+                &std::fs::read_to_string(p)
+                    .with_context(|| format!("cannot read {}", p.display()))?,
+            )?,
+            None => exoglove_force::ForceSettings::default(),
+        };
+        let model = hand
+            .read()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .clone();
+        let mut ff = exoglove_live::force::ForceFeedback::new(&model, scene, &settings)?;
+        if let Some(lease) = &state.force_pause {
+            ff = ff.with_pause(lease.clone());
+        }
+        if !args.quiet {
+            eprintln!(
+                "force feedback: ON ({} objects); `exoglove stop` or Ctrl-C vents every muscle",
+                ff_objects(&scene_text)
+            );
+        }
+        Some(ff)
+    } else {
+        None
+    };
+    let mut pipeline = Pipeline::new(hand, publishers, Box::new(observer), cfg);
+    if let Some(ff) = force {
+        pipeline = pipeline.with_actuator(Box::new(ff));
+    }
+    let report = pipeline.run(connect, &stop);
+    crate::out::line(&format!(
+        "published {} samples; drops {}; corrupt frames {}; reconnects {}; latency p50 {:.0} us, p99 {:.0} us, max {:.0} us",
+        report.published,
+        report.drops,
+        report.corrupt_frames,
+        report.reconnects,
+        report.latency_p50_us,
+        report.latency_p99_us,
+        report.latency_max_us
+    ))?;
+    if report.published == 0 {
+        // A script that ran for its --duration and got nothing should not
+        // see success (the reason was printed as the link was retried).
+        return Err(crate::exit::RuntimeFailure(format!(
+            "no sample arrived from {} in the whole run: is the glove connected, powered and streaming?",
+            args.device
+        ))
+        .into());
+    }
+    Ok(())
+}
+
+fn ff_objects(scene_toml: &str) -> usize {
+    scene_toml.matches("[[object]]").count()
+}

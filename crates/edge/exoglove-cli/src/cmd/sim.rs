@@ -1,0 +1,129 @@
+//! `exoglove sim`: the simulated glove as its own process, on a
+//! pseudo-terminal (what a USB-serial glove looks like) or a UDP port.
+
+use crate::live_common::{self, SimSettings};
+use anyhow::{Result, bail};
+use clap::Args;
+use exoglove_core::Angle;
+use exoglove_sim::NoiseModel;
+use exoglove_sim_runner::SimEndpoint;
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// Arguments of `exoglove sim`.
+#[derive(Debug, Args)]
+pub struct SimArgs {
+    /// Serve on UDP at this address instead of a pseudo-terminal (e.g. 127.0.0.1:9750).
+    #[arg(long, value_name = "ADDR")]
+    pub udp: Option<SocketAddr>,
+    /// Also create this symlink to the pseudo-terminal, stable across restarts.
+    #[arg(long, value_name = "PATH", conflicts_with = "udp")]
+    pub link: Option<PathBuf>,
+    /// Glove description (TOML); default: the shipped one.
+    #[arg(long, value_name = "FILE")]
+    pub glove: Option<PathBuf>,
+    /// Motion: hold, open-close, grasp or blocks.
+    #[arg(long, default_value = "open-close")]
+    pub script: String,
+    /// Flexion for hold (and the grasp's closed angle), degrees.
+    #[arg(long = "theta", value_name = "DEG", default_value_t = 45.0)]
+    pub theta_deg: f64,
+    /// Period of open-close and grasp, or time per block posture, seconds.
+    #[arg(long = "period", value_name = "SECS", default_value_t = 2.0)]
+    pub period_s: f64,
+    /// Angle-sensor noise (standard deviation), degrees.
+    #[arg(long = "sensor-noise", value_name = "DEG", default_value_t = 0.1)]
+    pub sensor_noise_deg: f64,
+    /// Finger placement error on the block (standard deviation), degrees.
+    #[arg(long = "placement", value_name = "DEG", default_value_t = 0.5)]
+    pub placement_deg: f64,
+    /// Seed of the simulation's random numbers.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Probability that the simulated line corrupts a byte (to watch the host cope).
+    #[arg(long = "line-corrupt", value_name = "P", default_value_t = 0.0)]
+    pub line_corrupt: f64,
+    /// Probability that the simulated line drops a byte.
+    #[arg(long = "line-drop", value_name = "P", default_value_t = 0.0)]
+    pub line_drop: f64,
+    /// Stop after this many seconds (default: until Ctrl-C).
+    #[arg(long = "duration", value_name = "SECS")]
+    pub duration_s: Option<f64>,
+}
+
+/// Runs `exoglove sim`.
+pub fn run(args: &SimArgs) -> Result<()> {
+    for (name, v) in [
+        ("--sensor-noise", args.sensor_noise_deg),
+        ("--placement", args.placement_deg),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            bail!("{name} must be a non-negative number of degrees, got {v}");
+        }
+    }
+    for (name, p) in [
+        ("--line-corrupt", args.line_corrupt),
+        ("--line-drop", args.line_drop),
+    ] {
+        if !(0.0..=1.0).contains(&p) {
+            bail!("{name} must be a probability in [0, 1], got {p}");
+        }
+    }
+    let desc = live_common::load_glove(args.glove.as_deref())?;
+    let settings = SimSettings {
+        script: live_common::parse_script(&args.script, args.theta_deg, args.period_s)?,
+        noise: NoiseModel {
+            sensor_sd: Angle::from_deg(args.sensor_noise_deg),
+            placement_sd: Angle::from_deg(args.placement_deg),
+            ..NoiseModel::default()
+        },
+        seed: args.seed,
+    };
+    let endpoint = match args.udp {
+        Some(bind) => SimEndpoint::Udp { bind },
+        None => SimEndpoint::Pty {
+            link: args.link.clone(),
+        },
+    };
+    let faults = exoglove_sim_runner::LineFaults {
+        corrupt_probability: args.line_corrupt,
+        drop_probability: args.line_drop,
+        seed: args.seed,
+    };
+    let sim = live_common::start_sim(&desc, &settings, endpoint, faults)?;
+    let mut line = match args.udp {
+        Some(_) => format!("udp:{}", sim.address()),
+        None => format!("serial:{}", sim.address()),
+    };
+    if let Some(l) = sim.link() {
+        line += &format!(" (also serial:{})", l.display());
+    }
+    // The path goes to stdout (scripts read it); the rest to stderr.
+    crate::out::line(&line)?;
+    eprintln!(
+        "exoglove sim: {} joints, script {}, seed {}, device id {:016x}; Ctrl-C to stop",
+        desc.joints.len(),
+        args.script,
+        args.seed,
+        live_common::SIM_DEVICE_ID
+    );
+    let stop = live_common::ctrl_c_flag();
+    let start = Instant::now();
+    let limit = args.duration_s.map(Duration::from_secs_f64);
+    while !stop.load(std::sync::atomic::Ordering::Relaxed)
+        && limit.is_none_or(|l| start.elapsed() < l)
+    {
+        if !sim.is_running() {
+            bail!("the simulator thread stopped");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let trips = sim.device().watchdog_trips().len();
+    sim.stop()?;
+    eprintln!(
+        "exoglove sim: stopped after {:.1} s; watchdog trips: {trips}",
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
+}

@@ -1,0 +1,235 @@
+//! The live glove end to end over a real pseudo-terminal: guided
+//! calibration against the simulator, then the pipeline, whose angles must
+//! agree with the simulator's hidden truth within the calibration's error;
+//! and the device going away and coming back.
+
+use exoglove_core::Angle;
+use exoglove_device::{GloveSession, Link, SerialLink, SessionConfig};
+use exoglove_glove::{GloveDescription, HandModel};
+use exoglove_live::guided::{self, GuidedConfig, GuidedError, Participant};
+use exoglove_live::pipeline::Observer;
+use exoglove_live::{Pipeline, PipelineConfig};
+use exoglove_publish::{PublishError, Publisher, SampleMsg, StatusMsg};
+use exoglove_sim::{NoiseModel, Script, SimDevice, VirtualHand};
+use exoglove_sim_runner::{SimEndpoint, SimHandle, SimRunner};
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, Mutex, RwLock};
+use std::time::Duration;
+
+fn start_sim(script: Script, link: Option<PathBuf>, seed: u64) -> SimHandle {
+    let d = GloveDescription::default_glove();
+    let hand = VirtualHand::new(&d, |_| None, script, NoiseModel::default(), seed).unwrap();
+    SimRunner::start(SimDevice::new(hand, &d, 0xE0), SimEndpoint::Pty { link }).unwrap()
+}
+
+fn open(path: &str) -> Box<dyn Link> {
+    Box::new(SerialLink::open(std::path::Path::new(path), Duration::from_millis(20)).unwrap())
+}
+
+#[derive(Clone, Default)]
+struct Collect(Arc<Mutex<Vec<SampleMsg>>>);
+impl Publisher for Collect {
+    fn name(&self) -> &str {
+        "collect"
+    }
+    fn publish(&mut self, s: &SampleMsg, json: &str) -> Result<(), PublishError> {
+        assert!(json.starts_with("{\"type\":\"sample\""), "{json}");
+        self.0.lock().unwrap().push(s.clone());
+        Ok(())
+    }
+}
+
+#[derive(Clone, Default)]
+struct Statuses(Arc<Mutex<Vec<StatusMsg>>>);
+impl Observer for Statuses {
+    fn status(&mut self, s: &StatusMsg) {
+        self.0.lock().unwrap().push(s.clone());
+    }
+}
+
+#[test]
+fn guided_calibration_then_live_angles_match_the_hidden_truth() {
+    let sim = start_sim(Script::Hold { theta: Angle::ZERO }, None, 11);
+    let d = GloveDescription::default_glove();
+    let cfg = SessionConfig {
+        need_angle_channels: 8,
+        ..SessionConfig::default()
+    };
+    let mut session = GloveSession::open(open(sim.address()), &cfg).unwrap();
+    let gcfg = GuidedConfig {
+        samples_per_posture: 100,
+        ..GuidedConfig::default()
+    };
+    let result = guided::run(&mut session, &d, &mut SimulatedUser::new(&sim), &gcfg).unwrap();
+    session.close();
+    assert_eq!(result.joints.len(), 8);
+    let index = &result.phalanx_mm["index"];
+    assert!(index.contains_key("mp") && index.contains_key("pip") && index.contains_key("dip"));
+    for (spec, cal) in d.joints.iter().zip(&result.joints) {
+        let truth = sim.device().hand().truth(&spec.name.to_string()).unwrap();
+        let hi = if spec.name.joint() == exoglove_glove::FingerJoint::Dip {
+            exoglove_core::hand::dip_from_pip(Angle::from_deg(90.0))
+        } else {
+            Angle::from_deg(90.0)
+        };
+        let (rms, max) = guided::error_against_truth(cal, &truth, (Angle::ZERO, hi), 90).unwrap();
+        // Reference (notes section 3, 4 postures, 0.5 deg placement): median RMS 0.29, max 0.52.
+        // One draw can be unlucky; 1.5 deg max is far outside what a correct pipeline gives.
+        assert!(
+            rms.deg() < 1.0 && max.deg() < 1.5,
+            "{}: rms {} max {}",
+            spec.name,
+            rms.deg(),
+            max.deg()
+        );
+        assert!(
+            cal.e_max.deg() < 1.5,
+            "{}: E_max {}",
+            spec.name,
+            cal.e_max.deg()
+        );
+    }
+
+    // Now run the pipeline on the calibration while the hand opens and closes.
+    sim.device().hand_mut().set_script(Script::OpenClose {
+        lo: Angle::from_deg(5.0),
+        hi: Angle::from_deg(80.0),
+        period_us: 1_000_000,
+    });
+    let cals: Vec<_> = result.joints.clone();
+    let hand = HandModel::with_geometry(&d, |n| {
+        cals.iter().find(|c| c.name == n).map(|c| c.geometry)
+    })
+    .unwrap();
+    let collect = Collect::default();
+    let statuses = Statuses::default();
+    let pcfg = PipelineConfig {
+        session: cfg,
+        duration: Some(Duration::from_millis(1500)),
+        status_interval: Duration::from_millis(250),
+        ..PipelineConfig::default()
+    };
+    let path = sim.address().to_owned();
+    let pipeline = Pipeline::new(
+        Arc::new(RwLock::new(hand)),
+        vec![Box::new(collect.clone())],
+        Box::new(statuses.clone()),
+        pcfg,
+    );
+    let report = pipeline.run(Box::new(move || Ok(open(&path))), &AtomicBool::new(false));
+    let samples = collect.0.lock().unwrap();
+    assert!(
+        samples.len() > 1000,
+        "{} samples in 1.5 s at 1 kHz",
+        samples.len()
+    );
+    assert_eq!(report.drops, 0);
+    assert_eq!(report.corrupt_frames, 0);
+    // Compare each sample with the truth at its device time: true theta -> true alpha -> our theta.
+    let mut worst: f64 = 0.0;
+    let mut truth = Vec::new();
+    for s in samples.iter().step_by(25) {
+        sim.device().hand().true_theta(s.device_time_us, &mut truth);
+        for (i, spec) in d.joints.iter().enumerate() {
+            let v = s.joints[&spec.name.to_string()];
+            assert!(v.ok);
+            assert!(s.publish_ns >= s.capture_ns && s.capture_ns > 1_600_000_000_000_000_000);
+            worst = worst.max((v.theta_rad - truth[i].rad()).abs().to_degrees());
+        }
+    }
+    // calibration error (< 1.5) + sensor noise 0.1/k + quantisation
+    assert!(worst < 2.0, "worst live error {worst} deg");
+    let st = statuses.0.lock().unwrap();
+    assert!(
+        st.iter().any(|s| s.connected && s.rate_hz > 800.0),
+        "{st:?}"
+    );
+    assert!(report.latency_p99_us > 0.0);
+}
+
+#[test]
+fn the_pipeline_reports_a_vanished_device_and_reconnects_when_it_returns() {
+    let link = std::env::temp_dir().join(format!("exoglove-test-{}.tty", std::process::id()));
+    let sim = start_sim(
+        Script::Hold {
+            theta: Angle::from_deg(30.0),
+        },
+        Some(link.clone()),
+        3,
+    );
+    let d = GloveDescription::default_glove();
+    let hand = HandModel::nominal(&d).unwrap();
+    let collect = Collect::default();
+    let statuses = Statuses::default();
+    let pcfg = PipelineConfig {
+        session: SessionConfig {
+            need_angle_channels: 8,
+            handshake_timeout: Duration::from_millis(400),
+            ..SessionConfig::default()
+        },
+        duration: Some(Duration::from_millis(4000)),
+        status_interval: Duration::from_millis(200),
+        silence_timeout: Duration::from_millis(300),
+        ..PipelineConfig::default()
+    };
+    let pipeline = Pipeline::new(
+        Arc::new(RwLock::new(hand)),
+        vec![Box::new(collect.clone())],
+        Box::new(statuses.clone()),
+        pcfg,
+    );
+    let l2 = link.clone();
+    let connector = Box::new(
+        move || -> Result<Box<dyn Link>, exoglove_device::LinkError> {
+            Ok(Box::new(SerialLink::open(&l2, Duration::from_millis(20))?))
+        },
+    );
+    let runner = std::thread::spawn(move || pipeline.run(connector, &AtomicBool::new(false)));
+    std::thread::sleep(Duration::from_millis(1000));
+    let before = collect.0.lock().unwrap().len();
+    sim.stop().unwrap(); // the device goes away (its pty closes, the link disappears)
+    std::thread::sleep(Duration::from_millis(1000));
+    let during = collect.0.lock().unwrap().len();
+    let sim2 = start_sim(
+        Script::Hold {
+            theta: Angle::from_deg(30.0),
+        },
+        Some(link.clone()),
+        4,
+    );
+    let report = runner.join().unwrap();
+    let after = collect.0.lock().unwrap().len();
+    drop(sim2);
+    assert!(before > 500, "before {before}");
+    assert!(
+        after > during + 300,
+        "no samples after the device came back: {during} -> {after}"
+    );
+    assert!(report.reconnects >= 1, "{report:?}");
+    let st = statuses.0.lock().unwrap();
+    assert!(
+        st.iter().any(|s| !s.connected && s.note.is_some()),
+        "disconnection not reported: {st:?}"
+    );
+    let _ = std::fs::remove_file(&link);
+}
+
+/// The simulated user: places the simulated fingers on the block when asked.
+struct SimulatedUser<'a> {
+    sim: &'a SimHandle,
+}
+
+impl<'a> SimulatedUser<'a> {
+    fn new(sim: &'a SimHandle) -> Self {
+        SimulatedUser { sim }
+    }
+}
+
+impl Participant for SimulatedUser<'_> {
+    fn place(&mut self, block: Angle, _k: usize, _n: usize) -> Result<(), GuidedError> {
+        let now = self.sim.now_us();
+        self.sim.device().hand_mut().place(block, now);
+        Ok(())
+    }
+}
