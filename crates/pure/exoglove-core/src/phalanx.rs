@@ -13,11 +13,17 @@
 //! times the middle one. The paper does not print the ratio; [`PhalanxRule::PAPER`]
 //! takes the ratio of its own figures, 16.72 / 24.2.
 //!
-//! Caveat (`../shared/notes/measurement-model.md` section 1): posture data
-//! determine only `(r1, r2, phi)` of each joint, not `h2` and `h4`, so these
-//! lengths inherit that ambiguity.
+//! Caveat: posture data determine only `(r1, r2, phi)` of each joint, not
+//! `h2` and `h4` (the model depends on h1..h4 only through those three), so
+//! these lengths inherit that ambiguity.
 
 use crate::error::ModelError;
+use crate::hand::{Finger, JointKind, JointName};
+use std::collections::BTreeMap;
+
+/// Phalanx lengths of every finger of a hand that has them, by finger: the
+/// one typed map every crate builds with [`PhalanxRule::hand_mm`].
+pub type HandPhalanges = BTreeMap<Finger, PhalanxLengths>;
 
 /// The constants of the rule: the base between the two axes of a joint
 /// mount, and the distal-to-middle phalanx ratio.
@@ -103,6 +109,27 @@ impl PhalanxRule {
     }
 }
 
+impl PhalanxRule {
+    /// Phalanx lengths of a whole hand from its joints' `[h1, h2, h3, h4]`
+    /// (mm): every finger with both a PIP and a DIP joint gets
+    /// [`lengths_mm`](Self::lengths_mm) (with its MP joint when it has one);
+    /// other fingers are absent. A joint given twice counts once, the last.
+    pub fn hand_mm<'a, I>(&self, joints: I) -> Result<HandPhalanges, ModelError>
+    where
+        I: IntoIterator<Item = (JointName, &'a [f64; 4])>,
+    {
+        let by_joint: BTreeMap<JointName, &[f64; 4]> = joints.into_iter().collect();
+        let mut out = HandPhalanges::new();
+        for finger in Finger::ALL {
+            let h = |kind| by_joint.get(&JointName::new(finger, kind)).copied();
+            if let (Some(pip), Some(dip)) = (h(JointKind::Pip), h(JointKind::Dip)) {
+                out.insert(finger, self.lengths_mm(h(JointKind::Mp), pip, dip)?);
+            }
+        }
+        Ok(out)
+    }
+}
+
 impl Default for PhalanxRule {
     /// [`PhalanxRule::PAPER`].
     fn default() -> Self {
@@ -111,6 +138,18 @@ impl Default for PhalanxRule {
 }
 
 impl PhalanxLengths {
+    /// The lengths by the joint whose phalanx they are (`mp` first, absent
+    /// without an MP joint), mm.
+    pub fn by_kind_mm(&self) -> impl Iterator<Item = (JointKind, f64)> + '_ {
+        [
+            (JointKind::Mp, self.mp_mm),
+            (JointKind::Pip, Some(self.pip_mm)),
+            (JointKind::Dip, Some(self.dip_mm)),
+        ]
+        .into_iter()
+        .filter_map(|(k, v)| v.map(|v| (k, v)))
+    }
+
     /// These lengths if every one is finite and positive, else
     /// [`ModelError::InvalidPhalanx`] naming the first that is not.
     pub fn validated(self) -> Result<Self, ModelError> {
@@ -206,6 +245,38 @@ mod tests {
         let u = zero.lengths_unchecked_mm(None, &[0.0; 4], &[0.0; 4]);
         assert_eq!(u.mp_mm, None);
         assert_eq!((u.pip_mm.to_bits(), u.dip_mm.to_bits()), (0, 0));
+    }
+
+    #[test]
+    fn a_hand_gets_lengths_for_every_finger_with_pip_and_dip_and_only_those() {
+        let (mp, pip, dip) = (
+            Geometry::PAPER_INDEX_MP.h_mm,
+            Geometry::PAPER_INDEX_PIP.h_mm,
+            Geometry::PAPER_INDEX_DIP.h_mm,
+        );
+        let j = |s: &str| JointName::parse(s).unwrap();
+        let hand = PhalanxRule::PAPER
+            .hand_mm([
+                (j("index.mp"), &mp),
+                (j("index.pip"), &pip),
+                (j("index.dip"), &dip),
+                (j("thumb.pip"), &pip),
+                (j("thumb.dip"), &dip),
+                (j("middle.pip"), &pip), // no DIP: no lengths
+            ])
+            .unwrap();
+        let fingers: Vec<Finger> = hand.keys().copied().collect();
+        assert_eq!(fingers, [Finger::Thumb, Finger::Index]);
+        let index = PhalanxRule::PAPER
+            .lengths_mm(Some(&mp), &pip, &dip)
+            .unwrap();
+        assert_eq!(hand[&Finger::Index], index);
+        assert_eq!(hand[&Finger::Thumb].mp_mm, None);
+        let kinds: Vec<JointKind> = hand[&Finger::Thumb].by_kind_mm().map(|(k, _)| k).collect();
+        assert_eq!(kinds, [JointKind::Pip, JointKind::Dip]);
+        let nan = [f64::NAN; 4];
+        let bad = PhalanxRule::PAPER.hand_mm([(j("ring.pip"), &nan), (j("ring.dip"), &nan)]);
+        assert!(bad.is_err(), "{bad:?}");
     }
 
     proptest! {
