@@ -6,7 +6,7 @@
 use exoglove_calib::finger::PhalanxOptions;
 use exoglove_calib::{JointCalibration, Posture, calibrate_joint};
 use exoglove_core::Angle;
-use exoglove_glove::{FingerJoint, GloveDescription, HandModel};
+use exoglove_glove::{GloveDescription, HandModel, JointKind};
 use exoglove_live::guided::{GuidedConfig, joint_problem};
 use exoglove_live::profile::{JointProfile, Profile, ProfileStore, device_id_hex, now_rfc3339};
 use exoglove_publish::{HelloMsg, JointInfo};
@@ -63,12 +63,12 @@ impl LiveState {
     pub fn phalanx_mm(&self) -> BTreeMap<String, BTreeMap<String, f64>> {
         let cals = lock(&self.calibrations);
         let rule = PhalanxOptions::default().rule();
-        let h = |finger: &str, kind: FingerJoint| -> Option<[f64; 4]> {
+        let h = |finger: &str, kind: JointKind| -> Option<[f64; 4]> {
             let spec = self
                 .desc
                 .joints
                 .iter()
-                .find(|j| j.name.finger() == finger && j.name.joint() == kind)?;
+                .find(|j| j.name.finger.as_str() == finger && j.name.kind == kind)?;
             Some(
                 cals.get(&spec.name.to_string())
                     .map_or(spec.nominal.h_mm, |c| c.h_mm),
@@ -76,17 +76,17 @@ impl LiveState {
         };
         let mut out = BTreeMap::new();
         for spec in &self.desc.joints {
-            let f = spec.name.finger();
+            let f = spec.name.finger.as_str();
             if out.contains_key(f) {
                 continue;
             }
-            let (Some(pip), Some(dip)) = (h(f, FingerJoint::Pip), h(f, FingerJoint::Dip)) else {
+            let (Some(pip), Some(dip)) = (h(f, JointKind::Pip), h(f, JointKind::Dip)) else {
                 continue;
             };
             // A finger whose lengths come out invalid (not finite and
             // positive) is left out: the page then draws its default lengths,
             // as it did for the NaN or non-positive values sent before.
-            let mp = h(f, FingerJoint::Mp);
+            let mp = h(f, JointKind::Mp);
             let Ok(l) = rule.lengths_mm(mp.as_ref(), &pip, &dip) else {
                 continue;
             };

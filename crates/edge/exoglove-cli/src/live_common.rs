@@ -5,7 +5,7 @@
 use anyhow::{Context, Result, bail};
 use exoglove_core::Angle;
 use exoglove_device::{DeviceSpec, Link, LinkError, SerialLink, UdpLink};
-use exoglove_glove::{FingerJoint, GloveDescription};
+use exoglove_glove::{GloveDescription, JointKind};
 use exoglove_live::guided::{self, GuidedError, GuidedResult, Participant, Phase};
 use exoglove_sim::{NoiseModel, Script, SimDevice, VirtualHand};
 use exoglove_sim_runner::{SimEndpoint, SimHandle, SimRunner};
@@ -214,9 +214,9 @@ impl Participant for TerminalUser {
 }
 
 /// The flexion range over which to score a joint: 0..90 deg, DIP 0..Eq 16(90 deg).
-pub fn scoring_range(kind: FingerJoint) -> (Angle, Angle) {
+pub fn scoring_range(kind: JointKind) -> (Angle, Angle) {
     let hi = match kind {
-        FingerJoint::Dip => exoglove_core::hand::dip_from_pip(Angle::from_deg(90.0)),
+        JointKind::Dip => exoglove_core::hand::dip_from_pip(Angle::from_deg(90.0)),
         _ => Angle::from_deg(90.0),
     };
     (Angle::ZERO, hi)
@@ -291,7 +291,7 @@ pub fn print_calibration(
         if let Some(sim) = sim {
             let truth = sim.device().hand().truth(&c.name);
             match truth.and_then(|g| {
-                guided::error_against_truth(c, &g, scoring_range(spec.name.joint()), 180)
+                guided::error_against_truth(c, &g, scoring_range(spec.name.kind), 180)
             }) {
                 Some((rms, max)) => t += &format!(" {:>15.3} {:>15.3}", rms.deg(), max.deg()),
                 None => t += &format!(" {:>15} {:>15}", "n/a", "n/a"),

@@ -13,7 +13,7 @@ use exoglove_calib::{
 };
 use exoglove_core::Angle;
 use exoglove_device::{Captured, GloveSession, SessionError};
-use exoglove_glove::{FingerJoint, GloveDescription, JointSpec};
+use exoglove_glove::{GloveDescription, JointKind, JointSpec};
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
@@ -170,8 +170,8 @@ pub fn joint_problem(
     };
     let postures = per_block
         .iter()
-        .map(|(block, samples)| match spec.name.joint() {
-            FingerJoint::Dip => dip_posture(*block, samples.clone()),
+        .map(|(block, samples)| match spec.name.kind {
+            JointKind::Dip => dip_posture(*block, samples.clone()),
             _ => Posture {
                 theta: *block,
                 alpha_samples: samples.clone(),
@@ -341,23 +341,21 @@ pub fn solve(
         joints.push(calibrate_joint(&problem, &cfg.method, &cfg.options)?);
     }
     let mut phalanx_mm: BTreeMap<String, BTreeMap<String, f64>> = BTreeMap::new();
-    let find = |finger: &str, kind: FingerJoint| {
+    let find = |finger: &str, kind: JointKind| {
         desc.joints
             .iter()
             .zip(&joints)
-            .find(|(s, _)| s.name.finger() == finger && s.name.joint() == kind)
+            .find(|(s, _)| s.name.finger.as_str() == finger && s.name.kind == kind)
             .map(|(_, c)| c)
     };
     for spec in &desc.joints {
-        let finger = spec.name.finger();
+        let finger = spec.name.finger.as_str();
         if phalanx_mm.contains_key(finger) {
             continue;
         }
-        if let (Some(pip), Some(dip)) = (
-            find(finger, FingerJoint::Pip),
-            find(finger, FingerJoint::Dip),
-        ) {
-            let p = phalanges(find(finger, FingerJoint::Mp), pip, dip, &cfg.phalanx);
+        if let (Some(pip), Some(dip)) = (find(finger, JointKind::Pip), find(finger, JointKind::Dip))
+        {
+            let p = phalanges(find(finger, JointKind::Mp), pip, dip, &cfg.phalanx);
             let mut m = BTreeMap::new();
             if let Some(mp) = p.mp {
                 m.insert("mp".to_owned(), mp.value_mm);

@@ -68,7 +68,7 @@ fn guided_calibration_then_live_angles_match_the_hidden_truth() {
     assert!(index.contains_key("mp") && index.contains_key("pip") && index.contains_key("dip"));
     for (spec, cal) in d.joints.iter().zip(&result.joints) {
         let truth = sim.device().hand().truth(&spec.name.to_string()).unwrap();
-        let hi = if spec.name.joint() == exoglove_glove::FingerJoint::Dip {
+        let hi = if spec.name.kind == exoglove_glove::JointKind::Dip {
             exoglove_core::hand::dip_from_pip(Angle::from_deg(90.0))
         } else {
             Angle::from_deg(90.0)

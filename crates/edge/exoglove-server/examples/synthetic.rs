@@ -38,7 +38,7 @@
 //! per N).
 
 use exoglove_core::{Angle, Geometry, JointModel, hand::dip_from_pip};
-use exoglove_glove::{FingerJoint, GloveDescription};
+use exoglove_glove::{GloveDescription, JointKind};
 use exoglove_publish::message::ForceMsg;
 use exoglove_publish::message::sample_json;
 use exoglove_publish::{HelloMsg, JointInfo, JointValue, SampleMsg, StatusMsg};
@@ -53,7 +53,7 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 /// One joint of the synthetic hand.
 struct Joint {
     name: String,
-    kind: FingerJoint,
+    kind: JointKind,
     /// The geometry in use and its model (replaced by a `geometry` command).
     model: Mutex<(Geometry, JointModel)>,
     /// Range of the open-close motion, degrees.
@@ -247,7 +247,7 @@ impl World {
                     .zip(&pose.1)
                     .map(|(j, from)| {
                         let goal = match j.kind {
-                            FingerJoint::Dip => dip_from_pip(Angle::from_deg(block_deg)).deg(),
+                            JointKind::Dip => dip_from_pip(Angle::from_deg(block_deg)).deg(),
                             _ => block_deg,
                         } + j.placement_deg;
                         from + (goal - from) * ease
@@ -545,12 +545,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for (i, spec) in desc.joints.iter().enumerate() {
         let name = spec.name.to_string();
         let model = JointModel::new(name.clone(), &spec.nominal)?;
-        let kind = spec.name.joint();
-        let amplitude_deg = match (spec.name.finger(), kind) {
+        let kind = spec.name.kind;
+        let amplitude_deg = match (spec.name.finger.as_str(), kind) {
             ("thumb", _) => 45.0,
-            (_, FingerJoint::Mp) => 70.0,
-            (_, FingerJoint::Pip) => 85.0,
-            (_, FingerJoint::Dip) => 55.0,
+            (_, JointKind::Mp) => 70.0,
+            (_, JointKind::Pip) => 85.0,
+            (_, JointKind::Dip) => 55.0,
         };
         joints.push(Joint {
             name,

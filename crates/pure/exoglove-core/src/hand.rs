@@ -173,7 +173,7 @@ mod tests {
 
     #[test]
     fn names_order_by_finger_then_proximal_to_distal() {
-        let mut v = vec![
+        let mut v = [
             JointName::parse("middle.mp").unwrap(),
             JointName::parse("index.dip").unwrap(),
             JointName::parse("thumb.pip").unwrap(),

@@ -47,9 +47,9 @@
 
 pub mod controller;
 pub mod error;
+pub mod force_loop;
 pub mod hand;
 pub mod kinematics;
-pub mod loop_;
 pub mod pam;
 pub mod scene;
 pub mod settings;
@@ -57,9 +57,9 @@ mod vec3;
 
 pub use controller::{ChannelOutput, ForceChannel, INTEGRAL_HOLD_S};
 pub use error::ForceError;
+pub use force_loop::{ForceLoop, JointForce, LoopMode, SetPoints, StepFault};
 pub use hand::{FingerLayout, HandLayout, phalanx_lengths_mm};
 pub use kinematics::{Contact, Finger, Pose};
-pub use loop_::{ForceLoop, JointForce, LoopMode, SetPoints, StepFault};
 pub use pam::Pam;
 pub use scene::{Scene, SceneObject, Shape};
 pub use settings::{ControllerSettings, ForceSettings, MuscleLimits};

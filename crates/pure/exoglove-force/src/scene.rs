@@ -493,7 +493,7 @@ impl Scene {
         }
         let mut hand = HandLayout::default();
         for (finger, f) in dto.hand {
-            if !exoglove_glove::description::FINGERS.contains(&finger.as_str()) {
+            if exoglove_core::Finger::parse(&finger).is_none() {
                 return Err(ForceError::Unknown {
                     what: "finger",
                     name: finger,

@@ -284,7 +284,7 @@ impl ForceSettings {
         let mut joints = BTreeMap::new();
         for (name, m) in dto.joint {
             let location = format!("joint {name}");
-            if exoglove_glove::JointName::parse(&name).is_none() {
+            if exoglove_core::JointName::parse(&name).is_none() {
                 return Err(invalid(
                     location,
                     "name",

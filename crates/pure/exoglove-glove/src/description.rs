@@ -5,7 +5,6 @@ use crate::GloveError;
 use exoglove_core::{Angle, Geometry};
 use exoglove_protocol::{MAX_ANGLE_CHANNELS, MAX_FORCE_CHANNELS, MAX_MUSCLE_CHANNELS};
 use serde::Deserialize;
-use std::fmt;
 
 /// The default description shipped with exoglove (`config/glove.toml`).
 pub const DEFAULT_GLOVE_TOML: &str = include_str!("../../../../config/glove.toml");
@@ -20,73 +19,7 @@ pub enum Handedness {
     Left,
 }
 
-/// A finger joint kind.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum FingerJoint {
-    /// Metacarpophalangeal.
-    Mp,
-    /// Proximal interphalangeal.
-    Pip,
-    /// Distal interphalangeal.
-    Dip,
-}
-
-impl FingerJoint {
-    /// `mp`, `pip` or `dip`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            FingerJoint::Mp => "mp",
-            FingerJoint::Pip => "pip",
-            FingerJoint::Dip => "dip",
-        }
-    }
-}
-
-/// A joint name `finger.joint` in lower case, e.g. `index.pip`.
-#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct JointName {
-    finger: String,
-    joint: FingerJoint,
-}
-
-/// Finger names exoglove knows.
-pub const FINGERS: [&str; 5] = ["thumb", "index", "middle", "ring", "little"];
-
-impl JointName {
-    /// Parses `finger.joint` (lower case; finger one of [`FINGERS`], joint `mp|pip|dip`).
-    pub fn parse(s: &str) -> Option<JointName> {
-        let (finger, joint) = s.split_once('.')?;
-        if !FINGERS.contains(&finger) {
-            return None;
-        }
-        let joint = match joint {
-            "mp" => FingerJoint::Mp,
-            "pip" => FingerJoint::Pip,
-            "dip" => FingerJoint::Dip,
-            _ => return None,
-        };
-        Some(JointName {
-            finger: finger.to_owned(),
-            joint,
-        })
-    }
-
-    /// The finger (`index`).
-    pub fn finger(&self) -> &str {
-        &self.finger
-    }
-
-    /// The joint kind.
-    pub fn joint(&self) -> FingerJoint {
-        self.joint
-    }
-}
-
-impl fmt::Display for JointName {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}.{}", self.finger, self.joint.as_str())
-    }
-}
+pub use exoglove_core::hand::{Finger, JointKind, JointName};
 
 /// The magnetoresistive angle sensor of one joint:
 /// `alpha = offset + direction * gain * counts`.

@@ -5,7 +5,7 @@
 
 use exoglove_core::hand::dip_from_pip;
 use exoglove_core::{Angle, Geometry, JointModel};
-use exoglove_glove::{AngleSensor, FingerJoint, GloveDescription, GloveError};
+use exoglove_glove::{AngleSensor, GloveDescription, GloveError, JointKind};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -78,7 +78,7 @@ pub const MOVE_TIME_US: u64 = 400_000;
 struct SimJoint {
     name: String,
     finger: String,
-    kind: FingerJoint,
+    kind: JointKind,
     truth: Geometry,
     model: JointModel,
     sensor: AngleSensor,
@@ -144,14 +144,11 @@ impl VirtualHand {
                 .or_else(|| default_truth(desc, &name))
                 .unwrap_or(spec.nominal);
             let model = JointModel::new(name.clone(), &g)?;
-            let finger_index = exoglove_glove::description::FINGERS
-                .iter()
-                .position(|f| *f == spec.name.finger())
-                .unwrap_or(0);
+            let finger_index = spec.name.finger as usize;
             joints.push(SimJoint {
                 name,
-                finger: spec.name.finger().to_owned(),
-                kind: spec.name.joint(),
+                finger: spec.name.finger.as_str().to_owned(),
+                kind: spec.name.kind,
                 truth: g,
                 model,
                 sensor: spec.sensor,
@@ -206,9 +203,9 @@ impl VirtualHand {
         self.placed = None;
     }
 
-    fn nominal_of(kind: FingerJoint, pip: Angle) -> Angle {
+    fn nominal_of(kind: JointKind, pip: Angle) -> Angle {
         match kind {
-            FingerJoint::Dip => dip_from_pip(pip),
+            JointKind::Dip => dip_from_pip(pip),
             _ => pip,
         }
     }

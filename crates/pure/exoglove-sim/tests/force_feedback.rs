@@ -189,7 +189,7 @@ fn finger_gaps_mm(desc: &GloveDescription, scene: &Scene, thetas: &[Angle]) -> V
             .joints
             .iter()
             .enumerate()
-            .filter(|(_, j)| j.name.finger() == finger)
+            .filter(|(_, j)| j.name.finger.as_str() == finger)
             .map(|(i, _)| i)
             .collect();
         let first = 3 - idx.len(); // thumb: PIP and DIP only
@@ -232,7 +232,7 @@ fn grasping_a_sphere_brings_each_finger_to_rest_on_its_surface() {
     }
     // The script would close every MP and PIP joint to 70 deg; the brakes stopped them well short.
     for (i, j) in rig.desc.joints.iter().enumerate() {
-        if j.name.joint() != exoglove_glove::FingerJoint::Dip {
+        if j.name.kind != exoglove_glove::JointKind::Dip {
             assert!(
                 held[i].deg() < script[i].deg() - 20.0,
                 "{}: held at {} though the user closes to {}",

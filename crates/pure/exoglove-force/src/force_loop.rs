@@ -28,8 +28,9 @@ use crate::kinematics::{Contact, Finger, Pose};
 use crate::pam::Pam;
 use crate::scene::Scene;
 use crate::settings::{ControllerSettings, ForceSettings};
+use exoglove_core::JointKind;
 use exoglove_core::{Angle, JointModel};
-use exoglove_glove::{FingerJoint, HandModel, JointReading, ReadingStatus};
+use exoglove_glove::{HandModel, JointReading, ReadingStatus};
 use exoglove_protocol::{Actuate, ArrayVec, ChannelMask, MAX_MUSCLE_CHANNELS, Pressure};
 
 /// Why a set of set-points was produced.
@@ -160,7 +161,7 @@ pub struct ForceLoop {
     contacts: Vec<Contact>,
 }
 
-const KINDS: [FingerJoint; 3] = [FingerJoint::Mp, FingerJoint::Pip, FingerJoint::Dip];
+const KINDS: [JointKind; 3] = JointKind::ALL;
 
 impl ForceLoop {
     /// A loop for the joints of `hand` (the calibrated models; the order of
@@ -209,7 +210,7 @@ impl ForceLoop {
                 limits.max_pressure_kpa(m),
                 &settings.controller,
             )?;
-            let finger = spec.name.finger();
+            let finger = spec.name.finger.as_str();
             let fi = match finger_names.iter().position(|f| f == finger) {
                 Some(i) => i,
                 None => {
@@ -257,9 +258,9 @@ impl ForceLoop {
                     what: "finger",
                     name: name.clone(),
                 })?;
-            let of_kind = |kind: FingerJoint| {
+            let of_kind = |kind: JointKind| {
                 hand.joints()
-                    .position(|(s, _)| s.name.finger() == name && s.name.joint() == kind)
+                    .position(|(s, _)| s.name.finger.as_str() == name && s.name.kind == kind)
             };
             let first = KINDS
                 .iter()
