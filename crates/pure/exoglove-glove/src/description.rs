@@ -540,7 +540,7 @@ impl GloveDescription {
                 },
             });
         }
-        // todo(issue 6): two joints on one muscle channel (explicit
+        // todo: two joints on one muscle channel (explicit
         // `muscle_channel`s) are refused only by `ForceLoop::new`
         // (exoglove-force): such a file loads but cannot run force feedback.
         // Refuse it here on load, naming both joints.
