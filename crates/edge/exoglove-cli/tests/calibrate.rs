@@ -439,7 +439,7 @@ fn expected_error_is_a_seeded_monte_carlo_that_grows_with_the_noise() {
         (e["scored_from_deg"].as_f64(), e["scored_to_deg"].as_f64()),
         (Some(0.0), Some(90.0))
     );
-    // The notes' reference (0.5 deg placement, 4 postures): about 0.29 deg RMS
+    // The reference Monte Carlo (0.5 deg placement, 4 postures): about 0.29 deg RMS
     // for least squares; minimax is a little worse.
     let rms = f(&e["rms_median_deg"]);
     assert!(rms > 0.2 && rms < 0.45, "{e}");

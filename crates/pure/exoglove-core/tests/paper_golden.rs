@@ -1,5 +1,8 @@
-//! Golden tests: the paper's Table 1 against its own block postures, and the
-//! reference figures of `../shared/notes/measurement-model.md` section 2.
+//! Golden tests on the paper's own data (Sun, Bao et al., "Angle
+//! measurement and calibration of force feedback dataglove"): the theta
+//! error of Table 1's h at its block postures (PIP +0.002, -0.130, +0.171,
+//! -0.002 deg; MP +1.042, +0.002, -0.344, +0.113 deg), Eqs 7-10 and Eq 9
+//! at phi = 90 deg, and invalid input as errors.
 
 use exoglove_core::{Angle, Constraint, Geometry, JointModel};
 

@@ -117,7 +117,7 @@ impl SimDevice {
         &mut self.hand
     }
 
-    /// The glove's force path: brakes, muscles, force sensors (issue 6).
+    /// The glove's force path: brakes, muscles, force sensors.
     pub fn force(&self) -> &GloveForce {
         &self.force
     }

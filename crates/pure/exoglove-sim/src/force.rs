@@ -1,4 +1,4 @@
-//! The glove side of force feedback (issue 6): brakes that stop the finger,
+//! The glove side of force feedback: brakes that stop the finger,
 //! the pneumatic muscle's pull, the force reaching the joint, and the force
 //! sensor with noise.
 //!

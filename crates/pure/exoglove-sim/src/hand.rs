@@ -61,7 +61,7 @@ pub struct NoiseModel {
 
 impl Default for NoiseModel {
     /// 0.1 deg sensor noise, 0.5 deg placement error, 0.03 deg tremor: the
-    /// reference setting of `../shared/notes/measurement-model.md`, section 3.
+    /// reference setting of the accuracy evaluation (`exoglove evaluate`).
     fn default() -> Self {
         NoiseModel {
             sensor_sd: Angle::from_deg(0.1),
