@@ -1848,6 +1848,9 @@ pub(crate) fn solve(
     }
 }
 
+#[cfg(test)]
+mod golden;
+
 /// The branch and bound as it was before the `(s, q)` boxes (commit c70ba47),
 /// kept verbatim as the reference the tests compare the current one with.
 #[cfg(test)]
