@@ -1,0 +1,103 @@
+//! Incumbents: a candidate `(r1, r2)` with its best feasible `phi`, checked
+//! with the exact feasible set of the family.
+
+use super::phi::beta_interval;
+use super::{Incumbent, Solver};
+use crate::family;
+use crate::problem::STRICT_MARGIN_MM;
+use crate::residual;
+
+/// Evenly spaced `phi` tried when a relation or Eq 7-10 cuts the best one.
+const SCAN: usize = 8;
+
+/// Members sampled by the cheap sufficient feasibility test during the scan.
+const POINTS: usize = 9;
+
+/// Bisection steps from the best scanned `phi` towards the unconstrained best.
+const REFINE_STEPS: usize = 30;
+
+impl Solver<'_> {
+    /// Tries `(r1, r2)` as an incumbent; returns its objective when feasible
+    /// (and makes it the incumbent when it is the best so far).
+    pub(super) fn try_point(&mut self, r1: f64, r2: f64) -> Option<f64> {
+        if !(r1 > 0.0 && r2 > 0.0) {
+            return None;
+        }
+        let mut a = core::mem::take(&mut self.buf);
+        let out = if residual::a_values(self.p, r1, r2, &mut a) {
+            self.feasible_phi_and_value(&a, r1, r2)
+        } else {
+            None
+        };
+        self.buf = a;
+        let (phi, value) = out?;
+        if self.best.is_none_or(|b| value < b.value) {
+            self.best = Some(Incumbent { r1, r2, phi, value });
+        }
+        Some(value)
+    }
+
+    /// The best feasible `phi` at `(r1, r2)` (with residuals `a`) and its
+    /// objective, or `None` when there is none or it cannot beat the incumbent.
+    fn feasible_phi_and_value(&self, a: &[f64], r1: f64, r2: f64) -> Option<(f64, f64)> {
+        let [c2, c3] = self.betas();
+        // Shrunk by the strict margin, so that the clipped phi passes the exact test.
+        let m = 1.01 * STRICT_MARGIN_MM;
+        let range = beta_interval(r1, c2.shrunk(m)) + beta_interval(r2, c3.shrunk(m));
+        if range.is_empty() {
+            return None;
+        }
+        let phi0 = residual::best_phi(a, self.obj).clamp(range.lo, range.hi);
+        // No feasible phi does better than phi0: skip hopeless points.
+        let floor = residual::objective(a, phi0, self.obj);
+        if self.best.is_some_and(|b| floor >= b.value) {
+            return None;
+        }
+        self.best_feasible_phi(a, r1, r2, phi0, range.lo, range.hi)
+            .map(|phi| (phi, residual::objective(a, phi, self.obj)))
+    }
+
+    /// The feasible `phi` in `[plo, phi_hi]` best for the objective, starting from
+    /// the unconstrained best `phi0` (already clipped).
+    fn best_feasible_phi(
+        &self,
+        a: &[f64],
+        r1: f64,
+        r2: f64,
+        phi0: f64,
+        plo: f64,
+        phi_hi: f64,
+    ) -> Option<f64> {
+        let p = self.p;
+        if family::quick_feasible(p, r1, r2, phi0, 1) || family::is_feasible(p, r1, r2, phi0) {
+            return Some(phi0);
+        }
+        // A relation or Eq 7-10 cuts phi0: scan, then refine towards phi0, with
+        // the cheap sufficient test, else the exact one (where the family is
+        // nearly pinned, the sampled members miss the few feasible ones).
+        let ok = |phi: f64| {
+            family::quick_feasible(p, r1, r2, phi, POINTS) || family::is_feasible(p, r1, r2, phi)
+        };
+        let mut found: Option<(f64, f64)> = None;
+        for k in 0..=SCAN {
+            let phi = plo + (phi_hi - plo) * k as f64 / SCAN as f64;
+            if ok(phi) {
+                let v = residual::objective(a, phi, self.obj);
+                if found.is_none_or(|(_, bv)| v < bv) {
+                    found = Some((phi, v));
+                }
+            }
+        }
+        let (mut good, _) = found?;
+        let mut bad = phi0;
+        for _ in 0..REFINE_STEPS {
+            let m = 0.5 * (good + bad);
+            if ok(m) {
+                good = m;
+            } else {
+                bad = m;
+            }
+        }
+        Some(good)
+    }
+}

@@ -1,0 +1,200 @@
+//! Deterministic global optimisation with a certificate: branch and bound
+//! over `(s, q) = (r1 + r2, r1 - r2)`, with `phi` handled in closed form.
+//!
+//! The residuals are `a_i(r1, r2) + phi`, so for fixed `(r1, r2)` the best
+//! `phi` is known exactly (centre of the spread, or minus the mean) and the
+//! objective is convex in `phi`. The bounds on `h1..h4` confine `beta2 = atan(h1/h2)`
+//! to an interval `I2(r1)` and `beta3` to `I3(r2)`, both with monotone ends, so
+//! `phi = beta2 + beta3` lies in `I2(r1) + I3(r2)`.
+//!
+//! **Why `(s, q)`.** The residuals depend on `(r1, r2)` through
+//! `g_i = (s^2 + q^2 - 2 AC_i^2) / (s^2 - q^2)`: fast along `s`, slowly along `q`,
+//! so the nearly equally good `(r1, r2)` form a valley along `r1 + r2 = const`.
+//! Boxes axis-aligned in `(r1, r2)` must be small in both directions there;
+//! boxes in `(s, q)` are split along the side that carries more of the
+//! remainder (below) and stay long in `q`. `g_i` is also monotone in `s` and in
+//! `|q|`, so its range over a box is exact at the corners. The root box covers
+//! the `(r1, r2)` root box; each box works with the `(r1, r2)` ranges of its
+//! points inside the root box.
+//!
+//! On a box:
+//! * **Lower bound** ([`bounds`]). Exact ranges of every `g_i` (corners in
+//!   `(s, |q|)`, and corners plus edge stationary points in `(r1, r2)`,
+//!   intersected), so an interval for every `a_i`. The range of `phi` comes
+//!   from the ends of `I2`, `I3` (exact, from their monotone pieces), narrowed
+//!   by a search over `(beta2, beta3)` cells on which relations and Eqs 7, 8,
+//!   10 are checked in interval arithmetic ([`phi`]). The minimum over `phi`
+//!   of the relaxed objective is exact, a valid but first-order bound. The
+//!   second-order bound uses the centred form
+//!   `a_i = a_i(c) + grad a_i(c) . delta + e_i`, `|e_i| <= w_i`, with the
+//!   bound-limited ends of `phi` linearised the same way: for minimax by LP
+//!   duality on the affine pieces ([`minimax_dual`]), for least squares by
+//!   Lagrangian duality on the per-residual relaxation
+//!   `sum dist(0, [L_i - w_i, L_i + w_i])^2` ([`lsq_dual`]; valid for any
+//!   multipliers, which come from a small active-set solve).
+//! * **Pruning.** A box is dropped when a posture is out of reach everywhere in
+//!   it, when no `(beta2, beta3)` cell can be feasible, or when its bound is
+//!   within the tolerance of the incumbent.
+//! * **Incumbent** ([`incumbent`]). At the minimiser of the box's affine model
+//!   (else at the box centre), the best `phi` for the bounds is taken and
+//!   checked with the exact feasible set of the family ([`crate::family`]);
+//!   if a relation or Eq 7-10 cuts it, the nearest feasible `phi` is
+//!   searched, with the exact test where the sampled one fails (near a pinned
+//!   family it misses the few feasible members, and the gap could not close).
+//!
+//! Boxes are processed best bound first ([`search`]); the certified gap is
+//! the incumbent minus the smallest bound left (or dropped within tolerance).
+//!
+//! **Why the certificate is rigorous.** Every quantity a bound rests on is an
+//! enclosure: ranges of monotone functions at the ends of their monotone
+//! pieces, interval arithmetic ([`interval`]) for products and sums, and
+//! remainders of the centred forms from enclosures of the first and second
+//! derivatives over the whole box; each is widened by an allowance larger
+//! than its rounding error. The dual bounds hold for any multipliers, so the
+//! approximate solves that choose them cannot make them invalid. A box is
+//! only called infeasible when a posture or a constraint provably fails on
+//! all of it. The incumbent is checked with the exact feasible set, so the
+//! reported value is attained.
+//!
+//! todo: where a relation (`h1 < h3`, ...) is active at the optimum, the `phi`
+//! enclosure from the cell search is first order, so those joints need many
+//! more boxes than bound-only ones (random noisy joints where a bound and a
+//! relation pin the family together). Linearising the relation-limited end
+//! of `phi` like the bound-limited ends ([`Solver::phi_bounds_linear`]) would
+//! make it second order too; it needs the active vertex of the
+//! `(beta2, beta3)` region with an upper bound valid over the whole box (a
+//! Lagrangian one is not, the region being non-convex). Those endgames also
+//! cost much more per box, mostly in the incumbent's `phi` search with the
+//! exact feasibility test, and a rare such joint still runs to the box budget.
+//! todo: wide boxes in `s` get a zero bound (the remainders exceed the
+//! residuals). An interval bound on slices of the box along `s` is tighter
+//! there but cost more than it saved; a relaxation exact in the data term (the
+//! LP of [`crate::lp`] in `(A, B, C)` with the box as constraints) would be
+//! the next thing to try.
+
+mod bounds;
+mod incumbent;
+mod interval;
+mod lsq_dual;
+mod minimax_dual;
+mod phi;
+mod qp;
+mod search;
+
+#[cfg(test)]
+mod golden;
+#[cfg(test)]
+mod tests;
+
+use crate::problem::{Objective, Prepared};
+use interval::Interval;
+use phi::BetaCell;
+
+/// Result of the branch and bound.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BnbResult {
+    pub r1: f64,
+    pub r2: f64,
+    pub phi: f64,
+    /// Objective at the incumbent (rad, or rad^2 for least squares).
+    pub value: f64,
+    /// Proven lower bound of the objective over the feasible set.
+    pub lower: f64,
+    /// Boxes evaluated.
+    pub boxes: usize,
+}
+
+/// What the branch and bound ends with.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum BnbOutcome {
+    /// A feasible optimum (possibly with an open gap).
+    Found(BnbResult),
+    /// Every box was proven infeasible.
+    Infeasible { boxes: usize },
+    /// The budget ran out before a feasible point was found.
+    NoneFound { boxes: usize },
+}
+
+/// Runs the branch and bound. `tol` is the gap at which it stops, in the
+/// units of the gap metric (E_max for minimax, the RMS error for least
+/// squares, rad); `start` are points `(r1, r2)` tried first as incumbents.
+pub(crate) fn solve(
+    p: &Prepared,
+    obj: Objective,
+    tol: f64,
+    max_boxes: usize,
+    start: &[(f64, f64)],
+) -> BnbOutcome {
+    Solver::new(p, obj).search(tol, max_boxes, start)
+}
+
+/// Postures up to which the centred (second-order) bounds are used.
+const MAX_CENTRED: usize = 32;
+
+/// The best feasible point found so far.
+#[derive(Debug, Clone, Copy)]
+struct Incumbent {
+    r1: f64,
+    r2: f64,
+    phi: f64,
+    /// Its objective.
+    value: f64,
+}
+
+/// The state of one branch and bound: the problem, the incumbent, and
+/// scratch space reused from box to box.
+struct Solver<'a> {
+    p: &'a Prepared,
+    obj: Objective,
+    /// Postures, as a float.
+    n: f64,
+    /// Scratch for the `a_i` of a point.
+    buf: Vec<f64>,
+    /// Lower and upper ends of every `a_i` over the current box.
+    lo_a: Vec<f64>,
+    hi_a: Vec<f64>,
+    /// Range of every `g_i` over the whole `(s, q)` box (for the centred form).
+    g_rng: Vec<Interval>,
+    /// The affine pieces of the minimax dual (kept for their allocation).
+    pieces: Vec<minimax_dual::Piece>,
+    best: Option<Incumbent>,
+    /// The root ranges of `r1` and `r2` (from the bounds).
+    root: (Interval, Interval),
+    /// The minimiser of the last box's affine model, `(delta_s, delta_q)`.
+    guess: Option<(f64, f64)>,
+    /// Least squares: where to start the relaxation's minimisation on the
+    /// next box (the parent's minimiser, `(s, q, phi)`); set to this box's.
+    hint: Option<[f64; 3]>,
+    /// The cells of the search in [`Solver::phi_end`] (kept for their allocation).
+    cells: core::cell::RefCell<Vec<(BetaCell, f64)>>,
+}
+
+impl<'a> Solver<'a> {
+    /// A solver for `p`, with no incumbent yet; the root box is the range of
+    /// `(r1, r2)` that the bounds on `h1..h4` allow.
+    fn new(p: &'a Prepared, obj: Objective) -> Self {
+        let b = &p.bounds.h_mm;
+        let r1 = Interval::new(b[0].0.hypot(b[1].0), b[0].1.hypot(b[1].1));
+        let r2 = Interval::new(b[2].0.hypot(b[3].0), b[2].1.hypot(b[3].1));
+        Solver {
+            p,
+            obj,
+            n: p.t.len() as f64,
+            buf: Vec::new(),
+            lo_a: Vec::new(),
+            hi_a: Vec::new(),
+            g_rng: Vec::new(),
+            pieces: Vec::new(),
+            best: None,
+            root: (r1, r2),
+            guess: None,
+            hint: None,
+            cells: Default::default(),
+        }
+    }
+
+    /// Whether `(r1, r2)` lies in the root box.
+    fn in_root(&self, r1: f64, r2: f64) -> bool {
+        self.root.0.contains(r1) && self.root.1.contains(r2)
+    }
+}

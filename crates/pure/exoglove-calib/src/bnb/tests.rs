@@ -1,0 +1,179 @@
+//! Properties of the parts of the branch and bound on random noisy joints:
+//! the centred form encloses the residuals, and no feasible point of a box
+//! beats the box's bound. (The whole solver is checked against frozen
+//! results in [`super::golden`].)
+
+use super::interval::Interval;
+use super::*;
+use crate::family;
+use crate::problem::{Bounds, HParam, JointProblem, Options, Posture, Relation};
+use crate::residual;
+use exoglove_core::{Angle, Geometry, JointModel};
+use proptest::prelude::*;
+
+/// A noisy four-posture problem around a random valid geometry (as in
+/// `tests/properties.rs`), prepared, or `None` when a posture is out of reach.
+fn noisy(
+    l1: f64,
+    h: [f64; 4],
+    below: [f64; 4],
+    above: [f64; 4],
+    noise_deg: [f64; 4],
+) -> Option<Prepared> {
+    let g = Geometry::new(l1, h);
+    let m = JointModel::new("t", &g).ok()?;
+    if !g.constraints().all_hold() || g.constraints().eq9_margin_mm < 1e-3 {
+        return None;
+    }
+    let bounds = Bounds {
+        h_mm: core::array::from_fn(|k| ((h[k] - below[k]).max(0.0), h[k] + above[k])),
+    };
+    let mut relations = Vec::new();
+    for (a, b) in [
+        (HParam::H1, HParam::H3),
+        (HParam::H2, HParam::H4),
+        (HParam::H4, HParam::H2),
+    ] {
+        if h[a.index()] < h[b.index()] - 0.05 {
+            relations.push(Relation { lhs: a, rhs: b });
+        }
+    }
+    let mut postures = Vec::new();
+    for (t, n) in [0.0, 30.0, 60.0, 90.0].iter().zip(noise_deg) {
+        let a = m.alpha(Angle::from_deg(*t)).ok()?;
+        postures.push(Posture {
+            theta: Angle::from_deg(*t),
+            alpha_samples: vec![a + Angle::from_deg(n)],
+        });
+    }
+    JointProblem {
+        name: "t.pip".into(),
+        l1_mm: l1,
+        postures,
+        bounds,
+        relations,
+        nominal_mm: None,
+    }
+    .prepare(&Options::default())
+    .ok()
+}
+
+/// The starts `optimal()` gives the branch and bound for minimax.
+fn starts(p: &Prepared) -> Vec<(f64, f64)> {
+    crate::lp::unconstrained_minimax(p)
+        .map(|r| vec![(r.r1, r.r2), (r.r2, r.r1)])
+        .unwrap_or_default()
+}
+
+/// Gap tolerance (rad, of E_max or of the RMS error), as `Options::default()`.
+const TOL: f64 = 1e-5 * core::f64::consts::PI / 180.0;
+
+/// An `(s, q)` box of sides `10^-e_s`, `10^-e_q` mm around the point `(s, q)`,
+/// which sits at fractions `f` of its sides.
+fn box_around(s: f64, q: f64, e: (f64, f64), f: (f64, f64)) -> (Interval, Interval) {
+    let (ws, wq) = (10f64.powf(-e.0), 10f64.powf(-e.1));
+    (
+        Interval::new(s - f.0 * ws, s + (1.0 - f.0) * ws),
+        Interval::new(q - f.1 * wq, q + (1.0 - f.1) * wq),
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    /// The centred form encloses every `a_i` at points of the box: the
+    /// remainder intervals (mean-value and Lagrange) are rigorous.
+    #[test]
+    fn centred_form_encloses_every_residual(
+        l1 in 25.0..35.0f64,
+        h in [15.0..30.0f64, 4.0..25.0, 15.0..30.0, 4.0..20.0],
+        below in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+        above in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+        noise in [-0.5..0.5f64, -0.5..0.5, -0.5..0.5, -0.5..0.5],
+        e in (-0.7..4.0f64, -0.7..4.0f64),
+        f in (0.0..1.0f64, 0.0..1.0f64),
+        pts in proptest::collection::vec((0.0..=1.0f64, 0.0..=1.0f64), 16),
+    ) {
+        let p = noisy(l1, h, below, above, noise);
+        prop_assume!(p.is_some(), "no valid problem");
+        let p = p.unwrap();
+        let mut s = Solver::new(&p, Objective::Minimax);
+        let (bs, bq) = box_around(h[0].hypot(h[1]) + h[2].hypot(h[3]), h[0].hypot(h[1]) - h[2].hypot(h[3]), e, f);
+        prop_assume!(s.lower_bound(bs, bq, None).is_some());
+        let Some(c) = s.centred(bs, bq) else { return Ok(()) };
+        let (cs, cq) = (bs.mid(), bq.mid());
+        let mut a = Vec::new();
+        for (u, v) in pts.iter().copied().chain([(0.0, 0.0), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0)]) {
+            let (x, y) = (bs.lo + u * bs.width(), bq.lo + v * bq.width());
+            if !residual::a_values(&p, 0.5 * (x + y), 0.5 * (x - y), &mut a) {
+                continue;
+            }
+            for (i, (ai, (r, w))) in a.iter().zip(c.rows.iter().zip(&c.w)).enumerate() {
+                let lin = r[0] + r[1] * (x - cs) + r[2] * (y - cq);
+                prop_assert!((ai - lin).abs() <= w + 1e-14,
+                    "posture {i}: a = {ai} vs {lin} +- {w} on s {bs:?} q {bq:?} at ({x}, {y})");
+            }
+        }
+    }
+
+    /// No feasible point of a box beats its lower bound, on boxes of all
+    /// sizes around the optimum (where the bound is tightest) and around
+    /// the truth.
+    #[test]
+    fn no_feasible_point_of_a_box_beats_its_bound(
+        l1 in 25.0..35.0f64,
+        h in [15.0..30.0f64, 4.0..25.0, 15.0..30.0, 4.0..20.0],
+        below in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+        above in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+        noise in [-0.5..0.5f64, -0.5..0.5, -0.5..0.5, -0.5..0.5],
+        lsq in any::<bool>(),
+        at_truth in any::<bool>(),
+        e in (-0.7..5.0f64, -0.7..5.0f64),
+        f in (0.0..1.0f64, 0.0..1.0f64),
+        pts in proptest::collection::vec((0.0..=1.0f64, 0.0..=1.0f64), 12),
+    ) {
+        let p = noisy(l1, h, below, above, noise);
+        prop_assume!(p.is_some(), "no valid problem");
+        let p = p.unwrap();
+        let obj = if lsq { Objective::LeastSquares } else { Objective::Minimax };
+        let (r1, r2, phi) = if at_truth {
+            (h[0].hypot(h[1]), h[2].hypot(h[3]), h[0].atan2(h[1]) + h[2].atan2(h[3]))
+        } else {
+            match solve(&p, obj, TOL, 2_000, &starts(&p)) {
+                BnbOutcome::Found(r) => (r.r1, r.r2, r.phi),
+                _ => return Ok(()),
+            }
+        };
+        let mut s = Solver::new(&p, obj);
+        let (bs, bq) = box_around(r1 + r2, r1 - r2, e, f);
+        let bound = s.lower_bound(bs, bq, None).map(|b| b.lb);
+        let mut a = Vec::new();
+        // The optimum (or truth) itself, then points of the box over a grid of phi.
+        let mut cands = vec![(r1, r2, Some(phi))];
+        for (u, v) in pts {
+            let (x, y) = (bs.lo + u * bs.width(), bq.lo + v * bq.width());
+            cands.push((0.5 * (x + y), 0.5 * (x - y), None));
+        }
+        for (x, y, phi) in cands {
+            if !(bs.contains(x + y) && bq.contains(x - y)) {
+                continue;
+            }
+            if !(x > 0.0 && y > 0.0 && residual::a_values(&p, x, y, &mut a)) {
+                continue;
+            }
+            let phis: Vec<f64> = match phi {
+                Some(v) => vec![v],
+                None => (0..=64).map(|k| 0.5 + 2.2 * f64::from(k) / 64.0).collect(),
+            };
+            for ph in phis {
+                if family::is_feasible(&p, x, y, ph) {
+                    let v = residual::objective(&a, ph, obj);
+                    match bound {
+                        Some(lb) => prop_assert!(lb <= v, "bound {lb} above {v} at ({x}, {y}, {ph}) on s {bs:?} q {bq:?}"),
+                        None => prop_assert!(false, "box s {bs:?} q {bq:?} called infeasible, ({x}, {y}, {ph}) is feasible"),
+                    }
+                }
+            }
+        }
+    }
+}
