@@ -1,5 +1,26 @@
 //! Calibration of one joint: `optimal` (minimax and least squares) and `ga`
 //! on the paper's index PIP and MP cases.
+//!
+//! Run with `cargo bench -p exoglove-calib --bench calibrate`. Figures
+//! measured on the branch and bound (release build; box counts from its
+//! `boxes`, times per box from these runs and the random-joint runs of the
+//! same solver):
+//!
+//! * Paper joints: about 2 us per box. Boxes wider than about 1.5 mm in `s`
+//!   get a zero bound (the remainders exceed the residuals): about half of
+//!   the boxes on these joints. An interval bound on slices of the box along
+//!   `s` took MP minimax from 71 to 57 boxes at 32 slices, for 30% more
+//!   instructions, so it was not kept.
+//! * Random noisy joints (the generator of the property tests): a median of
+//!   about 100 boxes; where a bound and a relation pin the family together,
+//!   up to about 3 000 boxes for least squares and 1 500 for minimax, at
+//!   about 40 us per box (mostly the incumbent's `phi` search with the exact
+//!   feasibility test). One such joint in 1 000 still runs to the 50 000-box
+//!   budget (gap 1.2e-5 deg, 2 s).
+//! * The Lagrange remainder of the centred form is about four times
+//!   narrower than the mean-value one.
+//! * The solver before the `(s, q)` boxes needed about 14 us per
+//!   least-squares box.
 #![allow(missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
