@@ -16,7 +16,7 @@
 //! relations it satisfies with room, up to 0.5 deg of noise per posture),
 //! drawn with fixed seeds. `regenerate_golden_cases` (ignored) writes the
 //! file again from the solver of the day: run it only when the solver's
-//! results are meant to change, and say so in the commit.
+//! results are meant to change (a regenerated file no longer checks them).
 
 use super::{BnbOutcome, solve};
 use crate::family;
