@@ -1,0 +1,110 @@
+//! `exoglove evaluate`: a Monte Carlo of calibration protocols (the
+//! full-range theta error of each method over simulated sessions) and, with
+//! `--advise-postures`, the block angles that minimise the expected
+//! full-range error.
+//!
+//! The simulation, the methods and the statistics live in the pure
+//! `exoglove-eval` crate. This edge goes in layers: [`args`] parses the
+//! degrees and builds the setting, methods and search; [`run`] runs the
+//! trials on a rayon pool (results do not depend on the thread count: each
+//! trial has its own random streams) with a progress bar on a terminal;
+//! [`json`] and [`advice`] turn the results into typed, printable structs,
+//! rendered as JSON, as text ([`table`]), or as CSV and box plots
+//! ([`files`], [`plots`]).
+//!
+//! The reference figures the output compares with are those of a reference
+//! Monte Carlo table, checked by an independent numpy/scipy
+//! re-implementation (`crates/pure/exoglove-eval/cross-check/reference_mc.py`).
+
+mod advice;
+mod args;
+mod files;
+mod json;
+mod plots;
+mod table;
+
+use anyhow::{Result, bail};
+use exoglove_eval::{Plan, Setting, advise};
+use std::io::IsTerminal;
+
+pub use args::EvaluateArgs;
+
+use crate::exit::RuntimeFailure;
+use crate::out;
+
+/// Runs `exoglove evaluate`.
+pub fn run(args: &EvaluateArgs) -> Result<()> {
+    let setting = args.setting()?;
+    if args.advise_postures {
+        return run_advice(args, &setting);
+    }
+    let plan = Plan::new(setting, args.methods()?, args.trials, args.seed);
+    plan.validate()?;
+    let pool = pool(args.threads)?;
+    let pb = bar(args.trials as u64, "evaluate");
+    let eval = pool.install(|| exoglove_eval::evaluate_parallel(&plan, &|| pb.inc(1)))?;
+    pb.finish_and_clear();
+    let files = match &args.out {
+        Some(dir) => Some(files::write_files(dir, &plan, &eval)?),
+        None => None,
+    };
+    let summary = json::EvaluateOut::new(&plan, &eval, files);
+    if args.json {
+        out::json(&summary)
+    } else {
+        out::line(&table::render(&summary))
+    }
+}
+
+fn run_advice(args: &EvaluateArgs, setting: &Setting) -> Result<()> {
+    let input = args.advice()?;
+    let pool = pool(args.threads)?;
+    let pb = bar(0, "advise (block sets scored)");
+    let found = pool.install(|| {
+        advise::advise(setting, &input.spec, args.seed, &|n| {
+            pb.set_position(n as u64);
+        })
+    })?;
+    pb.finish_and_clear();
+    let o = advice::AdviceOut::new(
+        setting,
+        &input,
+        &found,
+        args.min_gap_deg,
+        args.seed,
+        args.trials,
+    );
+    if args.json {
+        out::json(&o)
+    } else {
+        out::line(&advice::render(&o))
+    }
+}
+
+/// The worker pool: `threads` workers, or one per core.
+fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        if n == 0 {
+            bail!("--threads 0: need at least one thread");
+        }
+        b = b.num_threads(n);
+    }
+    b.build()
+        .map_err(|e| RuntimeFailure(format!("cannot start worker threads: {e}")).into())
+}
+
+/// A progress bar on stderr, drawn only on a terminal.
+fn bar(len: u64, what: &str) -> indicatif::ProgressBar {
+    let target = if std::io::stderr().is_terminal() {
+        indicatif::ProgressDrawTarget::stderr()
+    } else {
+        indicatif::ProgressDrawTarget::hidden()
+    };
+    let bar = indicatif::ProgressBar::with_draw_target(Some(len), target);
+    let template = format!("{{spinner}} {what} [{{elapsed_precise}}] {{wide_bar}} {{pos}}/{{len}}");
+    if let Ok(style) = indicatif::ProgressStyle::with_template(&template) {
+        bar.set_style(style);
+    }
+    bar
+}
