@@ -30,6 +30,7 @@
 
 pub mod checks;
 pub mod error;
+pub mod family;
 pub mod grid;
 pub mod linkage;
 pub mod optimize;

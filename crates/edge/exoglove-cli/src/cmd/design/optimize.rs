@@ -1,0 +1,183 @@
+//! `exoglove design optimize`: run the search, render the front.
+
+use anyhow::Result;
+use exoglove_design::Front;
+use exoglove_design::optimize::{self, Progress};
+use rand::SeedableRng;
+use std::time::{Duration, Instant};
+
+use super::args::OptimizeArgs;
+use super::files::{front_csv, write_outputs};
+use super::json::{DesignOut, OptimizeOut, RangeOut};
+use crate::out;
+
+/// Shows an indicatif bar on stderr once the search has run for a second
+/// (and only on a terminal: indicatif hides it otherwise).
+struct LateBar {
+    bar: indicatif::ProgressBar,
+    start: Instant,
+    shown: bool,
+}
+
+impl LateBar {
+    fn new() -> Self {
+        let bar = indicatif::ProgressBar::with_draw_target(
+            Some(1),
+            indicatif::ProgressDrawTarget::hidden(),
+        );
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{spinner} optimize [{elapsed_precise}] {wide_bar} {pos}/{len} designs",
+        ) {
+            bar.set_style(style);
+        }
+        LateBar {
+            bar,
+            start: Instant::now(),
+            shown: false,
+        }
+    }
+
+    fn update(&mut self, p: Progress) {
+        if !self.shown && self.start.elapsed() > Duration::from_secs(1) {
+            self.bar
+                .set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            self.shown = true;
+        }
+        self.bar.set_length(p.total as u64);
+        self.bar.set_position(p.done as u64);
+    }
+}
+
+/// Runs `exoglove design optimize`.
+pub fn run(args: &OptimizeArgs) -> Result<()> {
+    let spec = args.search()?;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
+    let mut bar = LateBar::new();
+    let front = optimize::search(&spec, &mut rng, &mut |p| bar.update(p))?;
+    bar.bar.finish_and_clear();
+    let shown = shown(&front, args.points);
+    let figure = exoglove_plot::design::front_figure(&title(args), &front, &shown);
+    let files = write_outputs(&args.out, "front", &front_csv(&front)?, &figure)?;
+    let summary = OptimizeOut {
+        seed: args.seed,
+        l1_mm: RangeOut::new(&spec.l1_mm),
+        h_mm: spec.h_mm.each_ref().map(RangeOut::new),
+        theta_from_deg: args.flexion.theta_from_deg,
+        theta_to_deg: args.flexion.theta_to_deg,
+        theta_step_deg: args.step_deg,
+        margin_mm: args.margin_mm,
+        evaluated: front.evaluated,
+        feasible: front.feasible,
+        front_size: front.designs.len(),
+        shown: shown
+            .iter()
+            .enumerate()
+            .map(|(i, &j)| DesignOut::new(i + 1, &front.designs[j]))
+            .collect(),
+        files,
+    };
+    if args.json {
+        out::json(&summary)
+    } else {
+        out::line(&render(args, &summary))
+    }
+}
+
+/// Indices of `points` designs spread over the front (all for 0), by size.
+fn shown(front: &Front, points: usize) -> Vec<usize> {
+    let n = if points == 0 {
+        front.designs.len()
+    } else {
+        points
+    };
+    let mut shown = optimize::spread(&front.designs, n);
+    shown.sort_by(|&a, &b| {
+        front.designs[a]
+            .objectives
+            .size_mm
+            .total_cmp(&front.designs[b].objectives.size_mm)
+    });
+    shown
+}
+
+fn title(args: &OptimizeArgs) -> String {
+    format!(
+        "Pareto front: l1 {}, h1 {}, h2 {}, h3 {}, h4 {} mm over {}..{} deg, margin {} mm (seed {})",
+        args.l1_mm,
+        args.h1_mm,
+        args.h2_mm,
+        args.h3_mm,
+        args.h4_mm,
+        args.flexion.theta_from_deg,
+        args.flexion.theta_to_deg,
+        args.margin_mm,
+        args.seed
+    )
+}
+
+/// The text summary: the search, the counts, the table of shown designs.
+fn render(args: &OptimizeArgs, s: &OptimizeOut) -> String {
+    let mut text = format!(
+        "seed {}; l1 {} mm, h1 {} mm, h2 {} mm, h3 {} mm, h4 {} mm; flexion {}..{} deg in {} deg steps; margin {} mm",
+        args.seed,
+        args.l1_mm,
+        args.h1_mm,
+        args.h2_mm,
+        args.h3_mm,
+        args.h4_mm,
+        s.theta_from_deg,
+        s.theta_to_deg,
+        s.theta_step_deg,
+        s.margin_mm
+    );
+    text += &format!(
+        "\nevaluated {} designs, {} feasible (Eqs 7-10 over the whole range); Pareto front {} designs, {} shown (spread over the front, by size)",
+        s.evaluated,
+        s.feasible,
+        s.front_size,
+        s.shown.len()
+    );
+    text += &format!(
+        "\n{:>3} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>6} {:>11} {:>6} {:>8} {:>13}",
+        "#",
+        "l1_mm",
+        "h1_mm",
+        "h2_mm",
+        "h3_mm",
+        "h4_mm",
+        "min_k",
+        "@deg",
+        "min_tau/F",
+        "@deg",
+        "size_mm",
+        "alpha_deg"
+    );
+    for d in &s.shown {
+        text += &design_row(d);
+    }
+    text += "\nmin_tau/F: smallest torque per newton of muscle force over the range, N mm/N; size: 2 l1 + h1 + h2 + h3 + h4";
+    text += &format!(
+        "\nwrote {}\n      {}\n      {}",
+        s.files.csv, s.files.svg, s.files.png
+    );
+    text
+}
+
+fn design_row(d: &DesignOut) -> String {
+    format!(
+        "\n{:>3} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.4} {:>6.1} {:>11.3} {:>6.1} {:>8.2} {:>6.1}..{:<6.1}",
+        d.rank,
+        d.l1_mm,
+        d.h_mm[0],
+        d.h_mm[1],
+        d.h_mm[2],
+        d.h_mm[3],
+        d.min_k,
+        d.theta_at_min_k_deg,
+        d.min_torque_per_newton_nmm,
+        d.theta_at_min_torque_deg,
+        d.size_mm,
+        d.alpha_from_deg,
+        d.alpha_to_deg
+    )
+}
