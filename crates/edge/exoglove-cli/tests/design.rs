@@ -383,3 +383,70 @@ fn optimize_rejects_bad_ranges_and_a_zero_margin() {
     ]);
     assert!(e.contains("Eq 10"), "{e}");
 }
+
+#[test]
+fn old_flag_spellings_give_the_same_result() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().to_str().unwrap();
+    let sweep = |l1: &str, h: &str, from: &str, to: &str, step: &str| {
+        ok(&[
+            "design",
+            "sweep",
+            l1,
+            "25,30",
+            h,
+            "15,10,15,10",
+            from,
+            "10",
+            to,
+            "80",
+            step,
+            "2",
+            "--out",
+            out,
+            "--json",
+        ])
+    };
+    let new = sweep(
+        "--l1-mm",
+        "--h-mm",
+        "--theta-from-deg",
+        "--theta-to-deg",
+        "--step-deg",
+    );
+    let old = sweep("--l1", "--h", "--theta-from", "--theta-to", "--step");
+    assert_eq!(new, old);
+    let v: Value = serde_json::from_str(&new).unwrap();
+    assert_eq!(v["theta_from_deg"], 10.0);
+    assert_eq!(v["theta_step_deg"], 2.0);
+    let optimize = |names: [&str; 6]| {
+        let [l1, h1, h2, h3, h4, margin] = names;
+        ok(&[
+            "design", "optimize", l1, "28..32", h1, "20..30", h2, "5..12", h3, "20..30", h4,
+            "7..15", margin, "1.5", "--grid", "3", "--rounds", "1", "--out", out, "--json",
+        ])
+    };
+    let new = optimize([
+        "--l1-mm",
+        "--h1-mm",
+        "--h2-mm",
+        "--h3-mm",
+        "--h4-mm",
+        "--margin-mm",
+    ]);
+    let old = optimize(["--l1", "--h1", "--h2", "--h3", "--h4", "--margin"]);
+    assert_eq!(new, old);
+    let v: Value = serde_json::from_str(&new).unwrap();
+    assert_eq!(v["margin_mm"], 1.5);
+    assert_eq!(v["l1_mm"]["lo_mm"], 28.0);
+    // Hidden aliases: the help shows the canonical spellings only.
+    let help = ok(&["design", "optimize", "--help"]);
+    assert!(
+        help.contains("--margin-mm") && help.contains("--h1-mm"),
+        "{help}"
+    );
+    assert!(
+        !help.contains("--margin ") && !help.contains("--h1 "),
+        "{help}"
+    );
+}

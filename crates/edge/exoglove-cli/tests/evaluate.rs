@@ -1,6 +1,7 @@
-//! `exoglove evaluate`, run as a user would: reproducibility, the notes'
-//! reference figures (section 3 of ../shared/notes/measurement-model.md),
-//! the files it writes, posture advice, and bad input.
+//! `exoglove evaluate`, run as a user would: reproducibility, the
+//! reference Monte Carlo table's figures (as re-implemented independently
+//! in `crates/pure/exoglove-eval/cross-check/reference_mc.py`), the files it
+//! writes, posture advice, old flag spellings, and bad input.
 //!
 //! Trial counts are chosen so the suite stays quick in debug builds while
 //! every check below can still fail: the tolerances are several sampling
@@ -59,9 +60,9 @@ fn json_is_byte_reproducible_across_runs_and_thread_counts() {
 }
 
 #[test]
-fn reference_setting_matches_the_notes() {
+fn reference_setting_matches_the_reference_table() {
     // Table 1 PIP truth, 0.5 deg placement, 0.1 deg sensor noise, 10 samples,
-    // ruler sd 1 mm (the defaults). The notes: 7 postures 0.22 / 0.45,
+    // ruler sd 1 mm (the defaults). The reference: 7 postures 0.22 / 0.45,
     // 4 postures 0.29 / 0.52, 2 postures with ruler 0.48 / 0.78,
     // 3 postures 0.51 / 1.16 (median RMS / max, deg).
     let v = json(&[
@@ -82,21 +83,21 @@ fn reference_setting_matches_the_notes() {
         m["three-posture"],
         m["ruler-map"],
     );
-    // Four-posture optimal (least squares, as in the notes' fit) within 10%
+    // Four-posture optimal (least squares, as in the reference's fit) within 10%
     // of 0.29 deg or better; and not implausibly good either.
     assert!(
         four.0 <= 0.29 * 1.10 && four.0 > 0.18,
         "4 postures: {four:?}"
     );
-    // RMS order: 7 < 4 < {2, 3}. The notes put 2 (0.48) just below 3 (0.51),
+    // RMS order: 7 < 4 < {2, 3}. The reference puts 2 (0.48) just below 3 (0.51),
     // a gap inside the Monte Carlo error of their own medians; here the two
     // are tied or swap with the seed (README, Accuracy).
     assert!(
         seven.0 < four.0 && four.0 < two.0 && four.0 < three.0,
         "{m:?}"
     );
-    // Pair by pair, our order is consistent with the notes': every pair
-    // either agrees or is one the notes' own precision cannot order.
+    // Pair by pair, our order is consistent with the reference's: every pair
+    // either agrees or is one the reference's own precision cannot order.
     let checks = v["reference_order"].as_array().unwrap();
     assert_eq!(checks.len(), 6, "4 columns, 6 pairs: {checks:?}");
     for c in checks {
@@ -115,7 +116,7 @@ fn reference_setting_matches_the_notes() {
     }
     let text = v["ranking_by_rms_text"].as_str().unwrap();
     assert!(text.starts_with("seven-posture"), "{text}");
-    // Max order as in the notes: 7 < 4 < 2 < 3.
+    // Max order as in the reference: 7 < 4 < 2 < 3.
     assert!(
         seven.1 < four.1 && four.1 < two.1 && two.1 < three.1,
         "{m:?}"
@@ -137,13 +138,13 @@ fn reference_setting_matches_the_notes() {
 }
 
 #[test]
-fn order_at_low_and_high_placement_error_matches_the_notes() {
-    // The notes: s = 0.25: 4 (0.15) < 3 (0.29) < 2 (0.37);
+fn order_at_low_and_high_placement_error_matches_the_reference() {
+    // The reference: s = 0.25: 4 (0.15) < 3 (0.29) < 2 (0.37);
     //            s = 1.0:  4 (0.56) < 2 (0.81) < 3 (1.03).
     for (s, two_first) in [("0.25", false), ("1.0", true)] {
         let v = json(&[
             "evaluate",
-            "--placement-deg",
+            "--placement-sd-deg",
             s,
             "--trials",
             "60",
@@ -179,6 +180,10 @@ fn table_csv_and_plots_are_written() {
     assert!(text.starts_with("seed 1; truth pip"), "{text}");
     assert!(text.contains("4 postures: 0.29 / 0.52"), "{text}");
     assert!(text.contains("ranking by median RMS"), "{text}");
+    assert!(
+        text.contains("vs the cross-check reference (median RMS / max)"),
+        "{text}"
+    );
     let trials = std::fs::read_to_string(dir.path().join("evaluate-trials.csv")).unwrap();
     assert!(trials.starts_with("trial,method,status,rms_deg,max_deg"));
     assert_eq!(trials.lines().count(), 1 + 4 * 2);
@@ -265,8 +270,10 @@ fn bad_input_is_one_line_and_exit_2() {
     assert!(e.contains("five values"), "{e}");
     let e = bad_input(&["evaluate", "--methods", "best"]);
     assert!(e.contains("unknown method"), "{e}");
-    let e = bad_input(&["evaluate", "--placement-deg", "-1"]);
+    let e = bad_input(&["evaluate", "--placement-sd-deg", "-1"]);
     assert!(e.contains("placement sd"), "{e}");
+    let e = bad_input(&["evaluate", "--sensor-sd-deg", "-1"]);
+    assert!(e.contains("sensor noise sd"), "{e}");
     let e = bad_input(&["evaluate", "--truth", "30,1,1,1,1", "--trials", "1"]);
     assert!(e.contains("true geometry"), "{e}");
     let e = bad_input(&[
@@ -279,4 +286,55 @@ fn bad_input_is_one_line_and_exit_2() {
     assert!(e.contains("--bounds paper"), "{e}");
     let e = bad_input(&["evaluate", "--trials", "0"]);
     assert!(e.contains("trials"), "{e}");
+}
+
+#[test]
+fn old_flag_spellings_give_the_same_result() {
+    let compare = |placement: &str, sensor: &str| {
+        ok(&[
+            "evaluate",
+            placement,
+            "0.25",
+            sensor,
+            "0.2",
+            "--trials",
+            "4",
+            "--methods",
+            "optimal-lsq,two-posture",
+            "--seed",
+            "4",
+            "--json",
+        ])
+    };
+    let new = compare("--placement-sd-deg", "--sensor-sd-deg");
+    assert_eq!(new, compare("--placement-deg", "--sensor-noise-deg"));
+    let v: Value = serde_json::from_str(&new).unwrap();
+    assert_eq!(v["setting"]["placement_sd_deg"], 0.25);
+    assert_eq!(v["setting"]["sensor_sd_deg"], 0.2);
+    let advise = |range: &str| {
+        ok(&[
+            "evaluate",
+            "--advise-postures",
+            "--sizes",
+            "3",
+            "--trials",
+            "4",
+            "--keep",
+            "1",
+            range,
+            "0..80",
+            "--json",
+        ])
+    };
+    let new = advise("--block-range-deg");
+    assert_eq!(new, advise("--block-range"));
+    let v: Value = serde_json::from_str(&new).unwrap();
+    assert_eq!(v["block_to_deg"], 80.0);
+    // The old spellings are hidden aliases: --help shows the new ones only,
+    // and cites nothing a user cannot look up.
+    let help = ok(&["evaluate", "--help"]);
+    assert!(help.contains("--placement-sd-deg") && help.contains("--sensor-sd-deg"));
+    assert!(help.contains("--block-range-deg"), "{help}");
+    assert!(!help.contains("--placement-deg") && !help.contains("--sensor-noise-deg"));
+    assert!(!help.contains("issue") && !help.contains("notes"), "{help}");
 }

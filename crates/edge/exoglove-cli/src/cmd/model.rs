@@ -12,11 +12,17 @@ use crate::out;
 #[command(group(clap::ArgGroup::new("what").required(true).args(["alpha_deg", "theta_deg", "table"])))]
 pub struct ModelArgs {
     /// Link length l1, mm.
-    #[arg(long = "l1", value_name = "MM", allow_negative_numbers = true)]
+    #[arg(
+        long = "l1-mm",
+        alias = "l1",
+        value_name = "MM",
+        allow_negative_numbers = true
+    )]
     pub l1_mm: f64,
     /// h1,h2,h3,h4 in mm, comma-separated.
     #[arg(
-        long = "h",
+        long = "h-mm",
+        alias = "h",
         value_name = "H1,H2,H3,H4",
         value_delimiter = ',',
         allow_negative_numbers = true,
@@ -24,16 +30,31 @@ pub struct ModelArgs {
     )]
     pub h_mm: Vec<f64>,
     /// Link angle alpha in degrees: print theta.
-    #[arg(long = "alpha", value_name = "DEG", allow_negative_numbers = true)]
+    #[arg(
+        long = "alpha-deg",
+        alias = "alpha",
+        value_name = "DEG",
+        allow_negative_numbers = true
+    )]
     pub alpha_deg: Option<f64>,
     /// Flexion angle theta in degrees: print alpha.
-    #[arg(long = "theta", value_name = "DEG", allow_negative_numbers = true)]
+    #[arg(
+        long = "theta-deg",
+        alias = "theta",
+        value_name = "DEG",
+        allow_negative_numbers = true
+    )]
     pub theta_deg: Option<f64>,
     /// Print theta, alpha, k and unit-force torque from 0 to 90 degrees.
     #[arg(long)]
     pub table: bool,
     /// Table step in degrees.
-    #[arg(long = "step", value_name = "DEG", default_value_t = 5.0)]
+    #[arg(
+        long = "step-deg",
+        alias = "step",
+        value_name = "DEG",
+        default_value_t = 5.0
+    )]
     pub step_deg: f64,
     /// Joint name used in messages and output.
     #[arg(long, default_value = "joint")]
@@ -69,7 +90,7 @@ pub fn run(args: &ModelArgs) -> Result<()> {
         .h_mm
         .as_slice()
         .try_into()
-        .context("--h needs exactly four values h1,h2,h3,h4")?;
+        .context("--h-mm needs exactly four values h1,h2,h3,h4")?;
     let geometry = Geometry::new(args.l1_mm, h);
     let joint = JointModel::new(args.name.clone(), &geometry)?;
     geometry.constraints().require(&args.name)?;
@@ -88,7 +109,7 @@ pub fn run(args: &ModelArgs) -> Result<()> {
     } else {
         if !(args.step_deg.is_finite() && args.step_deg > 0.0) {
             bail!(
-                "--step must be a positive number of degrees, got {}",
+                "--step-deg must be a positive number of degrees, got {}",
                 args.step_deg
             );
         }

@@ -27,17 +27,39 @@ pub struct SimArgs {
     #[arg(long, default_value = "open-close")]
     pub script: String,
     /// Flexion for hold (and the grasp's closed angle), degrees.
-    #[arg(long = "theta", value_name = "DEG", default_value_t = 45.0)]
+    #[arg(
+        long = "theta-deg",
+        alias = "theta",
+        value_name = "DEG",
+        default_value_t = 45.0
+    )]
     pub theta_deg: f64,
     /// Period of open-close and grasp, or time per block posture, seconds.
-    #[arg(long = "period", value_name = "SECS", default_value_t = 2.0)]
+    #[arg(
+        long = "period-s",
+        alias = "period",
+        value_name = "SECS",
+        default_value_t = 2.0
+    )]
     pub period_s: f64,
     /// Angle-sensor noise (standard deviation), degrees.
-    #[arg(long = "sensor-noise", value_name = "DEG", default_value_t = 0.1)]
-    pub sensor_noise_deg: f64,
+    #[arg(
+        long = "sensor-sd-deg",
+        alias = "sensor-noise",
+        value_name = "DEG",
+        default_value_t = 0.1,
+        allow_negative_numbers = true
+    )]
+    pub sensor_sd_deg: f64,
     /// Finger placement error on the block (standard deviation), degrees.
-    #[arg(long = "placement", value_name = "DEG", default_value_t = 0.5)]
-    pub placement_deg: f64,
+    #[arg(
+        long = "placement-sd-deg",
+        alias = "placement",
+        value_name = "DEG",
+        default_value_t = 0.5,
+        allow_negative_numbers = true
+    )]
+    pub placement_sd_deg: f64,
     /// Seed of the simulation's random numbers.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -48,15 +70,15 @@ pub struct SimArgs {
     #[arg(long = "line-drop", value_name = "P", default_value_t = 0.0)]
     pub line_drop: f64,
     /// Stop after this many seconds (default: until Ctrl-C).
-    #[arg(long = "duration", value_name = "SECS")]
+    #[arg(long = "duration-s", alias = "duration", value_name = "SECS")]
     pub duration_s: Option<f64>,
 }
 
 /// Runs `exoglove sim`.
 pub fn run(args: &SimArgs) -> Result<()> {
     for (name, v) in [
-        ("--sensor-noise", args.sensor_noise_deg),
-        ("--placement", args.placement_deg),
+        ("--sensor-sd-deg", args.sensor_sd_deg),
+        ("--placement-sd-deg", args.placement_sd_deg),
     ] {
         if !(v.is_finite() && v >= 0.0) {
             bail!("{name} must be a non-negative number of degrees, got {v}");
@@ -74,8 +96,8 @@ pub fn run(args: &SimArgs) -> Result<()> {
     let settings = SimSettings {
         script: live_common::parse_script(&args.script, args.theta_deg, args.period_s)?,
         noise: NoiseModel {
-            sensor_sd: Angle::from_deg(args.sensor_noise_deg),
-            placement_sd: Angle::from_deg(args.placement_deg),
+            sensor_sd: Angle::from_deg(args.sensor_sd_deg),
+            placement_sd: Angle::from_deg(args.placement_sd_deg),
             ..NoiseModel::default()
         },
         seed: args.seed,
