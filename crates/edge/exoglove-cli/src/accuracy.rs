@@ -1,43 +1,16 @@
-//! The expected full-range error of a calibration (`--expected-error`): a
-//! Monte Carlo of the same protocol on the calibrated linkage, through
-//! `exoglove-eval`. The residuals at the blocks cannot say how wrong theta is
-//! between and beyond them (with three postures they are zero); this says
-//! what the same blocks, method and stated noise would get wrong if the
-//! calibrated linkage were the truth.
+//! The expected full-range error of a calibration (`--expected-error`) in
+//! degrees: `exoglove_eval::expected` computes it (a Monte Carlo of the same
+//! protocol on the calibrated linkage); this renders it for JSON and people.
 
-use anyhow::{Context, Result};
-use exoglove_calib::{JointCalibration, JointProblem, Method, Objective};
-use exoglove_core::Angle;
-use exoglove_eval::{
-    BoundsRule, Estimator, MethodSpec, NoiseModel, Plan, Setting, Truth, evaluate_parallel,
-};
+use exoglove_eval::expected::ExpectedError;
 use serde::Serialize;
 
-/// The noise the user states for the protocol.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Noise {
-    /// The finger off each block, one sd, deg.
-    pub placement_sd_deg: f64,
-    /// Sensor noise of one alpha sample, one sd, deg.
-    pub sensor_sd_deg: f64,
-    /// Error of each ruler value, one sd, mm.
-    pub ruler_sd_mm: f64,
-}
-
-impl Noise {
-    /// The notes' reference protocol (the defaults of `--placement-sd-deg`,
-    /// `--sensor-sd-deg` and `--ruler-sd-mm`, `exoglove_calib::MapOptions::REFERENCE`):
-    /// what the live estimates (startup calibration, the wizard) assume.
-    pub const REFERENCE: Noise = Noise {
-        placement_sd_deg: 0.5,
-        sensor_sd_deg: 0.1,
-        ruler_sd_mm: 1.0,
-    };
-}
-
-/// Simulated sessions per joint for the live estimates (the demo's startup
-/// calibration and the wizard, where a person waits for them).
-pub const LIVE_TRIALS: usize = 100;
+/// The noise the protocol is simulated with, in radians: calib's
+/// `MapOptions` (`Noise::REFERENCE` is the reference protocol, the defaults
+/// of `--placement-sd-deg`, `--sensor-sd-deg` and `--ruler-sd-mm`).
+pub use exoglove_calib::MapOptions as Noise;
+/// Simulated sessions per joint for the live estimates.
+pub use exoglove_eval::expected::LIVE_TRIALS;
 
 /// A degree figure for tables, or `fail` where every session failed.
 pub fn deg_cell(v: Option<f64>, decimals: usize) -> String {
@@ -99,89 +72,31 @@ impl ExpectedOut {
     }
 }
 
-/// The expected full-range error of calibration `cal`, solved from
-/// `problem` (its bounds and relations) with `method` and `objective`.
-pub fn expected_error(
-    cal: &JointCalibration,
-    problem: &JointProblem,
-    method: &Method,
-    objective: Objective,
-    noise: &Noise,
-    trials: usize,
-    seed: u64,
-) -> Result<ExpectedOut> {
-    let blocks: Vec<Angle> = cal.postures.iter().map(|p| p.theta).collect();
-    let estimator = match (method, objective) {
-        (Method::Optimal, Objective::Minimax) => Estimator::Minimax,
-        (Method::Optimal, Objective::LeastSquares) => Estimator::LeastSquares,
-        (Method::Ga(_), _) => Estimator::Ga,
-        (Method::TwoPosture, _) => Estimator::TwoPosture,
-        (Method::Map(_), _) => Estimator::RulerMap,
-    };
-    let samples = cal
-        .postures
-        .iter()
-        .map(|p| p.samples_used)
-        .min()
-        .unwrap_or(1)
-        .max(1);
-    let (from, to) = blocks
-        .iter()
-        .fold((Angle::RIGHT * 2.0, -Angle::RIGHT * 2.0), |(lo, hi), b| {
-            (lo.min(*b), hi.max(*b))
-        });
-    let setting = Setting {
-        name: cal.name.clone(),
-        truth: Truth::Fixed(cal.geometry),
-        bounds: BoundsRule::Fixed(problem.bounds),
-        relations: problem.relations.clone(),
-        noise: NoiseModel {
-            placement_sd: Angle::from_deg(noise.placement_sd_deg),
-            sensor_sd: Angle::from_deg(noise.sensor_sd_deg),
-            samples,
-            ruler_sd_mm: noise.ruler_sd_mm,
-        },
-        score_from: from,
-        score_to: to,
-        score_step: Angle::from_deg(0.5),
-    };
-    let context = || format!("{}: --expected-error", cal.name);
-    let spec = MethodSpec::new(estimator, blocks).with_context(context)?;
-    let mut plan = Plan::new(setting, vec![spec], trials, seed);
-    if let Method::Ga(o) = method {
-        plan.ga = *o;
+impl ExpectedOut {
+    /// The estimate in degrees, the noise's sds as the user stated them
+    /// (degrees as given, not converted back from radians).
+    pub fn stated(e: &ExpectedError, placement_sd_deg: f64, sensor_sd_deg: f64) -> ExpectedOut {
+        let deg = |a: Option<exoglove_core::Angle>| a.map(exoglove_core::Angle::deg);
+        ExpectedOut {
+            scored_from_deg: e.scored_from.deg(),
+            scored_to_deg: e.scored_to.deg(),
+            trials: e.trials,
+            seed: e.seed,
+            placement_sd_deg,
+            sensor_sd_deg,
+            samples_per_posture: e.samples_per_posture,
+            rms_median_deg: deg(e.rms_median),
+            rms_p90_deg: deg(e.rms_p90),
+            max_median_deg: deg(e.max_median),
+            max_p90_deg: deg(e.max_p90),
+            failures: e.failures,
+        }
     }
-    let eval = evaluate_parallel(&plan, &|| {}).with_context(context)?;
-    let s = &eval.summaries[0];
-    let fin = |r: f64| r.is_finite().then(|| r.to_degrees());
-    Ok(ExpectedOut {
-        scored_from_deg: from.deg(),
-        scored_to_deg: to.deg(),
-        trials: plan.trials,
-        seed: plan.seed,
-        placement_sd_deg: noise.placement_sd_deg,
-        sensor_sd_deg: noise.sensor_sd_deg,
-        samples_per_posture: samples,
-        rms_median_deg: fin(s.rms.median),
-        rms_p90_deg: fin(s.rms.p90),
-        max_median_deg: fin(s.max.median),
-        max_p90_deg: fin(s.max.p90),
-        failures: s.failures,
-    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_live_reference_noise_is_the_calibrators_reference() {
-        let m = exoglove_calib::MapOptions::REFERENCE;
-        let n = Noise::REFERENCE;
-        assert!((n.placement_sd_deg - m.placement_sd.deg()).abs() < 1e-12);
-        assert!((n.sensor_sd_deg - m.sensor_sd.deg()).abs() < 1e-12);
-        assert!((n.ruler_sd_mm - m.ruler_sd_mm).abs() < 1e-12);
-    }
 
     #[test]
     fn cells_say_fail_for_a_failed_estimate() {

@@ -3,7 +3,6 @@
 //! wizard's [`Control`] (calibrate from captured postures, save a profile,
 //! place the simulated fingers).
 
-use exoglove_calib::finger::PhalanxOptions;
 use exoglove_calib::{JointCalibration, Posture, calibrate_joint};
 use exoglove_core::Angle;
 use exoglove_glove::{FingerJoint, GloveDescription, HandModel};
@@ -59,10 +58,10 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 impl LiveState {
     /// Phalanx lengths by finger from the calibrations (or the nominal
     /// geometry where a joint is not calibrated), by the paper's rule
-    /// ([`PhalanxOptions::default`]'s constants, the core's `PhalanxRule`).
+    /// (the core's `PhalanxRule::PAPER`).
     pub fn phalanx_mm(&self) -> BTreeMap<String, BTreeMap<String, f64>> {
         let cals = lock(&self.calibrations);
-        let rule = PhalanxOptions::default().rule();
+        let rule = exoglove_core::PhalanxRule::PAPER;
         let h = |finger: &str, kind: FingerJoint| -> Option<[f64; 4]> {
             let spec = self
                 .desc
@@ -220,16 +219,16 @@ impl Control for LiveControl {
             let c = calibrate_joint(&problem, &g.method, &g.options).map_err(|e| e.to_string())?;
             // How accurate it is over the whole range, at the reference noise
             // (a steady 0.5 deg placement): 100 simulated sessions.
-            let expected = crate::accuracy::expected_error(
+            let expected = exoglove_eval::expected_error(
                 &c,
                 &problem,
                 &g.method,
                 g.options.objective,
-                &crate::accuracy::Noise::REFERENCE,
-                crate::accuracy::LIVE_TRIALS,
+                &exoglove_calib::MapOptions::REFERENCE,
+                exoglove_eval::expected::LIVE_TRIALS,
                 1,
             )
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| format!("{}: --expected-error: {e}", c.name))?;
             joints.insert(
                 name.clone(),
                 JointFit {
@@ -239,8 +238,8 @@ impl Control for LiveControl {
                     r1_mm: c.identifiable.r1_mm,
                     r2_mm: c.identifiable.r2_mm,
                     phi_deg: c.identifiable.phi.deg(),
-                    expected_rms_deg: expected.rms_median_deg,
-                    expected_rms_p90_deg: expected.rms_p90_deg,
+                    expected_rms_deg: expected.rms_median.map(Angle::deg),
+                    expected_rms_p90_deg: expected.rms_p90.map(Angle::deg),
                 },
             );
             results.push(c);
@@ -370,7 +369,7 @@ mod tests {
             Some(&cals[0]),
             &cals[1],
             &cals[2],
-            &PhalanxOptions::default(),
+            &exoglove_core::PhalanxRule::PAPER,
         );
         for (k, f, c) in [
             ("mp", force[0], calib.mp.unwrap().value_mm),
@@ -385,7 +384,7 @@ mod tests {
         assert!((index["pip"] - 24.1834).abs() < 1e-12, "{index:?}");
 
         let thumb = &dash["thumb"];
-        let calib = phalanges(None, &cals[3], &cals[4], &PhalanxOptions::default());
+        let calib = phalanges(None, &cals[3], &cals[4], &exoglove_core::PhalanxRule::PAPER);
         assert_eq!(bits(thumb, "mp"), None);
         assert_eq!(bits(thumb, "pip"), Some(calib.pip.value_mm.to_bits()));
         assert_eq!(bits(thumb, "dip"), Some(calib.dip.value_mm.to_bits()));

@@ -275,7 +275,7 @@ pub fn print_calibration(
         );
         if let Some(x) = expected {
             let problem = guided::joint_problem(spec, &[], x.bounds_margin_mm);
-            let e = crate::accuracy::expected_error(
+            let e = exoglove_eval::expected_error(
                 c,
                 &problem,
                 &x.method,
@@ -283,9 +283,11 @@ pub fn print_calibration(
                 &x.noise,
                 x.trials,
                 x.seed,
-            )?;
+            )
+            .with_context(|| format!("{}: --expected-error", c.name))?;
             let d = |v| crate::accuracy::deg_cell(v, 3);
-            t += &format!(" {:>16} {:>16}", d(e.rms_median_deg), d(e.rms_p90_deg));
+            let deg = |a: Option<Angle>| a.map(Angle::deg);
+            t += &format!(" {:>16} {:>16}", d(deg(e.rms_median)), d(deg(e.rms_p90)));
             first_expected.get_or_insert(e);
         }
         if let Some(sim) = sim {
@@ -301,7 +303,10 @@ pub fn print_calibration(
     if let Some(e) = &first_expected {
         t += &format!(
             "\n(expected_*: median and 90th percentile of the full-range RMS over {} simulated sessions of this protocol on each calibrated linkage, placement sd {} deg, sensor sd {} deg, seed {})",
-            e.trials, e.placement_sd_deg, e.sensor_sd_deg, e.seed
+            e.trials,
+            e.noise.placement_sd.deg(),
+            e.noise.sensor_sd.deg(),
+            e.seed
         );
     }
     if sim.is_some() {

@@ -6,12 +6,12 @@
 //! PIP joints at the block angle; DIP joints at Eq 16 of it, as the paper
 //! prescribes, since a DIP cannot be pressed onto the block).
 
-use exoglove_calib::finger::{PhalanxOptions, dip_posture, phalanges};
+use exoglove_calib::finger::{dip_posture, phalanges};
 use exoglove_calib::{
     Bounds, CalibError, JointCalibration, JointProblem, Method, Objective, Options, Posture,
     calibrate_joint,
 };
-use exoglove_core::Angle;
+use exoglove_core::{Angle, PhalanxRule};
 use exoglove_device::{Captured, GloveSession, SessionError};
 use exoglove_glove::{FingerJoint, GloveDescription, JointSpec};
 use std::collections::BTreeMap;
@@ -96,8 +96,8 @@ pub struct GuidedConfig {
     pub method: Method,
     /// Calibration options.
     pub options: Options,
-    /// Phalanx options.
-    pub phalanx: PhalanxOptions,
+    /// Phalanx rule.
+    pub phalanx: PhalanxRule,
 }
 
 impl Default for GuidedConfig {
@@ -118,7 +118,7 @@ impl Default for GuidedConfig {
                 objective: Objective::LeastSquares,
                 ..Options::default()
             },
-            phalanx: PhalanxOptions::default(),
+            phalanx: PhalanxRule::PAPER,
         }
     }
 }

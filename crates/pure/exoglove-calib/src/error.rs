@@ -2,7 +2,21 @@
 //! field (as it is spelled in the calibration file, e.g. `posture[2].alpha_deg`),
 //! so that a message says *what* is wrong and *where*.
 
-use exoglove_core::ModelError;
+use exoglove_core::{Finger, ModelError};
+
+/// How a message names the `index`-th `[[joint]]` table of a calibration
+/// file: `joint[2] (index.dip)`, or `joint[2]` when it has no name.
+fn joint_label(index: usize, name: Option<&str>) -> String {
+    match name {
+        Some(n) => format!("joint[{index}] ({n})"),
+        None => format!("joint[{index}]"),
+    }
+}
+
+/// `line N: ` when the line is known.
+fn line_prefix(line: Option<usize>) -> String {
+    line.map_or_else(String::new, |l| format!("line {l}: "))
+}
 
 /// An error of the calibration engine.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -148,6 +162,95 @@ pub enum CalibError {
         from: String,
         /// Why it is rejected.
         reason: &'static str,
+    },
+    /// A chained bound or a relation names something other than h1..h4.
+    #[error("{joint}: {field} = {text:?} names no parameter (h1, h2, h3 or h4)")]
+    BadParam {
+        /// Joint name.
+        joint: String,
+        /// Field, e.g. `chain[0].param`.
+        field: String,
+        /// The text as written.
+        text: String,
+    },
+    /// The calibration file is not TOML, or its top level is not the file's
+    /// (`[phalanx]` and `[[joint]]` only).
+    #[error("{}{message}", line_prefix(*line))]
+    FileSyntax {
+        /// The line (1-based) the TOML parser points at, when it does.
+        line: Option<usize>,
+        /// The parser's message, on one line.
+        message: String,
+    },
+    /// The calibration file has no joint.
+    #[error("calibration file: no [[joint]] table")]
+    NoJoints,
+    /// A value of the file's `[phalanx]` table is out of its domain.
+    #[error("phalanx.{field} = {value} must be {requirement}")]
+    InvalidPhalanxRule {
+        /// `base_mm` or `dip_to_pip_ratio`.
+        field: &'static str,
+        /// The value as read.
+        value: f64,
+        /// What it must be.
+        requirement: &'static str,
+    },
+    /// A `[[joint]]` table does not have a joint's shape: a key missing or
+    /// unknown, a value of the wrong type (the message names the key).
+    #[error("{}: {message}", joint_label(*index, name.as_deref()))]
+    BadJointTable {
+        /// Index of the table in the file.
+        index: usize,
+        /// Its `name`, when it has one.
+        name: Option<String>,
+        /// The TOML decoder's message, on one line.
+        message: String,
+    },
+    /// A joint name that starts with a finger but is not `finger.joint` in
+    /// lower case (`Index.PIP`, `index.mcp`, `index`).
+    #[error(
+        "{}: name {name:?} is not a joint of the hand: write it finger.joint in lower case (finger thumb, index, middle, ring or little; joint mp, pip or dip), e.g. \"index.pip\"",
+        joint_label(*index, Some(name))
+    )]
+    BadJointName {
+        /// Index of the table in the file.
+        index: usize,
+        /// The name as written.
+        name: String,
+    },
+    /// Two joints of a file share a name.
+    #[error("{}: name {name:?} is used by an earlier joint", joint_label(*index, Some(name)))]
+    DuplicateJoint {
+        /// Index of the second table with the name.
+        index: usize,
+        /// The name.
+        name: String,
+    },
+    /// A posture gives neither or both of `theta_deg` and `pip_theta_deg`.
+    #[error("{joint}: posture[{posture}] needs exactly one of theta_deg or pip_theta_deg")]
+    PostureAngle {
+        /// Joint name.
+        joint: String,
+        /// Index of the posture.
+        posture: usize,
+    },
+    /// A DIP posture's PIP block angle is NaN or infinite.
+    #[error("{joint}: posture[{posture}].pip_theta_deg = {value_deg} is not a finite angle")]
+    PipBlockAngle {
+        /// Joint name.
+        joint: String,
+        /// Index of the posture.
+        posture: usize,
+        /// The angle as read, degrees.
+        value_deg: f64,
+    },
+    /// The phalanx lengths of a finger are not finite and positive.
+    #[error("{finger} phalanges: {source}")]
+    InvalidPhalanges {
+        /// The finger.
+        finger: Finger,
+        /// Which phalanx, by which rule.
+        source: ModelError,
     },
     /// An error of the measurement model.
     #[error(transparent)]

@@ -12,39 +12,16 @@ use crate::error::CalibError;
 use crate::problem::{Bounds, HParam, Posture};
 use crate::report::JointCalibration;
 use exoglove_core::hand::dip_from_pip;
-use exoglove_core::{Angle, PhalanxRule};
+use exoglove_core::{Angle, Finger, JointKind, JointName, PhalanxRule};
+use std::collections::BTreeMap;
 
-/// Link length l1 of the paper's joints, mm.
+/// Link length l1 of the paper's index and middle finger joints, mm: MP 35,
+/// PIP 30, DIP 25 (the paper's thumb has 35 mm at its PIP joint).
 pub fn paper_l1_mm(joint: JointKind) -> f64 {
     match joint {
         JointKind::Mp => 35.0,
         JointKind::Pip => 30.0,
         JointKind::Dip => 25.0,
-    }
-}
-
-/// Which joint of a finger.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum JointKind {
-    /// Metacarpophalangeal.
-    Mp,
-    /// Proximal interphalangeal.
-    Pip,
-    /// Distal interphalangeal.
-    Dip,
-}
-
-impl JointKind {
-    /// Reads the joint kind from a name `finger.joint` (`index.pip` -> `Pip`).
-    pub fn of_name(name: &str) -> Option<(String, JointKind)> {
-        let (finger, joint) = name.rsplit_once('.')?;
-        let kind = match joint.to_ascii_lowercase().as_str() {
-            "mp" | "mcp" => JointKind::Mp,
-            "pip" => JointKind::Pip,
-            "dip" => JointKind::Dip,
-            _ => return None,
-        };
-        Some((finger.to_owned(), kind))
     }
 }
 
@@ -96,37 +73,6 @@ pub fn chain_bounds(
     Ok(out)
 }
 
-/// Options of the phalanx lengths (the constants of [`PhalanxRule`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PhalanxOptions {
-    /// Distance between the two axes of a base, mm (paper: 10).
-    pub base_mm: f64,
-    /// DIP phalanx = this times the PIP phalanx. The paper takes the ratio
-    /// from An et al. without printing it; the default 16.72 / 24.2 = 0.6909
-    /// reproduces its figures.
-    pub dip_to_pip_ratio: f64,
-}
-
-impl Default for PhalanxOptions {
-    /// [`PhalanxRule::PAPER`]'s constants.
-    fn default() -> Self {
-        PhalanxOptions {
-            base_mm: PhalanxRule::PAPER.base_mm,
-            dip_to_pip_ratio: PhalanxRule::PAPER.dip_to_pip_ratio,
-        }
-    }
-}
-
-impl PhalanxOptions {
-    /// The core's phalanx rule with these constants.
-    pub fn rule(&self) -> PhalanxRule {
-        PhalanxRule {
-            base_mm: self.base_mm,
-            dip_to_pip_ratio: self.dip_to_pip_ratio,
-        }
-    }
-}
-
 /// A length with the range implied by the identifiability report, mm.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Length {
@@ -152,14 +98,14 @@ pub struct Phalanges {
 /// ends of each `h_range_mm` (every term of the rule grows with its `h`).
 ///
 /// Unchecked: a zero base with zero `h` gives zero lengths, as before; use
-/// [`PhalanxRule::lengths_mm`] for an error on invalid lengths.
+/// [`hand_phalanges`] (or [`PhalanxRule::lengths_mm`]) for an error on
+/// invalid lengths.
 pub fn phalanges(
     mp: Option<&JointCalibration>,
     pip: &JointCalibration,
     dip: &JointCalibration,
-    o: &PhalanxOptions,
+    rule: &PhalanxRule,
 ) -> Phalanges {
-    let rule = o.rule();
     let apply = |h: fn(&JointCalibration) -> [f64; 4]| {
         rule.lengths_unchecked_mm(mp.map(h).as_ref(), &h(pip), &h(dip))
     };
@@ -177,6 +123,85 @@ pub fn phalanges(
         },
         pip: length(value.pip_mm, lo.pip_mm, hi.pip_mm),
         dip: length(value.dip_mm, lo.dip_mm, hi.dip_mm),
+    }
+}
+
+/// Phalanx lengths with their ranges of every finger of a hand, by finger:
+/// [`PhalanxRule::hand_mm`] applied to the returned `h` of the calibrated
+/// joints and to the low and high ends of their `h_range_mm` (every term of
+/// the rule grows with its `h`). A finger has lengths when it has both a PIP
+/// and a DIP joint (its MP phalanx when it also has an MP joint); a joint
+/// given twice counts once, the last.
+///
+/// Errors with [`CalibError::InvalidPhalanges`] naming the finger when a
+/// length or a range end is not finite and positive.
+pub fn hand_phalanges<'a, I>(
+    joints: I,
+    rule: &PhalanxRule,
+) -> Result<BTreeMap<Finger, Phalanges>, CalibError>
+where
+    I: IntoIterator<Item = (JointName, &'a JointCalibration)>,
+{
+    let joints: Vec<(JointName, &JointCalibration)> = joints.into_iter().collect();
+    let mut out = BTreeMap::new();
+    for finger in Finger::ALL {
+        let at = |h: fn(&JointCalibration) -> [f64; 4]| -> Vec<(JointName, [f64; 4])> {
+            joints
+                .iter()
+                .filter(|(n, _)| n.finger == finger)
+                .map(|(n, c)| (*n, h(c)))
+                .collect()
+        };
+        let lengths = |h: &[(JointName, [f64; 4])]| {
+            rule.hand_mm(h.iter().map(|(n, h)| (*n, h)))
+                .map_err(|source| CalibError::InvalidPhalanges { finger, source })
+                .map(|mut hand| hand.remove(&finger))
+        };
+        let value = lengths(&at(|c| c.geometry.h_mm))?;
+        let lo = lengths(&at(|c| c.h_range_mm.map(|r| r.0)))?;
+        let hi = lengths(&at(|c| c.h_range_mm.map(|r| r.1)))?;
+        let (Some(value), Some(lo), Some(hi)) = (value, lo, hi) else {
+            continue;
+        };
+        let length = |value_mm: f64, lo_mm: f64, hi_mm: f64| Length {
+            value_mm,
+            range_mm: (lo_mm, hi_mm),
+        };
+        out.insert(
+            finger,
+            Phalanges {
+                mp: match (value.mp_mm, lo.mp_mm, hi.mp_mm) {
+                    (Some(v), Some(a), Some(b)) => Some(length(v, a, b)),
+                    _ => None,
+                },
+                pip: length(value.pip_mm, lo.pip_mm, hi.pip_mm),
+                dip: length(value.dip_mm, lo.dip_mm, hi.dip_mm),
+            },
+        );
+    }
+    Ok(out)
+}
+
+impl Phalanges {
+    /// The lengths by the joint whose phalanx they are (`mp` first, absent
+    /// without an MP joint).
+    pub fn by_kind(&self) -> impl Iterator<Item = (JointKind, Length)> + '_ {
+        [
+            (JointKind::Mp, self.mp),
+            (JointKind::Pip, Some(self.pip)),
+            (JointKind::Dip, Some(self.dip)),
+        ]
+        .into_iter()
+        .filter_map(|(k, l)| l.map(|l| (k, l)))
+    }
+
+    /// The length of the phalanx of joint `kind` (`None` for an absent MP).
+    pub fn of(&self, kind: JointKind) -> Option<Length> {
+        match kind {
+            JointKind::Mp => self.mp,
+            JointKind::Pip => Some(self.pip),
+            JointKind::Dip => Some(self.dip),
+        }
     }
 }
 
@@ -215,7 +240,7 @@ mod tests {
         let mp = cal("index.mp", Geometry::PAPER_INDEX_MP, [0.1, 0.2, 0.3, 0.4]);
         let pip = cal("index.pip", Geometry::PAPER_INDEX_PIP, [0.5, 0.6, 0.7, 0.8]);
         let dip = cal("index.dip", Geometry::PAPER_INDEX_DIP, [0.9, 1.0, 1.1, 1.2]);
-        let o = PhalanxOptions {
+        let o = PhalanxRule {
             base_mm: 9.5,
             dip_to_pip_ratio: 0.7,
         };
@@ -248,17 +273,80 @@ mod tests {
     }
 
     #[test]
-    fn default_options_are_the_papers_rule() {
-        assert_eq!(PhalanxOptions::default().rule(), PhalanxRule::PAPER);
+    fn the_papers_rule_gives_table_1() {
         let (mp, pip, dip) = (
             cal("index.mp", Geometry::PAPER_INDEX_MP, [0.0; 4]),
             cal("index.pip", Geometry::PAPER_INDEX_PIP, [0.0; 4]),
             cal("index.dip", Geometry::PAPER_INDEX_DIP, [0.0; 4]),
         );
-        let p = phalanges(Some(&mp), &pip, &dip, &PhalanxOptions::default());
+        let p = phalanges(Some(&mp), &pip, &dip, &PhalanxRule::PAPER);
         // Table 1: 42.956 mm (paper 42.96), 24.1834 mm (paper 24.2), 16.7085 mm (paper 16.72).
         assert!((p.mp.unwrap().value_mm - 42.956).abs() < 1e-12);
         assert!((p.pip.value_mm - 24.1834).abs() < 1e-12);
         assert!((p.dip.value_mm - 16.72).abs() < 0.02);
+    }
+
+    /// The hand's lengths are the single-finger ones, bit for bit, keyed by
+    /// finger; a finger without a DIP joint, and a label that is no hand
+    /// joint, get none.
+    #[test]
+    fn a_hands_phalanges_are_each_fingers() {
+        let j = |s: &str| JointName::parse(s).unwrap();
+        let mp = cal("index.mp", Geometry::PAPER_INDEX_MP, [0.1, 0.2, 0.3, 0.4]);
+        let pip = cal("index.pip", Geometry::PAPER_INDEX_PIP, [0.5, 0.6, 0.7, 0.8]);
+        let dip = cal("index.dip", Geometry::PAPER_INDEX_DIP, [0.9, 1.0, 1.1, 1.2]);
+        let rule = PhalanxRule {
+            base_mm: 9.5,
+            dip_to_pip_ratio: 0.7,
+        };
+        let hand = hand_phalanges(
+            [
+                (j("middle.pip"), &pip),
+                (j("index.dip"), &dip),
+                (j("thumb.pip"), &pip),
+                (j("index.mp"), &mp),
+                (j("thumb.dip"), &dip),
+                (j("index.pip"), &pip),
+            ],
+            &rule,
+        )
+        .unwrap();
+        let fingers: Vec<Finger> = hand.keys().copied().collect();
+        assert_eq!(fingers, [Finger::Thumb, Finger::Index]);
+        assert_eq!(
+            hand[&Finger::Index],
+            phalanges(Some(&mp), &pip, &dip, &rule)
+        );
+        assert_eq!(hand[&Finger::Thumb], phalanges(None, &pip, &dip, &rule));
+        let kinds: Vec<JointKind> = hand[&Finger::Thumb].by_kind().map(|(k, _)| k).collect();
+        assert_eq!(kinds, [JointKind::Pip, JointKind::Dip]);
+        assert_eq!(
+            hand[&Finger::Index].of(JointKind::Mp),
+            hand[&Finger::Index].mp
+        );
+        assert_eq!(hand[&Finger::Thumb].of(JointKind::Mp), None);
+    }
+
+    #[test]
+    fn an_invalid_phalanx_is_an_error_naming_the_finger() {
+        let j = |s: &str| JointName::parse(s).unwrap();
+        let zero = cal("ring.pip", Geometry::new(30.0, [0.0; 4]), [0.0; 4]);
+        let rule = PhalanxRule {
+            base_mm: 0.0,
+            ..PhalanxRule::PAPER
+        };
+        let e =
+            hand_phalanges([(j("ring.pip"), &zero), (j("ring.dip"), &zero)], &rule).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                CalibError::InvalidPhalanges {
+                    finger: Finger::Ring,
+                    source: exoglove_core::ModelError::InvalidPhalanx { phalanx: "pip", .. }
+                }
+            ),
+            "{e:?}"
+        );
+        assert!(e.to_string().starts_with("ring phalanges: "), "{e}");
     }
 }

@@ -66,6 +66,7 @@ mod bnb;
 mod calibrate;
 pub mod error;
 mod family;
+pub mod file;
 pub mod finger;
 pub mod fit;
 mod ga;
@@ -78,6 +79,7 @@ pub mod samples;
 
 pub use calibrate::calibrate_joint;
 pub use error::CalibError;
+pub use file::{CalibrationFile, parse_calibration_file};
 pub use problem::{
     Bounds, GaOptions, HParam, JointProblem, MapOptions, Method, Objective, Options, Posture,
     Relation, STRICT_MARGIN_MM,

@@ -23,6 +23,8 @@
 //! * [`montecarlo`]: [`evaluate_serial`] (and `evaluate_parallel` with the
 //!   `parallel` feature).
 //! * [`advise`]: which block angles minimise the expected full-range RMS.
+//! * [`expected`]: the expected full-range error of one calibration, a
+//!   Monte Carlo of its own protocol on its calibrated linkage.
 //! * [`mod@reference`]: the notes' reference figures, and how our order of
 //!   the methods compares with theirs.
 //! * [`uncertainty`]: bootstrap intervals of the medians and paired
@@ -49,6 +51,7 @@
 
 pub mod advise;
 pub mod error;
+pub mod expected;
 /// The small fits, now in `exoglove-calib` (re-exported for the evaluation
 /// API and its tests).
 pub use exoglove_calib::fit;
@@ -63,6 +66,7 @@ pub mod stats;
 pub mod uncertainty;
 
 pub use error::EvalError;
+pub use expected::{ExpectedError, expected_error};
 pub use method::{Estimator, MethodSpec};
 #[cfg(feature = "parallel")]
 pub use montecarlo::evaluate_parallel;

@@ -1,22 +1,19 @@
 //! `exoglove calibrate FILE`: four-posture calibration of every joint in a
-//! TOML file (see `crate::calfile` and the README), with the identifiability
-//! report, optimality certificate and, for complete fingers, phalanx lengths.
+//! TOML file (`exoglove_calib::file` parses it; see the README), with the
+//! identifiability report, optimality certificate and, for complete fingers,
+//! phalanx lengths.
 //!
 //! Everything is computed before anything is printed: an error in any joint
 //! leaves stdout empty (exit status 2).
 
-// The file format lives in `src/calfile.rs`; it is included here so that the
-// shared `main.rs` needs only this subcommand's variant and match arm.
-#[path = "../calfile.rs"]
-pub mod calfile;
-
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
-use exoglove_calib::finger::{self, JointKind, Phalanges};
+use exoglove_calib::file::{CalibrationFile, parse_calibration_file};
+use exoglove_calib::finger::{self, Phalanges};
 use exoglove_calib::{
     GaOptions, JointCalibration, MapOptions, Method, Objective, Options, calibrate_joint,
 };
-use exoglove_core::Angle;
+use exoglove_core::{Angle, Finger};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -230,14 +227,9 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
             glove: args.glove.clone(),
             seed: args.seed,
             samples: args.samples,
-            expected: args.expected_error.then_some((
-                crate::accuracy::Noise {
-                    placement_sd_deg: args.placement_sd_deg,
-                    sensor_sd_deg: args.sensor_sd_deg,
-                    ruler_sd_mm: args.ruler_sd_mm,
-                },
-                args.expected_error_trials,
-            )),
+            expected: args
+                .expected_error
+                .then_some((noise(args), args.expected_error_trials)),
         });
     }
     let Some(file) = &args.file else {
@@ -245,7 +237,7 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
     };
     let text =
         std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
-    let parsed = calfile::parse(&text).with_context(|| file.display().to_string())?;
+    let parsed = parse_calibration_file(&text).with_context(|| file.display().to_string())?;
     let objective = match args.objective {
         ObjectiveArg::Minimax => Objective::Minimax,
         ObjectiveArg::Lsq => Objective::LeastSquares,
@@ -269,63 +261,41 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
             ..GaOptions::default()
         }),
         MethodArg::TwoPosture => Method::TwoPosture,
-        MethodArg::Map => Method::Map(MapOptions {
-            placement_sd: Angle::from_deg(args.placement_sd_deg),
-            sensor_sd: Angle::from_deg(args.sensor_sd_deg),
-            ruler_sd_mm: args.ruler_sd_mm,
-        }),
+        MethodArg::Map => Method::Map(noise(args)),
     };
 
-    let mut results: Vec<(JointCalibration, u64)> = Vec::with_capacity(parsed.joints.len());
+    let mut calibrated: Vec<JointCalibration> = Vec::with_capacity(parsed.joints.len());
+    let mut solve_us: Vec<u64> = Vec::with_capacity(parsed.joints.len());
     // The problems as solved (chained bounds included), for --expected-error.
     let mut problems = Vec::with_capacity(parsed.joints.len());
-    for spec in &parsed.joints {
-        let mut problem = spec.problem.clone();
-        for c in &spec.chain {
-            let (from, _) = &results[c.from_index];
-            problem.bounds = finger::chain_bounds(
-                &problem.name,
-                problem.bounds,
-                from,
-                c.param,
-                c.to,
-                c.margin_mm,
-            )?;
-        }
+    for joint in &parsed.joints {
+        let problem = joint.chained_problem(&calibrated)?;
         let start = Instant::now();
         let cal = calibrate_joint(&problem, &method, &options)?;
-        let us = u64::try_from(start.elapsed().as_micros()).unwrap_or(u64::MAX);
-        results.push((cal, us));
+        solve_us.push(u64::try_from(start.elapsed().as_micros()).unwrap_or(u64::MAX));
+        calibrated.push(cal);
         problems.push(problem);
     }
 
-    let fingers = complete_fingers(&results, &parsed.phalanx);
-    let mut joints: Vec<JointOut> = results.iter().map(|(c, us)| joint_out(c, *us)).collect();
-    for (fname, ph) in &fingers {
-        for j in joints.iter_mut() {
-            if let Some((f, kind)) = JointKind::of_name(&j.name)
-                && &f == fname
-            {
-                let len = match kind {
-                    JointKind::Mp => ph.mp,
-                    JointKind::Pip => Some(ph.pip),
-                    JointKind::Dip => Some(ph.dip),
-                };
-                if let Some(l) = len {
-                    j.phalanx_mm = Some(l.value_mm);
-                    j.phalanx_range_mm = Some([l.range_mm.0, l.range_mm.1]);
-                }
-            }
+    let fingers = complete_fingers(&parsed, &calibrated)?;
+    let mut joints: Vec<JointOut> = calibrated
+        .iter()
+        .zip(&solve_us)
+        .map(|(c, us)| joint_out(c, *us))
+        .collect();
+    for (j, fj) in joints.iter_mut().zip(&parsed.joints) {
+        let Some(hand) = fj.hand else { continue };
+        if let Some((_, ph)) = fingers.iter().find(|(f, _)| *f == hand.finger)
+            && let Some(l) = ph.of(hand.kind)
+        {
+            j.phalanx_mm = Some(l.value_mm);
+            j.phalanx_range_mm = Some([l.range_mm.0, l.range_mm.1]);
         }
     }
-    let noise = crate::accuracy::Noise {
-        placement_sd_deg: args.placement_sd_deg,
-        sensor_sd_deg: args.sensor_sd_deg,
-        ruler_sd_mm: args.ruler_sd_mm,
-    };
     if args.expected_error {
-        for ((j, (cal, _)), problem) in joints.iter_mut().zip(&results).zip(&problems) {
-            j.expected_error = Some(crate::accuracy::expected_error(
+        let noise = noise(args);
+        for ((j, cal), problem) in joints.iter_mut().zip(&calibrated).zip(&problems) {
+            let e = exoglove_eval::expected_error(
                 cal,
                 problem,
                 &method,
@@ -333,7 +303,13 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
                 &noise,
                 args.expected_error_trials,
                 args.seed,
-            )?);
+            )
+            .with_context(|| format!("{}: --expected-error", cal.name))?;
+            j.expected_error = Some(crate::accuracy::ExpectedOut::stated(
+                &e,
+                args.placement_sd_deg,
+                args.sensor_sd_deg,
+            ));
         }
     }
     let map = args.method == MethodArg::Map;
@@ -353,7 +329,7 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
         }),
         seed: args.seed,
         joints,
-        fingers: fingers.iter().map(|(f, ph)| finger_out(f, ph)).collect(),
+        fingers: fingers.iter().map(|(f, ph)| finger_out(*f, ph)).collect(),
     };
     if args.json {
         out::json(&output)
@@ -362,37 +338,37 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
     }
 }
 
-/// Fingers with every joint present: thumb (PIP, DIP), others (MP, PIP, DIP).
+/// The noise of `--placement-sd-deg`, `--sensor-sd-deg` and `--ruler-sd-mm`.
+fn noise(args: &CalibrateArgs) -> MapOptions {
+    MapOptions {
+        placement_sd: Angle::from_deg(args.placement_sd_deg),
+        sensor_sd: Angle::from_deg(args.sensor_sd_deg),
+        ruler_sd_mm: args.ruler_sd_mm,
+    }
+}
+
+/// Fingers with every joint present: thumb (PIP, DIP), others (MP, PIP,
+/// DIP), in the order the file first names them.
 fn complete_fingers(
-    results: &[(JointCalibration, u64)],
-    o: &finger::PhalanxOptions,
-) -> Vec<(String, Phalanges)> {
-    let mut by_finger: BTreeMap<String, [Option<&JointCalibration>; 3]> = BTreeMap::new();
-    let mut order: Vec<String> = Vec::new();
-    for (c, _) in results {
-        if let Some((f, kind)) = JointKind::of_name(&c.name) {
-            let slot = match kind {
-                JointKind::Mp => 0,
-                JointKind::Pip => 1,
-                JointKind::Dip => 2,
-            };
-            if !by_finger.contains_key(&f) {
-                order.push(f.clone());
-            }
-            by_finger.entry(f).or_default()[slot] = Some(c);
-        }
-    }
+    file: &CalibrationFile,
+    calibrated: &[JointCalibration],
+) -> Result<Vec<(Finger, Phalanges)>> {
+    let hand: Vec<_> = file
+        .joints
+        .iter()
+        .zip(calibrated)
+        .filter_map(|(j, c)| Some((j.hand?, c)))
+        .collect();
+    let mut by_finger = finger::hand_phalanges(hand.iter().copied(), &file.phalanx)?;
     let mut out = Vec::new();
-    for f in order {
-        let [mp, pip, dip] = by_finger[&f];
-        let thumb = f.eq_ignore_ascii_case("thumb");
-        if let (Some(pip), Some(dip)) = (pip, dip)
-            && (thumb || mp.is_some())
+    for (name, _) in &hand {
+        if let Some(ph) = by_finger.remove(&name.finger)
+            && (name.finger == Finger::Thumb || ph.mp.is_some())
         {
-            out.push((f, finger::phalanges(mp, pip, dip, o)));
+            out.push((name.finger, ph));
         }
     }
-    out
+    Ok(out)
 }
 
 fn joint_out(c: &JointCalibration, us: u64) -> JointOut {
@@ -448,20 +424,15 @@ fn joint_out(c: &JointCalibration, us: u64) -> JointOut {
     }
 }
 
-fn finger_out(f: &str, ph: &Phalanges) -> FingerOut {
+fn finger_out(f: Finger, ph: &Phalanges) -> FingerOut {
     let mut v = BTreeMap::new();
     let mut r = BTreeMap::new();
-    let mut put = |k: &'static str, l: finger::Length| {
-        v.insert(k, l.value_mm);
-        r.insert(k, [l.range_mm.0, l.range_mm.1]);
-    };
-    if let Some(mp) = ph.mp {
-        put("mp", mp);
+    for (kind, l) in ph.by_kind() {
+        v.insert(kind.as_str(), l.value_mm);
+        r.insert(kind.as_str(), [l.range_mm.0, l.range_mm.1]);
     }
-    put("pip", ph.pip);
-    put("dip", ph.dip);
     FingerOut {
-        finger: f.to_owned(),
+        finger: f.as_str().to_owned(),
         phalanx_mm: v,
         phalanx_range_mm: r,
     }

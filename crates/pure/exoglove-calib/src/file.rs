@@ -1,0 +1,582 @@
+//! The calibration file (TOML): its text decoded into typed joint problems,
+//! every structural check made, every error naming the joint and the field.
+//! Degrees are converted to [`Angle`] here; reading the file from disk is the
+//! caller's.
+//!
+//! ```toml
+//! [phalanx]                 # optional
+//! base_mm = 10.0
+//! dip_to_pip_ratio = 0.6909
+//!
+//! [[joint]]
+//! name = "index.pip"
+//! l1_mm = 30.0
+//! relations = ["h1 < h3", "h2 < h4"]
+//! nominal_mm = [25.0, 8.0, 25.0, 11.0]   # optional ruler values
+//! bounds_mm = { h1 = [20.0, 30.0], h2 = [5.0, 12.0], h3 = [20.0, 30.0], h4 = [7.0, 15.0] }
+//! posture = [ { theta_deg = 0.0, alpha_deg = [34.43] }, { theta_deg = 30.0, alpha_deg = [58.34] } ]
+//! # a DIP joint may give the PIP block angle instead (Eq 16): { pip_theta_deg = 30.0, alpha_deg = [...] }
+//! # chain = [ { from = "index.pip", param = "h3", to = "h1", margin_mm = 0.5 } ]
+//! ```
+//!
+//! Unknown keys are errors (`deny_unknown_fields`).
+//!
+//! **Joint names.** A joint of the hand is named `finger.joint` in lower case
+//! ([`JointName`]: `index.pip`); only such joints make up fingers and get
+//! phalanx lengths. A name that starts with a finger (`Index.PIP`,
+//! `index.mcp`, `index`) must be one ([`CalibError::BadJointName`]). Any
+//! other name (`rig-a`, `j17.pip`) is a label: the joint is calibrated like
+//! any other and belongs to no finger. Names are unique in a file.
+//!
+//! What the parser checks is structure: the TOML shape, names, relations,
+//! chains (each naming a joint earlier in the file), the `[phalanx]` rule and
+//! the DIP postures' PIP block angles. The numbers of a joint (l1, bounds,
+//! angles, ruler values) are checked by [`calibrate_joint`](crate::calibrate_joint),
+//! with the same field names.
+//!
+//! ```
+//! use exoglove_calib::file::parse_calibration_file;
+//!
+//! let text = r#"
+//! [[joint]]
+//! name = "index.pip"
+//! l1_mm = 30.0
+//! relations = ["h1 < h3", "h2 < h4"]
+//! bounds_mm = { h1 = [20.0, 30.0], h2 = [5.0, 12.0], h3 = [20.0, 30.0], h4 = [7.0, 15.0] }
+//! posture = [ { theta_deg = 0.0, alpha_deg = [34.43] }, { theta_deg = 30.0, alpha_deg = [58.34] },
+//!             { theta_deg = 60.0, alpha_deg = [81.04] }, { theta_deg = 90.0, alpha_deg = [100.01] } ]
+//! "#;
+//! let file = parse_calibration_file(text)?;
+//! assert_eq!(file.joints[0].hand.map(|n| n.to_string()).as_deref(), Some("index.pip"));
+//! assert_eq!(file.joints[0].problem.postures.len(), 4);
+//!
+//! let e = parse_calibration_file(&text.replace("index.pip", "Index.PIP")).unwrap_err();
+//! assert!(e.to_string().starts_with("joint[0] (Index.PIP): name \"Index.PIP\" is not a joint of the hand"));
+//! # Ok::<(), exoglove_calib::CalibError>(())
+//! ```
+
+use crate::error::CalibError;
+use crate::finger::{chain_bounds, dip_posture};
+use crate::problem::{Bounds, HParam, JointProblem, Posture, Relation};
+use crate::report::JointCalibration;
+use exoglove_core::{Angle, Finger, JointName, PhalanxRule};
+use serde::Deserialize;
+
+/// A calibration file, decoded and checked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CalibrationFile {
+    /// The joints, in file order (the order they are calibrated in: a chain
+    /// names an earlier joint).
+    pub joints: Vec<FileJoint>,
+    /// The phalanx rule of the `[phalanx]` table ([`PhalanxRule::PAPER`]
+    /// for what it does not give).
+    pub phalanx: PhalanxRule,
+}
+
+/// One `[[joint]]` table, ready for the engine.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FileJoint {
+    /// The problem, with the bounds as written (before chaining).
+    pub problem: JointProblem,
+    /// The joint of the hand its name names; `None` for a label.
+    pub hand: Option<JointName>,
+    /// Bounds to narrow once the joints they come from are calibrated.
+    pub chain: Vec<Chain>,
+}
+
+/// A chained bound: narrow this joint's `to` to the range of `param` in an
+/// earlier joint's calibration, widened by `margin_mm` (the paper's
+/// `h1(MP) ~ h3(PIP)` and `h3(DIP) ~ h1(PIP)`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Chain {
+    /// Index of the source joint in the file, always below this joint's.
+    pub from_index: usize,
+    /// The source joint's parameter whose range is used.
+    pub param: HParam,
+    /// This joint's parameter whose bounds are narrowed.
+    pub to: HParam,
+    /// Widening of the range on both sides, mm (checked when applied).
+    pub margin_mm: f64,
+}
+
+impl FileJoint {
+    /// The problem to solve: [`FileJoint::problem`] with every chained bound
+    /// applied ([`chain_bounds`]), given the calibrations of the joints
+    /// before this one, in file order (`earlier[i]` of joint `i`).
+    ///
+    /// Errors when a chain's source is not among `earlier`, when its margin
+    /// is invalid, or when a narrowed bound is empty.
+    pub fn chained_problem(
+        &self,
+        earlier: &[JointCalibration],
+    ) -> Result<JointProblem, CalibError> {
+        let mut problem = self.problem.clone();
+        for (k, c) in self.chain.iter().enumerate() {
+            let Some(from) = earlier.get(c.from_index) else {
+                return Err(CalibError::BadChain {
+                    joint: problem.name.clone(),
+                    index: k,
+                    from: format!("joint[{}]", c.from_index),
+                    reason: "not calibrated before this joint",
+                });
+            };
+            problem.bounds = chain_bounds(
+                &problem.name,
+                problem.bounds,
+                from,
+                c.param,
+                c.to,
+                c.margin_mm,
+            )?;
+        }
+        Ok(problem)
+    }
+}
+
+/// The whole file as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileDto {
+    #[serde(default)]
+    phalanx: Option<PhalanxDto>,
+    /// Decoded one by one, so that an error names the joint.
+    #[serde(default)]
+    joint: Vec<toml::Value>,
+}
+
+/// `[phalanx]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PhalanxDto {
+    base_mm: Option<f64>,
+    dip_to_pip_ratio: Option<f64>,
+}
+
+/// One `[[joint]]` table.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JointDto {
+    name: String,
+    l1_mm: f64,
+    #[serde(default)]
+    relations: Vec<String>,
+    nominal_mm: Option<[f64; 4]>,
+    bounds_mm: BoundsDto,
+    posture: Vec<PostureDto>,
+    #[serde(default)]
+    chain: Vec<ChainDto>,
+}
+
+/// `bounds_mm = { h1 = [lo, hi], ... }`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BoundsDto {
+    h1: [f64; 2],
+    h2: [f64; 2],
+    h3: [f64; 2],
+    h4: [f64; 2],
+}
+
+/// One posture.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PostureDto {
+    theta_deg: Option<f64>,
+    pip_theta_deg: Option<f64>,
+    alpha_deg: Vec<f64>,
+}
+
+/// `chain = [ { from, param, to, margin_mm } ]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ChainDto {
+    from: String,
+    param: String,
+    to: String,
+    #[serde(default)]
+    margin_mm: f64,
+}
+
+/// Messages are printed on one line.
+fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// The 1-based line of byte offset `at` of `text` (as `str::lines` counts the
+/// lines before it; never slices inside a character).
+fn line_of(text: &str, at: usize) -> usize {
+    let before = &text.as_bytes()[..at.min(text.len())];
+    let newlines = before.iter().filter(|&&b| b == b'\n').count();
+    let partial = before.last().is_some_and(|&b| b != b'\n');
+    (newlines + usize::from(partial)).max(1)
+}
+
+/// Whether `name` claims to be a joint of the hand: its part before the
+/// first dot (or all of it) is a finger, in any case.
+fn claims_a_finger(name: &str) -> bool {
+    let head = name.split('.').next().unwrap_or(name);
+    Finger::ALL
+        .iter()
+        .any(|f| head.eq_ignore_ascii_case(f.as_str()))
+}
+
+/// Decodes and checks the text of a calibration file (see the module
+/// documentation for the format and what is checked).
+pub fn parse_calibration_file(text: &str) -> Result<CalibrationFile, CalibError> {
+    let file: FileDto = toml::from_str(text).map_err(|e| CalibError::FileSyntax {
+        line: e.span().map(|s| line_of(text, s.start)),
+        message: one_line(e.message()),
+    })?;
+    let phalanx = phalanx_rule(file.phalanx)?;
+    if file.joint.is_empty() {
+        return Err(CalibError::NoJoints);
+    }
+    let mut joints: Vec<FileJoint> = Vec::with_capacity(file.joint.len());
+    for (index, value) in file.joint.into_iter().enumerate() {
+        let name = value
+            .get("name")
+            .and_then(|v| v.as_str())
+            .map(str::to_owned);
+        let dto: JointDto =
+            value
+                .try_into()
+                .map_err(|e: toml::de::Error| CalibError::BadJointTable {
+                    index,
+                    name,
+                    message: one_line(e.message()),
+                })?;
+        let hand = JointName::parse(&dto.name);
+        if hand.is_none() && claims_a_finger(&dto.name) {
+            return Err(CalibError::BadJointName {
+                index,
+                name: dto.name,
+            });
+        }
+        if joints.iter().any(|j| j.problem.name == dto.name) {
+            return Err(CalibError::DuplicateJoint {
+                index,
+                name: dto.name,
+            });
+        }
+        let joint = convert(dto, hand, &joints)?;
+        joints.push(joint);
+    }
+    Ok(CalibrationFile { joints, phalanx })
+}
+
+fn phalanx_rule(dto: Option<PhalanxDto>) -> Result<PhalanxRule, CalibError> {
+    let mut rule = PhalanxRule::PAPER;
+    let Some(p) = dto else {
+        return Ok(rule);
+    };
+    if let Some(b) = p.base_mm {
+        if !(b.is_finite() && b >= 0.0) {
+            return Err(CalibError::InvalidPhalanxRule {
+                field: "base_mm",
+                value: b,
+                requirement: "finite and >= 0",
+            });
+        }
+        rule.base_mm = b;
+    }
+    if let Some(r) = p.dip_to_pip_ratio {
+        if !(r.is_finite() && r > 0.0) {
+            return Err(CalibError::InvalidPhalanxRule {
+                field: "dip_to_pip_ratio",
+                value: r,
+                requirement: "finite and > 0",
+            });
+        }
+        rule.dip_to_pip_ratio = r;
+    }
+    Ok(rule)
+}
+
+fn parse_param(joint: &str, field: String, text: &str) -> Result<HParam, CalibError> {
+    HParam::parse(text).ok_or_else(|| CalibError::BadParam {
+        joint: joint.to_owned(),
+        field,
+        text: text.to_owned(),
+    })
+}
+
+fn convert(
+    dto: JointDto,
+    hand: Option<JointName>,
+    earlier: &[FileJoint],
+) -> Result<FileJoint, CalibError> {
+    let j = dto.name.as_str();
+    let mut relations = Vec::with_capacity(dto.relations.len());
+    for (index, text) in dto.relations.iter().enumerate() {
+        let r = Relation::parse(text).map_err(|reason| CalibError::BadRelation {
+            joint: j.to_owned(),
+            index,
+            text: text.clone(),
+            reason,
+        })?;
+        relations.push(r);
+    }
+    let b = &dto.bounds_mm;
+    let bounds = Bounds {
+        h_mm: [b.h1, b.h2, b.h3, b.h4].map(|[lo, hi]| (lo, hi)),
+    };
+    let mut postures = Vec::with_capacity(dto.posture.len());
+    for (k, p) in dto.posture.iter().enumerate() {
+        let alphas: Vec<Angle> = p.alpha_deg.iter().map(|a| Angle::from_deg(*a)).collect();
+        let posture = match (p.theta_deg, p.pip_theta_deg) {
+            (Some(t), None) => Posture {
+                theta: Angle::from_deg(t),
+                alpha_samples: alphas,
+            },
+            (None, Some(t)) => {
+                if !t.is_finite() {
+                    return Err(CalibError::PipBlockAngle {
+                        joint: j.to_owned(),
+                        posture: k,
+                        value_deg: t,
+                    });
+                }
+                dip_posture(Angle::from_deg(t), alphas)
+            }
+            _ => {
+                return Err(CalibError::PostureAngle {
+                    joint: j.to_owned(),
+                    posture: k,
+                });
+            }
+        };
+        postures.push(posture);
+    }
+    let mut chain = Vec::with_capacity(dto.chain.len());
+    for (k, c) in dto.chain.iter().enumerate() {
+        let Some(from_index) = earlier.iter().position(|e| e.problem.name == c.from) else {
+            return Err(CalibError::BadChain {
+                joint: j.to_owned(),
+                index: k,
+                from: c.from.clone(),
+                reason: "no joint of that name earlier in the file (list the source joint first)",
+            });
+        };
+        chain.push(Chain {
+            from_index,
+            param: parse_param(j, format!("chain[{k}].param"), &c.param)?,
+            to: parse_param(j, format!("chain[{k}].to"), &c.to)?,
+            margin_mm: c.margin_mm,
+        });
+    }
+    Ok(FileJoint {
+        problem: JointProblem {
+            name: dto.name,
+            l1_mm: dto.l1_mm,
+            postures,
+            bounds,
+            relations,
+            nominal_mm: dto.nominal_mm,
+        },
+        hand,
+        chain,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use exoglove_core::JointKind;
+
+    const PIP: &str = r#"
+[[joint]]
+name = "index.pip"
+l1_mm = 30.0
+relations = ["h1 < h3", "h2 < h4"]
+bounds_mm = { h1 = [20.0, 30.0], h2 = [5.0, 12.0], h3 = [20.0, 30.0], h4 = [7.0, 15.0] }
+posture = [ { theta_deg = 0.0, alpha_deg = [34.43] }, { theta_deg = 30.0, alpha_deg = [58.34] },
+            { theta_deg = 60.0, alpha_deg = [81.04] }, { theta_deg = 90.0, alpha_deg = [100.01] } ]
+"#;
+
+    #[test]
+    fn the_papers_pip_example_parses() {
+        let p = parse_calibration_file(PIP).unwrap();
+        assert_eq!(p.joints.len(), 1);
+        assert_eq!(p.phalanx, PhalanxRule::PAPER);
+        let j = &p.joints[0];
+        assert_eq!(j.hand, Some(JointName::new(Finger::Index, JointKind::Pip)));
+        assert_eq!(j.problem.postures.len(), 4);
+        assert!((j.problem.postures[1].alpha_samples[0].deg() - 58.34).abs() < 1e-12);
+        assert_eq!(j.problem.bounds, Bounds::PAPER_INDEX_PIP);
+    }
+
+    #[test]
+    fn unknown_keys_name_the_joint() {
+        let e = parse_calibration_file(&PIP.replace("l1_mm", "l1_mm = 30.0\nfoo")).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains("index.pip") && msg.contains("foo"), "{msg}");
+        assert!(
+            matches!(&e, CalibError::BadJointTable { index: 0, name: Some(n), .. } if n == "index.pip"),
+            "{e:?}"
+        );
+    }
+
+    #[test]
+    fn a_relation_naming_no_parameter_is_an_error() {
+        let e = parse_calibration_file(&PIP.replace("h2 < h4", "h2 < x4")).unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.contains("index.pip") && msg.contains("relations[1]"),
+            "{msg}"
+        );
+        assert!(
+            matches!(e, CalibError::BadRelation { index: 1, .. }),
+            "{e:?}"
+        );
+    }
+
+    #[test]
+    fn syntax_errors_give_the_line() {
+        let e = parse_calibration_file(&PIP.replace("l1_mm = 30.0", "l1_mm = = 30.0")).unwrap_err();
+        assert!(
+            matches!(e, CalibError::FileSyntax { line: Some(4), .. }),
+            "{e:?}"
+        );
+        assert!(e.to_string().starts_with("line 4: "), "{e}");
+        // A multi-byte character before the error does not upset the count.
+        let e = parse_calibration_file("# é\nx = é\n").unwrap_err();
+        assert!(e.to_string().starts_with("line 2: "), "{e}");
+    }
+
+    #[test]
+    fn names_starting_with_a_finger_must_be_hand_joints() {
+        for bad in [
+            "Index.PIP",
+            "index.mcp",
+            "index",
+            "index.pip.x",
+            "THUMB.dip",
+            "ring.",
+        ] {
+            let e = parse_calibration_file(&PIP.replace("index.pip", bad)).unwrap_err();
+            assert_eq!(
+                e,
+                CalibError::BadJointName {
+                    index: 0,
+                    name: bad.to_owned()
+                }
+            );
+            let msg = e.to_string();
+            assert!(
+                msg.starts_with(&format!("joint[0] ({bad}): name {bad:?}"))
+                    && msg.contains("lower case"),
+                "{msg}"
+            );
+        }
+        // Other names are labels: calibrated, in no finger.
+        for label in ["j17.pip", "rig-a", "x", "fingerless.mp"] {
+            let p = parse_calibration_file(&PIP.replace("index.pip", label)).unwrap();
+            assert_eq!(p.joints[0].hand, None, "{label}");
+            assert_eq!(p.joints[0].problem.name, label);
+        }
+    }
+
+    #[test]
+    fn names_are_unique_and_chains_name_an_earlier_joint() {
+        let two = format!("{PIP}{PIP}");
+        let e = parse_calibration_file(&two).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "joint[1] (index.pip): name \"index.pip\" is used by an earlier joint"
+        );
+        let chained = format!(
+            "{PIP}{}",
+            PIP.replace("index.pip", "index.mp").replace(
+                "posture =",
+                "chain = [ { from = \"index.pip\", param = \"h3\", to = \"h1\", margin_mm = 0.5 } ]\nposture ="
+            )
+        );
+        let p = parse_calibration_file(&chained).unwrap();
+        assert_eq!(
+            p.joints[1].chain,
+            [Chain {
+                from_index: 0,
+                param: HParam::H3,
+                to: HParam::H1,
+                margin_mm: 0.5
+            }]
+        );
+        let e =
+            parse_calibration_file(&chained.replace("from = \"index.pip\"", "from = \"index.mp\""))
+                .unwrap_err();
+        assert!(matches!(e, CalibError::BadChain { index: 0, .. }), "{e:?}");
+        let e = parse_calibration_file(&chained.replace("param = \"h3\"", "param = \"h9\""))
+            .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "index.mp: chain[0].param = \"h9\" names no parameter (h1, h2, h3 or h4)"
+        );
+        // A chain applies to the calibrations before the joint; none given, it says so.
+        let e = p.joints[1].chained_problem(&[]).unwrap_err();
+        assert!(matches!(e, CalibError::BadChain { index: 0, .. }), "{e:?}");
+        assert_eq!(
+            p.joints[0].chained_problem(&[]).unwrap(),
+            p.joints[0].problem
+        );
+    }
+
+    #[test]
+    fn the_phalanx_table_is_a_phalanx_rule() {
+        let with = |t: &str| format!("[phalanx]\n{t}\n{PIP}");
+        let p = parse_calibration_file(&with("base_mm = 9.5\ndip_to_pip_ratio = 0.7")).unwrap();
+        assert_eq!(
+            p.phalanx,
+            PhalanxRule {
+                base_mm: 9.5,
+                dip_to_pip_ratio: 0.7
+            }
+        );
+        let p = parse_calibration_file(&with("base_mm = 0.0")).unwrap();
+        assert_eq!(
+            p.phalanx.dip_to_pip_ratio,
+            PhalanxRule::PAPER.dip_to_pip_ratio
+        );
+        let e = parse_calibration_file(&with("base_mm = -1.0")).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "phalanx.base_mm = -1 must be finite and >= 0"
+        );
+        let e = parse_calibration_file(&with("dip_to_pip_ratio = nan")).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "phalanx.dip_to_pip_ratio = NaN must be finite and > 0"
+        );
+        let e = parse_calibration_file("[phalanx]\nbase_mm = 10.0\n").unwrap_err();
+        assert_eq!(e, CalibError::NoJoints);
+    }
+
+    #[test]
+    fn postures_give_exactly_one_block_angle() {
+        let e = parse_calibration_file(&PIP.replace("theta_deg = 30.0,", "")).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "index.pip: posture[1] needs exactly one of theta_deg or pip_theta_deg"
+        );
+        let e = parse_calibration_file(&PIP.replace(
+            "theta_deg = 30.0,",
+            "theta_deg = 30.0, pip_theta_deg = 30.0,",
+        ))
+        .unwrap_err();
+        assert!(
+            matches!(e, CalibError::PostureAngle { posture: 1, .. }),
+            "{e:?}"
+        );
+        let dip = PIP
+            .replace("index.pip", "index.dip")
+            .replace("theta_deg = 30.0", "pip_theta_deg = 90.0");
+        let p = parse_calibration_file(&dip).unwrap();
+        // Eq 16 in radians: 53.13 deg at a PIP block of 90 deg.
+        assert!((p.joints[0].problem.postures[1].theta.deg() - 53.13).abs() < 0.005);
+        let e = parse_calibration_file(&dip.replace("pip_theta_deg = 90.0", "pip_theta_deg = inf"))
+            .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "index.dip: posture[1].pip_theta_deg = inf is not a finite angle"
+        );
+    }
+}
