@@ -233,8 +233,9 @@ pub struct MapOptions {
 }
 
 impl MapOptions {
-    /// The notes' reference protocol: 0.5 deg placement, 0.1 deg sensor
-    /// noise, 1 mm ruler.
+    /// The reference protocol: 0.5 deg placement, 0.1 deg sensor noise,
+    /// 1 mm ruler. The one statement of it: the defaults of the CLI's noise
+    /// options and the noise of the live expected-error estimates.
     pub const REFERENCE: MapOptions = MapOptions {
         placement_sd: Angle::from_rad(0.5 * core::f64::consts::PI / 180.0),
         sensor_sd: Angle::from_rad(0.1 * core::f64::consts::PI / 180.0),

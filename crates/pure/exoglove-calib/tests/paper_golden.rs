@@ -71,7 +71,7 @@ fn optimal_pip_beats_the_paper_and_is_certified() {
     assert!(cert.closed);
     assert!(cert.lower_bound.deg() >= 0.1191, "{cert:?}");
     assert_inside(&p, &c);
-    // h4 is not determined by the data: the notes give about 8.7 .. 12.7 mm.
+    // h4 is not determined by the data: about 8.7 .. 12.7 mm fit equally well.
     let (lo, hi) = c.h_range_mm[3];
     assert!(
         (lo - 8.7).abs() < 0.1 && (hi - 12.7).abs() < 0.1,

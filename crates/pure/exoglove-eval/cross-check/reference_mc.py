@@ -1,12 +1,12 @@
-# An independent re-implementation (numpy + scipy) of the reference Monte Carlo
-# of ../shared/notes/measurement-model.md section 3, to check `exoglove evaluate`
-# against code that shares nothing with it, and to show which unstated choices
-# the notes' two-posture column depends on.
+# An independent cross-check (numpy + scipy) of the reference Monte Carlo
+# figures (`exoglove_eval::reference::TABLE`): the same protocol in code that
+# shares nothing with `exoglove evaluate`, to check it against, and to show
+# which unstated choices the reference two-posture column depends on.
 #
 #   python3 -m venv /tmp/v && /tmp/v/bin/pip install numpy scipy
 #   /tmp/v/bin/python crates/pure/exoglove-eval/cross-check/reference_mc.py [trials] [seed]
 #
-# Setting (the notes): Table 1 index PIP truth, l1 = 30 mm; the finger sits at
+# Setting (the reference): Table 1 index PIP truth, l1 = 30 mm; the finger sits at
 # block + N(0, s) deg; alpha sensor noise N(0, 0.1 deg), 10 samples averaged;
 # ruler values = truth + N(0, 1 mm); least squares on the theta error, started
 # at the ruler values; score = theta error of the calibrated model over
@@ -27,7 +27,7 @@ from scipy.optimize import least_squares
 L1 = 30.0
 TRUTH = np.array([22.4364, 7.0564, 24.9915, 10.5156])
 GRID = np.radians(np.arange(0.0, 90.0001, 0.5))
-NOTES = {0.25: "0.29 0.15 0.12 0.37", 0.5: "0.51 0.29 0.22 0.48", 1.0: "1.03 0.56 0.48 0.81"}
+REFERENCE = {0.25: "0.29 0.15 0.12 0.37", 0.5: "0.51 0.29 0.22 0.48", 1.0: "1.03 0.56 0.48 0.81"}
 
 
 def ident(h):
@@ -108,7 +108,7 @@ def main():
     for s in (0.25, 0.5, 1.0):
         r = run(s, trials, seed)
         cells = "  ".join(f"{k} {v[0]:.3f}/{v[1]:.3f}" + (f" (n {v[2]})" if v[2] != trials else "") for k, v in r.items())
-        print(f"s {s}: {cells}\n        notes (3 4 7 2): {NOTES[s]}")
+        print(f"s {s}: {cells}\n        reference (3 4 7 2): {REFERENCE[s]}")
 
 
 if __name__ == "__main__":

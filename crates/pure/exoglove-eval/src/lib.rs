@@ -15,7 +15,7 @@
 //! median, quartiles, p90 ([`stats::Summary`]).
 //!
 //! * [`setting`]: truth, noise, bounds, scored range; [`Setting::paper_pip`]
-//!   is the reference setting of the notes.
+//!   is the reference setting.
 //! * [`method`]: the methods (`optimal`, `optimal-lsq`, `ga`,
 //!   `three-posture`, `two-posture`, `seven-posture`, `N-posture`,
 //!   `ruler-map`, or `ESTIMATOR@A/B/...`).
@@ -25,7 +25,8 @@
 //! * [`advise`]: which block angles minimise the expected full-range RMS.
 //! * [`expected`]: the expected full-range error of one calibration, a
 //!   Monte Carlo of its own protocol on its calibrated linkage.
-//! * [`mod@reference`]: the notes' reference figures, and how our order of
+//! * [`mod@reference`]: the reference figures (an independent cross-check,
+//!   `crates/pure/exoglove-eval/cross-check/reference_mc.py`), and how our order of
 //!   the methods compares with theirs.
 //! * [`uncertainty`]: bootstrap intervals of the medians and paired
 //!   comparisons; the ranking says which neighbours the data cannot order.

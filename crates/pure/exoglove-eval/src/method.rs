@@ -1,7 +1,7 @@
 //! The calibration methods compared: an estimator and the block angles it
 //! uses.
 //!
-//! Named methods (the ones the notes and the paper talk about):
+//! Named methods (the paper's, and the protocols of the reference figures):
 //!
 //! | id | estimator | blocks, deg |
 //! |---|---|---|

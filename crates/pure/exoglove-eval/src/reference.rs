@@ -1,5 +1,6 @@
-//! The reference Monte Carlo figures of `../shared/notes/measurement-model.md`,
-//! section 3 (Table 1 index PIP truth, blocks 0/30/60/90, sensor noise
+//! The reference Monte Carlo figures, reproduced by an independent
+//! cross-check (`crates/pure/exoglove-eval/cross-check/reference_mc.py`)
+//! (Table 1 index PIP truth, blocks 0/30/60/90, sensor noise
 //! 0.1 deg, 10 samples, least squares, ruler sd 1 mm, scored over 0..90 deg,
 //! medians over 300 trials).
 
@@ -23,7 +24,7 @@ pub enum Column {
 }
 
 impl Column {
-    /// The column's heading in the notes.
+    /// The column's heading in the reference table.
     pub fn label(self) -> &'static str {
         match self {
             Column::Three => "3 postures",
@@ -93,7 +94,7 @@ pub const TABLE: [(f64, [(Column, Figure); 4]); 3] = {
     ]
 };
 
-/// The reference row for `setting`, when it is one of the notes' settings.
+/// The reference row for `setting`, when it is one of the reference settings.
 pub fn row(setting: &Setting) -> Option<&'static [(Column, Figure); 4]> {
     let n = &setting.noise;
     let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
@@ -186,7 +187,7 @@ const PAIR_STREAMS: u64 = 1 << 33;
 /// Checks our order of the methods that reproduce a reference column
 /// (least squares on 3, 4 or 7 postures, and the two-posture method; the
 /// first such method per column) against the reference's order, pair by
-/// pair. Empty when `setting` is not one of the notes' settings.
+/// pair. Empty when `setting` is not one of the reference settings.
 pub fn order_checks(plan: &Plan, eval: &Evaluation) -> Vec<PairCheck> {
     let Some(row) = row(&plan.setting) else {
         return Vec::new();

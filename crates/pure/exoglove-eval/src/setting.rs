@@ -19,7 +19,7 @@ pub struct NoiseModel {
 }
 
 impl NoiseModel {
-    /// The reference setting of the measurement-model notes: sensor noise
+    /// The reference setting: sensor noise
     /// 0.1 deg, 10 samples, ruler sd 1 mm, with the given placement sd.
     pub fn reference(placement_sd: Angle) -> Self {
         NoiseModel {
@@ -131,7 +131,7 @@ pub struct Setting {
 pub(crate) const JOINT: &str = "simulated";
 
 impl Setting {
-    /// The reference setting of the notes: Table 1 index PIP as the truth,
+    /// The reference setting: Table 1 index PIP as the truth,
     /// the paper's Eq 12 bounds and Eq 13 relations, scored over 0..90 deg
     /// in 0.5 deg steps.
     pub fn paper_pip(noise: NoiseModel) -> Self {

@@ -37,8 +37,8 @@ pub const PAPER_DIP_TO_PIP_RATIO: f64 = PhalanxRule::PAPER.dip_to_pip_ratio;
 /// base`, DIP phalanx = [`PAPER_DIP_TO_PIP_RATIO`] x PIP phalanx. Unchecked
 /// (no error path); [`PhalanxRule::lengths_mm`] errors on invalid lengths.
 ///
-/// Caveat (`../shared/notes/measurement-model.md` section 1): posture data
-/// determine only `(r1, r2, phi)` of each joint, not `h2` and `h4`, so these
+/// Caveat: posture data determine only `(r1, r2, phi)` of each joint, not
+/// `h2` and `h4` (the model depends on h1..h4 only through those three), so these
 /// lengths inherit that ambiguity (about +-2 mm inside the paper's PIP bounds).
 /// Use a ruler value in the scene's `[hand]` table when it is known better.
 ///

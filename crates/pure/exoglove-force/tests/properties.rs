@@ -322,7 +322,7 @@ fn stale_stream_then_recovery() {
     );
 }
 
-/// Regression (issue 6, the thumb in the sim's grasp): a set-point that
+/// Regression (the thumb in the simulator's grasp): a set-point that
 /// flickers through zero on a light contact used to clear the integral every
 /// time, so a muscle weaker than its model never got its bias corrected
 /// (0.29 N set, 0.24 N measured). The integral now fades with
