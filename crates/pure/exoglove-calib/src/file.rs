@@ -533,8 +533,8 @@ posture = [ { theta_deg = 0.0, alpha_deg = [34.43] }, { theta_deg = 30.0, alpha_
         );
         let p = parse_calibration_file(&with("base_mm = 0.0")).unwrap();
         assert_eq!(
-            p.phalanx.dip_to_pip_ratio,
-            PhalanxRule::PAPER.dip_to_pip_ratio
+            p.phalanx.dip_to_pip_ratio.to_bits(),
+            PhalanxRule::PAPER.dip_to_pip_ratio.to_bits()
         );
         let e = parse_calibration_file(&with("base_mm = -1.0")).unwrap_err();
         assert_eq!(
