@@ -584,6 +584,15 @@ fn bad_inputs_are_named_and_exit_2() {
         &["index.dip"],
     );
     rejects("[[joint]]\nname = \"x\"\n", &[], &["joint[0]", "x"]);
+    // A name that starts with a finger is a joint of the hand, spelled
+    // finger.joint in lower case.
+    for bad in ["Index.PIP", "index.mcp", "index"] {
+        rejects(
+            &BASE.replace("\"index.pip\"", &format!("{bad:?}")),
+            &[],
+            &["joint[0]", bad, "lower case"],
+        );
+    }
 }
 
 #[test]
