@@ -15,7 +15,7 @@
 //! median, quartiles, p90 ([`stats::Summary`]).
 //!
 //! * [`setting`]: truth, noise, bounds, scored range; [`Setting::paper_pip`]
-//!   is the reference setting of the notes.
+//!   is the reference setting.
 //! * [`method`]: the methods (`optimal`, `optimal-lsq`, `ga`,
 //!   `three-posture`, `two-posture`, `seven-posture`, `N-posture`,
 //!   `ruler-map`, or `ESTIMATOR@A/B/...`).
@@ -23,7 +23,10 @@
 //! * [`montecarlo`]: [`evaluate_serial`] (and `evaluate_parallel` with the
 //!   `parallel` feature).
 //! * [`advise`]: which block angles minimise the expected full-range RMS.
-//! * [`mod@reference`]: the notes' reference figures, and how our order of
+//! * [`expected`]: the expected full-range error of one calibration, a
+//!   Monte Carlo of its own protocol on its calibrated linkage.
+//! * [`mod@reference`]: the reference figures (an independent cross-check,
+//!   `crates/pure/exoglove-eval/cross-check/reference_mc.py`), and how our order of
 //!   the methods compares with theirs.
 //! * [`uncertainty`]: bootstrap intervals of the medians and paired
 //!   comparisons; the ranking says which neighbours the data cannot order.
@@ -49,6 +52,7 @@
 
 pub mod advise;
 pub mod error;
+pub mod expected;
 /// The small fits, now in `exoglove-calib` (re-exported for the evaluation
 /// API and its tests).
 pub use exoglove_calib::fit;
@@ -63,6 +67,7 @@ pub mod stats;
 pub mod uncertainty;
 
 pub use error::EvalError;
+pub use expected::{ExpectedError, expected_error};
 pub use method::{Estimator, MethodSpec};
 #[cfg(feature = "parallel")]
 pub use montecarlo::evaluate_parallel;
