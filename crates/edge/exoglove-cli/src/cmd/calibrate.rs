@@ -86,10 +86,20 @@ pub struct CalibrateArgs {
     pub population: usize,
     /// A posture whose samples spread more than this (degrees, after outlier
     /// rejection) is rejected: the finger moved.
-    #[arg(long = "max-spread", value_name = "DEG", default_value_t = 1.0)]
+    #[arg(
+        long = "max-spread-deg",
+        alias = "max-spread",
+        value_name = "DEG",
+        default_value_t = 1.0
+    )]
     pub max_spread_deg: f64,
     /// Branch and bound: stop when the certified gap is below this (degrees).
-    #[arg(long = "gap-tol", value_name = "DEG", default_value_t = Options::default().gap_tol.deg())]
+    #[arg(
+        long = "gap-tol-deg",
+        alias = "gap-tol",
+        value_name = "DEG",
+        default_value_t = Options::default().gap_tol.deg()
+    )]
     pub gap_tol_deg: f64,
     /// Also estimate each joint's expected full-range theta error: a Monte
     /// Carlo of this protocol (the file's blocks, this method) on the
@@ -243,7 +253,10 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
         ObjectiveArg::Lsq => Objective::LeastSquares,
     };
     if !(args.gap_tol_deg.is_finite() && args.gap_tol_deg > 0.0) {
-        anyhow::bail!("--gap-tol = {} must be finite and > 0", args.gap_tol_deg);
+        anyhow::bail!(
+            "--gap-tol-deg = {} must be finite and > 0",
+            args.gap_tol_deg
+        );
     }
     let options = Options {
         objective,
