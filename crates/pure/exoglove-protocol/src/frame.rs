@@ -58,6 +58,9 @@ pub enum FrameKind {
     StartStreaming,
     /// `0x08` command: stop streaming samples.
     StopStreaming,
+    /// `0x09` command: lift the latch a `Stop` set, so that `Actuate` is
+    /// accepted again (outputs stay vented until the next `Actuate`).
+    Rearm,
     /// `0x81`: a sample.
     Sample,
     /// `0x82`: device info.
@@ -68,7 +71,7 @@ pub enum FrameKind {
 
 impl FrameKind {
     /// Every kind, in code order.
-    pub const ALL: [FrameKind; 11] = [
+    pub const ALL: [FrameKind; 12] = [
         FrameKind::Identify,
         FrameKind::Actuate,
         FrameKind::Heartbeat,
@@ -77,6 +80,7 @@ impl FrameKind {
         FrameKind::SetSampleRate,
         FrameKind::StartStreaming,
         FrameKind::StopStreaming,
+        FrameKind::Rearm,
         FrameKind::Sample,
         FrameKind::DeviceInfo,
         FrameKind::Ack,
@@ -93,6 +97,7 @@ impl FrameKind {
             FrameKind::SetSampleRate => 0x06,
             FrameKind::StartStreaming => 0x07,
             FrameKind::StopStreaming => 0x08,
+            FrameKind::Rearm => 0x09,
             FrameKind::Sample => 0x81,
             FrameKind::DeviceInfo => 0x82,
             FrameKind::Ack => 0x83,
@@ -110,6 +115,7 @@ impl FrameKind {
             0x06 => FrameKind::SetSampleRate,
             0x07 => FrameKind::StartStreaming,
             0x08 => FrameKind::StopStreaming,
+            0x09 => FrameKind::Rearm,
             0x81 => FrameKind::Sample,
             0x82 => FrameKind::DeviceInfo,
             0x83 => FrameKind::Ack,
@@ -137,6 +143,7 @@ impl FrameKind {
             FrameKind::SetSampleRate => "SetSampleRate",
             FrameKind::StartStreaming => "StartStreaming",
             FrameKind::StopStreaming => "StopStreaming",
+            FrameKind::Rearm => "Rearm",
             FrameKind::Sample => "Sample",
             FrameKind::DeviceInfo => "DeviceInfo",
             FrameKind::Ack => "Ack",
@@ -191,7 +198,8 @@ pub enum CommandBody {
     Actuate(Actuate),
     /// Feed the watchdog without changing any output.
     Heartbeat,
-    /// Vent every muscle and release every brake now; stay vented until the next `Actuate`.
+    /// Vent every muscle and release every brake now, and latch: the glove
+    /// refuses every `Actuate` (Ack `Refused`) until a `Rearm`.
     Stop,
     /// Vent and release everything when no valid host frame arrives for this long.
     SetWatchdog {
@@ -207,6 +215,9 @@ pub enum CommandBody {
     StartStreaming,
     /// Stop sending samples (outputs and watchdog are unaffected).
     StopStreaming,
+    /// Lift the latch of a `Stop`: `Actuate` is accepted again. Outputs stay
+    /// vented until the next `Actuate`.
+    Rearm,
 }
 
 impl CommandBody {
@@ -221,6 +232,7 @@ impl CommandBody {
             CommandBody::SetSampleRate { .. } => FrameKind::SetSampleRate,
             CommandBody::StartStreaming => FrameKind::StartStreaming,
             CommandBody::StopStreaming => FrameKind::StopStreaming,
+            CommandBody::Rearm => FrameKind::Rearm,
         }
     }
 }

@@ -4,7 +4,7 @@
 //! encodes the largest frame of every kind and checks them.
 
 /// The protocol version this crate speaks; the first byte of every frame.
-pub const PROTOCOL_VERSION: u8 = 1;
+pub const PROTOCOL_VERSION: u8 = 2;
 
 /// Most angle-sensor channels in one sample.
 pub const MAX_ANGLE_CHANNELS: usize = 32;

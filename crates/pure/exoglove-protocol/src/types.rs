@@ -180,6 +180,11 @@ bitflags::bitflags! {
         /// The glove could not send every sample at the configured rate and skipped
         /// some; the skipped sequence numbers show as a gap on the host.
         const OVERRUN = 1 << 8;
+        /// A `Stop` latched the glove: every output is vented and every
+        /// `Actuate` is refused (Ack `Refused`) until the host sends `Rearm`.
+        /// Set by every `Stop`, whoever sent it, so a host sees a Stop it did
+        /// not send.
+        const STOP_LATCHED = 1 << 9;
     }
 }
 

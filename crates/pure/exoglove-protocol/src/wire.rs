@@ -85,7 +85,8 @@ pub(crate) fn serialize(frame: &Frame) -> Raw {
                 | CommandBody::Heartbeat
                 | CommandBody::Stop
                 | CommandBody::StartStreaming
-                | CommandBody::StopStreaming => {}
+                | CommandBody::StopStreaming
+                | CommandBody::Rearm => {}
                 CommandBody::Actuate(a) => {
                     w.u32(a.brakes.bits());
                     w.count(a.pressures.len());
@@ -305,6 +306,7 @@ impl<'a> Reader<'a> {
             FrameKind::Stop => CommandBody::Stop,
             FrameKind::StartStreaming => CommandBody::StartStreaming,
             FrameKind::StopStreaming => CommandBody::StopStreaming,
+            FrameKind::Rearm => CommandBody::Rearm,
             FrameKind::Actuate => {
                 let brakes = ChannelMask::from_bits(self.u32()?);
                 let pressures = self.pressures::<MAX_MUSCLE_CHANNELS>("pressures")?;

@@ -56,7 +56,7 @@ fn vectors() -> Vec<(&'static str, Frame)> {
             minor: 2,
             patch: 3,
         },
-        protocol_version: 1,
+        protocol_version: 2,
         channels: ChannelCounts::new(8, 8, 8, 3, 8).unwrap(),
         max_sample_rate_hz: 10_000,
         sample_rate_hz: 1000,
@@ -69,32 +69,56 @@ fn vectors() -> Vec<(&'static str, Frame)> {
         command: CommandKind::new(FrameKind::SetSampleRate).unwrap(),
         result: AckResult::OutOfRange,
     });
+    let stop = Frame::Command(Command {
+        seq: 5,
+        body: CommandBody::Stop,
+    });
+    let rearm = Frame::Command(Command {
+        seq: 6,
+        body: CommandBody::Rearm,
+    });
+    let latched = Frame::Sample(Sample {
+        seq: 42,
+        device_time_us: 5100,
+        ack_seq: 5,
+        status: StatusFlags::STREAMING | StatusFlags::VENTED | StatusFlags::STOP_LATCHED,
+        ..Sample::default()
+    });
     vec![
         ("heartbeat", heartbeat),
         ("actuate", actuate),
         ("sample", sample),
         ("device_info", info),
         ("ack", ack),
+        ("stop", stop),
+        ("rearm", rearm),
+        ("sample_latched", latched),
     ]
 }
 
 /// Checked against an independent Python implementation of CRC-32C and COBS
 /// (the reference snippet in `docs/protocol.md`).
-const EXPECTED: [(&str, &str); 5] = [
-    ("heartbeat", "00 04 01 03 01 01 01 05 df 0d 6c 2d 00"),
+const EXPECTED: [(&str, &str); 8] = [
+    ("heartbeat", "00 04 02 03 01 01 01 05 05 c6 d0 19 00"),
     (
         "actuate",
-        "00 04 01 02 02 01 01 02 05 01 01 04 03 dc 05 01 07 25 03 ec 93 df 3b 00",
+        "00 04 02 02 02 01 01 02 05 01 01 04 03 dc 05 01 07 25 03 0d f7 f2 db 00",
     ),
     (
         "sample",
-        "00 04 01 81 29 01 01 03 04 10 01 01 01 01 01 02 02 01 01 02 01 02 05 01 01 01 01 01 01 02 03 09 08 6c 07 b8 0b 02 b0 04 01 0c dd ff ff ff 01 da 05 21 b5 3d bb 00",
+        "00 04 02 81 29 01 01 03 04 10 01 01 01 01 01 02 02 01 01 02 01 02 05 01 01 01 01 01 01 02 03 09 08 6c 07 b8 0b 02 b0 04 01 0c dd ff ff ff 01 da 05 c5 bc 25 6a 00",
     ),
     (
         "device_info",
-        "00 04 01 82 03 01 01 0c ef cd ab 89 67 45 23 01 01 02 03 09 01 08 08 08 03 08 10 27 01 03 e8 03 01 02 32 14 a0 0f 0c 65 78 6f 67 6c 6f 76 65 2d 73 69 6d 52 b2 b2 32 00",
+        "00 04 02 82 03 01 01 0c ef cd ab 89 67 45 23 01 01 02 03 09 02 08 08 08 03 08 10 27 01 03 e8 03 01 02 32 14 a0 0f 0c 65 78 6f 67 6c 6f 76 65 2d 73 69 6d 32 a7 3c f6 00",
     ),
-    ("ack", "00 04 01 83 04 01 01 07 06 01 47 51 2e a1 00"),
+    ("ack", "00 04 02 83 04 01 01 07 06 01 2e d6 6a 7a 00"),
+    ("stop", "00 04 02 04 05 01 01 05 b2 f9 84 ca 00"),
+    ("rearm", "00 04 02 09 06 01 01 05 06 aa 95 b5 00"),
+    (
+        "sample_latched",
+        "00 04 02 81 2a 01 01 03 ec 13 01 01 01 01 01 02 05 01 01 03 05 02 01 01 01 01 01 01 01 01 01 01 05 d7 3e e3 cb 00",
+    ),
 ];
 
 #[test]

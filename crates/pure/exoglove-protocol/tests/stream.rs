@@ -177,7 +177,8 @@ fn oversized_run_is_skipped_with_bounded_memory() {
 fn other_versions_and_kinds_are_rejected_not_corrupt() {
     use exoglove_protocol::crc32c;
     let mut dec = Decoder::new();
-    for (version, kind) in [(2u8, 0x03u8), (1, 0x7f)] {
+    // Version 1 (before the latching Stop) and a future 3 are both refused.
+    for (version, kind) in [(1u8, 0x03u8), (3, 0x03), (2, 0x7f)] {
         let mut raw = vec![version, kind, 1, 0, 0, 0];
         raw.extend(crc32c(&raw).to_le_bytes());
         let mut line = vec![0];
@@ -189,13 +190,14 @@ fn other_versions_and_kinds_are_rejected_not_corrupt() {
         assert!(!e.is_corrupt(), "{e}");
         match e {
             DecodeError::UnsupportedVersion { found, supported } => {
-                assert_eq!((found, supported), (2, 1));
+                assert_eq!(found, version);
+                assert_eq!(supported, 2);
             }
             DecodeError::UnknownKind { code } => assert_eq!(code, 0x7f),
             other => panic!("{other}"),
         }
     }
-    assert_eq!(dec.stats().frames_rejected, 2);
+    assert_eq!(dec.stats().frames_rejected, 3);
     assert_eq!(dec.stats().frames_corrupt, 0);
 }
 
@@ -206,22 +208,22 @@ fn bad_fields_are_named() {
     let cases: [(&[u8], &str); 4] = [
         // SetWatchdog with timeout 0.
         (
-            &[1, 0x05, 1, 0, 0, 0, 0, 0],
+            &[2, 0x05, 1, 0, 0, 0, 0, 0],
             "SetWatchdog (0x05): timeout_ms = 0 is not allowed",
         ),
         // Ack of a glove->host kind.
         (
-            &[1, 0x83, 1, 0, 0, 0, 0x81, 0],
+            &[2, 0x83, 1, 0, 0, 0, 0x81, 0],
             "Ack (0x83): command = 129 is not allowed",
         ),
         // Heartbeat with a trailing byte.
         (
-            &[1, 0x03, 1, 0, 0, 0, 9],
+            &[2, 0x03, 1, 0, 0, 0, 9],
             "Heartbeat (0x03) body of 5 bytes has trailing bytes: its fields take 4",
         ),
         // Actuate claiming 17 pressures.
         (
-            &[1, 0x02, 1, 0, 0, 0, 0, 0, 0, 0, 17],
+            &[2, 0x02, 1, 0, 0, 0, 0, 0, 0, 0, 17],
             "Actuate (0x02): pressures = 17 exceeds the maximum of 16",
         ),
     ];

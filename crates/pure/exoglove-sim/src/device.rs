@@ -198,7 +198,15 @@ impl SimDevice {
             }
             CommandBody::Heartbeat => AckResult::Accepted,
             CommandBody::Stop => {
+                // Latches: no Actuate is obeyed until an explicit Rearm, so a
+                // host that keeps commanding cannot undo a Stop it did not send.
                 self.vent();
+                self.status |= StatusFlags::STOP_LATCHED;
+                AckResult::Accepted
+            }
+            CommandBody::Rearm => {
+                // Outputs stay vented until the next Actuate.
+                self.status -= StatusFlags::STOP_LATCHED;
                 AckResult::Accepted
             }
             CommandBody::SetWatchdog { timeout_ms } => {
@@ -226,7 +234,9 @@ impl SimDevice {
                 AckResult::Accepted
             }
             CommandBody::Actuate(a) => {
-                if a.pressures.len() > self.setpoints_kpa.len() {
+                if self.status.contains(StatusFlags::STOP_LATCHED) {
+                    AckResult::Refused
+                } else if a.pressures.len() > self.setpoints_kpa.len() {
                     AckResult::ChannelCount
                 } else if a.pressures.iter().any(|p| *p > self.max_pressure) {
                     self.status |= StatusFlags::OVERPRESSURE;

@@ -208,3 +208,86 @@ fn stop_vents_every_muscle_and_releases_every_brake_at_once() {
         "Stop is not a watchdog trip"
     );
 }
+
+fn actuate_150_kpa_brakes_0_1() -> CommandBody {
+    let mut pressures = ArrayVec::new();
+    pressures.push(Pressure::from_kpa(150.0).unwrap());
+    pressures.push(Pressure::from_kpa(90.0).unwrap());
+    CommandBody::Actuate(Actuate {
+        brakes: ChannelMask::from_channels([0, 1]).unwrap(),
+        pressures,
+    })
+}
+
+fn last_ack(out: &[Frame]) -> AckResult {
+    match out.last() {
+        Some(Frame::Ack(a)) => a.result,
+        other => panic!("no Ack: {other:?}"),
+    }
+}
+
+/// A Stop latches: the next Actuates are refused (Ack Refused, outputs stay
+/// vented, brakes released) until an explicit Rearm; after the Rearm the
+/// outputs are still vented until the next Actuate, which is obeyed.
+#[test]
+fn stop_latches_until_rearm() {
+    let mut dev = device();
+    let mut out = Vec::new();
+    dev.handle(&cmd(1, actuate_150_kpa_brakes_0_1()), 0, &mut out);
+    assert!(!dev.status().contains(StatusFlags::VENTED));
+    dev.handle(&cmd(2, CommandBody::Stop), 1000, &mut out);
+    assert_eq!(last_ack(&out), AckResult::Accepted);
+    assert!(
+        dev.status()
+            .contains(StatusFlags::VENTED | StatusFlags::STOP_LATCHED)
+    );
+    // The host's force loop keeps sending Actuate at 1 kHz: every one refused.
+    for (i, t) in (2000..50_000).step_by(1000).enumerate() {
+        out.clear();
+        let seq = 3 + u32::try_from(i).unwrap();
+        dev.handle(&cmd(seq, actuate_150_kpa_brakes_0_1()), t, &mut out);
+        assert_eq!(last_ack(&out), AckResult::Refused, "at {t} us");
+        dev.poll(t, &mut out, 8);
+        assert!(
+            dev.status().contains(
+                StatusFlags::VENTED | StatusFlags::STOP_LATCHED | StatusFlags::COMMAND_REJECTED
+            ),
+            "{:?}",
+            dev.status()
+        );
+    }
+    dev.poll(500_000, &mut out, 8);
+    assert!(dev.pressures_kpa().iter().all(|p| *p < 0.1));
+    // Heartbeats are still accepted (and do not lift the latch).
+    out.clear();
+    dev.handle(&cmd(100, CommandBody::Heartbeat), 500_000, &mut out);
+    assert!(dev.status().contains(StatusFlags::STOP_LATCHED));
+    // Rearm lifts the latch; outputs stay vented until the next Actuate.
+    out.clear();
+    dev.handle(&cmd(101, CommandBody::Rearm), 501_000, &mut out);
+    assert_eq!(last_ack(&out), AckResult::Accepted);
+    assert!(!dev.status().contains(StatusFlags::STOP_LATCHED));
+    assert!(dev.status().contains(StatusFlags::VENTED));
+    out.clear();
+    dev.handle(&cmd(102, actuate_150_kpa_brakes_0_1()), 502_000, &mut out);
+    assert!(!dev.status().contains(StatusFlags::VENTED));
+    for t in (503_000..900_000).step_by(1000) {
+        dev.handle(&cmd(103, CommandBody::Heartbeat), t, &mut out);
+        dev.poll(t, &mut out, 8);
+    }
+    assert!(dev.pressures_kpa()[0] > 100.0, "{:?}", dev.pressures_kpa());
+}
+
+/// A watchdog trip vents but does not latch: the host's next Actuate resumes.
+#[test]
+fn a_watchdog_trip_is_not_a_stop_latch() {
+    let mut dev = device();
+    let mut out = Vec::new();
+    dev.handle(&cmd(1, actuate_150_kpa_brakes_0_1()), 0, &mut out);
+    dev.poll(200_000, &mut out, 8);
+    assert!(dev.status().contains(StatusFlags::WATCHDOG_TRIPPED));
+    assert!(!dev.status().contains(StatusFlags::STOP_LATCHED));
+    out.clear();
+    dev.handle(&cmd(2, actuate_150_kpa_brakes_0_1()), 201_000, &mut out);
+    assert!(!dev.status().contains(StatusFlags::VENTED));
+}

@@ -70,6 +70,7 @@ pub fn command_body() -> impl Strategy<Value = CommandBody> {
         }),
         Just(CommandBody::StartStreaming),
         Just(CommandBody::StopStreaming),
+        Just(CommandBody::Rearm),
     ]
 }
 
