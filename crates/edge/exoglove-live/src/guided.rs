@@ -6,15 +6,16 @@
 //! PIP joints at the block angle; DIP joints at Eq 16 of it, as the paper
 //! prescribes, since a DIP cannot be pressed onto the block).
 
-use exoglove_calib::finger::{PhalanxOptions, dip_posture, phalanges};
+use exoglove_calib::finger::{PhalanxOptions, dip_posture};
 use exoglove_calib::{
     Bounds, CalibError, JointCalibration, JointProblem, Method, Objective, Options, Posture,
     calibrate_joint,
 };
-use exoglove_core::Angle;
+use exoglove_core::{Angle, HandPhalanges, ModelError};
 use exoglove_device::{Captured, GloveSession, SessionError};
 use exoglove_glove::{GloveDescription, JointKind, JointSpec};
-use std::collections::BTreeMap;
+use exoglove_publish::StillnessMsg;
+use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
 /// What went wrong during guided calibration.
@@ -46,6 +47,10 @@ pub enum GuidedError {
     /// The calibration engine refused a joint.
     #[error(transparent)]
     Calib(#[from] CalibError),
+    /// The calibrated linkages give a phalanx length that is not finite and
+    /// positive.
+    #[error(transparent)]
+    Phalanx(#[from] ModelError),
     /// The participant gave up.
     #[error("calibration cancelled")]
     Cancelled,
@@ -81,15 +86,11 @@ pub struct GuidedConfig {
     pub blocks: Vec<Angle>,
     /// Samples captured per posture.
     pub samples_per_posture: usize,
-    /// Samples in the stillness window.
-    pub stillness_window: usize,
-    /// Still when every joint's alpha sd over the window is below this.
-    pub stillness_sd: Angle,
+    /// When the fingers count as held still (the dashboard's wizard applies
+    /// the same, [`Stillness::to_msg`]).
+    pub stillness: Stillness,
     /// Give up on a posture after this long.
     pub settle_timeout: Duration,
-    /// Never capture sooner than this after a placement (samples from before
-    /// it may still be on the line, and a finger takes time to arrive).
-    pub min_settle: Duration,
     /// Bounds are the nominal (ruler) h plus and minus this, mm.
     pub bounds_margin_mm: f64,
     /// Calibration method.
@@ -105,10 +106,8 @@ impl Default for GuidedConfig {
         GuidedConfig {
             blocks: [0.0, 30.0, 60.0, 90.0].map(Angle::from_deg).to_vec(),
             samples_per_posture: 200,
-            stillness_window: 150,
-            stillness_sd: Angle::from_deg(0.2),
+            stillness: Stillness::DEFAULT,
             settle_timeout: Duration::from_secs(20),
-            min_settle: Duration::from_millis(300),
             bounds_margin_mm: 5.0,
             method: Method::Optimal,
             // Least squares, not the paper's minimax: over the whole flexion
@@ -123,15 +122,145 @@ impl Default for GuidedConfig {
     }
 }
 
+/// The one definition of "held still", for guided calibration here and for
+/// the dashboard's wizard (which receives these values as a
+/// [`StillnessMsg`]): every joint's link angle alpha has a standard
+/// deviation below [`sd_max`](Self::sd_max) over the last
+/// [`window`](Self::window) of samples (device time; the samples must span
+/// the whole window), and at least [`min_settle`](Self::min_settle) has
+/// passed since the placement.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stillness {
+    /// The window over which alpha's spread is measured (device time).
+    pub window: Duration,
+    /// Still when every joint's alpha sd over the window is below this.
+    pub sd_max: Angle,
+    /// Never still sooner than this after a placement (samples from before
+    /// it may still be on the line, and a finger takes time to arrive).
+    pub min_settle: Duration,
+}
+
+impl Stillness {
+    /// 150 ms (150 samples at the default 1 kHz), 0.2 deg, 300 ms.
+    pub const DEFAULT: Stillness = Stillness {
+        window: Duration::from_millis(150),
+        sd_max: Angle::from_rad(0.2 * std::f64::consts::PI / 180.0),
+        min_settle: Duration::from_millis(300),
+    };
+
+    /// Whether a finger is still: `window`'s samples span the whole window,
+    /// its largest alpha sd is below [`sd_max`](Self::sd_max), and
+    /// `since_placement` is at least [`min_settle`](Self::min_settle).
+    pub fn is_still(&self, window: &StillnessWindow, since_placement: Duration) -> bool {
+        window.full() && window.worst().1 < self.sd_max && since_placement >= self.min_settle
+    }
+
+    /// The wire form the dashboard reads (milliseconds and degrees).
+    pub fn to_msg(&self) -> StillnessMsg {
+        StillnessMsg {
+            window_ms: self.window.as_secs_f64() * 1e3,
+            sd_max_deg: self.sd_max.deg(),
+            min_settle_ms: self.min_settle.as_secs_f64() * 1e3,
+        }
+    }
+}
+
+impl Default for Stillness {
+    /// [`Stillness::DEFAULT`].
+    fn default() -> Self {
+        Stillness::DEFAULT
+    }
+}
+
+/// The last [`Stillness::window`] of alpha, per joint, by device time.
+#[derive(Debug, Clone)]
+pub struct StillnessWindow {
+    window_us: u64,
+    /// `(device_time_us, alpha per joint in radians)`, oldest first.
+    samples: VecDeque<(u64, Vec<f64>)>,
+    /// A sample has fallen out of the window since the last clear: the
+    /// samples kept span the whole window.
+    spans: bool,
+    joints: usize,
+}
+
+impl StillnessWindow {
+    /// An empty window of `joints` joints.
+    pub fn new(stillness: &Stillness, joints: usize) -> StillnessWindow {
+        StillnessWindow {
+            window_us: u64::try_from(stillness.window.as_micros()).unwrap_or(u64::MAX),
+            samples: VecDeque::new(),
+            spans: false,
+            joints,
+        }
+    }
+
+    /// Adds the alpha of every joint at `device_time_us`, dropping what falls
+    /// out of the window. A time before the newest (a device that
+    /// restarted) starts the window afresh.
+    pub fn push(&mut self, device_time_us: u64, alphas: &[Angle]) {
+        if self
+            .samples
+            .back()
+            .is_some_and(|(t, _)| device_time_us < *t)
+        {
+            self.samples.clear();
+            self.spans = false;
+        }
+        self.samples
+            .push_back((device_time_us, alphas.iter().map(|a| a.rad()).collect()));
+        while let Some((t, _)) = self.samples.front()
+            && device_time_us - t > self.window_us
+        {
+            self.samples.pop_front();
+            self.spans = true;
+        }
+    }
+
+    /// Whether the samples span the whole window.
+    pub fn full(&self) -> bool {
+        self.spans && self.samples.len() >= 2
+    }
+
+    /// How much of the window the samples span, 0..=1.
+    pub fn fill(&self) -> f64 {
+        if self.full() {
+            return 1.0;
+        }
+        match (self.samples.front(), self.samples.back()) {
+            (Some((a, _)), Some((b, _))) if self.window_us > 0 => {
+                ((b - a) as f64 / self.window_us as f64).min(1.0)
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// The joint (index) whose alpha has the largest sd over the window,
+    /// and that sd (zero with fewer than two samples).
+    pub fn worst(&self) -> (usize, Angle) {
+        let (joint, sd_rad) = (0..self.joints)
+            .map(|i| {
+                let xs = self
+                    .samples
+                    .iter()
+                    .filter_map(move |(_, a)| a.get(i).copied());
+                (i, sd(xs))
+            })
+            .fold((0, 0.0_f64), |a, b| if b.1 > a.1 { b } else { a });
+        (joint, Angle::from_rad(sd_rad))
+    }
+}
+
 /// The result of a guided calibration.
 #[derive(Debug, Clone)]
 pub struct GuidedResult {
     /// One calibration per joint, in description order.
     pub joints: Vec<JointCalibration>,
-    /// Phalanx lengths by finger and phalanx (`mp`, `pip`, `dip`), mm.
-    pub phalanx_mm: BTreeMap<String, BTreeMap<String, f64>>,
+    /// Phalanx lengths of every finger with calibrated PIP and DIP joints.
+    pub phalanges: HandPhalanges,
 }
 
+/// Sample standard deviation.
 fn sd(xs: impl Iterator<Item = f64> + Clone) -> f64 {
     let n = xs.clone().count() as f64;
     if n < 2.0 {
@@ -259,7 +388,7 @@ fn settle_and_capture(
 ) -> Result<Vec<Vec<Angle>>, GuidedError> {
     let n_joints = desc.joints.len();
     let start = Instant::now();
-    let mut window: Vec<Vec<f64>> = vec![Vec::new(); n_joints];
+    let mut window = StillnessWindow::new(&cfg.stillness, n_joints);
     let mut last_sample = Instant::now();
     // Settle.
     loop {
@@ -273,32 +402,24 @@ fn settle_and_capture(
         }
         last_sample = Instant::now();
         for c in batch.iter() {
-            for (w, a) in window.iter_mut().zip(alphas(desc, c)) {
-                w.push(a.rad());
-                if w.len() > cfg.stillness_window {
-                    w.remove(0);
-                }
-            }
+            window.push(c.sample.device_time_us, &alphas(desc, c));
         }
-        let full = window.iter().all(|w| w.len() >= cfg.stillness_window);
-        let (worst, worst_sd) = window
-            .iter()
-            .enumerate()
-            .map(|(i, w)| (i, sd(w.iter().copied())))
-            .fold((0, 0.0_f64), |a, b| if b.1 > a.1 { b } else { a });
-        let fill =
-            window.iter().map(Vec::len).min().unwrap_or(0) as f64 / cfg.stillness_window as f64;
-        participant.progress(Phase::Settling, fill.min(1.0), Angle::from_rad(worst_sd));
-        if full && worst_sd < cfg.stillness_sd.rad() && placed.elapsed() >= cfg.min_settle {
+        let (worst, worst_sd) = window.worst();
+        participant.progress(Phase::Settling, window.fill(), worst_sd);
+        if cfg.stillness.is_still(&window, placed.elapsed()) {
             break;
         }
         if start.elapsed() > cfg.settle_timeout {
             return Err(GuidedError::NotStill {
                 block,
                 waited_s: start.elapsed().as_secs_f64(),
-                joint: desc.joints[worst].name.to_string(),
-                sd: Angle::from_rad(worst_sd),
-                limit: cfg.stillness_sd,
+                joint: desc
+                    .joints
+                    .get(worst)
+                    .map(|j| j.name.to_string())
+                    .unwrap_or_default(),
+                sd: worst_sd,
+                limit: cfg.stillness.sd_max,
             });
         }
     }
@@ -340,32 +461,14 @@ pub fn solve(
         let problem = joint_problem(spec, per_block, cfg.bounds_margin_mm);
         joints.push(calibrate_joint(&problem, &cfg.method, &cfg.options)?);
     }
-    let mut phalanx_mm: BTreeMap<String, BTreeMap<String, f64>> = BTreeMap::new();
-    let find = |finger: &str, kind: JointKind| {
+    // The phalanx rule on the calibrated h1..h4.
+    let phalanges = cfg.phalanx.rule().hand_mm(
         desc.joints
             .iter()
             .zip(&joints)
-            .find(|(s, _)| s.name.finger.as_str() == finger && s.name.kind == kind)
-            .map(|(_, c)| c)
-    };
-    for spec in &desc.joints {
-        let finger = spec.name.finger.as_str();
-        if phalanx_mm.contains_key(finger) {
-            continue;
-        }
-        if let (Some(pip), Some(dip)) = (find(finger, JointKind::Pip), find(finger, JointKind::Dip))
-        {
-            let p = phalanges(find(finger, JointKind::Mp), pip, dip, &cfg.phalanx);
-            let mut m = BTreeMap::new();
-            if let Some(mp) = p.mp {
-                m.insert("mp".to_owned(), mp.value_mm);
-            }
-            m.insert("pip".to_owned(), p.pip.value_mm);
-            m.insert("dip".to_owned(), p.dip.value_mm);
-            phalanx_mm.insert(finger.to_owned(), m);
-        }
-    }
-    Ok(GuidedResult { joints, phalanx_mm })
+            .map(|(spec, c)| (spec.name, &c.geometry.h_mm)),
+    )?;
+    Ok(GuidedResult { joints, phalanges })
 }
 
 /// A calibrated joint's error against a known true geometry over a flexion
@@ -391,4 +494,52 @@ pub fn error_against_truth(
         Angle::from_rad((sum2 / n as f64).sqrt()),
         Angle::from_rad(max),
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn deg(x: f64) -> Angle {
+        Angle::from_deg(x)
+    }
+
+    /// Still once the samples span the window, their spread is below the
+    /// limit and the finger has had `min_settle`; a restarted device clock
+    /// starts the window afresh.
+    #[test]
+    fn stillness_needs_a_full_quiet_window_and_time_since_the_placement() {
+        let s = Stillness::DEFAULT;
+        let mut w = StillnessWindow::new(&s, 2);
+        let settled = s.min_settle;
+        for t_us in (0..=150_000).step_by(1000) {
+            w.push(t_us, &[deg(10.0), deg(20.0)]);
+        }
+        // 0..=150 ms spans the window exactly: nothing fell out yet.
+        assert!(!w.full());
+        assert!(!s.is_still(&w, settled));
+        w.push(151_000, &[deg(10.0), deg(20.0)]);
+        assert!(w.full() && (w.fill() - 1.0).abs() < 1e-12);
+        assert!(s.is_still(&w, settled));
+        assert!(!s.is_still(&w, settled - Duration::from_millis(1)));
+        // Joint 1 jumps by 5 deg: one sample of 151 gives an sd of about 0.4 deg.
+        w.push(152_000, &[deg(10.0), deg(25.0)]);
+        let (joint, sd) = w.worst();
+        assert_eq!(joint, 1);
+        assert!(sd > s.sd_max, "{sd:?}");
+        assert!(!s.is_still(&w, settled));
+        // The device restarted: a fresh, not yet full, window.
+        w.push(5, &[deg(10.0), deg(20.0)]);
+        assert!(!w.full());
+        assert_eq!(w.worst().1, Angle::ZERO);
+    }
+
+    /// The dashboard's wire form carries the same values, in named units.
+    #[test]
+    fn stillness_on_the_wire_is_in_ms_and_degrees() {
+        let m = Stillness::DEFAULT.to_msg();
+        assert!((m.window_ms - 150.0).abs() < 1e-9, "{m:?}");
+        assert!((m.sd_max_deg - 0.2).abs() < 1e-12, "{m:?}");
+        assert!((m.min_settle_ms - 300.0).abs() < 1e-9, "{m:?}");
+    }
 }

@@ -9,7 +9,12 @@
 //! * [`profile`]: versioned JSON calibration profiles per user and wearing,
 //!   stored atomically in the platform data directory.
 //! * [`guided`]: guided calibration on a live device: the block postures,
-//!   stillness detection, capture, the calibration engine, the profile.
+//!   stillness detection (the one definition of "held still",
+//!   [`guided::Stillness`], which the dashboard's wizard applies too),
+//!   capture, the calibration engine, the profile.
+//! * [`state`]: the live session's state (calibrations in use, device,
+//!   recording) and the `hello` the dashboard and the recording's sidecar
+//!   announce.
 //!
 //! Edge crate: it does I/O and reads the clock. The math is in the pure
 //! crates it calls (`exoglove-core`, `exoglove-calib`, `exoglove-glove`).
@@ -18,6 +23,8 @@ pub mod force;
 pub mod guided;
 pub mod pipeline;
 pub mod profile;
+pub mod state;
 
 pub use pipeline::{Actuator, Connector, Pipeline, PipelineConfig, PipelineReport, Smoothing};
 pub use profile::{Profile, ProfileError, ProfileStore};
+pub use state::{DeviceIdentity, LiveState, StateError};

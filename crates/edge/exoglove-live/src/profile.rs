@@ -8,7 +8,6 @@
 use exoglove_calib::JointCalibration;
 use exoglove_core::Geometry;
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -155,7 +154,7 @@ pub struct Profile {
     /// Per-joint calibrations, in description order.
     pub joints: Vec<JointProfile>,
     /// Phalanx lengths by finger and phalanx, mm, where a finger is complete.
-    pub phalanx_mm: BTreeMap<String, BTreeMap<String, f64>>,
+    pub phalanx_mm: exoglove_publish::PhalanxMmJson,
 }
 
 /// Formats a device id as in profiles and messages.

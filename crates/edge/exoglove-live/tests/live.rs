@@ -64,8 +64,9 @@ fn guided_calibration_then_live_angles_match_the_hidden_truth() {
     let result = guided::run(&mut session, &d, &mut SimulatedUser::new(&sim), &gcfg).unwrap();
     session.close();
     assert_eq!(result.joints.len(), 8);
-    let index = &result.phalanx_mm["index"];
-    assert!(index.contains_key("mp") && index.contains_key("pip") && index.contains_key("dip"));
+    let index = &result.phalanges[&exoglove_core::Finger::Index];
+    let kinds: Vec<_> = index.by_kind_mm().map(|(k, _)| k.as_str()).collect();
+    assert_eq!(kinds, ["mp", "pip", "dip"]);
     for (spec, cal) in d.joints.iter().zip(&result.joints) {
         let truth = sim.device().hand().truth(&spec.name.to_string()).unwrap();
         let hi = if spec.name.kind == exoglove_glove::JointKind::Dip {
@@ -74,7 +75,9 @@ fn guided_calibration_then_live_angles_match_the_hidden_truth() {
             Angle::from_deg(90.0)
         };
         let (rms, max) = guided::error_against_truth(cal, &truth, (Angle::ZERO, hi), 90).unwrap();
-        // Reference (notes section 3, 4 postures, 0.5 deg placement): median RMS 0.29, max 0.52.
+        // At the reference noise (four postures, 0.5 deg placement sd) this
+        // protocol's full-range error is about 0.29 deg RMS (median) and
+        // 0.52 deg max.
         // One draw can be unlucky; 1.5 deg max is far outside what a correct pipeline gives.
         assert!(
             rms.deg() < 1.0 && max.deg() < 1.5,

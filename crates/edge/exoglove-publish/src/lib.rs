@@ -37,7 +37,10 @@ pub mod sidecar;
 pub mod udp_json;
 
 pub use crate::csv::{CsvRecorder, RecordingError, read_recording};
-pub use message::{HelloMsg, JointInfo, JointValue, Message, SampleMsg, StatusMsg};
+pub use message::{
+    HelloMsg, JointInfo, JointValue, Message, PhalanxMmJson, SampleMsg, StatusMsg, StillnessMsg,
+    phalanx_mm_json,
+};
 pub use osc::OscPublisher;
 pub use replay::{Recording, ReplayClock, ReplayError};
 pub use sidecar::SidecarError;

@@ -6,6 +6,7 @@
 //! Each message has a `"type"` tag: `hello` (once per connection), `sample`
 //! (every frame), `status` (about once a second).
 
+use exoglove_core::{Finger, HandPhalanges, JointName, PhalanxRule};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -91,7 +92,69 @@ pub struct HelloMsg {
     /// The joints, in description order.
     pub joints: Vec<JointInfo>,
     /// Phalanx lengths by finger and phalanx (`{"index": {"mp": 42.9, ...}}`), mm.
-    pub phalanx_mm: BTreeMap<String, BTreeMap<String, f64>>,
+    pub phalanx_mm: PhalanxMmJson,
+}
+
+/// Phalanx lengths as JSON writes them: by finger name, then by the name of
+/// the joint whose phalanx it is (`{"index": {"dip": 16.7, "mp": 42.9,
+/// "pip": 24.2}}`), mm. Built from the typed [`HandPhalanges`] by
+/// [`phalanx_mm_json`] only.
+pub type PhalanxMmJson = BTreeMap<String, BTreeMap<String, f64>>;
+
+/// The JSON shape of a hand's phalanx lengths (the `phalanx_mm` of `hello`
+/// and of a calibration profile): the one conversion from the typed map.
+pub fn phalanx_mm_json(hand: &HandPhalanges) -> PhalanxMmJson {
+    hand.iter()
+        .map(|(finger, lengths)| {
+            let by_kind = lengths
+                .by_kind_mm()
+                .map(|(kind, mm)| (kind.as_str().to_owned(), mm))
+                .collect();
+            (finger.as_str().to_owned(), by_kind)
+        })
+        .collect()
+}
+
+/// Phalanx lengths by `rule` from the h1..h4 of `joints`, finger by finger:
+/// a finger whose joints are not named `finger.joint`, that lacks a PIP or
+/// a DIP joint, or whose lengths come out invalid (not finite and positive)
+/// is left out, so that a client draws its default lengths for it.
+pub fn hand_phalanges(joints: &[JointInfo], rule: &PhalanxRule) -> HandPhalanges {
+    let named: Vec<(JointName, &[f64; 4])> = joints
+        .iter()
+        .filter_map(|j| Some((JointName::parse(&j.name)?, &j.h_mm)))
+        .collect();
+    Finger::ALL
+        .into_iter()
+        .filter_map(|finger| {
+            let of_finger = named.iter().filter(|(n, _)| n.finger == finger).copied();
+            let mut hand = rule.hand_mm(of_finger).ok()?;
+            hand.remove(&finger).map(|l| (finger, l))
+        })
+        .collect()
+}
+
+impl HelloMsg {
+    /// The `hello` of a glove whose joints are `joints` (description order),
+    /// with the phalanx lengths of [`PhalanxRule::PAPER`] on their h1..h4
+    /// ([`hand_phalanges`]): what the live pipeline, a replay without a
+    /// sidecar and the dashboard's synthetic example all send.
+    pub fn new(
+        software_version: String,
+        device_id: Option<String>,
+        firmware: Option<String>,
+        joints: Vec<JointInfo>,
+    ) -> HelloMsg {
+        let phalanx_mm = phalanx_mm_json(&hand_phalanges(&joints, &PhalanxRule::PAPER));
+        HelloMsg {
+            schema_version: SCHEMA_VERSION,
+            software_version,
+            device_id,
+            firmware,
+            joints,
+            phalanx_mm,
+        }
+    }
 }
 
 /// Pipeline health, about once a second.
@@ -173,4 +236,22 @@ pub fn hello_json(hello: &HelloMsg) -> String {
 /// `status` as one line of tagged JSON (`{"type":"status",...}`).
 pub fn status_json(status: &StatusMsg) -> String {
     MessageRef::Status(status).to_json()
+}
+
+/// When a finger counts as held still, as the dashboard's calibration wizard
+/// applies it to the live stream (`GET /api/info`, `stillness`): every
+/// joint's link angle alpha has a standard deviation below `sd_max_deg` over
+/// the last `window_ms` of samples (the samples span the whole window), and
+/// at least `min_settle_ms` have passed since the finger was placed. The
+/// definition and its values are guided calibration's
+/// (`exoglove_live::guided::Stillness`); this is their wire form.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StillnessMsg {
+    /// Length of the window, milliseconds.
+    pub window_ms: f64,
+    /// Largest standard deviation of alpha over the window, degrees.
+    pub sd_max_deg: f64,
+    /// Shortest time from the placement to a capture, milliseconds.
+    pub min_settle_ms: f64,
 }
