@@ -20,14 +20,11 @@
   const WS_MAX_RATE_HZ = 120;
   // Wizard.
   const POSTURES_DEG = [0, 30, 60, 90];
-  const STILL_WINDOW_MS = 600;
-  const STILL_MIN_SPAN_MS = 400;
-  const STILL_SLOPE_DEG_S = 3;       // still: |d alpha / dt| below this...
-  const STILL_JITTER_DEG = 0.5;      // ...and residual spread below this,
-  const STILL_HOLD_MS = 500;         // for this long, then capture starts
-  const MOVED_SLOPE_DEG_S = 6;       // moving this fast during a capture aborts it
+  // "Held still" is the server's definition (GET /api/info, `stillness`:
+  // window_ms, sd_max_deg, min_settle_ms), the one guided calibration uses;
+  // the page holds no thresholds of its own.
   const CAPTURE_SAMPLES = 40;
-  const METER_FULL_DEG_S = 30;
+  const METER_FULL_X_LIMIT = 5;      // the motion meter's full scale, in multiples of the limit
 
   const $ = (sel) => document.querySelector(sel);
   const esc = (s) => String(s).replace(/[&<>"']/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;', "'": '&#39;' }[c]));
@@ -938,9 +935,10 @@
     index: 0,               // posture index
     phase: 'waiting',       // placing | waiting | capturing
     placeError: null,
-    buf: {},                // joint -> [[t, alpha_deg]] for stillness
-    stillSince: 0,
-    metric: null,           // {ready, slope, jitter, still}
+    buf: {},                // joint -> [[device_ms, alpha_deg]] for stillness
+    spans: {},              // joint -> its buffer spans the whole window
+    placedAt: null,         // device time (ms) of the first sample after the placement
+    metric: null,           // {ready, sd, limit, settled, still}
     capture: null,          // {n, alpha: {joint: [deg]}}
     captures: {},           // joint -> [{theta_deg, alpha_deg}]
     result: null,
@@ -977,7 +975,7 @@
         '<p class="instruction" id="wiz-instruction">Posture ' + (wiz.index + 1) + ' of ' + POSTURES_DEG.length + ': put the ' + esc(wiz.finger) + ' finger on the block at ' + b + '°</p>' +
         '<p class="hint">' + (simulated() ? 'Simulated device: the simulated user places the finger. ' : 'Rest the finger on the block and hold still; capture starts by itself once the finger is still. ') +
         (dip.length ? 'DIP follows the PIP posture: ' + fmt(blockThetaDeg(dip[0], b)) + '° (Eq 16).' : '') + '</p>' +
-        '<div class="wiz-row"><span class="meter-name" title="how fast the link angles change; the mark is the stillness threshold">motion</span><div class="meter" id="wiz-meter"><div class="fill" id="wiz-meter-fill"></div><div class="mark" style="left:' + (100 * STILL_SLOPE_DEG_S / METER_FULL_DEG_S) + '%"></div></div>' +
+        '<div class="wiz-row"><span class="meter-name" title="how much the link angles spread over the stillness window; the mark is the limit">motion</span><div class="meter" id="wiz-meter"><div class="fill" id="wiz-meter-fill"></div><div class="mark" style="left:' + (100 / METER_FULL_X_LIMIT) + '%"></div></div>' +
         '<span class="meter-label" id="wiz-still">stillness: measuring…</span></div>' +
         '<div class="wiz-row"><span class="meter-name">capture</span><div class="progress"><div class="fill" id="wiz-progress"></div></div></div>' +
         '<p class="hint" id="wiz-phase"></p>' +
@@ -1111,8 +1109,7 @@
 
   async function beginPosture() {
     const token = wiz.token;
-    wiz.buf = {};
-    wiz.stillSince = 0;
+    resetStillness();
     wiz.capture = null;
     wiz.metric = null;
     wiz.phase = 'waiting';
@@ -1129,7 +1126,7 @@
         return;
       }
       if (token !== wiz.token) return;
-      wiz.buf = {};
+      resetStillness();
       wiz.phase = 'waiting';
     }
     setPhase('Waiting for the finger to be still…');
@@ -1146,7 +1143,6 @@
     if (held.length) {
       // The finger rests on a virtual object, not on the block.
       wiz.held = { joints: held, contacts: m.force.contacts.slice(), since: wiz.held ? wiz.held.since : performance.now() };
-      wiz.stillSince = 0;
       if (wiz.phase === 'capturing') {
         wiz.capture = null;
         wiz.phase = 'waiting';
@@ -1160,21 +1156,13 @@
       wiz.held = null;
       setPhase('Waiting for the finger to be still…');
     }
-    for (const n of wiz.joints) {
-      const v = m.joints[n];
-      if (!v) continue;
-      let b = wiz.buf[n];
-      if (!b) b = wiz.buf[n] = [];
-      b.push([now, v.alpha_rad * DEG]);
-      while (b.length && b[0][0] < now - STILL_WINDOW_MS) b.shift();
-    }
-    const metric = stillness(now);
+    pushStillness(m);
+    const metric = stillness(m.device_time_us / 1000);
     wiz.metric = metric;
     if (wiz.phase === 'capturing') {
-      if (metric.ready && metric.slope > MOVED_SLOPE_DEG_S) {
+      if (metric.ready && !(metric.sd < metric.limit)) {
         wiz.capture = null;
         wiz.phase = 'waiting';
-        wiz.stillSince = 0;
         setPhase('The finger moved during the capture; hold it still on the block…');
         return;
       }
@@ -1190,35 +1178,56 @@
       if (wiz.capture.n >= CAPTURE_SAMPLES) finishCapture();
       return;
     }
-    if (metric.still) {
-      if (!wiz.stillSince) wiz.stillSince = now;
-      if (now - wiz.stillSince >= STILL_HOLD_MS) startCapture(false);
-    } else {
-      wiz.stillSince = 0;
+    if (metric.still) startCapture(false);
+  }
+
+  // "Held still", as the server defines it (exoglove_live::guided::Stillness,
+  // sent in /api/info): every joint's alpha has a standard deviation below
+  // sd_max_deg over the last window_ms of samples (device time; the samples
+  // span the whole window), and min_settle_ms have passed since the
+  // placement. The finger's figure is its worst joint's.
+  function stillnessDef() { return state.info && state.info.stillness; }
+
+  function resetStillness() {
+    wiz.buf = {};
+    wiz.spans = {};
+    wiz.placedAt = null;
+  }
+
+  function pushStillness(m) {
+    const def = stillnessDef();
+    if (!def) return;
+    const t = m.device_time_us / 1000;
+    if (wiz.placedAt === null) wiz.placedAt = t;
+    for (const n of wiz.joints) {
+      const v = m.joints[n];
+      if (!v) continue;
+      let b = wiz.buf[n];
+      // A device clock that went back (the device restarted) starts afresh.
+      if (!b || (b.length && t < b[b.length - 1][0])) { b = wiz.buf[n] = []; wiz.spans[n] = false; }
+      b.push([t, v.alpha_rad * DEG]);
+      while (b.length && t - b[0][0] > def.window_ms) { b.shift(); wiz.spans[n] = true; }
     }
   }
 
-  // Stillness of the finger from the live alpha stream: per joint, the
-  // least-squares slope over the last STILL_WINDOW_MS and the spread of the
-  // residuals about that line; the finger's figure is the worst joint's.
   function stillness(now) {
-    let slope = 0, jitter = 0, ready = wiz.joints.length > 0;
+    const def = stillnessDef();
+    if (!def) return { ready: false, sd: 0, limit: NaN, settled: false, still: false };
+    let sd = 0, ready = wiz.joints.length > 0;
     for (const n of wiz.joints) {
-      const b = (wiz.buf[n] || []).filter(([t]) => t >= now - STILL_WINDOW_MS);
-      if (b.length < 8 || b[b.length - 1][0] - b[0][0] < STILL_MIN_SPAN_MS) { ready = false; continue; }
+      const b = wiz.buf[n] || [];
+      if (!wiz.spans[n] || b.length < 2) { ready = false; continue; }
       const k = b.length;
-      let st = 0, sy = 0;
-      for (const [t, y] of b) { st += t; sy += y; }
-      const mt = st / k, my = sy / k;
-      let stt = 0, sty = 0;
-      for (const [t, y] of b) { stt += (t - mt) * (t - mt); sty += (t - mt) * (y - my); }
-      const a = stt > 0 ? sty / stt : 0; // deg per ms
+      let sy = 0;
+      for (const [, y] of b) sy += y;
+      const my = sy / k;
       let ss = 0;
-      for (const [t, y] of b) { const r = y - my - a * (t - mt); ss += r * r; }
-      slope = Math.max(slope, Math.abs(a) * 1000);
-      jitter = Math.max(jitter, Math.sqrt(ss / Math.max(1, k - 2)));
+      for (const [, y] of b) ss += (y - my) * (y - my);
+      const s = Math.sqrt(ss / (k - 1));
+      if (s > sd) sd = s;
     }
-    return { ready, slope, jitter, still: ready && slope < STILL_SLOPE_DEG_S && jitter < STILL_JITTER_DEG };
+    const settled = wiz.placedAt !== null && now - wiz.placedAt >= def.min_settle_ms;
+    return { ready, sd, limit: def.sd_max_deg, settled, still: ready && sd < def.sd_max_deg && settled };
   }
 
   function updateMeter() {
@@ -1235,9 +1244,9 @@
       fill.style.width = '0%';
       label.textContent = !fresh ? 'stillness: no data from the device' : 'stillness: measuring…';
     } else {
-      fill.style.width = Math.min(100, 100 * m.slope / METER_FULL_DEG_S) + '%';
+      fill.style.width = Math.min(100, 100 * m.sd / (METER_FULL_X_LIMIT * m.limit)) + '%';
       fill.classList.toggle('still', m.still);
-      label.textContent = (m.still ? 'still' : 'moving') + ' · ' + fmt(m.slope, 1) + ' °/s · spread ' + fmt(m.jitter, 2) + '°';
+      label.textContent = (m.still ? 'still' : 'moving') + ' · α sd ' + fmt(m.sd, 3) + '° (limit ' + fmt(m.limit, 3) + '°)';
     }
     if (btn) btn.disabled = wiz.phase !== 'waiting' || !fresh || !!wiz.held;
     const held = document.getElementById('wiz-held');
@@ -1255,6 +1264,8 @@
       if (wiz.forceNote) note.textContent = 'Force feedback stays on during the calibration: ' + wiz.forceNote + '.';
     }
     label.dataset.still = m && m.still ? '1' : '0';
+    const def = stillnessDef();
+    if (def) label.dataset.sdMaxDeg = String(def.sd_max_deg);
   }
 
   function startCapture(manual) {

@@ -185,6 +185,19 @@ test('the wizard calibrates one joint against the simulated device and shows E_m
     // The stillness meter runs while the simulated user places the finger.
     await page.waitForSelector('#wiz-meter');
     await page.waitForFunction(() => /still|moving/.test(document.querySelector('#wiz-still')?.textContent || ''), null, { timeout: 15000 });
+    // "Held still" is the server's definition: the page applies the
+    // thresholds of /api/info (the pipeline's guided calibration's), not
+    // constants of its own, and shows the limit it applies.
+    const still = await page.evaluate(async () => ({
+      served: (await (await fetch('/api/info')).json()).stillness,
+      used: window.exoglove.state.info.stillness,
+      limit: document.querySelector('#wiz-still').dataset.sdMaxDeg,
+      label: document.querySelector('#wiz-still').textContent,
+    }));
+    assert.deepEqual(Object.keys(still.served).sort(), ['min_settle_ms', 'sd_max_deg', 'window_ms']);
+    assert.deepEqual(still.used, still.served);
+    assert.equal(Number(still.limit), still.served.sd_max_deg);
+    assert.ok(still.label.includes('limit ' + still.served.sd_max_deg.toFixed(3) + '°'), still.label);
     const pauseAccepted = FORCE_EXPECTED && await page.waitForFunction(() => window.exoglove.wiz.forcePaused || window.exoglove.wiz.forceNote, null, { timeout: 15000 })
       .then(() => page.evaluate(() => window.exoglove.wiz.forcePaused));
     if (!EXTERNAL_CMD) assert.equal(pauseAccepted, true, 'the synthetic pipeline pauses force feedback for the wizard');

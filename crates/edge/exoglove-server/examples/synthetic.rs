@@ -41,7 +41,8 @@ use exoglove_core::{Angle, Geometry, JointModel, hand::dip_from_pip};
 use exoglove_glove::{GloveDescription, JointKind};
 use exoglove_publish::message::ForceMsg;
 use exoglove_publish::message::sample_json;
-use exoglove_publish::{HelloMsg, JointInfo, JointValue, SampleMsg, StatusMsg};
+use exoglove_live::guided::Stillness;
+use exoglove_publish::{HelloMsg, JointInfo, JointValue, SampleMsg, StatusMsg, StillnessMsg};
 use exoglove_server::{CalibrateRequest, CalibrateResponse, Control, Hub, JointFit, serve};
 use std::collections::BTreeMap;
 use std::io::BufRead;
@@ -213,13 +214,28 @@ struct World {
     force_pause_allowed: AtomicBool,
     start: Instant,
     hub: Hub,
-    hello: Mutex<HelloMsg>,
+    /// The joints as `hello` describes them (changed by `geometry` and by
+    /// the mock calibration).
+    infos: Mutex<Vec<JointInfo>>,
     last_fit: Mutex<Option<CalibrateResponse>>,
 }
 
 const MOVE_S: f64 = 0.4;
 
 impl World {
+    /// Changes the joints `hello` describes, then sends the new `hello`.
+    fn update_hello(&self, change: impl FnOnce(&mut [JointInfo])) {
+        let hello = {
+            let mut infos = self
+                .infos
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            change(&mut infos);
+            hello_of(infos.clone())
+        };
+        self.hub.set_hello(hello);
+    }
+
     /// Flexion of every joint now, degrees.
     fn thetas(&self, now: Instant) -> Vec<f64> {
         let t = now.duration_since(self.start).as_secs_f64();
@@ -268,20 +284,14 @@ impl World {
             .ok_or_else(|| format!("no joint {name:?} on this glove"))?;
         let model = JointModel::new(name, &geometry).map_err(|e| e.to_string())?;
         *joint.model() = (geometry, model);
-        let hello = {
-            let mut hello = self
-                .hello
-                .lock()
-                .unwrap_or_else(std::sync::PoisonError::into_inner);
-            for j in hello.joints.iter_mut().filter(|j| j.name == name) {
+        self.update_hello(|infos| {
+            for j in infos.iter_mut().filter(|j| j.name == name) {
                 j.l1_mm = geometry.l1_mm;
                 j.h_mm = geometry.h_mm;
                 j.calibrated = true;
                 j.e_max_deg = None;
             }
-            hello.clone()
-        };
-        self.hub.set_hello(hello);
+        });
         Ok(())
     }
 
@@ -353,21 +363,14 @@ impl Control for Mock {
         }
         let response = CalibrateResponse { joints };
         // Like the pipeline: the new calibration shows in hello.
-        let hello = {
-            let mut hello = self
-                .0
-                .hello
-                .lock()
-                .unwrap_or_else(std::sync::PoisonError::into_inner);
-            for j in &mut hello.joints {
+        self.0.update_hello(|infos| {
+            for j in infos.iter_mut() {
                 if let Some(fit) = response.joints.get(&j.name) {
                     j.calibrated = true;
                     j.e_max_deg = Some(fit.e_max_deg);
                 }
             }
-            hello.clone()
-        };
-        self.0.hub.set_hello(hello);
+        });
         *self
             .0
             .last_fit
@@ -411,6 +414,12 @@ impl Control for Mock {
         true
     }
 
+    fn stillness(&self) -> StillnessMsg {
+        // The pipeline's own definition, so that the page behaves here as it
+        // does against `exoglove run`.
+        Stillness::DEFAULT.to_msg()
+    }
+
     fn pause_force_feedback(&self, for_s: f64) -> Result<(), String> {
         if !self.0.force_pause_allowed.load(Ordering::Relaxed) {
             return Err(
@@ -433,49 +442,33 @@ fn now_ns() -> u64 {
         .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
 }
 
-fn hello_of(joints: &[Joint]) -> HelloMsg {
-    let h = |name: &str, i: usize| {
-        joints
-            .iter()
-            .find(|j| j.name == name)
-            .map_or(0.0, |j| j.model().0.h_mm[i])
-    };
-    let mut phalanx_mm: BTreeMap<String, BTreeMap<String, f64>> = BTreeMap::new();
-    // The paper's rule: MP phalanx = h4(PIP) + h2(MP) + 10 mm, PIP phalanx =
-    // h4(DIP) + h2(PIP) + 10 mm, DIP phalanx = 0.691 x PIP phalanx.
-    for finger in ["thumb", "index", "middle"] {
-        let mut m = BTreeMap::new();
-        let pip_len = h(&format!("{finger}.dip"), 3) + h(&format!("{finger}.pip"), 1) + 10.0;
-        if finger != "thumb" {
-            m.insert(
-                "mp".to_owned(),
-                h(&format!("{finger}.pip"), 3) + h(&format!("{finger}.mp"), 1) + 10.0,
-            );
-        }
-        m.insert("pip".to_owned(), pip_len);
-        m.insert("dip".to_owned(), pip_len * 16.72 / 24.2);
-        phalanx_mm.insert(finger.to_owned(), m);
-    }
-    HelloMsg {
-        schema_version: exoglove_publish::message::SCHEMA_VERSION,
-        software_version: format!("{} (synthetic example)", env!("CARGO_PKG_VERSION")),
-        device_id: Some("5y47e71c".into()),
-        firmware: Some("0.0.0".into()),
-        joints: joints
-            .iter()
-            .map(|j| {
-                let geometry = j.model().0;
-                JointInfo {
-                    name: j.name.clone(),
-                    l1_mm: geometry.l1_mm,
-                    h_mm: geometry.h_mm,
-                    calibrated: false,
-                    e_max_deg: None,
-                }
-            })
-            .collect(),
-        phalanx_mm,
-    }
+/// The joints of the synthetic hand as `hello` describes them at the start:
+/// the nominal geometry, not calibrated.
+fn infos_of(joints: &[Joint]) -> Vec<JointInfo> {
+    joints
+        .iter()
+        .map(|j| {
+            let geometry = j.model().0;
+            JointInfo {
+                name: j.name.clone(),
+                l1_mm: geometry.l1_mm,
+                h_mm: geometry.h_mm,
+                calibrated: false,
+                e_max_deg: None,
+            }
+        })
+        .collect()
+}
+
+/// The synthetic device's `hello` for `joints` (phalanx lengths by the
+/// library's rule, as the pipeline sends them).
+fn hello_of(joints: Vec<JointInfo>) -> HelloMsg {
+    HelloMsg::new(
+        format!("{} (synthetic example)", env!("CARGO_PKG_VERSION")),
+        Some("5y47e71c".into()),
+        Some("0.0.0".into()),
+        joints,
+    )
 }
 
 /// Prints `exoglove_core`'s linkage points for every joint of the default
@@ -561,8 +554,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         });
     }
     let hub = Hub::new();
-    let hello = hello_of(&joints);
-    hub.set_hello(hello.clone());
+    let infos = infos_of(&joints);
+    hub.set_hello(hello_of(infos.clone()));
     let n = joints.len();
     let world = Arc::new(World {
         joints,
@@ -573,7 +566,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         force_pause_allowed: AtomicBool::new(true),
         start: Instant::now(),
         hub: hub.clone(),
-        hello: Mutex::new(hello),
+        infos: Mutex::new(infos),
         last_fit: Mutex::new(None),
     });
     let server = serve(bind, hub.clone(), Arc::new(Mock(world.clone())))?;

@@ -16,6 +16,7 @@
 //! another origin cannot send without a CORS preflight this server never
 //! grants.
 
+use exoglove_publish::StillnessMsg;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -43,6 +44,12 @@ pub trait Control: Send + Sync + 'static {
     fn sim_release(&self) -> Result<(), String> {
         Err("not a simulated device".into())
     }
+
+    /// When a finger counts as held still, for the wizard to apply to the
+    /// live stream before it captures a posture ([`Info::stillness`]). No
+    /// default: the pipeline's own definition (guided calibration's), so
+    /// that the page never holds a second one.
+    fn stillness(&self) -> StillnessMsg;
 
     /// True when the device is the simulator (the wizard then places the
     /// fingers itself through [`Control::sim_place`]). Default false.
@@ -162,6 +169,8 @@ pub struct Info {
     pub simulated: bool,
     /// WebSocket clients connected.
     pub clients: usize,
+    /// [`Control::stillness`]: the wizard's thresholds of "held still".
+    pub stillness: StillnessMsg,
 }
 
 /// Checks a calibration request before it reaches [`Control`]: at least

@@ -114,6 +114,7 @@ async fn info(State(app): State<AppState>) -> Json<Info> {
         software_version: env!("CARGO_PKG_VERSION").to_owned(),
         simulated: app.control.simulated(),
         clients: app.hub.clients(),
+        stillness: app.control.stillness(),
     })
 }
 

@@ -1,7 +1,9 @@
 //! The server over real loopback sockets: assets, WebSocket stream, API.
 
 use exoglove_publish::message::sample_json;
-use exoglove_publish::{HelloMsg, JointInfo, JointValue, Message, Publisher, SampleMsg, StatusMsg};
+use exoglove_publish::{
+    HelloMsg, JointInfo, JointValue, Message, Publisher, SampleMsg, StatusMsg, StillnessMsg,
+};
 use exoglove_server::{
     CalibrateRequest, CalibrateResponse, Control, Hub, JointFit, ServerError, serve,
 };
@@ -65,6 +67,10 @@ impl Control for MockControl {
         true
     }
 
+    fn stillness(&self) -> StillnessMsg {
+        FAKE_STILLNESS
+    }
+
     fn pause_force_feedback(&self, for_s: f64) -> Result<(), String> {
         self.calls.lock().unwrap().push(format!("pause {for_s}"));
         Ok(())
@@ -84,7 +90,17 @@ impl Control for Bare {
     fn sim_place(&self, _: f64) -> Result<(), String> {
         Err("no".into())
     }
+    fn stillness(&self) -> StillnessMsg {
+        FAKE_STILLNESS
+    }
 }
+
+/// Thresholds no pipeline uses, so that a test sees they come from Control.
+const FAKE_STILLNESS: StillnessMsg = StillnessMsg {
+    window_ms: 250.0,
+    sd_max_deg: 0.35,
+    min_settle_ms: 125.0,
+};
 
 fn hello() -> HelloMsg {
     HelloMsg {
@@ -321,6 +337,9 @@ fn the_wizard_api_reaches_control_and_checks_its_input() {
     assert_eq!(code, 200);
     let info: serde_json::Value = serde_json::from_str(&body).unwrap();
     assert_eq!(info["simulated"], true);
+    // The wizard's stillness thresholds are the pipeline's, in named units.
+    let still: StillnessMsg = serde_json::from_value(info["stillness"].clone()).unwrap();
+    assert_eq!(still, FAKE_STILLNESS);
 
     let req = r#"{"joints":{"index.pip":[{"theta_deg":0,"alpha_deg":[34.4,34.5]},{"theta_deg":30,"alpha_deg":[58.3]}]}}"#;
     let (code, _, body) = http(addr, "POST", "/api/calibrate", Some(req));
