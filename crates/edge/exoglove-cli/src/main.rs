@@ -4,9 +4,8 @@
 
 mod accuracy;
 mod cmd;
-mod dashboard;
 mod exit;
-mod live_common;
+mod live;
 mod out;
 
 use clap::{Parser, Subcommand};

@@ -11,11 +11,11 @@
 use crate::profile::{JointProfile, PROFILE_VERSION, Profile, device_id_hex, now_rfc3339};
 use exoglove_calib::JointCalibration;
 use exoglove_core::HandPhalanges;
+use exoglove_core::PhalanxRule;
 use exoglove_glove::{GloveDescription, GloveError, HandModel};
 use exoglove_publish::message::hand_phalanges;
 use exoglove_publish::sidecar::write_hello_sidecar;
 use exoglove_publish::{HelloMsg, JointInfo, SidecarError, phalanx_mm_json};
-use exoglove_core::PhalanxRule;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError, RwLock};

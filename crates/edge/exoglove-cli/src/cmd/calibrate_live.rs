@@ -5,17 +5,16 @@
 //! profile. With `--device sim` the simulated user places the fingers, so
 //! it runs unattended and the table shows the error against the hidden truth.
 
-use crate::dashboard::{DeviceIdentity, LiveState};
-use crate::live_common::{self, SimSettings, TerminalUser};
+use crate::live::{self, SimSettings, TerminalUser};
 use anyhow::{Context, Result};
 use exoglove_device::{DeviceSpec, GloveSession, SessionConfig};
-use exoglove_glove::HandModel;
 use exoglove_live::guided;
 use exoglove_live::profile::ProfileStore;
+use exoglove_live::{DeviceIdentity, LiveState};
 use exoglove_sim::{NoiseModel, Script};
 use exoglove_sim_runner::{SimEndpoint, SimHandle};
 use std::path::PathBuf;
-use std::sync::{Arc, Mutex, RwLock};
+use std::sync::Arc;
 
 /// What guided calibration needs from the command line.
 #[derive(Debug, Clone)]
@@ -39,7 +38,7 @@ pub struct LiveCalibration {
 /// Runs guided calibration and saves the profile.
 pub fn run(c: &LiveCalibration) -> Result<()> {
     let spec: DeviceSpec = c.device.parse()?;
-    let desc = live_common::load_glove(c.glove.as_deref())?;
+    let desc = live::load_glove(c.glove.as_deref())?;
     let store = ProfileStore::new(c.profile_dir.clone());
     // Check the user name before asking anyone to hold still.
     exoglove_live::profile::valid_user(&c.user)?;
@@ -52,7 +51,7 @@ pub fn run(c: &LiveCalibration) -> Result<()> {
                 noise: NoiseModel::default(),
                 seed: c.seed,
             };
-            let h = live_common::start_sim(
+            let h = live::start_sim(
                 &desc,
                 &s,
                 SimEndpoint::Pty { link: None },
@@ -64,8 +63,8 @@ pub fn run(c: &LiveCalibration) -> Result<()> {
         _ => None,
     };
     let mut connect = match &sim {
-        Some(h) => live_common::sim_connector(PathBuf::from(h.address())),
-        None => live_common::connector_for(&spec)?,
+        Some(h) => live::sim_connector(PathBuf::from(h.address())),
+        None => live::connector_for(&spec)?,
     };
     let cfg = SessionConfig {
         need_angle_channels: desc.angle_channels(),
@@ -86,7 +85,7 @@ pub fn run(c: &LiveCalibration) -> Result<()> {
     };
     let result = guided::run(&mut session, &desc, &mut user, &gcfg)?;
     session.close();
-    let expected = c.expected.map(|(noise, trials)| live_common::ExpectedSpec {
+    let expected = c.expected.map(|(noise, trials)| live::ExpectedSpec {
         noise,
         trials,
         seed: c.seed,
@@ -94,25 +93,15 @@ pub fn run(c: &LiveCalibration) -> Result<()> {
         objective: gcfg.options.objective,
         bounds_margin_mm: gcfg.bounds_margin_mm,
     });
-    live_common::print_calibration(&desc, &result, sim.as_deref(), expected.as_ref())?;
-    let state = LiveState {
-        hand: Arc::new(RwLock::new(HandModel::nominal(&desc)?)),
-        desc,
-        calibrations: Mutex::new(Default::default()),
-        device: Mutex::new(DeviceIdentity {
-            id: Some(info.device_id),
-            firmware: Some(info.firmware.to_string()),
-        }),
-        hub: None,
-        sim: None,
-        store,
-        force_pause: None,
-        recording: Mutex::new(None),
-    };
-    state.install(result.joints).map_err(anyhow::Error::msg)?;
+    live::print_calibration(&desc, &result, sim.as_deref(), expected.as_ref())?;
+    let state = LiveState::new(desc)?;
+    state.set_device(DeviceIdentity {
+        id: Some(info.device_id),
+        firmware: Some(info.firmware.to_string()),
+    });
+    state.install(result.joints)?;
     let profile = state.profile(&c.user);
-    let path = state
-        .store
+    let path = store
         .save(&profile)
         .with_context(|| format!("cannot save the profile of {}", c.user))?;
     crate::out::line(&format!("profile saved: {}", path.display()))

@@ -16,20 +16,19 @@
 //! silently, a calibration other than the recorded one. Moving the sidecar
 //! aside replays on the nominal geometry, deliberately.
 
-use crate::dashboard::{DeviceIdentity, LiveControl, LiveState};
-use crate::live_common;
+use crate::live::{self, LiveControl};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use exoglove_device::unix_ns;
-use exoglove_glove::HandModel;
+use exoglove_live::LiveState;
 use exoglove_live::profile::ProfileStore;
 use exoglove_publish::message::sample_json;
 use exoglove_publish::sidecar::sidecar_path;
 use exoglove_publish::{HelloMsg, Publisher, Recording, RecordingError};
 use std::net::{IpAddr, SocketAddr};
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::sync::atomic::Ordering;
-use std::sync::{Arc, Mutex, RwLock};
 
 /// Arguments of `exoglove replay`.
 #[derive(Debug, Args)]
@@ -85,25 +84,24 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     }
     let _server = match args.port {
         Some(port) => {
-            let desc = live_common::load_glove(args.glove.as_deref())?;
+            let desc = live::load_glove(args.glove.as_deref())?;
             let hub = exoglove_server::Hub::new();
-            let state = Arc::new(LiveState {
-                hand: Arc::new(RwLock::new(HandModel::nominal(&desc)?)),
-                desc,
-                calibrations: Mutex::new(Default::default()),
-                device: Mutex::new(DeviceIdentity::default()),
-                hub: Some(hub.clone()),
-                sim: None,
-                store: ProfileStore::new(None),
-                force_pause: None,
-                recording: Mutex::new(None),
-            });
+            let sink = hub.clone();
+            let state = Arc::new(
+                LiveState::new(desc)?.with_hello_sink(Box::new(move |h| sink.set_hello(h))),
+            );
             hub.set_hello(rec.hello.clone().unwrap_or_else(|| state.hello()));
             publishers.push(Box::new(hub.publisher()));
             let addr = SocketAddr::new(args.bind, port);
-            let s = exoglove_server::serve(addr, hub, Arc::new(LiveControl(state))).with_context(
-                || format!("cannot serve the dashboard on {addr} (use --port to pick another)"),
-            )?;
+            let control = LiveControl {
+                state,
+                sim: None,
+                store: ProfileStore::new(None),
+                force_pause: None,
+            };
+            let s = exoglove_server::serve(addr, hub, Arc::new(control)).with_context(|| {
+                format!("cannot serve the dashboard on {addr} (use --port to pick another)")
+            })?;
             eprintln!("dashboard: {}", s.url());
             Some(s)
         }
@@ -127,7 +125,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         rec.joints.len(),
         args.speed
     );
-    let stop = live_common::ctrl_c_flag();
+    let stop = live::ctrl_c_flag();
     let mut n = 0u64;
     for s in clock {
         if stop.load(Ordering::Relaxed) {

@@ -1,20 +1,31 @@
 //! `exoglove run`: the live pipeline, from a device to the publishers.
 
-use crate::dashboard::{DeviceIdentity, LiveControl, LiveState};
-use crate::live_common::{self, SimSettings, TerminalUser};
+//!
+//! [`run`] is four steps: [`check`] the arguments (nothing has started
+//! yet), [`build`] the session (simulator, device connector, live state,
+//! dashboard, geometry, publishers, force loop), run the pipeline, and
+//! [`render`] its report.
+
+use crate::live::control::warn_on_sidecar;
+use crate::live::{self, LiveControl, SimSettings, TerminalUser};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use exoglove_device::{DeviceSpec, GloveSession, SessionConfig};
-use exoglove_glove::HandModel;
+use exoglove_glove::GloveDescription;
+use exoglove_live::force::{ForceFeedback, PauseLease};
 use exoglove_live::pipeline::Observer;
 use exoglove_live::profile::{Profile, ProfileStore, device_id_hex};
-use exoglove_live::{Pipeline, PipelineConfig, Smoothing, guided};
+use exoglove_live::{
+    Connector, DeviceIdentity, LiveState, Pipeline, PipelineConfig, PipelineReport, Smoothing,
+    guided,
+};
 use exoglove_publish::{Publisher, StatusMsg};
+use exoglove_server::{Hub, ServerHandle};
 use exoglove_sim::{NoiseModel, Script};
 use exoglove_sim_runner::{SimEndpoint, SimHandle};
 use std::net::{IpAddr, SocketAddr};
-use std::path::PathBuf;
-use std::sync::{Arc, Mutex, RwLock};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::Duration;
 
 /// Arguments of `exoglove run`.
@@ -98,7 +109,7 @@ pub struct RunArgs {
 /// Prints a status line to stderr every interval.
 struct StatusLine {
     quiet: bool,
-    hub: Option<exoglove_server::Hub>,
+    hub: Option<Hub>,
     state: Arc<LiveState>,
 }
 
@@ -123,16 +134,14 @@ impl Observer for StatusLine {
         }
     }
     fn connected(&mut self, device_id: u64, firmware: &str, link: &str) {
-        *self
-            .state
-            .device
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner) = DeviceIdentity {
+        self.state.set_device(DeviceIdentity {
             id: Some(device_id),
             firmware: Some(firmware.to_owned()),
-        };
+        });
         // The dashboard and the recording's sidecar learn the device.
-        self.state.announce();
+        if let Err(e) = self.state.announce() {
+            eprintln!("warning: {e}");
+        }
         if !self.quiet {
             eprintln!(
                 "device: connected {link}: id {}, firmware {firmware}",
@@ -140,6 +149,65 @@ impl Observer for StatusLine {
             );
         }
     }
+}
+
+/// The arguments, checked: everything `run` reads before it starts anything.
+struct Checked {
+    spec: DeviceSpec,
+    desc: GloveDescription,
+    store: ProfileStore,
+    duration: Option<Duration>,
+    smoothing: Option<Smoothing>,
+    /// A profile given on the command line (`--profile` or `--user`).
+    profile: Option<(PathBuf, Profile)>,
+    /// The simulator's motion after calibration.
+    script: Script,
+}
+
+/// A session ready to run.
+struct Session {
+    pipeline: Pipeline,
+    connect: Connector,
+    /// The dashboard, served until the run ends.
+    _server: Option<ServerHandle>,
+}
+
+/// Runs the pipeline as `args` say. With `--device sim` and no profile the
+/// simulated user first goes through the block postures and the
+/// calibration is printed (the demo's path).
+pub fn run(args: &RunArgs) -> Result<()> {
+    let checked = check(args)?;
+    let session = build(args, checked)?;
+    let stop = live::ctrl_c_flag();
+    let report = session.pipeline.run(session.connect, &stop);
+    render(args, &report)
+}
+
+/// Checks the arguments and reads the files they name, before anything starts.
+fn check(args: &RunArgs) -> Result<Checked> {
+    let spec: DeviceSpec = args.device.parse()?;
+    let desc = live::load_glove(args.glove.as_deref())?;
+    let store = ProfileStore::new(args.profile_dir.clone());
+    let duration = duration(args.duration_s)?;
+    if args.rate_hz == 0 || args.rate_hz > 20_000 {
+        bail!("--rate must be 1..=20000 Hz, got {}", args.rate_hz);
+    }
+    let smoothing = smoothing(args)?;
+    let profile = match (&args.profile, &args.user) {
+        (Some(p), _) => Some((p.clone(), Profile::load(p)?)),
+        (None, Some(u)) => Some(store.latest(u)?),
+        (None, None) => None,
+    };
+    let script = live::parse_script(&args.script, 45.0, 2.0)?;
+    Ok(Checked {
+        spec,
+        desc,
+        store,
+        duration,
+        smoothing,
+        profile,
+        script,
+    })
 }
 
 fn duration(s: Option<f64>) -> Result<Option<Duration>> {
@@ -150,17 +218,8 @@ fn duration(s: Option<f64>) -> Result<Option<Duration>> {
     }
 }
 
-/// Runs the pipeline as `args` say. `calibrate_sim_first` is the demo's
-/// path (and `run --device sim` without a profile): the simulated user
-/// goes through the block postures and the result is printed.
-pub fn run(args: &RunArgs) -> Result<()> {
-    let spec: DeviceSpec = args.device.parse()?;
-    let desc = live_common::load_glove(args.glove.as_deref())?;
-    let store = ProfileStore::new(args.profile_dir.clone());
-    let duration = duration(args.duration_s)?;
-    if args.rate_hz == 0 || args.rate_hz > 20_000 {
-        bail!("--rate must be 1..=20000 Hz, got {}", args.rate_hz);
-    }
+/// `--smooth` and its parameters.
+fn smoothing(args: &RunArgs) -> Result<Option<Smoothing>> {
     let smoothing = args.smooth.then_some(Smoothing {
         min_cutoff_hz: args.smooth_min_cutoff_hz,
         beta: args.smooth_beta,
@@ -173,155 +232,243 @@ pub fn run(args: &RunArgs) -> Result<()> {
     {
         bail!("--smooth-min-cutoff-hz must be > 0 and --smooth-beta >= 0");
     }
-    // Profiles given on the command line are read before anything starts.
-    let profile: Option<(PathBuf, Profile)> = match (&args.profile, &args.user) {
-        (Some(p), _) => Some((p.clone(), Profile::load(p)?)),
-        (None, Some(u)) => Some(store.latest(u)?),
-        (None, None) => None,
-    };
-    let script = live_common::parse_script(&args.script, 45.0, 2.0)?;
+    Ok(smoothing)
+}
 
-    // The simulator, if asked for, on a real pseudo-terminal.
-    let sim: Option<Arc<SimHandle>> = match spec {
-        DeviceSpec::Sim => {
-            let s = SimSettings {
-                script: Script::Hold {
-                    theta: exoglove_core::Angle::ZERO,
-                },
-                noise: NoiseModel::default(),
-                seed: args.seed,
-            };
-            let h = live_common::start_sim(
-                &desc,
-                &s,
-                SimEndpoint::Pty { link: None },
-                exoglove_sim_runner::LineFaults::default(),
-            )?;
-            if !args.quiet {
-                eprintln!(
-                    "sim: simulated glove on {} (seed {})",
-                    h.address(),
-                    args.seed
-                );
-            }
-            Some(Arc::new(h))
-        }
-        _ => None,
-    };
+/// Builds the session: the simulator (if asked for), the connector, the
+/// live state, the dashboard (first, so a port in use fails before anything
+/// else happens), the geometry, the publishers and the force loop.
+fn build(args: &RunArgs, c: Checked) -> Result<Session> {
+    let sim = start_simulator(args, &c.spec, &c.desc)?;
     let mut connect = match &sim {
-        Some(h) => live_common::sim_connector(PathBuf::from(h.address())),
-        None => live_common::connector_for(&spec)?,
+        Some(h) => live::sim_connector(PathBuf::from(h.address())),
+        None => live::connector_for(&c.spec)?,
     };
     let session_cfg = SessionConfig {
         rate_hz: args.rate_hz,
-        need_angle_channels: desc.angle_channels(),
+        need_angle_channels: c.desc.angle_channels(),
         ..SessionConfig::default()
     };
-
-    let hand = Arc::new(RwLock::new(HandModel::nominal(&desc)?));
-    let hub = (!args.no_web).then(exoglove_server::Hub::new);
-    let state = Arc::new(LiveState {
-        desc: desc.clone(),
-        hand: Arc::clone(&hand),
-        calibrations: Mutex::new(Default::default()),
-        device: Mutex::new(DeviceIdentity::default()),
-        hub: hub.clone(),
+    let hub = (!args.no_web).then(Hub::new);
+    let state = Arc::new(live_state(c.desc, hub.as_ref())?);
+    let force_pause = args.force_feedback.then(PauseLease::default);
+    let control = LiveControl {
+        state: Arc::clone(&state),
         sim: sim.clone(),
-        store,
-        force_pause: args
-            .force_feedback
-            .then(exoglove_live::force::PauseLease::default),
-        recording: Mutex::new(None),
-    });
-
-    // The dashboard first, so a port in use fails before anything else happens.
-    let _server = match &hub {
-        Some(h) => {
-            h.set_hello(state.hello());
-            let addr = SocketAddr::new(args.bind, args.port);
-            let server = exoglove_server::serve(
-                addr,
-                h.clone(),
-                Arc::new(LiveControl(Arc::clone(&state))),
-            )
-            .with_context(|| {
-                format!(
-                    "cannot serve the dashboard on {addr} (use --port to pick another, or --no-web)"
-                )
-            })?;
-            if !args.quiet {
-                eprintln!("dashboard: {}", server.url());
-            }
-            Some(server)
-        }
-        None => None,
+        store: c.store,
+        force_pause: force_pause.clone(),
     };
-
-    // Geometry: the profile, or (simulator) calibrate now, or nominal with a warning.
-    match (&profile, &sim) {
-        (Some((path, p)), _) => {
-            // Check the profile belongs to this device before measuring with it.
-            let link = connect().context("cannot open the device to check the profile")?;
-            let session = GloveSession::open(link, &session_cfg)?;
-            p.check_device(path, session.info().device_id)?;
-            session.close();
-            let mut cals = Vec::new();
-            for j in &p.joints {
-                if desc.joint(&j.name).is_none() {
-                    bail!(
-                        "profile {}: joint {} is not in the glove description",
-                        path.display(),
-                        j.name
-                    );
-                }
-                cals.push(j.clone());
-            }
-            // Into the shared state, not only the model: the dashboard's
-            // hello and the recording's sidecar show the profile too.
-            state.install_profile(cals).map_err(anyhow::Error::msg)?;
-            if !args.quiet {
-                eprintln!(
-                    "profile: {} (user {}, {})",
-                    path.display(),
-                    p.user,
-                    p.created
-                );
-            }
-        }
+    let server = serve_dashboard(args, hub.as_ref(), control)?;
+    match (&c.profile, &sim) {
+        (Some((path, p)), _) => install_profile(args, &state, path, p, &mut connect, &session_cfg)?,
         (None, Some(h)) => {
-            if !args.quiet {
-                eprintln!(
-                    "calibrating against the simulated glove (four block postures; the simulated user places the fingers)"
-                );
-            }
-            let link = connect()?;
-            let mut session = GloveSession::open(link, &session_cfg)?;
-            let mut user = TerminalUser::new(Some(Arc::clone(h)), args.quiet);
-            let gcfg = guided::GuidedConfig::default();
-            let result = guided::run(&mut session, &desc, &mut user, &gcfg)?;
-            session.close();
-            h.device().hand_mut().release();
-            let expected = args.expected_error.then_some(live_common::ExpectedSpec {
-                noise: crate::accuracy::Noise::REFERENCE,
-                trials: crate::accuracy::LIVE_TRIALS,
-                seed: args.seed,
-                method: gcfg.method,
-                objective: gcfg.options.objective,
-                bounds_margin_mm: gcfg.bounds_margin_mm,
-            });
-            live_common::print_calibration(&desc, &result, Some(h), expected.as_ref())?;
-            state.install(result.joints).map_err(anyhow::Error::msg)?;
-            h.device().hand_mut().set_script(script.clone());
+            calibrate_on_sim(args, &state, h, &c.script, &mut connect, &session_cfg)?
         }
-        (None, None) => {
-            eprintln!(
-                "warning: no --profile or --user: measuring with the glove description's nominal geometry; angles may be off by degrees until you calibrate (exoglove calibrate --device {} --user NAME)",
-                args.device
-            );
-        }
+        (None, None) => eprintln!(
+            "warning: no --profile or --user: measuring with the glove description's nominal geometry; angles may be off by degrees until you calibrate (exoglove calibrate --device {} --user NAME)",
+            args.device
+        ),
     }
+    let publishers = publishers(args, &state, hub.as_ref())?;
+    let force = force_loop(args, &state, force_pause)?;
+    let cfg = pipeline_config(args, c.smoothing, c.duration, session_cfg);
+    let observer = StatusLine {
+        quiet: args.quiet,
+        hub,
+        state: Arc::clone(&state),
+    };
+    let mut pipeline = Pipeline::new(
+        Arc::clone(state.hand()),
+        publishers,
+        Box::new(observer),
+        cfg,
+    );
+    if let Some(ff) = force {
+        pipeline = pipeline.with_actuator(Box::new(ff));
+    }
+    Ok(Session {
+        pipeline,
+        connect,
+        _server: server,
+    })
+}
 
-    // Publishers.
+/// The pipeline's settings (saying which smoothing, unless `--quiet`).
+fn pipeline_config(
+    args: &RunArgs,
+    smoothing: Option<Smoothing>,
+    duration: Option<Duration>,
+    session: SessionConfig,
+) -> PipelineConfig {
+    if let Some(s) = smoothing
+        && !args.quiet
+    {
+        eprintln!("{}", describe_smoothing(&s));
+    }
+    PipelineConfig {
+        session,
+        smoothing,
+        duration,
+        ..PipelineConfig::default()
+    }
+}
+
+/// The live state of a session on `desc`, announcing its `hello` to the
+/// dashboard's hub when there is one.
+fn live_state(desc: GloveDescription, hub: Option<&Hub>) -> Result<LiveState> {
+    let state = LiveState::new(desc)?;
+    Ok(match hub.cloned() {
+        Some(sink) => state.with_hello_sink(Box::new(move |hello| sink.set_hello(hello))),
+        None => state,
+    })
+}
+
+/// One line on the smoothing in use.
+fn describe_smoothing(s: &Smoothing) -> String {
+    format!(
+        "smoothing: One Euro, {:.1} Hz at rest (lag {:.0} ms for slow motion)",
+        s.min_cutoff_hz,
+        s.slow_motion_lag_s() * 1e3
+    )
+}
+
+/// The in-process simulated glove on a real pseudo-terminal, with
+/// `--device sim`.
+fn start_simulator(
+    args: &RunArgs,
+    spec: &DeviceSpec,
+    desc: &GloveDescription,
+) -> Result<Option<Arc<SimHandle>>> {
+    if !matches!(spec, DeviceSpec::Sim) {
+        return Ok(None);
+    }
+    let s = SimSettings {
+        script: Script::Hold {
+            theta: exoglove_core::Angle::ZERO,
+        },
+        noise: NoiseModel::default(),
+        seed: args.seed,
+    };
+    let h = live::start_sim(
+        desc,
+        &s,
+        SimEndpoint::Pty { link: None },
+        exoglove_sim_runner::LineFaults::default(),
+    )?;
+    if !args.quiet {
+        eprintln!(
+            "sim: simulated glove on {} (seed {})",
+            h.address(),
+            args.seed
+        );
+    }
+    Ok(Some(Arc::new(h)))
+}
+
+/// Serves the dashboard unless `--no-web` (then `hub` is `None`).
+fn serve_dashboard(
+    args: &RunArgs,
+    hub: Option<&Hub>,
+    control: LiveControl,
+) -> Result<Option<ServerHandle>> {
+    let Some(hub) = hub else {
+        return Ok(None);
+    };
+    hub.set_hello(control.state.hello());
+    let addr = SocketAddr::new(args.bind, args.port);
+    let server =
+        exoglove_server::serve(addr, hub.clone(), Arc::new(control)).with_context(|| {
+            format!(
+                "cannot serve the dashboard on {addr} (use --port to pick another, or --no-web)"
+            )
+        })?;
+    if !args.quiet {
+        eprintln!("dashboard: {}", server.url());
+    }
+    Ok(Some(server))
+}
+
+/// Measures with the profile at `path`, once it is checked to belong to the
+/// connected device and to name only joints of the glove.
+fn install_profile(
+    args: &RunArgs,
+    state: &LiveState,
+    path: &Path,
+    p: &Profile,
+    connect: &mut Connector,
+    session_cfg: &SessionConfig,
+) -> Result<()> {
+    let link = connect().context("cannot open the device to check the profile")?;
+    let session = GloveSession::open(link, session_cfg)?;
+    p.check_device(path, session.info().device_id)?;
+    session.close();
+    if let Some(j) = p
+        .joints
+        .iter()
+        .find(|j| state.desc().joint(&j.name).is_none())
+    {
+        bail!(
+            "profile {}: joint {} is not in the glove description",
+            path.display(),
+            j.name
+        );
+    }
+    // Into the shared state, not only the model: the dashboard's hello and
+    // the recording's sidecar show the profile too.
+    warn_on_sidecar(state.install_profile(p.joints.clone()))?;
+    if !args.quiet {
+        eprintln!(
+            "profile: {} (user {}, {})",
+            path.display(),
+            p.user,
+            p.created
+        );
+    }
+    Ok(())
+}
+
+/// Guided calibration against the simulator (the simulated user places the
+/// fingers), printed and installed; then the simulator plays `script`.
+fn calibrate_on_sim(
+    args: &RunArgs,
+    state: &LiveState,
+    sim: &Arc<SimHandle>,
+    script: &Script,
+    connect: &mut Connector,
+    session_cfg: &SessionConfig,
+) -> Result<()> {
+    if !args.quiet {
+        eprintln!(
+            "calibrating against the simulated glove (four block postures; the simulated user places the fingers)"
+        );
+    }
+    let mut session = GloveSession::open(connect()?, session_cfg)?;
+    let mut user = TerminalUser::new(Some(Arc::clone(sim)), args.quiet);
+    let gcfg = guided::GuidedConfig::default();
+    let result = guided::run(&mut session, state.desc(), &mut user, &gcfg)?;
+    session.close();
+    sim.device().hand_mut().release();
+    let expected = args.expected_error.then_some(live::ExpectedSpec {
+        noise: crate::accuracy::Noise::REFERENCE,
+        trials: crate::accuracy::LIVE_TRIALS,
+        seed: args.seed,
+        method: gcfg.method,
+        objective: gcfg.options.objective,
+        bounds_margin_mm: gcfg.bounds_margin_mm,
+    });
+    live::print_calibration(state.desc(), &result, Some(sim), expected.as_ref())?;
+    warn_on_sidecar(state.install(result.joints))?;
+    sim.device().hand_mut().set_script(script.clone());
+    Ok(())
+}
+
+/// OSC, UDP JSON, the CSV recording (with its `hello` sidecar) and the
+/// dashboard's stream, as asked.
+fn publishers(
+    args: &RunArgs,
+    state: &LiveState,
+    hub: Option<&Hub>,
+) -> Result<Vec<Box<dyn Publisher>>> {
     let mut publishers: Vec<Box<dyn Publisher>> = Vec::new();
     if let Some(t) = &args.osc {
         publishers.push(Box::new(exoglove_publish::osc::OscPublisher::new(t)?));
@@ -336,78 +483,66 @@ pub fn run(args: &RunArgs) -> Result<()> {
         // The calibration the recording is measured with, beside it
         // (`FILE.hello.json`), so a replay shows it.
         rec.record_hello(&state.hello())?;
-        *state
-            .recording
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner) = Some(p.clone());
+        state.set_recording(Some(p.clone()));
         publishers.push(Box::new(rec));
     }
-    if let Some(h) = &hub {
+    if let Some(h) = hub {
         h.set_hello(state.hello());
         publishers.push(Box::new(h.publisher()));
     }
-    let stop = live_common::ctrl_c_flag();
-    let cfg = PipelineConfig {
-        session: session_cfg,
-        smoothing,
-        duration,
-        ..PipelineConfig::default()
+    Ok(publishers)
+}
+
+/// The force loop with `--force-feedback`: the scene and settings read,
+/// on the model in use now, paused through `pause` by the wizard.
+fn force_loop(
+    args: &RunArgs,
+    state: &LiveState,
+    pause: Option<PauseLease>,
+) -> Result<Option<ForceFeedback>> {
+    if !args.force_feedback {
+        return Ok(None);
+    }
+    let scene_text = match &args.scene {
+        Some(p) => std::fs::read_to_string(p)
+            .with_context(|| format!("cannot read scene {}", p.display()))?,
+        None => exoglove_force::SPHERE_SCENE_TOML.to_owned(),
     };
-    if let Some(s) = smoothing
-        && !args.quiet
-    {
+    let scene = exoglove_force::Scene::from_toml_str(&scene_text).with_context(|| {
+        args.scene
+            .as_ref()
+            .map_or("built-in scene".into(), |p| p.display().to_string())
+    })?;
+    let settings = match &args.force_settings {
+        Some(p) => exoglove_force::ForceSettings::from_toml_str(
+            &std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?,
+        )?,
+        None => exoglove_force::ForceSettings::default(),
+    };
+    let model = state
+        .hand()
+        .read()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+        .clone();
+    let mut ff = ForceFeedback::new(&model, scene, &settings)?;
+    if let Some(lease) = pause {
+        ff = ff.with_pause(lease);
+    }
+    if !args.quiet {
         eprintln!(
-            "smoothing: One Euro, {:.1} Hz at rest (lag {:.0} ms for slow motion)",
-            s.min_cutoff_hz,
-            s.slow_motion_lag_s() * 1e3
+            "force feedback: ON ({} objects); `exoglove stop` or Ctrl-C vents every muscle",
+            ff_objects(&scene_text)
         );
     }
-    let observer = StatusLine {
-        quiet: args.quiet,
-        hub: hub.clone(),
-        state: Arc::clone(&state),
-    };
-    let force = if args.force_feedback {
-        let scene_text = match &args.scene {
-            Some(p) => std::fs::read_to_string(p)
-                .with_context(|| format!("cannot read scene {}", p.display()))?,
-            None => exoglove_force::SPHERE_SCENE_TOML.to_owned(),
-        };
-        let scene = exoglove_force::Scene::from_toml_str(&scene_text).with_context(|| {
-            args.scene
-                .as_ref()
-                .map_or("built-in scene".into(), |p| p.display().to_string())
-        })?;
-        let settings = match &args.force_settings {
-            Some(p) => exoglove_force::ForceSettings::from_toml_str(
-                &std::fs::read_to_string(p)
-                    .with_context(|| format!("cannot read {}", p.display()))?,
-            )?,
-            None => exoglove_force::ForceSettings::default(),
-        };
-        let model = hand
-            .read()
-            .unwrap_or_else(std::sync::PoisonError::into_inner)
-            .clone();
-        let mut ff = exoglove_live::force::ForceFeedback::new(&model, scene, &settings)?;
-        if let Some(lease) = &state.force_pause {
-            ff = ff.with_pause(lease.clone());
-        }
-        if !args.quiet {
-            eprintln!(
-                "force feedback: ON ({} objects); `exoglove stop` or Ctrl-C vents every muscle",
-                ff_objects(&scene_text)
-            );
-        }
-        Some(ff)
-    } else {
-        None
-    };
-    let mut pipeline = Pipeline::new(hand, publishers, Box::new(observer), cfg);
-    if let Some(ff) = force {
-        pipeline = pipeline.with_actuator(Box::new(ff));
-    }
-    let report = pipeline.run(connect, &stop);
+    Ok(Some(ff))
+}
+
+fn ff_objects(scene_toml: &str) -> usize {
+    scene_toml.matches("[[object]]").count()
+}
+
+/// The run's report on stdout; a run in which no sample arrived fails.
+fn render(args: &RunArgs, report: &PipelineReport) -> Result<()> {
     crate::out::line(&format!(
         "published {} samples; drops {}; corrupt frames {}; reconnects {}; latency p50 {:.0} us, p99 {:.0} us, max {:.0} us",
         report.published,
@@ -428,8 +563,4 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .into());
     }
     Ok(())
-}
-
-fn ff_objects(scene_toml: &str) -> usize {
-    scene_toml.matches("[[object]]").count()
 }

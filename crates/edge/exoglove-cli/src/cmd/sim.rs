@@ -1,7 +1,7 @@
 //! `exoglove sim`: the simulated glove as its own process, on a
 //! pseudo-terminal (what a USB-serial glove looks like) or a UDP port.
 
-use crate::live_common::{self, SimSettings};
+use crate::live::{self as live_common, SimSettings};
 use anyhow::{Result, bail};
 use clap::Args;
 use exoglove_core::Angle;

@@ -1,6 +1,6 @@
 //! `exoglove stop`: vent every muscle and release every brake now.
 
-use crate::live_common;
+use crate::live;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use exoglove_device::{DeviceSpec, Link};
@@ -20,7 +20,7 @@ pub fn run(args: &StopArgs) -> Result<()> {
     if spec == DeviceSpec::Sim {
         bail!("--device sim is an in-process simulator; stop the process that runs it (Ctrl-C)");
     }
-    let mut link: Box<dyn Link> = (live_common::connector_for(&spec)?)()?;
+    let mut link: Box<dyn Link> = (live::connector_for(&spec)?)()?;
     let mut bytes = Vec::new();
     for seq in 1..=3 {
         encode(

@@ -1,0 +1,153 @@
+//! The dashboard wizard's [`Control`] over the live session's state
+//! ([`exoglove_live::LiveState`]): calibrate from captured postures, save a
+//! profile, place the simulated fingers, pause force feedback, and the
+//! stillness thresholds the wizard applies.
+//!
+//! It stays in the CLI rather than the live library because it needs what
+//! only the binary has: the in-process simulator (`exoglove-sim-runner` is
+//! a dev-dependency of the live crate) and the expected-error Monte Carlo
+//! of `crate::accuracy`.
+
+use exoglove_calib::{Posture, calibrate_joint};
+use exoglove_core::Angle;
+use exoglove_live::force::PauseLease;
+use exoglove_live::guided::{GuidedConfig, joint_problem};
+use exoglove_live::profile::ProfileStore;
+use exoglove_live::{LiveState, StateError};
+use exoglove_publish::StillnessMsg;
+use exoglove_server::api::{CalibrateRequest, CalibrateResponse, Control, JointFit};
+use exoglove_sim_runner::SimHandle;
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+/// Bounds of a dashboard calibration: nominal h plus and minus this, mm.
+const WIZARD_BOUNDS_MARGIN_MM: f64 = 5.0;
+
+/// A change of the live state whose `hello` could not reach the recording's
+/// sidecar is a warning (the run goes on, as the dashboard got it); any
+/// other failure stays an error.
+pub fn warn_on_sidecar(r: Result<(), StateError>) -> Result<(), StateError> {
+    match r {
+        Err(StateError::Sidecar(e)) => {
+            eprintln!("warning: {e}");
+            Ok(())
+        }
+        other => other,
+    }
+}
+
+/// The wizard's control: the shared live state and what only the command
+/// knows (the simulator, where profiles go, force feedback's pause lease).
+pub struct LiveControl {
+    /// The live session's state.
+    pub state: Arc<LiveState>,
+    /// The in-process simulator, when `--device sim`.
+    pub sim: Option<Arc<SimHandle>>,
+    /// Where profiles go.
+    pub store: ProfileStore,
+    /// Force feedback's pause lease, when force feedback runs.
+    pub force_pause: Option<PauseLease>,
+}
+
+impl Control for LiveControl {
+    fn calibrate(&self, request: CalibrateRequest) -> Result<CalibrateResponse, String> {
+        let st = &self.state;
+        let mut results = Vec::new();
+        let mut joints = BTreeMap::new();
+        for (name, postures) in &request.joints {
+            let spec = st
+                .desc()
+                .joint(name)
+                .ok_or_else(|| format!("no joint named {name:?} in the glove description"))?;
+            let mut problem = joint_problem(spec, &[], WIZARD_BOUNDS_MARGIN_MM);
+            problem.postures = postures
+                .iter()
+                .map(|p| Posture {
+                    theta: Angle::from_deg(p.theta_deg),
+                    alpha_samples: p.alpha_deg.iter().map(|a| Angle::from_deg(*a)).collect(),
+                })
+                .collect();
+            // The same method and objective as the guided calibration.
+            let g = GuidedConfig::default();
+            let c = calibrate_joint(&problem, &g.method, &g.options).map_err(|e| e.to_string())?;
+            // How accurate it is over the whole range, at the reference noise
+            // (a steady 0.5 deg placement): 100 simulated sessions.
+            let expected = crate::accuracy::expected_error(
+                &c,
+                &problem,
+                &g.method,
+                g.options.objective,
+                &crate::accuracy::Noise::REFERENCE,
+                crate::accuracy::LIVE_TRIALS,
+                1,
+            )
+            .map_err(|e| e.to_string())?;
+            joints.insert(
+                name.clone(),
+                JointFit {
+                    e_max_deg: c.e_max.deg(),
+                    residuals_deg: c.residuals.iter().map(|r| r.deg()).collect(),
+                    h_mm: c.geometry.h_mm,
+                    r1_mm: c.identifiable.r1_mm,
+                    r2_mm: c.identifiable.r2_mm,
+                    phi_deg: c.identifiable.phi.deg(),
+                    expected_rms_deg: expected.rms_median_deg,
+                    expected_rms_p90_deg: expected.rms_p90_deg,
+                },
+            );
+            results.push(c);
+        }
+        warn_on_sidecar(st.install(results)).map_err(|e| e.to_string())?;
+        Ok(CalibrateResponse { joints })
+    }
+
+    fn save_profile(&self, user: &str) -> Result<String, String> {
+        let p = self.state.profile(user);
+        if p.joints.is_empty() {
+            return Err("nothing calibrated yet".into());
+        }
+        self.store
+            .save(&p)
+            .map(|path| path.display().to_string())
+            .map_err(|e| e.to_string())
+    }
+
+    fn sim_place(&self, block_deg: f64) -> Result<(), String> {
+        let sim = self.sim.as_ref().ok_or("not a simulated device")?;
+        let now = sim.now_us();
+        sim.device()
+            .hand_mut()
+            .place(Angle::from_deg(block_deg), now);
+        Ok(())
+    }
+
+    fn sim_release(&self) -> Result<(), String> {
+        let sim = self.sim.as_ref().ok_or("not a simulated device")?;
+        sim.device().hand_mut().release();
+        Ok(())
+    }
+
+    fn simulated(&self) -> bool {
+        self.sim.is_some()
+    }
+
+    fn stillness(&self) -> StillnessMsg {
+        // Guided calibration's definition of "held still".
+        GuidedConfig::default().stillness.to_msg()
+    }
+
+    fn pause_force_feedback(&self, for_s: f64) -> Result<(), String> {
+        let Some(lease) = &self.force_pause else {
+            return Ok(()); // force feedback is not running
+        };
+        if !(for_s.is_finite() && (0.0..=60.0).contains(&for_s)) {
+            return Err(format!("pause of {for_s} s: must be 0..=60 s"));
+        }
+        let until = (for_s > 0.0)
+            .then(|| std::time::Instant::now() + std::time::Duration::from_secs_f64(for_s));
+        *lease
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner) = until;
+        Ok(())
+    }
+}
