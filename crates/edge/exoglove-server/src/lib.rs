@@ -11,6 +11,9 @@
 //! #     fn calibrate(&self, _: exoglove_server::CalibrateRequest) -> Result<exoglove_server::CalibrateResponse, String> { Err("no".into()) }
 //! #     fn save_profile(&self, _: &str) -> Result<String, String> { Err("no".into()) }
 //! #     fn sim_place(&self, _: f64) -> Result<(), String> { Err("no".into()) }
+//! #     fn stillness(&self) -> exoglove_publish::StillnessMsg {
+//! #         exoglove_publish::StillnessMsg { window_ms: 150.0, sd_max_deg: 0.2, min_settle_ms: 300.0 }
+//! #     }
 //! # }
 //! let hub = Hub::new();
 //! let server = serve("127.0.0.1:8080".parse()?, hub.clone(), std::sync::Arc::new(Pipeline))?;
