@@ -170,6 +170,8 @@ struct Session {
     connect: Connector,
     /// The dashboard, served until the run ends.
     _server: Option<ServerHandle>,
+    /// The in-process simulator, running until the run ends.
+    _sim: Option<Arc<SimHandle>>,
 }
 
 /// Runs the pipeline as `args` say. With `--device sim` and no profile the
@@ -290,6 +292,7 @@ fn build(args: &RunArgs, c: Checked) -> Result<Session> {
         pipeline,
         connect,
         _server: server,
+        _sim: sim,
     })
 }
 
