@@ -192,12 +192,13 @@ test('the wizard calibrates one joint against the simulated device and shows E_m
       served: (await (await fetch('/api/info')).json()).stillness,
       used: window.exoglove.state.info.stillness,
       limit: document.querySelector('#wiz-still').dataset.sdMaxDeg,
-      label: document.querySelector('#wiz-still').textContent,
     }));
     assert.deepEqual(Object.keys(still.served).sort(), ['min_settle_ms', 'sd_max_deg', 'window_ms']);
     assert.deepEqual(still.used, still.served);
     assert.equal(Number(still.limit), still.served.sd_max_deg);
-    assert.ok(still.label.includes('limit ' + still.served.sd_max_deg.toFixed(3) + '°'), still.label);
+    // The meter's label names the limit it applies (whenever it has a figure).
+    await page.waitForFunction((lim) => (document.querySelector('#wiz-still')?.textContent || '').includes('(limit ' + lim + '°)'),
+      still.served.sd_max_deg.toFixed(3), { timeout: 15000 });
     const pauseAccepted = FORCE_EXPECTED && await page.waitForFunction(() => window.exoglove.wiz.forcePaused || window.exoglove.wiz.forceNote, null, { timeout: 15000 })
       .then(() => page.evaluate(() => window.exoglove.wiz.forcePaused));
     if (!EXTERNAL_CMD) assert.equal(pauseAccepted, true, 'the synthetic pipeline pauses force feedback for the wizard');

@@ -16,7 +16,7 @@ import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
 
 const HERE = path.dirname(fileURLToPath(import.meta.url));
-export const ROOT = path.resolve(HERE, '../../..');
+export const ROOT = path.resolve(HERE, '../../../..');
 export const ARTIFACTS = process.env.EXOGLOVE_ARTIFACTS || path.join(ROOT, 'artifacts', 'browser-tests');
 const TARGET = process.env.CARGO_TARGET_DIR ? path.resolve(ROOT, process.env.CARGO_TARGET_DIR) : path.join(ROOT, 'target');
 export const SYNTHETIC_BIN = process.env.EXOGLOVE_SYNTHETIC_BIN || path.join(TARGET, 'debug', 'examples', 'synthetic');
