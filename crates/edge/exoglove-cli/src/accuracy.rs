@@ -5,13 +5,6 @@
 use exoglove_eval::expected::ExpectedError;
 use serde::Serialize;
 
-/// The noise the protocol is simulated with, in radians: calib's
-/// `MapOptions` (`Noise::REFERENCE` is the reference protocol, the defaults
-/// of `--placement-sd-deg`, `--sensor-sd-deg` and `--ruler-sd-mm`).
-pub use exoglove_calib::MapOptions as Noise;
-/// Simulated sessions per joint for the live estimates.
-pub use exoglove_eval::expected::LIVE_TRIALS;
-
 /// A degree figure for tables, or `fail` where every session failed.
 pub fn deg_cell(v: Option<f64>, decimals: usize) -> String {
     v.map_or_else(|| "fail".to_owned(), |v| format!("{v:.decimals$}"))
