@@ -47,6 +47,36 @@ const ASSETS: &[(&str, &str, &str)] = &[
         include_str!("../assets/app.js"),
     ),
     (
+        "/js/connection.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../assets/js/connection.js"),
+    ),
+    (
+        "/js/hand.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../assets/js/hand.js"),
+    ),
+    (
+        "/js/design.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../assets/js/design.js"),
+    ),
+    (
+        "/js/force.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../assets/js/force.js"),
+    ),
+    (
+        "/js/wizard.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../assets/js/wizard.js"),
+    ),
+    (
+        "/js/main.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../assets/js/main.js"),
+    ),
+    (
         "/style.css",
         "text/css; charset=utf-8",
         include_str!("../assets/style.css"),

@@ -224,6 +224,27 @@ fn the_dashboard_is_served_from_the_binary() {
         !js.contains("https://") && !js.contains("import "),
         "no remote or module imports"
     );
+    // Every script the page loads is served, as JavaScript, with no remote
+    // or module imports.
+    let scripts: Vec<&str> = body
+        .split("<script src=\"")
+        .skip(1)
+        .filter_map(|s| s.split('"').next())
+        .collect();
+    assert!(scripts.len() >= 2 && scripts[0] == "/app.js", "{scripts:?}");
+    assert_eq!(scripts.last(), Some(&"/js/main.js"), "main.js runs last");
+    for path in scripts {
+        let (code, head, js) = http(addr, "GET", path, None);
+        assert_eq!(code, 200, "{path}");
+        assert!(
+            head.to_ascii_lowercase().contains("text/javascript"),
+            "{path}: {head}"
+        );
+        assert!(
+            !js.contains("https://") && !js.contains("import "),
+            "{path}: no remote or module imports"
+        );
+    }
     assert_eq!(http(addr, "GET", "/style.css", None).0, 200);
     assert_eq!(http(addr, "GET", "/favicon.svg", None).0, 200);
     assert_eq!(http(addr, "GET", "/nope", None).0, 404);
