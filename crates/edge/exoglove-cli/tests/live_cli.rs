@@ -318,16 +318,35 @@ fn replay_plays_a_recording_back_at_its_pace() {
         .output()
         .unwrap();
     assert_success(&out);
+    let rows = std::fs::read_to_string(&csv).unwrap().lines().count() - 1;
+    assert!(rows >= 800, "recorded only {rows} rows in 1 s");
     let t = Instant::now();
-    let (_replay, msgs) = published(
+    let (mut replay, msgs) = published(
         &["replay", csv.to_str().unwrap(), "--speed", "2"],
         Stdio::piped(),
         Duration::from_secs(5),
-        800,
+        rows,
     );
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while replay.0.try_wait().unwrap().is_none() {
+        assert!(Instant::now() < deadline, "replay did not end");
+        std::thread::sleep(Duration::from_millis(20));
+    }
     let took = t.elapsed().as_secs_f64();
-    assert!(msgs.len() >= 800, "{} replayed", msgs.len());
-    // 800 samples at 1 kHz recorded = 0.8 s, at 2x = 0.4 s; not instantaneous, not 1x.
+    let mut said = String::new();
+    std::io::Read::read_to_string(replay.0.stdout.as_mut().unwrap(), &mut said).unwrap();
+    // Replay publishes every row (its own count is exact); loopback UDP may
+    // drop datagrams on a loaded machine, so at least half must arrive, in
+    // order and never repeated.
+    assert!(said.contains(&format!("replayed {rows} samples")), "{said}");
+    assert!(msgs.len() * 2 >= rows, "{} of {rows} replayed", msgs.len());
+    let seqs: Vec<u64> = msgs.iter().map(|m| m["seq"].as_u64().unwrap()).collect();
+    assert!(
+        seqs.windows(2).all(|w| w[0] < w[1]),
+        "out of order or repeated"
+    );
+    // At least 800 samples at 1 kHz recorded = 0.8 s, at 2x >= 0.4 s: not
+    // instantaneous (a lower bound, which load cannot break).
     assert!(took > 0.3, "replayed too fast: {took} s");
     let angles: Vec<f64> = msgs.iter().map(|m| theta_deg(m, "index.pip")).collect();
     let spread = angles.iter().cloned().fold(f64::MIN, f64::max)

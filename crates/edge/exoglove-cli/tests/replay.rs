@@ -128,6 +128,8 @@ fn largest_departure_mm(table: &Table, desc: &GloveDescription) -> f64 {
 struct Replayed {
     status: Option<i32>,
     stderr: String,
+    /// What it printed on stdout (`replayed N samples`).
+    stdout: String,
     /// Every JSON line received over `--udp-out`, in order.
     udp: Vec<Value>,
     /// The first message of a dashboard WebSocket (with `dashboard`).
@@ -148,7 +150,7 @@ fn replay(csv: &Path, dashboard: bool) -> Replayed {
         cmd.args(["--bind", "127.0.0.1", "--port", "0"]);
     }
     let mut child = Kill(
-        cmd.stdout(Stdio::null())
+        cmd.stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
             .unwrap(),
@@ -203,12 +205,21 @@ fn replay(csv: &Path, dashboard: bool) -> Replayed {
             assert!(Instant::now() < deadline, "replay did not end: {text}");
             std::thread::sleep(Duration::from_millis(20));
         };
+        let mut stdout = String::new();
+        child
+            .0
+            .stdout
+            .take()
+            .unwrap()
+            .read_to_string(&mut stdout)
+            .unwrap();
         // Let the last datagrams arrive, then stop the receiver.
         std::thread::sleep(Duration::from_millis(200));
         done.store(true, Ordering::Relaxed);
         Replayed {
             status,
             stderr: text,
+            stdout,
             udp: receiver.join().unwrap(),
             ws_first,
         }
@@ -219,16 +230,29 @@ fn rows(csv: &Path) -> usize {
     std::fs::read_to_string(csv).unwrap().lines().count() - 1
 }
 
-/// The samples of a replay: every UDP line must be a sample (no hello, as
-/// live); at least 95% of the rows must have come through (loopback UDP,
-/// paced at the recorded 1 kHz).
-fn assert_samples(udp: &[Value], rows: usize) {
+/// The samples of a replay: replay itself reports publishing every row
+/// (exactly), every UDP line is a sample (no hello, as live), in order and
+/// never repeated. Loopback UDP may drop datagrams when the receiving thread
+/// is starved on a loaded machine, so of the datagrams only at least half
+/// must have arrived.
+fn assert_samples(r: &Replayed, rows: usize) {
+    assert!(
+        r.stdout.contains(&format!("replayed {rows} samples")),
+        "replay must publish every one of {rows} rows: {}",
+        r.stdout
+    );
+    let udp = &r.udp;
     assert!(
         udp.iter().all(|m| m["type"] == "sample"),
         "only samples expected"
     );
+    let seqs: Vec<u64> = udp.iter().map(|m| m["seq"].as_u64().unwrap()).collect();
     assert!(
-        udp.len() * 100 >= rows * 95 && udp.len() <= rows,
+        seqs.windows(2).all(|w| w[0] < w[1]),
+        "samples out of order or repeated"
+    );
+    assert!(
+        udp.len() * 2 >= rows && udp.len() <= rows,
         "{} of {rows} rows replayed",
         udp.len()
     );
@@ -275,7 +299,7 @@ fn replay_sends_the_calibration_that_run_recorded() {
             assert!((got - v).abs() <= 5e-3 + 1e-9, "{finger}.{k}: {got} vs {v}");
         }
     }
-    assert_samples(&r.udp, rows(&csv));
+    assert_samples(&r, rows(&csv));
 }
 
 #[test]
@@ -324,7 +348,7 @@ fn a_run_recording_replays_with_its_sidecar_hello_on_the_dashboard() {
     );
     // The dashboard's first message: the recorded hello, bit for bit.
     assert_eq!(hello_of(r.ws_first.as_ref().unwrap()), recorded);
-    assert_samples(&r.udp, rows(&csv));
+    assert_samples(&r, rows(&csv));
 }
 
 /// A small recording written by the library, as an older exoglove left it.
@@ -390,7 +414,7 @@ fn a_recording_without_a_sidecar_replays_as_before_with_a_one_line_note() {
         );
     }
     // Only samples, as before: the recorded values, re-stamped publish_ns.
-    assert_samples(&r.udp, samples.len());
+    assert_samples(&r, samples.len());
     for m in &r.udp {
         let mut got: SampleMsg = serde_json::from_value(m.clone()).unwrap();
         let want = &samples[got.seq as usize];

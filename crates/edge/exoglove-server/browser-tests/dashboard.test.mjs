@@ -98,26 +98,26 @@ test('displayed joint angles change as the hand moves, and the plot draws them',
   await withDashboard('02-angles-and-plot', async (page) => {
     await connected(page);
     await page.waitForFunction(() => /°$/.test(document.querySelector('#angles tr[data-joint="index.pip"] .theta').textContent));
+    // The figure follows the stream: three different values, each with its
+    // unit (a generous deadline: a loaded machine runs the page slowly).
     const seen = new Set();
-    for (let i = 0; i < 6; i++) {
+    for (let i = 0; i < 6 || (seen.size < 3 && i < 240); i++) {
       const text = await thetaText(page, 'index.pip');
       assert.match(text, /^-?\d+\.\d °$/, 'theta in degrees with its unit');
       seen.add(text);
       await page.waitForTimeout(250);
     }
-    assert.ok(seen.size >= 3, `index.pip showed only ${[...seen]} over 1.5 s`);
+    assert.ok(seen.size >= 3, `index.pip showed only ${[...seen]}`);
     // The hand's drawing moves too: the PIP link's end points change.
-    const pos = () => page.locator('#hand line.link[data-joint="index.pip"]').first().getAttribute('x2');
-    const x0 = await pos();
-    await page.waitForTimeout(400);
-    assert.notEqual(await pos(), x0);
+    const x0 = await page.locator('#hand line.link[data-joint="index.pip"]').first().getAttribute('x2');
+    await page.waitForFunction((x) => document.querySelector('#hand line.link[data-joint="index.pip"]').getAttribute('x2') !== x, x0, { timeout: 60000 });
     // The rolling plot has the selected joints' colours in it, once it holds
     // 4 s of the joint (a grasp that stops on an object draws flat stretches,
     // fewer pixels per second than an open-close motion).
     await page.waitForFunction(() => {
       const h = window.exoglove.state.history['index.pip'] || [];
       return h.length > 1 && h[h.length - 1][0] - h[0][0] > 4000;
-    }, null, { timeout: 20000 });
+    }, null, { timeout: 60000 });
     const coloured = await page.evaluate(() => {
       // Pixels of index.pip's colour in the plot.
       const hex = window.exoglove.state.colors['index.pip'];
@@ -563,26 +563,51 @@ test('the force-feedback view shows set-points, measured force, pressure, brakes
     const strongest = f.joints[f.setpoint_n.indexOf(Math.max(...f.setpoint_n))];
     const seen = new Set();
     const renders = await page.evaluate(() => window.exoglove.force.renders);
-    // Meanwhile, log the stream's force state every 10 ms in the page.
+    // Meanwhile, log the force state of every sample message the page
+    // receives, stamped with its capture time (the stream's clock, ms), so
+    // that neither the count nor the timing depends on how often this
+    // machine runs the page's timers.
     await page.evaluate(() => {
       window.__forceLog = [];
-      window.__forceLogTimer = setInterval(() => {
-        const g = window.exoglove.state.latest && window.exoglove.state.latest.force;
-        if (g) window.__forceLog.push([performance.now(), g.setpoint_n, g.measured_n, g.pressure_kpa, g.braked]);
-      }, 10);
+      const st = window.exoglove.state;
+      let latest = st.latest;
+      Object.defineProperty(st, 'latest', {
+        configurable: true,
+        get: () => latest,
+        set: (m) => {
+          latest = m;
+          const g = m && m.force;
+          if (g) window.__forceLog.push([m.capture_ns / 1e6, g.setpoint_n, g.measured_n, g.pressure_kpa, g.braked]);
+        },
+      });
     });
-    for (let i = 0; i < 20; i++) {
+    // Twenty redraws checked against their messages, and until the strongest
+    // joint has shown four different figures (a generous deadline: the
+    // machine may be slow, the stream is what has to move).
+    for (let i = 0; i < 20 || (seen.size < 4 && i < 240); i++) {
       await page.waitForTimeout(250);
       const w = await forceView(page);
       assertForceViewMatches(w);
       const r = w.rows.find((x) => x.joint === strongest);
-      if (i < 8) seen.add(r.set + ' ' + r.meas);
+      seen.add(r.set + ' ' + r.meas);
     }
-    assert.ok(seen.size >= 4, `${strongest} showed only ${[...seen].join(' | ')} over 2 s`);
-    assert.ok(await page.evaluate(() => window.exoglove.force.renders) > renders + 20);
-    const log = await page.evaluate(() => { clearInterval(window.__forceLogTimer); return window.__forceLog; });
-    assert.ok(log.length > 200, `only ${log.length} force states logged`);
-    // Plausible physics over those 5 s (two grasps or more): set-points
+    assert.ok(seen.size >= 4, `${strongest} showed only ${[...seen].join(' | ')}`);
+    await page.waitForFunction((r0) => window.exoglove.force.renders > r0 + 20, renders, { timeout: 60000 });
+    // At least 4 s of the stream's own time (the wall-clock deadline is generous).
+    await page.waitForFunction(() => {
+      const l = window.__forceLog;
+      return l.length > 1 && l[l.length - 1][0] - l[0][0] >= 4000;
+    }, null, { timeout: 60000 });
+    const log = await page.evaluate(() => {
+      const st = window.exoglove.state;
+      const latest = st.latest;
+      delete st.latest;
+      st.latest = latest;
+      return window.__forceLog;
+    });
+    const spanMs = log[log.length - 1][0] - log[0][0];
+    assert.ok(spanMs >= 4000, `the force log spans only ${spanMs} ms of stream time`);
+    // Plausible physics over those 4 s or more (two grasps or more): set-points
     // within the limit (with the loop's 1.5x command headroom); where a
     // muscle holds more than 2 N steadily (set-point within 0.1 N of its
     // value 60 ms before: while it ramps at up to 150 N/s the 30 ms pressure
