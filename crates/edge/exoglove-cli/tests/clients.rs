@@ -150,6 +150,8 @@ fn status() -> StatusMsg {
         latency_max_us: 1900.0,
         reconnects: 0,
         note: None,
+        stop_latched: false,
+        watchdog_trips: 0,
     }
 }
 

@@ -8,6 +8,8 @@
 
 pub mod link;
 pub mod session;
+pub mod stop;
 
 pub use link::{DeviceSpec, Link, LinkError, SerialLink, UdpLink};
 pub use session::{Captured, GloveSession, SessionConfig, SessionError, SessionStats, unix_ns};
+pub use stop::{StopConfirmation, StopOutcome, send_stop};

@@ -5,7 +5,8 @@
 use crate::link::Link;
 use core::num::{NonZeroU16, NonZeroU32};
 use exoglove_protocol::{
-    Command, CommandBody, Decoder, DeviceInfo, Frame, Sample, SeqEvent, SequenceTracker, encode,
+    Ack, Command, CommandBody, Decoder, DeviceInfo, Frame, Sample, SeqEvent, SequenceTracker,
+    encode,
 };
 use std::io;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
@@ -125,7 +126,14 @@ pub struct GloveSession {
     buf: Vec<u8>,
     out: Vec<u8>,
     stats: SessionStats,
+    /// Acks received and not yet taken ([`GloveSession::take_acks`]), oldest first.
+    acks: Vec<Ack>,
+    /// Set by [`GloveSession::close`]: the Stop was sent, dropping sends nothing more.
+    closed: bool,
 }
+
+/// Most Acks kept for [`GloveSession::take_acks`]; older ones are dropped.
+const MAX_PENDING_ACKS: usize = 64;
 
 impl GloveSession {
     /// Identifies the glove, configures rate and watchdog, starts streaming.
@@ -141,6 +149,8 @@ impl GloveSession {
             buf: vec![0; 16 * 1024],
             out: Vec::with_capacity(256),
             stats: SessionStats::default(),
+            acks: Vec::new(),
+            closed: false,
         };
         // Stop any stream a previous host left running, then identify.
         s.send(CommandBody::StopStreaming)?;
@@ -224,8 +234,9 @@ impl GloveSession {
             })
     }
 
-    /// Sends one command.
-    pub fn send(&mut self, body: CommandBody) -> Result<(), SessionError> {
+    /// Sends one command; returns the sequence number it was sent with (the
+    /// glove echoes it in its Ack and in the samples' `ack_seq`).
+    pub fn send(&mut self, body: CommandBody) -> Result<u32, SessionError> {
         self.cmd_seq = self.cmd_seq.wrapping_add(1);
         self.out.clear();
         encode(
@@ -241,7 +252,14 @@ impl GloveSession {
             .map_err(|source| SessionError::Io {
                 link: self.link.describe(),
                 source,
-            })
+            })?;
+        Ok(self.cmd_seq)
+    }
+
+    /// The Acks received since the last call, oldest first (at most 64 are
+    /// kept between calls).
+    pub fn take_acks(&mut self) -> Vec<Ack> {
+        std::mem::take(&mut self.acks)
     }
 
     /// Waits for bytes (up to the link's timeout), decodes them, and appends
@@ -257,6 +275,13 @@ impl GloveSession {
         }
         let capture_ns = unix_ns();
         for f in self.decoder.push(&self.buf[..n]).flatten() {
+            if let Frame::Ack(ack) = f {
+                if self.acks.len() == MAX_PENDING_ACKS {
+                    self.acks.remove(0);
+                }
+                self.acks.push(ack);
+                continue;
+            }
             if let Frame::Sample(sample) = f {
                 match self.tracker.observe(sample.seq) {
                     SeqEvent::Duplicate { .. } | SeqEvent::Stale { .. } => {
@@ -273,10 +298,23 @@ impl GloveSession {
         Ok(true)
     }
 
-    /// Stops streaming and vents the glove (best effort).
+    /// Stops streaming and vents the glove (best effort). The Stop latches
+    /// (protocol 2): the glove refuses Actuate until a Rearm.
     pub fn close(mut self) {
         let _ = self.send(CommandBody::StopStreaming);
         let _ = self.send(CommandBody::Stop);
+        self.closed = true;
+    }
+}
+
+impl Drop for GloveSession {
+    /// A session that ends any other way than [`GloveSession::close`] (an
+    /// error returned through it, a panic unwinding past it) still sends the
+    /// glove a Stop, best effort.
+    fn drop(&mut self) {
+        if !self.closed {
+            let _ = self.send(CommandBody::Stop);
+        }
     }
 }
 

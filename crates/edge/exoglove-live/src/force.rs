@@ -6,7 +6,9 @@
 //! or a watchdog trip in a sample vents everything; a stale stream commands
 //! zero force ([`ForceLoop::tick`]); a missing force channel is a fault;
 //! stopping or losing the link sends a vent. The glove's own watchdog (50 ms)
-//! vents if the host goes silent.
+//! vents if the host goes silent. A Stop latched on the glove
+//! ([`crate::safety`]) vents the set-points and commands nothing until a
+//! user re-arms.
 
 use crate::pipeline::Actuator;
 use exoglove_force::{ForceLoop, LoopMode, Scene, SetPoints};
@@ -31,6 +33,8 @@ pub struct ForceFeedback {
     last: Option<SetPoints>,
     pause: PauseLease,
     paused: bool,
+    /// A Stop is latched: no commands until a Rearm.
+    latched: bool,
     /// Faults seen (counted; each one vented).
     pub faults: u64,
 }
@@ -57,6 +61,7 @@ impl ForceFeedback {
             last: None,
             pause: PauseLease::default(),
             paused: false,
+            latched: false,
             faults: 0,
         })
     }
@@ -112,6 +117,9 @@ impl Actuator for ForceFeedback {
         forces_n: &[f64],
         out: &mut Vec<CommandBody>,
     ) {
+        if self.latched {
+            return;
+        }
         self.apply_pause(out);
         if self.paused {
             return;
@@ -150,6 +158,9 @@ impl Actuator for ForceFeedback {
     }
 
     fn on_tick(&mut self, now_us: u64, out: &mut Vec<CommandBody>) {
+        if self.latched {
+            return;
+        }
         if let Some(sp) = self.lp.tick(now_us) {
             self.push(sp, out);
         }
@@ -159,6 +170,14 @@ impl Actuator for ForceFeedback {
         let sp = self.lp.vent();
         self.push(sp, out);
         out.push(CommandBody::Stop);
+    }
+
+    fn on_latch(&mut self, latched: bool) {
+        self.latched = latched;
+        if latched {
+            // The glove already vented; the stream shows the loop vented too.
+            self.last = Some(self.lp.vent());
+        }
     }
 
     fn state(&self) -> Option<ForceMsg> {

@@ -15,6 +15,8 @@
 //! * [`state`]: the live session's state (calibrations in use, device,
 //!   recording) and the `hello` the dashboard and the recording's sidecar
 //!   announce.
+//! * [`safety`]: the host's side of the glove's Stop latch: a Stop it did
+//!   not send stops it commanding; only a user's Rearm lifts it.
 //!
 //! Edge crate: it does I/O and reads the clock. The math is in the pure
 //! crates it calls (`exoglove-core`, `exoglove-calib`, `exoglove-glove`).
@@ -23,6 +25,7 @@ pub mod force;
 pub mod guided;
 pub mod pipeline;
 pub mod profile;
+pub mod safety;
 pub mod state;
 
 pub use pipeline::{Actuator, Connector, Pipeline, PipelineConfig, PipelineReport, Smoothing};

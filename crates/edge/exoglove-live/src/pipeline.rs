@@ -7,9 +7,11 @@
 //! channel sends), so the capture-to-publish latency is the time to do the
 //! arithmetic, not the time any client takes.
 
+use crate::safety::{SafetyEvent, SafetyInbox, SafetyRequest, SafetyRequestKind, SafetyState};
 use exoglove_core::Angle;
 use exoglove_device::{Captured, GloveSession, Link, LinkError, SessionConfig, unix_ns};
 use exoglove_glove::{HandModel, OneEuro, ReadingStatus};
+use exoglove_protocol::CommandBody;
 use exoglove_publish::message::sample_json;
 use exoglove_publish::{JointValue, Publisher, SampleMsg, StatusMsg};
 use std::collections::BTreeMap;
@@ -99,6 +101,9 @@ pub trait Observer: Send {
     fn connected(&mut self, _device_id: u64, _firmware: &str, _link: &str) {}
     /// When the link fails or a connection attempt does.
     fn disconnected(&mut self, _why: &str) {}
+    /// A Stop latched (by this host or another sender), a Rearm, a
+    /// watchdog trip ([`crate::safety`]).
+    fn safety(&mut self, _event: &SafetyEvent) {}
 }
 
 impl Observer for () {}
@@ -124,6 +129,10 @@ pub trait Actuator: Send {
     fn on_stop(&mut self, out: &mut Vec<exoglove_protocol::CommandBody>);
     /// State to publish with the latest sample.
     fn state(&self) -> Option<exoglove_publish::message::ForceMsg>;
+    /// A Stop latched (`true`: vent the set-points and command nothing
+    /// until called with `false`) or was lifted by a user's Rearm. While
+    /// latched the pipeline drops any Actuate anyway.
+    fn on_latch(&mut self, _latched: bool) {}
 }
 
 /// The pipeline.
@@ -134,6 +143,12 @@ pub struct Pipeline {
     config: PipelineConfig,
     actuator: Option<Box<dyn Actuator>>,
     origin: Instant,
+    safety: SafetyState,
+    inbox: Option<SafetyInbox>,
+    /// Send a Rearm after configuring the first session (`run --force-feedback`).
+    rearm_at_start: bool,
+    /// The actuator was last told this latch state.
+    actuator_latched: bool,
 }
 
 fn percentile(sorted: &[f64], q: f64) -> f64 {
@@ -173,7 +188,78 @@ impl Pipeline {
             config,
             actuator: None,
             origin: Instant::now(),
+            safety: SafetyState::new(),
+            inbox: None,
+            rearm_at_start: false,
+            actuator_latched: false,
         }
+    }
+
+    /// Takes Stop and Rearm requests from `inbox` ([`crate::safety`]),
+    /// checked every loop iteration.
+    pub fn with_safety(mut self, inbox: SafetyInbox) -> Pipeline {
+        self.inbox = Some(inbox);
+        self
+    }
+
+    /// Sends Rearm once, after configuring the first session: a restart of
+    /// the host is the user's action that lifts an earlier Stop. Reconnects
+    /// never re-arm.
+    pub fn rearm_at_start(mut self) -> Pipeline {
+        self.rearm_at_start = true;
+        self
+    }
+
+    /// Serves the safety requests and Acks, sends what they call for, and
+    /// reports what happened. Called every loop iteration.
+    fn safety_step(&mut self, session: &mut GloveSession) -> Result<(), String> {
+        while let Some(req) = self.inbox.as_ref().and_then(SafetyInbox::try_next) {
+            self.safety.request(req);
+        }
+        for ack in session.take_acks() {
+            self.safety.on_ack(&ack);
+        }
+        for kind in self.safety.take_sends() {
+            let body = match kind {
+                SafetyRequestKind::Stop => CommandBody::Stop,
+                SafetyRequestKind::Rearm => CommandBody::Rearm,
+            };
+            let seq = session
+                .send(body)
+                .map_err(|e| format!("device gone: {e}"))?;
+            self.safety.sent(kind, seq);
+        }
+        self.report_safety();
+        Ok(())
+    }
+
+    /// Passes safety events to the observer and latch changes to the actuator.
+    fn report_safety(&mut self) {
+        for ev in self.safety.take_events() {
+            self.observer.safety(&ev);
+        }
+        let latched = self.safety.latched();
+        if latched != self.actuator_latched {
+            self.actuator_latched = latched;
+            if let Some(a) = &mut self.actuator {
+                a.on_latch(latched);
+            }
+        }
+    }
+
+    /// Requests that arrive while no glove is connected: a Stop latches this
+    /// host (and is sent as soon as a glove connects); both are answered
+    /// with an error saying so.
+    fn safety_disconnected(&mut self, why: &str) {
+        while let Some(req) = self.inbox.as_ref().and_then(SafetyInbox::try_next) {
+            let kind = req.kind;
+            self.safety.request(req);
+            if kind == SafetyRequestKind::Stop {
+                self.safety.note_own_stop();
+            }
+        }
+        self.safety.disconnected(why);
+        self.report_safety();
     }
 
     /// Adds an actuator (force feedback) that commands the glove from the stream.
@@ -191,6 +277,23 @@ impl Pipeline {
             session.send(c).map_err(|e| format!("device gone: {e}"))?;
         }
         Ok(())
+    }
+
+    /// Sends the actuator's commands, minus every Actuate while a Stop is
+    /// latched; a Stop among them latches this host.
+    fn send_commands(
+        &mut self,
+        session: &mut GloveSession,
+        cmds: &mut Vec<CommandBody>,
+    ) -> Result<(), String> {
+        if cmds.iter().any(|c| matches!(c, CommandBody::Stop)) {
+            self.safety.note_own_stop();
+            self.report_safety();
+        }
+        if self.safety.latched() {
+            cmds.retain(|c| !matches!(c, CommandBody::Actuate(_)));
+        }
+        Self::send_all(session, cmds)
     }
 
     /// Runs until `stop` is set or the configured duration passes,
@@ -219,13 +322,18 @@ impl Pipeline {
                 Ok(s) => s,
                 Err(why) => {
                     self.observer.disconnected(&why);
+                    self.safety_disconnected(&why);
                     self.emit_status(
                         &mut stats,
                         &report,
                         false,
                         Some(format!("{why}; retrying in {:.1} s", backoff.as_secs_f64())),
                     );
-                    sleep_unless(stop, backoff);
+                    let until = Instant::now() + backoff;
+                    while Instant::now() < until && !stop.load(Ordering::Relaxed) {
+                        std::thread::sleep(Duration::from_millis(20).min(until - Instant::now()));
+                        self.safety_disconnected(&why);
+                    }
                     backoff = (backoff * 2).min(self.config.max_backoff);
                     continue;
                 }
@@ -241,12 +349,16 @@ impl Pipeline {
                 &info.firmware.to_string(),
                 &session.describe(),
             );
-            let why = self.stream(&mut session, &mut stats, &mut report, base, stop, start);
+            let why = match self.start_session(&mut session) {
+                Ok(()) => self.stream(&mut session, &mut stats, &mut report, base, stop, start),
+                Err(why) => Some(why),
+            };
             if let Some(a) = &mut self.actuator {
                 let mut cmds = Vec::new();
                 a.on_stop(&mut cmds);
                 let _ = Self::send_all(&mut session, &mut cmds);
             }
+            self.safety_disconnected(why.as_deref().unwrap_or("the run is ending"));
             let s = session.stats();
             base = (base.0 + s.lost, base.1 + s.corrupt_frames);
             match why {
@@ -273,6 +385,24 @@ impl Pipeline {
         report
     }
 
+    /// Right after configuring a session: a host latched before (a Stop
+    /// requested while disconnected, or from an earlier session) sends Stop
+    /// again; otherwise the first session of a `rearm_at_start` run sends
+    /// the start's Rearm.
+    fn start_session(&mut self, session: &mut GloveSession) -> Result<(), String> {
+        if self.safety.latched() {
+            session
+                .send(CommandBody::Stop)
+                .map_err(|e| format!("device gone: {e}"))?;
+        } else if std::mem::take(&mut self.rearm_at_start) {
+            self.safety.request(SafetyRequest {
+                kind: SafetyRequestKind::Rearm,
+                reply: None,
+            });
+        }
+        self.safety_step(session)
+    }
+
     /// Streams one session; returns `None` when asked to stop, or why the link was lost.
     fn stream(
         &mut self,
@@ -295,6 +425,9 @@ impl Pipeline {
                 || self.config.duration.is_some_and(|d| start.elapsed() >= d)
             {
                 return None;
+            }
+            if let Err(why) = self.safety_step(session) {
+                return Some(why);
             }
             captured.clear();
             match session.poll(&mut captured) {
@@ -329,6 +462,7 @@ impl Pipeline {
                     };
                 }
                 for c in &captured {
+                    self.safety.on_sample(&c.sample);
                     counts.clear();
                     counts.extend(c.sample.angle_counts.iter().map(|&x| u32::from(x)));
                     if hand.evaluate(&counts, &mut readings).is_err() {
@@ -392,8 +526,9 @@ impl Pipeline {
                     stats.interval_samples += 1;
                 }
             }
+            self.report_safety();
             if !cmds.is_empty()
-                && let Err(why) = Self::send_all(session, &mut cmds)
+                && let Err(why) = self.send_commands(session, &mut cmds)
             {
                 return Some(why);
             }
@@ -434,6 +569,8 @@ impl Pipeline {
             latency_max_us: lat.last().copied().unwrap_or(0.0),
             reconnects: report.reconnects,
             note,
+            stop_latched: self.safety.latched(),
+            watchdog_trips: self.safety.watchdog_trips(),
         };
         // Keep at most a million latencies for the run's percentiles.
         if stats.all_latency_us.len() < 1_000_000 {
@@ -443,12 +580,5 @@ impl Pipeline {
         stats.interval_samples = 0;
         stats.interval_start = Instant::now();
         self.observer.status(&status);
-    }
-}
-
-fn sleep_unless(stop: &AtomicBool, d: Duration) {
-    let until = Instant::now() + d;
-    while Instant::now() < until && !stop.load(Ordering::Relaxed) {
-        std::thread::sleep(Duration::from_millis(20).min(until - Instant::now()));
     }
 }

@@ -178,6 +178,15 @@ pub struct StatusMsg {
     pub reconnects: u64,
     /// A human-readable note (e.g. "device gone, retrying in 1.0 s").
     pub note: Option<String>,
+    /// True while a Stop is latched (the glove's `STOP_LATCHED`, or a Stop
+    /// this host sent): no force is commanded until a user re-arms (the
+    /// dashboard's re-arm, or a restart of `exoglove run`).
+    #[serde(default)]
+    pub stop_latched: bool,
+    /// Watchdog trips the glove reported since start (rising edges of its
+    /// `WATCHDOG_TRIPPED` flag in the samples).
+    #[serde(default)]
+    pub watchdog_trips: u64,
 }
 
 /// Any message, tagged by `"type"`.

@@ -168,6 +168,8 @@ fn udp_json_sends_one_tagged_line_per_datagram() {
         latency_max_us: 300.0,
         reconnects: 0,
         note: None,
+        stop_latched: false,
+        watchdog_trips: 0,
     };
     publisher.hello(&hello, &hello_json(&hello)).unwrap();
     let samples: Vec<_> = (0..3).map(sample).collect();

@@ -640,6 +640,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         latency_max_us: 0.0,
         reconnects: 0,
         note: Some("starting".into()),
+        stop_latched: false,
+        watchdog_trips: 0,
     });
     let mut sent_in_interval = 0u32;
     let mut was_connected = true;
@@ -727,6 +729,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 latency_max_us: 210.0,
                 reconnects,
                 note: (!connected).then(|| "device gone, retrying in 1.0 s".to_owned()),
+                stop_latched: false,
+                watchdog_trips: 0,
             });
             last_status = now;
             sent_in_interval = 0;

@@ -9,6 +9,8 @@
 //! | `POST /api/sim/place` | [`SimPlaceRequest`] | `{"ok": true}` |
 //! | `POST /api/sim/release` | `{}` | `{"ok": true}` |
 //! | `POST /api/force/pause` | [`ForcePauseRequest`] | `{"ok": true}` |
+//! | `POST /api/stop` | | `{"ok": true, "detail": "..."}` |
+//! | `POST /api/rearm` | | `{"ok": true, "detail": "..."}` |
 //!
 //! Errors answer `400` (the request is malformed, checked here) or `422`
 //! (the pipeline refused it, [`Control`]'s message) with `{"error": "..."}`.
@@ -70,6 +72,16 @@ pub trait Control: Send + Sync + 'static {
     fn pause_force_feedback(&self, for_s: f64) -> Result<(), String> {
         let _ = for_s;
         Err("this pipeline cannot pause force feedback from the dashboard".into())
+    }
+
+    /// Vents every muscle and releases every brake through the host's own link to the glove (a latched Stop), waiting for the glove's Ack. Ok: a line saying what the glove answered.
+    fn stop(&self) -> Result<String, String> {
+        Err("this pipeline has no glove to stop".into())
+    }
+
+    /// Lifts a Stop latch (sends Rearm) so that force feedback may resume; only a user's explicit action calls it.
+    fn rearm(&self) -> Result<String, String> {
+        Err("this pipeline has no glove to re-arm".into())
     }
 }
 

@@ -118,6 +118,8 @@ pub(crate) fn router(state: AppState) -> Router {
         .route("/api/sim/place", post(sim_place))
         .route("/api/sim/release", post(sim_release))
         .route("/api/force/pause", post(force_pause))
+        .route("/api/stop", post(stop))
+        .route("/api/rearm", post(rearm))
         .with_state(state)
 }
 
@@ -199,6 +201,22 @@ async fn force_pause(State(app): State<AppState>, Json(req): Json<ForcePauseRequ
     let control = app.control.clone();
     match blocking(move || control.pause_force_feedback(req.for_s)).await {
         Ok(()) => Json(json!({ "ok": true })).into_response(),
+        Err(r) => r,
+    }
+}
+
+async fn stop(State(app): State<AppState>) -> Response {
+    let control = app.control.clone();
+    match blocking(move || control.stop()).await {
+        Ok(detail) => Json(json!({ "ok": true, "detail": detail })).into_response(),
+        Err(r) => r,
+    }
+}
+
+async fn rearm(State(app): State<AppState>) -> Response {
+    let control = app.control.clone();
+    match blocking(move || control.rearm()).await {
+        Ok(detail) => Json(json!({ "ok": true, "detail": detail })).into_response(),
         Err(r) => r,
     }
 }

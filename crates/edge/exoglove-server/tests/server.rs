@@ -130,6 +130,8 @@ fn status(connected: bool) -> StatusMsg {
         latency_max_us: 120.0,
         reconnects: 0,
         note: None,
+        stop_latched: false,
+        watchdog_trips: 0,
     }
 }
 

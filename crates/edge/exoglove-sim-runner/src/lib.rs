@@ -5,7 +5,7 @@
 //! host) or a UDP port, in real time, on its own thread. The host opens it
 //! with `exoglove-device`'s transports exactly as it opens a real glove.
 
-use exoglove_protocol::{Decoder, Frame, encode};
+use exoglove_protocol::{AckResult, Command, Decoder, Frame, FrameKind, encode};
 use exoglove_sim::SimDevice;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -45,6 +45,20 @@ pub struct LineFaults {
     /// Seed of the fault generator.
     pub seed: u64,
 }
+
+/// Where the simulated glove writes what it received: one JSON line per
+/// command, in device time, with the glove's state after it, and one per
+/// watchdog trip. For tests and for watching a host:
+///
+/// ```text
+/// {"device_time_us":1203,"seq":7,"command":"Stop","result":"Accepted","status":1541,"max_setpoint_kpa":0,"brakes":0}
+/// {"device_time_us":9000,"event":"watchdog_trip","status":6,"max_setpoint_kpa":0,"brakes":0}
+/// ```
+///
+/// `status` is the glove's status flags (protocol section 4), `result` its
+/// answer (`Accepted` also for the commands it acknowledges only through
+/// `ack_seq`). Lines are flushed as they are written.
+pub type CommandLog = Box<dyn Write + Send>;
 
 /// Most samples sent in one burst when the loop wakes late (25 ms at 10 kHz,
 /// about what a USB CDC glove buffers).
@@ -195,6 +209,17 @@ impl SimRunner {
         endpoint: SimEndpoint,
         faults: LineFaults,
     ) -> io::Result<SimHandle> {
+        Self::start_logged(device, endpoint, faults, None)
+    }
+
+    /// Like [`SimRunner::start_with_faults`], writing every command the
+    /// glove receives to `log` ([`CommandLog`]).
+    pub fn start_logged(
+        device: SimDevice,
+        endpoint: SimEndpoint,
+        faults: LineFaults,
+        log: Option<CommandLog>,
+    ) -> io::Result<SimHandle> {
         let (line, address, slave, link) = match endpoint {
             SimEndpoint::Pty { link } => {
                 let (master, slave) = TTYPort::pair().map_err(io::Error::other)?;
@@ -222,7 +247,7 @@ impl SimRunner {
             let stop = Arc::clone(&stop);
             std::thread::Builder::new()
                 .name("exoglove-sim".into())
-                .spawn(move || run_loop(line, &device, &stop, origin, faults))?
+                .spawn(move || run_loop(line, &device, &stop, origin, faults, log))?
         };
         Ok(SimHandle {
             device,
@@ -253,6 +278,7 @@ fn run_loop(
     stop: &AtomicBool,
     origin: Instant,
     faults: LineFaults,
+    mut log: Option<CommandLog>,
 ) -> io::Result<()> {
     let mut rng = ChaCha8Rng::seed_from_u64(faults.seed);
     let noisy = faults.corrupt_probability > 0.0 || faults.drop_probability > 0.0;
@@ -278,9 +304,24 @@ fn run_loop(
             let mut d = lock(device);
             // Damaged command frames are skipped; the decoder counts them.
             for f in decoder.push(&buf[..n]).flatten() {
+                let before = frames.len();
                 d.handle(&f, now, &mut frames);
+                if let (Some(w), Frame::Command(c)) = (log.as_mut(), &f) {
+                    log_command(w, &d, c, &frames[before..], now);
+                }
             }
+            let trips = d.watchdog_trips().len();
             d.poll(now, &mut frames, MAX_BURST);
+            if let Some(w) = log.as_mut() {
+                if d.watchdog_trips().len() > trips {
+                    let _ = writeln!(
+                        w,
+                        "{{\"device_time_us\":{now},\"event\":\"watchdog_trip\",{}}}",
+                        state_json(&d)
+                    );
+                }
+                let _ = w.flush();
+            }
         }
         if frames.is_empty() {
             if !fifo.is_empty() {
@@ -303,6 +344,35 @@ fn run_loop(
         }
     }
     Ok(())
+}
+
+/// The glove's state for a [`CommandLog`] line.
+fn state_json(d: &SimDevice) -> String {
+    let max_kpa = d.setpoints_kpa().iter().copied().fold(0.0_f64, f64::max);
+    format!(
+        "\"status\":{},\"max_setpoint_kpa\":{max_kpa},\"brakes\":{}",
+        d.status().bits(),
+        d.brakes().bits()
+    )
+}
+
+/// One [`CommandLog`] line: the command, the glove's answer (its Ack among
+/// `replies`, else accepted) and its state after it.
+fn log_command(w: &mut CommandLog, d: &SimDevice, c: &Command, replies: &[Frame], now_us: u64) {
+    let result = replies
+        .iter()
+        .find_map(|f| match f {
+            Frame::Ack(a) if a.seq == c.seq => Some(a.result),
+            _ => None,
+        })
+        .unwrap_or(AckResult::Accepted);
+    let kind: FrameKind = c.body.kind();
+    let _ = writeln!(
+        w,
+        "{{\"device_time_us\":{now_us},\"seq\":{},\"command\":\"{kind:?}\",\"result\":\"{result:?}\",{}}}",
+        c.seq,
+        state_json(d)
+    );
 }
 
 impl SimHandle {

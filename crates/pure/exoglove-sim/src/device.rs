@@ -142,6 +142,16 @@ impl SimDevice {
         &self.pressures_kpa
     }
 
+    /// Current pressure set-points (what the valves aim at), kPa.
+    pub fn setpoints_kpa(&self) -> &[f64] {
+        &self.setpoints_kpa
+    }
+
+    /// Brake chambers engaged now.
+    pub fn brakes(&self) -> ChannelMask {
+        self.brakes
+    }
+
     /// Current status flags.
     pub fn status(&self) -> StatusFlags {
         self.status
