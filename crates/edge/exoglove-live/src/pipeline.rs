@@ -353,11 +353,12 @@ impl Pipeline {
                 Ok(()) => self.stream(&mut session, &mut stats, &mut report, base, stop, start),
                 Err(why) => Some(why),
             };
+            let mut cmds = Vec::new();
             if let Some(a) = &mut self.actuator {
-                let mut cmds = Vec::new();
                 a.on_stop(&mut cmds);
-                let _ = Self::send_all(&mut session, &mut cmds);
             }
+            // Its vent, and no Actuate at all while a Stop is latched.
+            let _ = self.send_commands(&mut session, &mut cmds);
             self.safety_disconnected(why.as_deref().unwrap_or("the run is ending"));
             let s = session.stats();
             base = (base.0 + s.lost, base.1 + s.corrupt_frames);

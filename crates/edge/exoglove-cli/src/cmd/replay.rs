@@ -98,6 +98,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
                 sim: None,
                 store: ProfileStore::new(None),
                 force_pause: None,
+                safety: None,
             };
             let s = exoglove_server::serve(addr, hub, Arc::new(control)).with_context(|| {
                 format!("cannot serve the dashboard on {addr} (use --port to pick another)")

@@ -15,6 +15,7 @@ use exoglove_glove::GloveDescription;
 use exoglove_live::force::{ForceFeedback, PauseLease};
 use exoglove_live::pipeline::Observer;
 use exoglove_live::profile::{Profile, ProfileStore, device_id_hex};
+use exoglove_live::safety::{SafetyEvent, SafetyInbox, safety_channel};
 use exoglove_live::{
     Connector, DeviceIdentity, LiveState, Pipeline, PipelineConfig, PipelineReport, Smoothing,
     guided,
@@ -119,10 +120,17 @@ impl Observer for StatusLine {
             h.set_status(s.clone());
         }
         if !self.quiet {
+            let safety = match (s.stop_latched, s.watchdog_trips) {
+                (false, 0) => String::new(),
+                (latched, trips) => format!(
+                    "{}, watchdog trips {trips}",
+                    if latched { ", STOP LATCHED" } else { "" }
+                ),
+            };
             match (&s.note, s.connected) {
                 (Some(n), false) => eprintln!("device: disconnected: {n}"),
                 _ => eprintln!(
-                    "status: {:.0} Hz, drops {}, corrupt {}, latency p50 {:.0} us p99 {:.0} us, reconnects {}",
+                    "status: {:.0} Hz, drops {}, corrupt {}, latency p50 {:.0} us p99 {:.0} us, reconnects {}{safety}",
                     s.rate_hz,
                     s.drops,
                     s.corrupt_frames,
@@ -131,6 +139,24 @@ impl Observer for StatusLine {
                     s.reconnects
                 ),
             }
+        }
+    }
+    fn safety(&mut self, event: &SafetyEvent) {
+        // Always printed, even with --quiet: these change what the glove does.
+        match event {
+            SafetyEvent::ExternalStop { device_time_us } => eprintln!(
+                "safety: the glove reports a Stop latched (device time {device_time_us} us) that this host did not send: force feedback stopped, heartbeats only; re-arm from the dashboard or restart exoglove run"
+            ),
+            SafetyEvent::Stopped => eprintln!(
+                "safety: Stop sent and acked: muscles vented, brakes released; latched until re-armed"
+            ),
+            SafetyEvent::Rearmed => eprintln!("safety: re-armed: force feedback may resume"),
+            SafetyEvent::WatchdogTrip {
+                device_time_us,
+                total,
+            } => eprintln!(
+                "safety: the glove's watchdog tripped and vented everything (device time {device_time_us} us; trips so far {total})"
+            ),
         }
     }
     fn connected(&mut self, device_id: u64, firmware: &str, link: &str) {
@@ -172,17 +198,54 @@ struct Session {
     _server: Option<ServerHandle>,
     /// The in-process simulator, running until the run ends.
     _sim: Option<Arc<SimHandle>>,
+    /// The run file `exoglove stop` finds this run by, removed at the end.
+    _run_file: Option<live::run_file::RunFileGuard>,
 }
 
 /// Runs the pipeline as `args` say. With `--device sim` and no profile the
 /// simulated user first goes through the block postures and the
 /// calibration is printed (the demo's path).
+///
+/// Every way it ends vents the glove first: the pipeline's end (its
+/// duration, Ctrl-C, SIGTERM, SIGHUP, a panic in any thread: all set the
+/// same stop flag) sends Stop on its session, a session dropped by an error
+/// or a panic sends Stop, and an error while building sends one more.
 pub fn run(args: &RunArgs) -> Result<()> {
-    let checked = check(args)?;
-    let session = build(args, checked)?;
+    // Signal handlers and the panic hook first, so no moment of the run
+    // ends without the vent path.
     let stop = live::ctrl_c_flag();
+    let checked = check(args)?;
+    let spec = checked.spec.clone();
+    let session = match build(args, checked) {
+        Ok(s) => s,
+        Err(e) => {
+            vent_after_error(&spec);
+            return Err(e);
+        }
+    };
     let report = session.pipeline.run(session.connect, &stop);
+    drop(session._run_file);
+    if live::panicked() {
+        return Err(crate::exit::RuntimeFailure(
+            "a thread panicked; the run ended and the glove was sent Stop".into(),
+        )
+        .into());
+    }
     render(args, &report)
+}
+
+/// Best effort after a fatal error: one more Stop straight to the device
+/// (the sessions opened so far already sent theirs when they ended).
+fn vent_after_error(spec: &DeviceSpec) {
+    if matches!(spec, DeviceSpec::Sim) {
+        return; // the in-process simulator ends with this process
+    }
+    if let Ok(mut connect) = live::connector_for(spec)
+        && let Ok(mut link) = connect()
+        && exoglove_device::send_stop(link.as_mut(), 1, Duration::from_millis(200)).is_ok()
+    {
+        eprintln!("safety: sent Stop to {} before exiting", link.describe());
+    }
 }
 
 /// Checks the arguments and reads the files they name, before anything starts.
@@ -254,13 +317,19 @@ fn build(args: &RunArgs, c: Checked) -> Result<Session> {
     let hub = (!args.no_web).then(Hub::new);
     let state = Arc::new(live_state(c.desc, hub.as_ref())?);
     let force_pause = args.force_feedback.then(PauseLease::default);
+    let (safety, inbox) = safety_channel();
     let control = LiveControl {
         state: Arc::clone(&state),
         sim: sim.clone(),
         store: c.store,
         force_pause: force_pause.clone(),
+        safety: Some(safety),
     };
     let server = serve_dashboard(args, hub.as_ref(), control)?;
+    let run_file = match &server {
+        Some(srv) => Some(announce_run(args, srv, sim.as_deref())?),
+        None => None,
+    };
     match (&c.profile, &sim) {
         (Some((path, p)), _) => install_profile(args, &state, path, p, &mut connect, &session_cfg)?,
         (None, Some(h)) => {
@@ -279,21 +348,49 @@ fn build(args: &RunArgs, c: Checked) -> Result<Session> {
         hub,
         state: Arc::clone(&state),
     };
-    let mut pipeline = Pipeline::new(
-        Arc::clone(state.hand()),
-        publishers,
-        Box::new(observer),
-        cfg,
-    );
-    if let Some(ff) = force {
-        pipeline = pipeline.with_actuator(Box::new(ff));
-    }
+    let pipeline = pipeline(state.hand(), publishers, observer, cfg, force, inbox);
     Ok(Session {
         pipeline,
         connect,
         _server: server,
         _sim: sim,
+        _run_file: run_file,
     })
+}
+
+/// The pipeline with its observer, its force loop (which re-arms the glove
+/// once at start: a restart of `run` is the user's action that lifts an
+/// earlier Stop) and its safety requests.
+fn pipeline(
+    hand: &Arc<std::sync::RwLock<exoglove_glove::HandModel>>,
+    publishers: Vec<Box<dyn Publisher>>,
+    observer: StatusLine,
+    cfg: PipelineConfig,
+    force: Option<ForceFeedback>,
+    inbox: SafetyInbox,
+) -> Pipeline {
+    let mut pipeline =
+        Pipeline::new(Arc::clone(hand), publishers, Box::new(observer), cfg).with_safety(inbox);
+    if let Some(ff) = force {
+        pipeline = pipeline.with_actuator(Box::new(ff)).rearm_at_start();
+    }
+    pipeline
+}
+
+/// Writes the run file that lets `exoglove stop --device D` reach this
+/// run's control endpoint (with `--device sim`, D is the simulator's pty).
+fn announce_run(
+    args: &RunArgs,
+    server: &ServerHandle,
+    sim: Option<&SimHandle>,
+) -> Result<live::run_file::RunFileGuard> {
+    let device = match sim {
+        Some(h) => format!("serial:{}", h.address()),
+        None => args.device.clone(),
+    };
+    let url = server.url().trim_end_matches('/').to_owned();
+    let token = live::run_file::new_token()?;
+    live::run_file::write_run_file(&url, &token, &device)
 }
 
 /// The pipeline's settings (saying which smoothing, unless `--quiet`).

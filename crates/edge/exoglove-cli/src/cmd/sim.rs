@@ -2,7 +2,7 @@
 //! pseudo-terminal (what a USB-serial glove looks like) or a UDP port.
 
 use crate::live::{self as live_common, SimSettings};
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use exoglove_core::Angle;
 use exoglove_sim::NoiseModel;
@@ -72,6 +72,11 @@ pub struct SimArgs {
     /// Stop after this many seconds (default: until Ctrl-C).
     #[arg(long = "duration-s", alias = "duration", value_name = "SECS")]
     pub duration_s: Option<f64>,
+    /// Write every command the glove receives to FILE, one JSON line each
+    /// (device time, seq, command, the glove's answer, status flags, highest
+    /// pressure set-point, brakes), and a line per watchdog trip.
+    #[arg(long, value_name = "FILE")]
+    pub log_commands: Option<PathBuf>,
 }
 
 /// Runs `exoglove sim`.
@@ -113,7 +118,13 @@ pub fn run(args: &SimArgs) -> Result<()> {
         drop_probability: args.line_drop,
         seed: args.seed,
     };
-    let sim = live_common::start_sim(&desc, &settings, endpoint, faults)?;
+    let log: Option<exoglove_sim_runner::CommandLog> = match &args.log_commands {
+        Some(p) => Some(Box::new(std::fs::File::create(p).with_context(|| {
+            format!("cannot create --log-commands {}", p.display())
+        })?)),
+        None => None,
+    };
+    let sim = live_common::start_sim_logged(&desc, &settings, endpoint, faults, log)?;
     let mut line = match args.udp {
         Some(_) => format!("udp:{}", sim.address()),
         None => format!("serial:{}", sim.address()),
@@ -141,11 +152,15 @@ pub fn run(args: &SimArgs) -> Result<()> {
         }
         std::thread::sleep(Duration::from_millis(50));
     }
-    let trips = sim.device().watchdog_trips().len();
+    let (trips, status) = {
+        let d = sim.device();
+        (d.watchdog_trips().len(), d.status())
+    };
     sim.stop()?;
     eprintln!(
-        "exoglove sim: stopped after {:.1} s; watchdog trips: {trips}",
-        start.elapsed().as_secs_f64()
+        "exoglove sim: stopped after {:.1} s; watchdog trips: {trips}; stop latched: {}",
+        start.elapsed().as_secs_f64(),
+        status.contains(exoglove_protocol::StatusFlags::STOP_LATCHED)
     );
     Ok(())
 }

@@ -1,7 +1,8 @@
 //! The dashboard wizard's [`Control`] over the live session's state
 //! ([`exoglove_live::LiveState`]): calibrate from captured postures, save a
-//! profile, place the simulated fingers, pause force feedback, and the
-//! stillness thresholds the wizard applies.
+//! profile, place the simulated fingers, pause force feedback, stop and
+//! re-arm the glove through the pipeline's own link, and the stillness
+//! thresholds the wizard applies.
 //!
 //! It stays in the CLI rather than the live library because it needs what
 //! only the binary has: the in-process simulator (`exoglove-sim-runner` is
@@ -13,6 +14,7 @@ use exoglove_core::Angle;
 use exoglove_live::force::PauseLease;
 use exoglove_live::guided::{GuidedConfig, joint_problem};
 use exoglove_live::profile::ProfileStore;
+use exoglove_live::safety::SafetyHandle;
 use exoglove_live::{LiveState, StateError};
 use exoglove_publish::StillnessMsg;
 use exoglove_server::api::{CalibrateRequest, CalibrateResponse, Control, JointFit};
@@ -47,6 +49,8 @@ pub struct LiveControl {
     pub store: ProfileStore,
     /// Force feedback's pause lease, when force feedback runs.
     pub force_pause: Option<PauseLease>,
+    /// The pipeline's Stop and Rearm requests, when a pipeline owns a glove.
+    pub safety: Option<SafetyHandle>,
 }
 
 impl Control for LiveControl {
@@ -149,5 +153,19 @@ impl Control for LiveControl {
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner) = until;
         Ok(())
+    }
+
+    fn stop(&self) -> Result<String, String> {
+        match &self.safety {
+            Some(h) => h.stop(),
+            None => Err("this pipeline has no glove to stop".into()),
+        }
+    }
+
+    fn rearm(&self) -> Result<String, String> {
+        match &self.safety {
+            Some(h) => h.rearm(),
+            None => Err("this pipeline has no glove to re-arm".into()),
+        }
     }
 }

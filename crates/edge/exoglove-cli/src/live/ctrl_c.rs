@@ -1,17 +1,39 @@
-//! Ctrl-C as a stop flag for the live commands.
+//! Ctrl-C, SIGTERM, SIGHUP and panics as one stop flag for the live
+//! commands: whichever way a run is ended, its pipeline sees the flag, vents
+//! the glove and sends Stop before the process leaves.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// A stop flag set by Ctrl-C (once per process).
+/// Set by the panic hook: some thread panicked.
+static PANICKED: AtomicBool = AtomicBool::new(false);
+
+/// A stop flag set by Ctrl-C, SIGTERM or SIGHUP (the `ctrlc` crate's
+/// `termination` feature), and by a panic in any thread (once per process).
 pub fn ctrl_c_flag() -> Arc<AtomicBool> {
     static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
     FLAG.get_or_init(|| {
         let f = Arc::new(AtomicBool::new(false));
         let g = Arc::clone(&f);
-        // If a handler is already installed, Ctrl-C keeps its default meaning.
+        // If a handler is already installed, the signals keep their default meaning.
         let _ = ctrlc::set_handler(move || g.store(true, Ordering::Relaxed));
+        // A panic anywhere (the dashboard's threads, the simulator's) ends
+        // the run through the same path: the pipeline vents and sends Stop.
+        // A panic on the pipeline's own thread unwinds past its session,
+        // whose drop sends Stop.
+        let h = Arc::clone(&f);
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            PANICKED.store(true, Ordering::Relaxed);
+            h.store(true, Ordering::Relaxed);
+            previous(info);
+        }));
         f
     })
     .clone()
+}
+
+/// Whether a thread of this process panicked (the run then fails).
+pub fn panicked() -> bool {
+    PANICKED.load(Ordering::Relaxed)
 }

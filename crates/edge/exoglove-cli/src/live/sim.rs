@@ -64,7 +64,24 @@ pub fn start_sim(
     endpoint: SimEndpoint,
     faults: exoglove_sim_runner::LineFaults,
 ) -> Result<SimHandle> {
+    start_sim_logged(desc, s, endpoint, faults, None)
+}
+
+/// Like [`start_sim`], writing every command the glove receives to `log`
+/// (`exoglove sim --log-commands FILE`).
+pub fn start_sim_logged(
+    desc: &GloveDescription,
+    s: &SimSettings,
+    endpoint: SimEndpoint,
+    faults: exoglove_sim_runner::LineFaults,
+    log: Option<exoglove_sim_runner::CommandLog>,
+) -> Result<SimHandle> {
     let hand = VirtualHand::new(desc, |_| None, s.script.clone(), s.noise, s.seed)?;
-    SimRunner::start_with_faults(SimDevice::new(hand, desc, SIM_DEVICE_ID), endpoint, faults)
-        .context("cannot start the simulated glove")
+    SimRunner::start_logged(
+        SimDevice::new(hand, desc, SIM_DEVICE_ID),
+        endpoint,
+        faults,
+        log,
+    )
+    .context("cannot start the simulated glove")
 }
