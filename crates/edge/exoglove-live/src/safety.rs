@@ -121,6 +121,9 @@ pub enum SafetyEvent {
     },
     /// This host sent a Stop (a user's request) and the glove acked it.
     Stopped,
+    /// This host sent a Stop of its own accord (its exit, a lost link, a
+    /// fault): it commands no force until a user re-arms.
+    HostStop,
     /// The glove accepted a Rearm: force feedback may resume.
     Rearmed,
     /// A rising edge of `WATCHDOG_TRIPPED`: the glove vented on its own.
@@ -216,6 +219,9 @@ impl SafetyState {
     /// The host sent a Stop of its own accord (an exit, set-points the wire
     /// cannot carry): it latches without a request.
     pub fn note_own_stop(&mut self) {
+        if !self.latched {
+            self.events.push(SafetyEvent::HostStop);
+        }
         self.latched = true;
         self.rearm_seq = None;
     }

@@ -151,6 +151,9 @@ impl Observer for StatusLine {
                 "safety: Stop sent and acked: muscles vented, brakes released; latched until re-armed"
             ),
             SafetyEvent::Rearmed => eprintln!("safety: re-armed: force feedback may resume"),
+            SafetyEvent::HostStop => eprintln!(
+                "safety: this host sent Stop (its exit, a lost link or a fault): no force until re-armed from the dashboard or a restart of exoglove run"
+            ),
             SafetyEvent::WatchdogTrip {
                 device_time_us,
                 total,
