@@ -60,10 +60,20 @@ fn wait_exit(k: &mut Kill, within: Duration) -> Option<i32> {
 /// A simulated glove on a pty behind the symlink `dir/pty`, logging to `dir/log.jsonl`.
 fn start_sim(dir: &Path, script: &str) -> (Kill, String, PathBuf) {
     let link = dir.join("pty");
+    let (k, _, log) = spawn_sim(dir, script, &["--link".as_ref(), link.as_os_str()]);
+    (k, format!("serial:{}", link.display()), log)
+}
+
+/// A simulated glove on a loopback UDP port, logging to `dir/log.jsonl`.
+fn start_udp_sim(dir: &Path, script: &str) -> (Kill, String, PathBuf) {
+    spawn_sim(dir, script, &["--udp".as_ref(), "127.0.0.1:0".as_ref()])
+}
+
+fn spawn_sim(dir: &Path, script: &str, endpoint: &[&std::ffi::OsStr]) -> (Kill, String, PathBuf) {
     let log = dir.join("log.jsonl");
     let mut child = exoglove()
-        .args(["sim", "--script", script, "--duration", "120", "--link"])
-        .arg(&link)
+        .args(["sim", "--script", script, "--duration", "120"])
+        .args(endpoint)
         .arg("--log-commands")
         .arg(&log)
         .stdout(Stdio::piped())
@@ -74,8 +84,8 @@ fn start_sim(dir: &Path, script: &str) -> (Kill, String, PathBuf) {
     BufReader::new(child.stdout.take().unwrap())
         .read_line(&mut line)
         .unwrap();
-    assert!(line.starts_with("serial:"), "{line}");
-    (Kill(child), format!("serial:{}", link.display()), log)
+    let device = line.split_whitespace().next().unwrap().to_owned();
+    (Kill(child), device, log)
 }
 
 /// The log's lines so far (a last line still being written is skipped).
@@ -178,11 +188,15 @@ fn run_file(runtime: &Path, port: u16) -> Value {
 }
 
 /// Sends raw bytes to 127.0.0.1:port and returns what came back (status, body).
-fn raw_http(port: u16, request: &[u8]) -> (u16, String) {
+/// With `half_close`, the write side is shut after the request (for
+/// requests the server may never finish reading).
+fn raw_http(port: u16, request: &[u8], half_close: bool) -> (u16, String) {
     let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
     s.set_read_timeout(Some(Duration::from_secs(15))).unwrap();
-    s.write_all(request).unwrap();
-    let _ = s.shutdown(std::net::Shutdown::Write);
+    let _ = s.write_all(request);
+    if half_close {
+        let _ = s.shutdown(std::net::Shutdown::Write);
+    }
     let mut raw = Vec::new();
     let _ = s.read_to_end(&mut raw);
     let text = String::from_utf8_lossy(&raw).into_owned();
@@ -204,6 +218,7 @@ fn post(port: u16, path: &str, token: &str) -> (u16, String) {
             "POST {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nX-Exoglove-Token: {token}\r\nContent-Type: application/json\r\nContent-Length: 2\r\nConnection: close\r\n\r\n{{}}"
         )
         .as_bytes(),
+        false,
     )
 }
 
@@ -371,16 +386,19 @@ fn sigterm_and_sighup_of_run_each_put_a_stop_on_the_line() {
 fn the_host_rearms_only_on_api_rearm_and_reports_watchdog_trips() {
     let dir = tempfile::tempdir().unwrap();
     let runtime = dir.path().join("rt");
-    let (mut sim, device, log) = start_sim(dir.path(), "grasp");
+    // UDP, so that a second sender can reach the glove while the host runs
+    // (a serial port is opened exclusively).
+    let (mut sim, device, log) = start_udp_sim(dir.path(), "grasp");
     let port = free_port();
     let (mut run, stderr) = start_run(&device, port, &runtime);
     wait_log(&log, Duration::from_secs(60), "force commanded", force_on);
     let rf = run_file(&runtime, port);
     let token = rf["token"].as_str().unwrap().to_owned();
 
-    // A Stop the host did not send: `exoglove stop` straight to the pty
+    // A Stop the host did not send: `exoglove stop` straight to the glove
     // (an empty runtime directory, so it finds no run file).
     let elsewhere = dir.path().join("elsewhere");
+    let before_stop = log_lines(&log).len();
     let out = exoglove()
         .args(["stop", "--device", &device])
         .env("EXOGLOVE_RUNTIME_DIR", &elsewhere)
@@ -394,7 +412,7 @@ fn the_host_rearms_only_on_api_rearm_and_reports_watchdog_trips() {
     wait_stderr(&stderr, Duration::from_secs(20), |l| {
         l.contains("did not send")
     });
-    let stop_at = first_stop(&log_lines(&log), 0);
+    let stop_at = first_stop(&log_lines(&log), before_stop.saturating_sub(1));
 
     // Hostile and duplicate requests: none of them re-arms.
     for req in [
@@ -404,9 +422,12 @@ fn the_host_rearms_only_on_api_rearm_and_reports_watchdog_trips() {
         b"POST /api/rearm HTTP/1.1\r\nHost: x\r\nContent-Length: 99999\r\n\r\n{".to_vec(),
         b"\x00\xff\x00garbage\r\n\r\n".to_vec(),
         b"POST /api/rearm".to_vec(),
+        b"POST /api/rearm HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: 5\r\n\r\n{\"a\":".to_vec(),
+        b"POST /api/rearm HTTP/1.1\r\nHost: x\r\nContent-Type: text/plain\r\nContent-Length: 2\r\n\r\n{}".to_vec(),
+        b"POST /api/rearm HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: 4\r\n\r\nnull".to_vec(),
         vec![b'A'; 70_000],
     ] {
-        let _ = raw_http(port, &req);
+        let _ = raw_http(port, &req, true);
     }
     let stoppers: Vec<_> = (0..6)
         .map(|_| {
@@ -433,6 +454,7 @@ fn the_host_rearms_only_on_api_rearm_and_reports_watchdog_trips() {
         port,
         format!("GET /api/info HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nConnection: close\r\n\r\n")
             .as_bytes(),
+        false,
     );
     assert_eq!(code, 200, "the dashboard died");
 

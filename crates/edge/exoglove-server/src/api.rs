@@ -10,7 +10,7 @@
 //! | `POST /api/sim/release` | `{}` | `{"ok": true}` |
 //! | `POST /api/force/pause` | [`ForcePauseRequest`] | `{"ok": true}` |
 //! | `POST /api/stop` | | `{"ok": true, "detail": "..."}` |
-//! | `POST /api/rearm` | | `{"ok": true, "detail": "..."}` |
+//! | `POST /api/rearm` | `{}` | `{"ok": true, "detail": "..."}` |
 //!
 //! Errors answer `400` (the request is malformed, checked here) or `422`
 //! (the pipeline refused it, [`Control`]'s message) with `{"error": "..."}`.

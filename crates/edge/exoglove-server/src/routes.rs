@@ -213,7 +213,13 @@ async fn stop(State(app): State<AppState>) -> Response {
     }
 }
 
-async fn rearm(State(app): State<AppState>) -> Response {
+/// A re-arm must be deliberate: its body must be a JSON object (`{}`), so a
+/// malformed or truncated request never lifts a Stop. A Stop takes any body:
+/// it must never be refused.
+async fn rearm(
+    State(app): State<AppState>,
+    Json(_): Json<serde_json::Map<String, serde_json::Value>>,
+) -> Response {
     let control = app.control.clone();
     match blocking(move || control.rearm()).await {
         Ok(detail) => Json(json!({ "ok": true, "detail": detail })).into_response(),

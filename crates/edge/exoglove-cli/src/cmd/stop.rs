@@ -39,7 +39,12 @@ pub fn run(args: &StopArgs) -> Result<()> {
     if let Some(r) = run_file::find_live_run(&args.device) {
         return through_host(&args.device, &r);
     }
-    let mut link: Box<dyn Link> = (live::connector_for(&spec)?)()?;
+    let mut link: Box<dyn Link> = (live::connector_for(&spec)?)().map_err(|e| {
+        RuntimeFailure(format!(
+            "cannot open {}: {e}: the glove may NOT be vented (a run with --no-web that owns it has no control endpoint: stop that run with Ctrl-C, which vents)",
+            args.device
+        ))
+    })?;
     let out = send_stop(link.as_mut(), ATTEMPTS, WAIT_EACH)
         .map_err(|e| RuntimeFailure(format!("cannot send Stop to {}: {e}", link.describe())))?;
     let ms = out.waited.as_secs_f64() * 1e3;
