@@ -2,7 +2,9 @@
 //
 // Data: one WebSocket at /ws (hello, then status and sample messages, JSON;
 // angles in radians on the wire, shown here in degrees). The wizard's POSTs
-// go to /api/*. Everything here must work offline.
+// go to /api/*, each with the run's token in X-Exoglove-Token (the server
+// puts it in the page's <meta name="exoglove-token">; a page of another
+// site cannot read it). Everything here must work offline.
 //
 // Views: the live hand and its linkages, the joint-angle table, a rolling
 // plot, the device status, the calibration wizard, the force-feedback state
@@ -23,6 +25,9 @@ const BONE_WIDTH_MM = { mp: 15, pip: 13, dip: 11 };
 const PALETTE = ['#2a6fdb', '#e8590c', '#1f9d55', '#9c36b5', '#d6336c', '#0c8599', '#5c7cfa', '#b08900'];
 const PLOT_WINDOW_MS = 10000;
 const WS_MAX_RATE_HZ = 120;
+// The run's secret, required on every state-changing request.
+const TOKEN_HEADER = 'X-Exoglove-Token';
+const TOKEN = (document.querySelector('meta[name="exoglove-token"]') || {}).content || '';
 // Wizard.
 const POSTURES_DEG = [0, 30, 60, 90];
 // "Held still" is the server's definition (GET /api/info, `stillness`:

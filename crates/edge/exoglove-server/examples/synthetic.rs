@@ -43,7 +43,9 @@ use exoglove_live::guided::Stillness;
 use exoglove_publish::message::ForceMsg;
 use exoglove_publish::message::sample_json;
 use exoglove_publish::{HelloMsg, JointInfo, JointValue, SampleMsg, StatusMsg, StillnessMsg};
-use exoglove_server::{CalibrateRequest, CalibrateResponse, Control, Hub, JointFit, serve};
+use exoglove_server::{
+    CalibrateRequest, CalibrateResponse, Control, Hub, JointFit, ServeConfig, Token, serve,
+};
 use std::collections::BTreeMap;
 use std::io::BufRead;
 use std::net::SocketAddr;
@@ -569,8 +571,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         infos: Mutex::new(infos),
         last_fit: Mutex::new(None),
     });
-    let server = serve(bind, hub.clone(), Arc::new(Mock(world.clone())))?;
+    // A test fixture: no run file (it is stopped by a signal, which would
+    // leave the file behind).
+    let config = ServeConfig::new(bind, Token::generate()?, "synthetic").run_dir(None);
+    let server = serve(config, hub.clone(), Arc::new(Mock(world.clone())))?;
     println!("dashboard: {}", server.url());
+    println!("{}", server.banner());
 
     // Commands on stdin.
     {

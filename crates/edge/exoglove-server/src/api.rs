@@ -10,15 +10,45 @@
 //! | `POST /api/sim/release` | `{}` | `{"ok": true}` |
 //! | `POST /api/force/pause` | [`ForcePauseRequest`] | `{"ok": true}` |
 //!
-//! Errors answer `400` (the request is malformed, checked here) or `422`
-//! (the pipeline refused it, [`Control`]'s message) with `{"error": "..."}`.
-//! Every POST needs `Content-Type: application/json`, which a page of
-//! another origin cannot send without a CORS preflight this server never
-//! grants.
+//! Errors answer `400` (the request is malformed, checked here), `413` (a
+//! body over [`crate::request::MAX_BODY_BYTES`]), `422` (a list over its
+//! cap, or the pipeline refused it: [`Control`]'s message), `429` (a
+//! calibration is already running) or `403` (a foreign `Host` or `Origin`,
+//! or a POST without the run's token: see [`crate::security`]), with
+//! `{"error": "..."}`. Every POST needs `Content-Type: application/json`
+//! and the header `X-Exoglove-Token`.
 
 use exoglove_publish::StillnessMsg;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Set when the client of a request went away: work for it may stop (a
+/// calibration stops at the next joint) and its result is dropped. Cheap to
+/// clone; every clone sees the same flag.
+#[derive(Debug, Clone, Default)]
+pub struct Cancel(Arc<AtomicBool>);
+
+impl Cancel {
+    /// A flag not set.
+    pub fn new() -> Cancel {
+        Cancel::default()
+    }
+
+    /// Sets the flag.
+    pub fn cancel(&self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+
+    /// True once [`Cancel::cancel`] was called on any clone.
+    pub fn is_cancelled(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+}
+
+/// The message of a calibration stopped because its client went away.
+pub const CANCELLED: &str = "calibrate: cancelled (the client went away)";
 
 /// What the dashboard asks of the pipeline. Implemented by the live
 /// pipeline; each call runs on a blocking thread of the server's runtime,
@@ -29,6 +59,24 @@ pub trait Control: Send + Sync + 'static {
     /// the wizard captured, and (for the pipeline) starts using it.
     /// `Err` is shown to the user as is.
     fn calibrate(&self, request: CalibrateRequest) -> Result<CalibrateResponse, String>;
+
+    /// As [`Control::calibrate`], for a client that may go away: the server
+    /// sets `cancel` when it does, and an implementation should then stop
+    /// at the next joint, install nothing and return `Err` (the result is
+    /// dropped). The server runs one calibration at a time, on a thread of
+    /// its own at a lower priority than the stream.
+    ///
+    /// Default: checks `cancel` once, before [`Control::calibrate`].
+    fn calibrate_cancellable(
+        &self,
+        request: CalibrateRequest,
+        cancel: &Cancel,
+    ) -> Result<CalibrateResponse, String> {
+        if cancel.is_cancelled() {
+            return Err(CANCELLED.into());
+        }
+        self.calibrate(request)
+    }
 
     /// Saves the current calibration as the profile of `user`; returns the
     /// path written.

@@ -5,7 +5,7 @@
 //! [`Hub`] methods.
 //!
 //! ```no_run
-//! use exoglove_server::{serve, Control, Hub};
+//! use exoglove_server::{serve, Control, Hub, ServeConfig, Token};
 //! # struct Pipeline;
 //! # impl Control for Pipeline {
 //! #     fn calibrate(&self, _: exoglove_server::CalibrateRequest) -> Result<exoglove_server::CalibrateResponse, String> { Err("no".into()) }
@@ -16,8 +16,11 @@
 //! #     }
 //! # }
 //! let hub = Hub::new();
-//! let server = serve("127.0.0.1:8080".parse()?, hub.clone(), std::sync::Arc::new(Pipeline))?;
+//! let config = ServeConfig::new("127.0.0.1:8080".parse()?, Token::generate()?, "sim");
+//! let server = serve(config, hub.clone(), std::sync::Arc::new(Pipeline))?;
 //! println!("dashboard on {}", server.url());
+//! // Local programs find the address and the token in the run file.
+//! println!("token {} (in {:?})", server.token().as_hex(), server.run_file());
 //! // pipeline loop: hub.set_hello(..) once, hub.publish_json(..) per sample,
 //! // hub.set_status(..) about once a second; or use hub.publisher().
 //! server.shutdown();
@@ -35,18 +38,36 @@
 //!   `hello` and `status` always go through. A WebSocket opened by a page of
 //!   another origin is refused (403), so no other site can read the stream;
 //! - `/api/...` the wizard's JSON endpoints, listed in [`api`].
+//!
+//! ## Who may drive it
+//!
+//! Every request must name this server in `Host` (and in `Origin`, when
+//! sent), and every state-changing one must carry the run's [`Token`] in
+//! `X-Exoglove-Token` ([`security`]); the token is in the page the server
+//! serves and in the run file ([`runfile`]). Work is bounded per request
+//! and per client ([`request`]): body size, postures and samples, one
+//! calibration at a time on its own thread, WebSocket message size and
+//! client count, `max_rate_hz` range.
 
 pub mod api;
 pub mod hub;
+pub mod request;
 mod routes;
+pub mod runfile;
+pub mod security;
+mod worker;
 
 pub use api::{
-    CalibrateRequest, CalibrateResponse, Control, ForcePauseRequest, Info, JointFit,
+    CalibrateRequest, CalibrateResponse, Cancel, Control, ForcePauseRequest, Info, JointFit,
     PostureSamples, SaveProfileRequest, SaveProfileResponse, SimPlaceRequest,
 };
 pub use hub::{Hub, HubPublisher};
+pub use request::RequestError;
+pub use runfile::{RunFile, RunFileError, RunInfo};
+pub use security::{HostPolicy, TOKEN_HEADER, Token, TokenError};
 
-use std::net::SocketAddr;
+use std::net::{IpAddr, Ipv4Addr, Ipv6Addr, SocketAddr};
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::Duration;
@@ -73,6 +94,9 @@ pub enum ServerError {
         #[source]
         source: std::io::Error,
     },
+    /// The run file could not be written.
+    #[error(transparent)]
+    RunFile(#[from] RunFileError),
     /// The async runtime or its thread could not start.
     #[error("cannot start the dashboard server's runtime: {source}")]
     Runtime {
@@ -87,12 +111,47 @@ pub enum ServerError {
 /// that reads nothing, with its socket buffer full, cannot be told.
 const CLIENTS_GRACE: Duration = Duration::from_secs(1);
 
+/// How to serve: where, with which token, for which device, and where the
+/// run file goes.
+#[derive(Debug, Clone)]
+pub struct ServeConfig {
+    /// The address to bind (the CLI defaults to `127.0.0.1`).
+    pub bind: SocketAddr,
+    /// The run's secret, required on every state-changing request.
+    pub token: Token,
+    /// The device the pipeline reads, for the run file (`serial:/dev/pts/3`).
+    pub device: String,
+    /// The run file's directory; `None` writes no run file.
+    pub run_dir: Option<PathBuf>,
+}
+
+impl ServeConfig {
+    /// Serving on `bind` with `token`, the run file in
+    /// [`runfile::default_dir`].
+    pub fn new(bind: SocketAddr, token: Token, device: impl Into<String>) -> ServeConfig {
+        ServeConfig {
+            bind,
+            token,
+            device: device.into(),
+            run_dir: Some(runfile::default_dir()),
+        }
+    }
+
+    /// The same with the run file in `dir` (`None`: no run file).
+    pub fn run_dir(mut self, dir: Option<PathBuf>) -> ServeConfig {
+        self.run_dir = dir;
+        self
+    }
+}
+
 /// A running server. Dropping it (or [`ServerHandle::shutdown`]) stops it:
 /// WebSocket clients get a close frame (1001, going away), then the runtime
 /// ends.
 #[derive(Debug)]
 pub struct ServerHandle {
     addr: SocketAddr,
+    token: Token,
+    run_file: Option<RunFile>,
     stop: Option<tokio::sync::watch::Sender<bool>>,
     thread: Option<JoinHandle<()>>,
 }
@@ -106,6 +165,46 @@ impl ServerHandle {
     /// `http://ADDR/`, the dashboard's address.
     pub fn url(&self) -> String {
         format!("http://{}/", self.addr)
+    }
+
+    /// Where a local client reaches the server: the bound address, or
+    /// loopback when bound to every interface (`http://127.0.0.1:8080`, no
+    /// trailing slash), as in the run file.
+    pub fn local_url(&self) -> String {
+        let ip = match self.addr.ip() {
+            IpAddr::V4(ip) if ip.is_unspecified() => IpAddr::V4(Ipv4Addr::LOCALHOST),
+            IpAddr::V6(ip) if ip.is_unspecified() => IpAddr::V6(Ipv6Addr::LOCALHOST),
+            ip => ip,
+        };
+        format!("http://{}", SocketAddr::new(ip, self.addr.port()))
+    }
+
+    /// The run's token.
+    pub fn token(&self) -> &Token {
+        &self.token
+    }
+
+    /// The run file, while the server runs (`None` when not asked for).
+    pub fn run_file(&self) -> Option<&Path> {
+        self.run_file.as_ref().map(RunFile::path)
+    }
+
+    /// What to print at start: the token and where the run file is, and
+    /// the warning of [`security::exposure_warning`] when bound to an
+    /// address other machines can reach.
+    pub fn banner(&self) -> String {
+        let mut text = format!(
+            "dashboard token: {} (required in X-Exoglove-Token on every POST)",
+            self.token.as_hex()
+        );
+        if let Some(p) = self.run_file() {
+            text.push_str(&format!("\nrun file: {}", p.display()));
+        }
+        if let Some(w) = security::exposure_warning(self.addr) {
+            text.push('\n');
+            text.push_str(&w);
+        }
+        text
     }
 
     /// Stops the server and waits for its thread: about two seconds at most
@@ -123,6 +222,8 @@ impl ServerHandle {
         if let Some(thread) = self.thread.take() {
             let _ = thread.join();
         }
+        // Gone once the server is: no client finds a dead server's token.
+        self.run_file.take();
     }
 }
 
@@ -132,18 +233,19 @@ impl Drop for ServerHandle {
     }
 }
 
-/// Starts the dashboard server on `bind` (whatever it is given: the CLI
-/// defaults to `127.0.0.1`), feeding WebSocket clients from `hub` and
-/// answering the wizard's API with `control`.
+/// Starts the dashboard server on `config.bind` (whatever it is given: the
+/// CLI defaults to `127.0.0.1`), feeding WebSocket clients from `hub` and
+/// answering the wizard's API with `control`, and writes the run file.
 ///
 /// The socket is bound before this returns, so a port in use is an
 /// immediate [`ServerError::AddrInUse`]. The server runs on a thread of its
 /// own with a two-worker tokio runtime.
 pub fn serve(
-    bind: SocketAddr,
+    config: ServeConfig,
     hub: Hub,
     control: Arc<dyn Control>,
 ) -> Result<ServerHandle, ServerError> {
+    let bind = config.bind;
     let listener = std::net::TcpListener::bind(bind).map_err(|source| {
         if source.kind() == std::io::ErrorKind::AddrInUse {
             ServerError::AddrInUse { addr: bind }
@@ -174,6 +276,10 @@ pub fn serve(
         control,
         stop: stop_rx.clone(),
         clients: clients.clone(),
+        policy: Arc::new(HostPolicy::for_bound(addr)),
+        token: Arc::new(config.token.clone()),
+        ws_slots: Arc::new(tokio::sync::Semaphore::new(request::MAX_WS_CLIENTS)),
+        calibration: Arc::new(tokio::sync::Semaphore::new(1)),
     });
     let thread = std::thread::Builder::new()
         .name("exoglove-server".into())
@@ -204,9 +310,23 @@ pub fn serve(
             runtime.shutdown_timeout(Duration::from_secs(1));
         })
         .map_err(|source| ServerError::Runtime { source })?;
-    Ok(ServerHandle {
+    let mut handle = ServerHandle {
         addr,
+        token: config.token,
+        run_file: None,
         stop: Some(stop_tx),
         thread: Some(thread),
-    })
+    };
+    if let Some(dir) = &config.run_dir {
+        let info = RunInfo {
+            schema_version: runfile::RUN_FILE_SCHEMA_VERSION,
+            url: handle.local_url(),
+            token: handle.token.as_hex().to_owned(),
+            device: config.device,
+            pid: std::process::id(),
+        };
+        // On failure the handle is dropped, which stops the server.
+        handle.run_file = Some(RunFile::create(dir, addr.port(), &info)?);
+    }
+    Ok(handle)
 }

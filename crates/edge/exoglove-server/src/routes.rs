@@ -1,15 +1,17 @@
 //! The HTTP routes: embedded assets, the WebSocket, the wizard's API.
 
-use crate::api::{
-    self, CalibrateRequest, Control, ForcePauseRequest, Info, SaveProfileRequest,
-    SaveProfileResponse, SimPlaceRequest,
-};
+use crate::api::{Control, Info, SaveProfileResponse};
 use crate::hub::{Hub, Outgoing};
+use crate::request::{self, MAX_BODY_BYTES, MAX_WS_CLIENTS, MAX_WS_MESSAGE_BYTES, RequestError};
+use crate::security::{HostPolicy, TOKEN_HEADER, Token};
 use axum::Json;
 use axum::Router;
+use axum::body::Bytes;
+use axum::extract::rejection::{BytesRejection, FailedToBufferBody};
 use axum::extract::ws::{CloseFrame, Message, WebSocket, WebSocketUpgrade};
-use axum::extract::{Query, State};
+use axum::extract::{DefaultBodyLimit, Query, Request, State};
 use axum::http::{HeaderMap, StatusCode, header};
+use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use futures_util::{SinkExt, StreamExt};
@@ -18,7 +20,7 @@ use serde_json::json;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use tokio::sync::broadcast::error::RecvError;
-use tokio::sync::watch;
+use tokio::sync::{Semaphore, watch};
 use tokio_util::task::TaskTracker;
 
 /// How long a client stopped by the server has to answer its close frame
@@ -32,7 +34,17 @@ pub(crate) struct AppState {
     pub stop: watch::Receiver<bool>,
     /// The WebSocket client tasks, which shutdown waits for.
     pub clients: TaskTracker,
+    /// Who may drive the server: the Host allow-list and the run's token.
+    pub policy: Arc<HostPolicy>,
+    pub token: Arc<Token>,
+    /// One permit per WebSocket client ([`MAX_WS_CLIENTS`]).
+    pub ws_slots: Arc<Semaphore>,
+    /// One calibration at a time.
+    pub calibration: Arc<Semaphore>,
 }
+
+/// The meta tag of `index.html` that carries the token, as embedded.
+const TOKEN_META: &str = r#"<meta name="exoglove-token" content="">"#;
 
 /// The dashboard's files, embedded at compile time.
 const ASSETS: &[(&str, &str, &str)] = &[
@@ -89,8 +101,33 @@ const ASSETS: &[(&str, &str, &str)] = &[
 ];
 
 pub(crate) fn router(state: AppState) -> Router {
-    let mut router = Router::new();
-    for &(path, mime, body) in ASSETS {
+    // The page carries the run's token: a page of another origin cannot
+    // read it (the same-origin policy, and the Host check below).
+    let page: Arc<str> = ASSETS[0]
+        .2
+        .replace(
+            TOKEN_META,
+            &format!(
+                r#"<meta name="exoglove-token" content="{}">"#,
+                state.token.as_hex()
+            ),
+        )
+        .into();
+    let mut router = Router::new().route(
+        "/",
+        get(move || async move {
+            (
+                [
+                    (header::CONTENT_TYPE, "text/html; charset=utf-8"),
+                    // It holds the token: never stored by a cache.
+                    (header::CACHE_CONTROL, "no-store"),
+                    (header::X_CONTENT_TYPE_OPTIONS, "nosniff"),
+                ],
+                page.to_string(),
+            )
+        }),
+    );
+    for &(path, mime, body) in &ASSETS[1..] {
         router = router.route(
             path,
             get(move || async move {
@@ -118,11 +155,113 @@ pub(crate) fn router(state: AppState) -> Router {
         .route("/api/sim/place", post(sim_place))
         .route("/api/sim/release", post(sim_release))
         .route("/api/force/pause", post(force_pause))
+        .fallback(|| async { error(StatusCode::NOT_FOUND, "no such page".into()) })
+        // Any extractor of a body (this file's, or a route added later) stops
+        // reading at the limit.
+        .layer(DefaultBodyLimit::max(MAX_BODY_BYTES))
+        // Every request, routed or not, passes the Host, Origin and token checks.
+        .layer(axum::middleware::from_fn_with_state(state.clone(), guard))
         .with_state(state)
 }
 
 fn error(status: StatusCode, message: String) -> Response {
     (status, Json(json!({ "error": message }))).into_response()
+}
+
+fn refuse(message: String) -> Response {
+    error(StatusCode::FORBIDDEN, message)
+}
+
+/// The checks every request passes before its route: `Host` on the
+/// allow-list, `Origin` (when sent) a page of this server, the token on
+/// any state-changing method, and an announced body within the limit.
+async fn guard(State(app): State<AppState>, req: Request, next: Next) -> Response {
+    let headers = req.headers();
+    let host = headers.get(header::HOST).map(|h| h.to_str());
+    match host {
+        Some(Ok(h)) if app.policy.allows_host(h) => {}
+        Some(Ok(h)) => {
+            return refuse(format!(
+                "refused: Host {h:?} is not this server (allowed: {})",
+                app.policy.allowed()
+            ));
+        }
+        _ => return refuse("refused: the request has no valid Host header".into()),
+    }
+    if let Some(origin) = headers.get(header::ORIGIN)
+        && !origin.to_str().is_ok_and(|o| app.policy.allows_origin(o))
+    {
+        return refuse(format!(
+            "refused: Origin {:?} is not a page of this server",
+            String::from_utf8_lossy(origin.as_bytes())
+        ));
+    }
+    if !req.method().is_safe() {
+        match headers.get(TOKEN_HEADER) {
+            Some(t) if app.token.matches(t.as_bytes()) => {}
+            Some(_) => {
+                return refuse(
+                    "refused: wrong X-Exoglove-Token (it changes every run: see the server's console or its run file)".into(),
+                );
+            }
+            None => {
+                return refuse(
+                    "refused: a state-changing request needs the run's token in the X-Exoglove-Token header (printed by the server at start, and in its run file)".into(),
+                );
+            }
+        }
+    }
+    let announced = headers
+        .get(header::CONTENT_LENGTH)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.parse::<u64>().ok());
+    if req.uri().path().starts_with("/api/") && announced.is_some_and(|n| n > MAX_BODY_BYTES as u64)
+    {
+        return request_error(&RequestError::TooLarge {
+            route: "api",
+            limit_bytes: MAX_BODY_BYTES,
+        });
+    }
+    next.run(req).await
+}
+
+fn request_error(e: &RequestError) -> Response {
+    let status = StatusCode::from_u16(e.status_code()).unwrap_or(StatusCode::BAD_REQUEST);
+    error(status, e.to_string())
+}
+
+/// A JSON body, read within [`MAX_BODY_BYTES`] and decoded by `decode`.
+fn decoded<T>(
+    route: &'static str,
+    headers: &HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+    decode: fn(&[u8]) -> Result<T, RequestError>,
+) -> Result<T, Response> {
+    let json = headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(|v| {
+            v.trim_start()
+                .to_ascii_lowercase()
+                .starts_with("application/json")
+        });
+    if !json {
+        return Err(error(
+            StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            format!("{route}: expected a request with Content-Type: application/json"),
+        ));
+    }
+    let body = match body {
+        Ok(b) => b,
+        Err(BytesRejection::FailedToBufferBody(FailedToBufferBody::LengthLimitError(_))) => {
+            return Err(request_error(&RequestError::TooLarge {
+                route,
+                limit_bytes: MAX_BODY_BYTES,
+            }));
+        }
+        Err(e) => return Err(error(StatusCode::BAD_REQUEST, format!("{route}: {e}"))),
+    };
+    decode(&body).map_err(|e| request_error(&e))
 }
 
 /// Runs a blocking [`Control`] call off the async workers.
@@ -148,24 +287,41 @@ async fn info(State(app): State<AppState>) -> Json<Info> {
     })
 }
 
-async fn calibrate(State(app): State<AppState>, Json(req): Json<CalibrateRequest>) -> Response {
-    if let Err(message) = api::validate_calibrate(&req) {
-        return error(StatusCode::BAD_REQUEST, message);
-    }
-    let control = app.control.clone();
-    match blocking(move || control.calibrate(req)).await {
+async fn calibrate(
+    State(app): State<AppState>,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+) -> Response {
+    let req = match decoded("calibrate", &headers, body, request::decode_calibrate) {
+        Ok(r) => r,
+        Err(r) => return r,
+    };
+    let Ok(permit) = app.calibration.clone().try_acquire_owned() else {
+        return error(
+            StatusCode::TOO_MANY_REQUESTS,
+            "calibrate: another calibration is running; try again when it has finished".into(),
+        );
+    };
+    match crate::worker::calibrate(app.control.clone(), req, permit).await {
         Ok(resp) => Json(resp).into_response(),
-        Err(r) => r,
+        Err(crate::worker::Failed::Refused(message)) => {
+            error(StatusCode::UNPROCESSABLE_ENTITY, message)
+        }
+        Err(crate::worker::Failed::Crashed(message)) => {
+            error(StatusCode::INTERNAL_SERVER_ERROR, message)
+        }
     }
 }
 
 async fn save_profile(
     State(app): State<AppState>,
-    Json(req): Json<SaveProfileRequest>,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
 ) -> Response {
-    if let Err(message) = api::validate_user(&req.user) {
-        return error(StatusCode::BAD_REQUEST, message);
-    }
+    let req = match decoded("profile", &headers, body, request::decode_save_profile) {
+        Ok(r) => r,
+        Err(r) => return r,
+    };
     let control = app.control.clone();
     match blocking(move || control.save_profile(&req.user)).await {
         Ok(path) => Json(SaveProfileResponse { path }).into_response(),
@@ -173,10 +329,15 @@ async fn save_profile(
     }
 }
 
-async fn sim_place(State(app): State<AppState>, Json(req): Json<SimPlaceRequest>) -> Response {
-    if let Err(message) = api::validate_block(req.block_deg) {
-        return error(StatusCode::BAD_REQUEST, message);
-    }
+async fn sim_place(
+    State(app): State<AppState>,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+) -> Response {
+    let req = match decoded("sim/place", &headers, body, request::decode_sim_place) {
+        Ok(r) => r,
+        Err(r) => return r,
+    };
     let control = app.control.clone();
     match blocking(move || control.sim_place(req.block_deg)).await {
         Ok(()) => Json(json!({ "ok": true })).into_response(),
@@ -192,10 +353,15 @@ async fn sim_release(State(app): State<AppState>) -> Response {
     }
 }
 
-async fn force_pause(State(app): State<AppState>, Json(req): Json<ForcePauseRequest>) -> Response {
-    if let Err(message) = api::validate_force_pause(req.for_s) {
-        return error(StatusCode::BAD_REQUEST, message);
-    }
+async fn force_pause(
+    State(app): State<AppState>,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+) -> Response {
+    let req = match decoded("force/pause", &headers, body, request::decode_force_pause) {
+        Ok(r) => r,
+        Err(r) => return r,
+    };
     let control = app.control.clone();
     match blocking(move || control.pause_force_feedback(req.for_s)).await {
         Ok(()) => Json(json!({ "ok": true })).into_response(),
@@ -210,7 +376,8 @@ struct WsQuery {
 }
 
 /// True when the request comes from a page of this server (or from no page
-/// at all: a non-browser client sends no `Origin`).
+/// at all: a non-browser client sends no `Origin`). The guard has checked
+/// that both are on the allow-list; the WebSocket wants the page's own.
 fn same_origin(headers: &HeaderMap) -> bool {
     let Some(origin) = headers.get(header::ORIGIN) else {
         return true;
@@ -239,17 +406,29 @@ async fn ws(
             "WebSocket from another origin refused".into(),
         );
     }
-    let min_interval = q
-        .max_rate_hz
-        .filter(|r| r.is_finite() && *r > 0.0)
-        .map(|r| Duration::from_secs_f64(1.0 / r));
+    let min_interval = match request::rate_interval(q.max_rate_hz) {
+        Ok(i) => i,
+        Err(e) => return request_error(&e),
+    };
+    let Ok(slot) = app.ws_slots.clone().try_acquire_owned() else {
+        return error(
+            StatusCode::SERVICE_UNAVAILABLE,
+            format!("too many WebSocket clients (at most {MAX_WS_CLIENTS}); close one and retry"),
+        );
+    };
     // Tracked from here, not from inside the task: between this response
     // and the upgraded task's first poll, shutdown must already wait for it.
     let tracked = app.clients.token();
-    upgrade.on_upgrade(move |socket| async move {
-        client(socket, app, min_interval).await;
-        drop(tracked);
-    })
+    // The stream is one way: a client sends pings and a close, never more
+    // than a few bytes, so a large frame is refused before it is buffered.
+    upgrade
+        .max_message_size(MAX_WS_MESSAGE_BYTES)
+        .max_frame_size(MAX_WS_MESSAGE_BYTES)
+        .on_upgrade(move |socket| async move {
+            client(socket, app, min_interval).await;
+            drop(slot);
+            drop(tracked);
+        })
 }
 
 /// One WebSocket client: `hello` and `status` first, then the stream.
@@ -305,7 +484,9 @@ async fn client(socket: WebSocket, app: AppState, min_interval: Option<Duration>
                 }
             }
             msg = incoming.next() => match msg {
-                // Pings are answered by the library; anything else from the client is ignored.
+                // Pings are answered by the library; anything else from the
+                // client is ignored: no message a client sends changes any
+                // state (a control message added here must check the token).
                 Some(Ok(Message::Close(_)) | Err(_)) | None => return,
                 Some(Ok(_)) => {}
             },

@@ -5,7 +5,8 @@ use exoglove_publish::{
     HelloMsg, JointInfo, JointValue, Message, Publisher, SampleMsg, StatusMsg, StillnessMsg,
 };
 use exoglove_server::{
-    CalibrateRequest, CalibrateResponse, Control, Hub, JointFit, ServerError, serve,
+    CalibrateRequest, CalibrateResponse, Control, Hub, JointFit, ServeConfig, ServerError, Token,
+    serve,
 };
 use std::collections::BTreeMap;
 use std::io::{Read, Write};
@@ -154,12 +155,27 @@ fn sample(seq: u32) -> SampleMsg {
     }
 }
 
+/// The token of every test server here.
+fn token() -> Token {
+    Token::from_bytes([0x5a; 16])
+}
+
+/// Serving on `addr` with [`token`], no run file.
+fn config(addr: SocketAddr) -> ServeConfig {
+    ServeConfig::new(addr, token(), "test").run_dir(None)
+}
+
 fn start() -> (exoglove_server::ServerHandle, Hub, Arc<MockControl>) {
     let hub = Hub::new();
     hub.set_hello(hello());
     hub.set_status(status(true));
     let control = Arc::new(MockControl::default());
-    let server = serve("127.0.0.1:0".parse().unwrap(), hub.clone(), control.clone()).unwrap();
+    let server = serve(
+        config("127.0.0.1:0".parse().unwrap()),
+        hub.clone(),
+        control.clone(),
+    )
+    .unwrap();
     (server, hub, control)
 }
 
@@ -169,7 +185,8 @@ fn http(addr: SocketAddr, method: &str, path: &str, body: Option<&str>) -> (u16,
     s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
     let body = body.unwrap_or("");
     let req = format!(
-        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\nX-Exoglove-Token: {}\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+        token().as_hex(),
         body.len()
     );
     s.write_all(req.as_bytes()).unwrap();
@@ -299,7 +316,7 @@ fn a_client_that_does_not_read_lags_and_never_blocks_the_pipeline() {
     let hub = Hub::with_capacity(16);
     hub.set_hello(hello());
     let server = serve(
-        "127.0.0.1:0".parse().unwrap(),
+        config("127.0.0.1:0".parse().unwrap()),
         hub.clone(),
         Arc::new(MockControl::default()),
     )
@@ -441,7 +458,12 @@ fn the_wizard_api_reaches_control_and_checks_its_input() {
 
 #[test]
 fn a_pipeline_that_cannot_pause_force_feedback_says_so() {
-    let server = serve("127.0.0.1:0".parse().unwrap(), Hub::new(), Arc::new(Bare)).unwrap();
+    let server = serve(
+        config("127.0.0.1:0".parse().unwrap()),
+        Hub::new(),
+        Arc::new(Bare),
+    )
+    .unwrap();
     let (code, _, body) = http(
         server.local_addr(),
         "POST",
@@ -458,7 +480,7 @@ fn a_pipeline_that_cannot_pause_force_feedback_says_so() {
 fn a_port_in_use_is_a_clear_error() {
     let (server, _, _) = start();
     let err = serve(
-        server.local_addr(),
+        config(server.local_addr()),
         Hub::new(),
         Arc::new(MockControl::default()),
     )
@@ -497,6 +519,6 @@ fn shutdown_closes_clients_and_frees_the_port() {
         t.elapsed()
     );
     // The port is free again.
-    let again = serve(addr, Hub::new(), Arc::new(MockControl::default())).unwrap();
+    let again = serve(config(addr), Hub::new(), Arc::new(MockControl::default())).unwrap();
     again.shutdown();
 }

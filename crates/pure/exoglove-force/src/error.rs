@@ -76,6 +76,16 @@ pub enum ForceError {
         /// The duplicated value.
         value: String,
     },
+    /// A list is longer than its cap.
+    #[error("{what}: {count} given, at most {max} allowed")]
+    TooMany {
+        /// Which list (`scene objects`).
+        what: &'static str,
+        /// How many were given (counted as far as needed).
+        count: usize,
+        /// The cap.
+        max: usize,
+    },
     /// A settings or scene entry names a joint or finger the hand does not have.
     #[error("{what} {name:?} is not part of this hand")]
     Unknown {

@@ -61,7 +61,7 @@ pub use force_loop::{ForceLoop, JointForce, LoopMode, SetPoints, StepFault};
 pub use hand::{FingerLayout, HandLayout, phalanx_lengths_mm};
 pub use kinematics::{Contact, Finger, Pose};
 pub use pam::Pam;
-pub use scene::{Scene, SceneObject, Shape};
+pub use scene::{MAX_SCENE_OBJECTS, Scene, SceneObject, Shape};
 pub use settings::{ControllerSettings, ForceSettings, MuscleLimits};
 pub use vec3::Vec3;
 

@@ -35,7 +35,14 @@ use crate::error::{ForceError, invalid};
 use crate::hand::{FingerLayout, HandLayout};
 use crate::vec3::{Vec3, any_perpendicular, dot, lerp, norm, scale, sub};
 use serde::Deserialize;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashSet};
+
+/// Most objects a scene may hold. The force loop tests every phalanx against
+/// every object on each sample (1 kHz), so its step grows linearly with the
+/// objects: about 1.5 us per object measured (10 000 objects took the step
+/// to 15 ms), and 256 keep it well inside the 1 ms sample period. A scene
+/// for a glove is a handful of objects; more is a mistake or an attack.
+pub const MAX_SCENE_OBJECTS: usize = 256;
 
 /// The shape of a rigid object, in the hand frame (mm).
 #[derive(Debug, Clone, PartialEq)]
@@ -353,6 +360,18 @@ fn refuse<T>(loc: &str, field: &'static str, v: Option<T>) -> Result<(), ForceEr
     }
 }
 
+/// Refuses a scene of more than [`MAX_SCENE_OBJECTS`] objects.
+fn too_many(count: usize) -> Result<(), ForceError> {
+    if count > MAX_SCENE_OBJECTS {
+        return Err(ForceError::TooMany {
+            what: "scene objects",
+            count,
+            max: MAX_SCENE_OBJECTS,
+        });
+    }
+    Ok(())
+}
+
 impl Scene {
     /// A scene of `objects` against the default hand layout.
     pub fn new(objects: Vec<SceneObject>) -> Result<Scene, ForceError> {
@@ -364,12 +383,15 @@ impl Scene {
         Ok(s)
     }
 
-    /// Checks every object (finite, positive sizes and stiffness, unit axis,
-    /// damping >= 0, unique names).
+    /// Checks every object (at most [`MAX_SCENE_OBJECTS`], finite, positive
+    /// sizes and stiffness, unit axis, damping >= 0, unique names), in time
+    /// linear in the objects.
     pub fn validate(&self) -> Result<(), ForceError> {
-        for (i, o) in self.objects.iter().enumerate() {
+        too_many(self.objects.len())?;
+        let mut names = HashSet::with_capacity(self.objects.len());
+        for o in &self.objects {
             let loc = format!("object {}", o.name);
-            if self.objects[..i].iter().any(|p| p.name == o.name) {
+            if !names.insert(o.name.as_str()) {
                 return Err(ForceError::Duplicate {
                     what: "object name",
                     value: o.name.clone(),
@@ -429,6 +451,16 @@ impl Scene {
 
     /// Parses and validates a scene from TOML text (see the module docs).
     pub fn from_toml_str(text: &str) -> Result<Scene, ForceError> {
+        // Refused before the TOML parser builds a table per object: a scene
+        // of 100 000 objects is an error at once. The count after parsing
+        // (in `validate`) is the exact one; this one counts the `[[object]]`
+        // headers, which may only overestimate it through a header-like line
+        // inside a multi-line string.
+        too_many(
+            text.lines()
+                .filter(|l| l.trim_start().starts_with("[[object]]"))
+                .count(),
+        )?;
         let dto: SceneDto = toml::from_str(text).map_err(|e| ForceError::Parse {
             what: "scene",
             message: e.to_string().replace('\n', " "),

@@ -99,10 +99,16 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
                 store: ProfileStore::new(None),
                 force_pause: None,
             };
-            let s = exoglove_server::serve(addr, hub, Arc::new(control)).with_context(|| {
+            let config = exoglove_server::ServeConfig::new(
+                addr,
+                exoglove_server::Token::generate()?,
+                format!("replay:{}", args.file.display()),
+            );
+            let s = exoglove_server::serve(config, hub, Arc::new(control)).with_context(|| {
                 format!("cannot serve the dashboard on {addr} (use --port to pick another)")
             })?;
             eprintln!("dashboard: {}", s.url());
+            eprintln!("{}", s.banner());
             Some(s)
         }
         None => None,

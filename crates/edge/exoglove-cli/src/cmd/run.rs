@@ -20,7 +20,7 @@ use exoglove_live::{
     guided,
 };
 use exoglove_publish::{Publisher, StatusMsg};
-use exoglove_server::{Hub, ServerHandle};
+use exoglove_server::{Hub, ServeConfig, ServerHandle, Token};
 use exoglove_sim::{NoiseModel, Script};
 use exoglove_sim_runner::{SimEndpoint, SimHandle};
 use std::net::{IpAddr, SocketAddr};
@@ -379,8 +379,9 @@ fn serve_dashboard(
     };
     hub.set_hello(control.state.hello());
     let addr = SocketAddr::new(args.bind, args.port);
+    let config = ServeConfig::new(addr, Token::generate()?, args.device.clone());
     let server =
-        exoglove_server::serve(addr, hub.clone(), Arc::new(control)).with_context(|| {
+        exoglove_server::serve(config, hub.clone(), Arc::new(control)).with_context(|| {
             format!(
                 "cannot serve the dashboard on {addr} (use --port to pick another, or --no-web)"
             )
@@ -388,6 +389,9 @@ fn serve_dashboard(
     if !args.quiet {
         eprintln!("dashboard: {}", server.url());
     }
+    // The token and the exposure warning even when quiet: without them a
+    // local client cannot drive the server, and a network bind is loud.
+    eprintln!("{}", server.banner());
     Ok(Some(server))
 }
 

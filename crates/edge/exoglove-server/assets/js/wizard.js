@@ -421,7 +421,9 @@ function cancelWizard() {
 }
 
 async function postJson(url, body) {
-  const r = await fetch(url, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(body) });
+  const headers = { 'Content-Type': 'application/json' };
+  headers[TOKEN_HEADER] = TOKEN;
+  const r = await fetch(url, { method: 'POST', headers, body: JSON.stringify(body) });
   let data = null;
   try { data = await r.json(); } catch (e) { /* not JSON */ }
   if (!r.ok) throw new Error((data && data.error) || ('HTTP ' + r.status));
