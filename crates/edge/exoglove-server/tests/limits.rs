@@ -197,15 +197,12 @@ fn the_forty_thousand_posture_request_is_refused_at_once_and_the_stream_keeps_ev
     // Every sample reached the client, in order, none skipped.
     let mut next = 0u32;
     while next < 3000 {
-        match client.read().unwrap() {
-            tungstenite::Message::Text(t) => {
-                let v: serde_json::Value = serde_json::from_str(t.as_str()).unwrap();
-                if v["type"] == "sample" {
-                    assert_eq!(v["seq"], next, "a gap in the stream");
-                    next += 1;
-                }
+        if let tungstenite::Message::Text(t) = client.read().unwrap() {
+            let v: serde_json::Value = serde_json::from_str(t.as_str()).unwrap();
+            if v["type"] == "sample" {
+                assert_eq!(v["seq"], next, "a gap in the stream");
+                next += 1;
             }
-            _ => {}
         }
     }
     assert_eq!(hub.lagged_messages(), 0);
