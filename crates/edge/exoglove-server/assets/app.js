@@ -25,9 +25,19 @@ const BONE_WIDTH_MM = { mp: 15, pip: 13, dip: 11 };
 const PALETTE = ['#2a6fdb', '#e8590c', '#1f9d55', '#9c36b5', '#d6336c', '#0c8599', '#5c7cfa', '#b08900'];
 const PLOT_WINDOW_MS = 10000;
 const WS_MAX_RATE_HZ = 120;
-// The run's secret, required on every state-changing request.
+// The run's secret, required on every state-changing request. A restarted
+// server has a new one: the page reads it again on every reconnection.
 const TOKEN_HEADER = 'X-Exoglove-Token';
-const TOKEN = (document.querySelector('meta[name="exoglove-token"]') || {}).content || '';
+let TOKEN = (document.querySelector('meta[name="exoglove-token"]') || {}).content || '';
+
+async function refreshToken() {
+  try {
+    const r = await fetch('/', { cache: 'no-store' });
+    const doc = new DOMParser().parseFromString(await r.text(), 'text/html');
+    const meta = doc.querySelector('meta[name="exoglove-token"]');
+    if (meta && meta.content) TOKEN = meta.content;
+  } catch (e) { /* the next reconnection tries again */ }
+}
 // Wizard.
 const POSTURES_DEG = [0, 30, 60, 90];
 // "Held still" is the server's definition (GET /api/info, `stillness`:

@@ -307,6 +307,9 @@ test('the page reconnects with back-off when the server restarts', async () => {
     await page.waitForFunction(() => window.exoglove.state.connects >= 2, null, { timeout: 20000 });
     await connected(page);
     assert.equal(await page.evaluate(() => document.querySelector('#banner').hidden), true);
+    // The restarted server has a new token, and the page took it up.
+    const fresh = (await (await fetch(second.url)).text()).match(/name="exoglove-token" content="([0-9a-f]{32})"/)[1];
+    await page.waitForFunction((t) => TOKEN === t, fresh, { timeout: 20000 });
     assert.deepEqual(errors, []);
   } finally {
     await screenshot(page, '06-server-back').catch(() => {});
@@ -314,6 +317,37 @@ test('the page reconnects with back-off when the server restarts', async () => {
     await first.stop();
     if (second) await second.stop();
   }
+});
+
+test('the page\'s POSTs carry the run\'s token, and a POST without it is refused', async () => {
+  await withDashboard('06b-token', async (page, server) => {
+    await connected(page);
+    const token = await page.evaluate(() => document.querySelector('meta[name="exoglove-token"]').content);
+    assert.match(token, /^[0-9a-f]{32}$/);
+    // A POST the page makes itself (the wizard's postJson), watched on the wire.
+    const seen = page.waitForRequest((r) => r.method() === 'POST' && r.url().endsWith('/api/sim/release'));
+    await page.evaluate(() => postJson('/api/sim/release', {}).catch(() => {}));
+    const req = await seen;
+    assert.equal(req.headers()['x-exoglove-token'], token, 'the page sends the token');
+    const resp = await req.response();
+    assert.notEqual(resp.status(), 403, 'the server accepts the page\'s token');
+    // The same request without the token, or with another, from outside the page.
+    const url = new URL('/api/sim/release', server.url).href;
+    const bare = await fetch(url, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: '{}' });
+    assert.equal(bare.status, 403);
+    assert.match((await bare.json()).error, /X-Exoglove-Token/);
+    const wrong = await fetch(url, { method: 'POST', headers: { 'Content-Type': 'application/json', 'X-Exoglove-Token': '0'.repeat(32) }, body: '{}' });
+    assert.equal(wrong.status, 403);
+    // And a foreign Host (a rebound DNS name) is refused whatever it carries.
+    const http = await import('node:http');
+    const u = new URL(server.url);
+    const status = await new Promise((resolve, reject) => {
+      const r = http.request({ host: u.hostname, port: u.port, path: '/', headers: { Host: 'evil.example:' + u.port } }, (res) => { res.resume(); resolve(res.statusCode); });
+      r.on('error', reject);
+      r.end();
+    });
+    assert.equal(status, 403);
+  });
 });
 
 // ------------------------------------------------------------ design analysis

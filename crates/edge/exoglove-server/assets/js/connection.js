@@ -27,6 +27,8 @@ function connect() {
     backoffMs = 500;
     attempts = 0;
     setPill('#pill-server', 'ok', 'server: connected');
+    // The server may have restarted with a new token.
+    if (state.connects > 1) refreshToken();
     fetchInfo();
     updateBanner();
   };
