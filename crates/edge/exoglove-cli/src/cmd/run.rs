@@ -201,8 +201,6 @@ struct Session {
     _server: Option<ServerHandle>,
     /// The in-process simulator, running until the run ends.
     _sim: Option<Arc<SimHandle>>,
-    /// The run file `exoglove stop` finds this run by, removed at the end.
-    _run_file: Option<live::run_file::RunFileGuard>,
 }
 
 /// Runs the pipeline as `args` say. With `--device sim` and no profile the
@@ -227,7 +225,6 @@ pub fn run(args: &RunArgs) -> Result<()> {
         }
     };
     let report = session.pipeline.run(session.connect, &stop);
-    drop(session._run_file);
     if live::panicked() {
         return Err(crate::exit::RuntimeFailure(
             "a thread panicked; the run ended and the glove was sent Stop".into(),
@@ -328,11 +325,13 @@ fn build(args: &RunArgs, c: Checked) -> Result<Session> {
         force_pause: force_pause.clone(),
         safety: Some(safety),
     };
-    let server = serve_dashboard(args, hub.as_ref(), control)?;
-    let run_file = match &server {
-        Some(srv) => Some(announce_run(args, srv, sim.as_deref())?),
-        None => None,
+    // The device the run file names, so that `exoglove stop --device D`
+    // finds this run (with `--device sim`, D is the simulator's pty).
+    let device = match sim.as_deref() {
+        Some(h) => format!("serial:{}", h.address()),
+        None => args.device.clone(),
     };
+    let server = serve_dashboard(args, hub.as_ref(), control, device)?;
     match (&c.profile, &sim) {
         (Some((path, p)), _) => install_profile(args, &state, path, p, &mut connect, &session_cfg)?,
         (None, Some(h)) => {
@@ -357,7 +356,6 @@ fn build(args: &RunArgs, c: Checked) -> Result<Session> {
         connect,
         _server: server,
         _sim: sim,
-        _run_file: run_file,
     })
 }
 
@@ -378,22 +376,6 @@ fn pipeline(
         pipeline = pipeline.with_actuator(Box::new(ff)).rearm_at_start();
     }
     pipeline
-}
-
-/// Writes the run file that lets `exoglove stop --device D` reach this
-/// run's control endpoint (with `--device sim`, D is the simulator's pty).
-fn announce_run(
-    args: &RunArgs,
-    server: &ServerHandle,
-    sim: Option<&SimHandle>,
-) -> Result<live::run_file::RunFileGuard> {
-    let device = match sim {
-        Some(h) => format!("serial:{}", h.address()),
-        None => args.device.clone(),
-    };
-    let url = server.url().trim_end_matches('/').to_owned();
-    let token = live::run_file::new_token()?;
-    live::run_file::write_run_file(&url, &token, &device)
 }
 
 /// The pipeline's settings (saying which smoothing, unless `--quiet`).
@@ -473,13 +455,14 @@ fn serve_dashboard(
     args: &RunArgs,
     hub: Option<&Hub>,
     control: LiveControl,
+    device: String,
 ) -> Result<Option<ServerHandle>> {
     let Some(hub) = hub else {
         return Ok(None);
     };
     hub.set_hello(control.state.hello());
     let addr = SocketAddr::new(args.bind, args.port);
-    let config = ServeConfig::new(addr, Token::generate()?, args.device.clone());
+    let config = ServeConfig::new(addr, Token::generate()?, device);
     let server =
         exoglove_server::serve(config, hub.clone(), Arc::new(control)).with_context(|| {
             format!(

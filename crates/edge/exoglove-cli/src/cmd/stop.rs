@@ -72,7 +72,7 @@ pub fn run(args: &StopArgs) -> Result<()> {
 }
 
 /// Asks the running host that owns `device` to stop its glove.
-fn through_host(device: &str, r: &run_file::RunFile) -> Result<()> {
+fn through_host(device: &str, r: &exoglove_server::RunInfo) -> Result<()> {
     let answer = http::post(&r.url, "/api/stop", &r.token, HOST_TIMEOUT).map_err(|e| {
         RuntimeFailure(format!(
             "{device} is owned by exoglove run (pid {}) but its control endpoint did not answer: {e:#}; the glove may NOT be vented",

@@ -17,7 +17,9 @@ use exoglove_live::profile::ProfileStore;
 use exoglove_live::safety::SafetyHandle;
 use exoglove_live::{LiveState, StateError};
 use exoglove_publish::StillnessMsg;
-use exoglove_server::api::{CalibrateRequest, CalibrateResponse, Control, JointFit};
+use exoglove_server::api::{
+    CANCELLED, CalibrateRequest, CalibrateResponse, Cancel, Control, JointFit,
+};
 use exoglove_sim_runner::SimHandle;
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -55,10 +57,23 @@ pub struct LiveControl {
 
 impl Control for LiveControl {
     fn calibrate(&self, request: CalibrateRequest) -> Result<CalibrateResponse, String> {
+        self.calibrate_cancellable(request, &Cancel::default())
+    }
+
+    /// Stops at the next joint once the client has gone, and then installs
+    /// nothing: a calibration nobody waits for never replaces the geometry.
+    fn calibrate_cancellable(
+        &self,
+        request: CalibrateRequest,
+        cancel: &Cancel,
+    ) -> Result<CalibrateResponse, String> {
         let st = &self.state;
         let mut results = Vec::new();
         let mut joints = BTreeMap::new();
         for (name, postures) in &request.joints {
+            if cancel.is_cancelled() {
+                return Err(CANCELLED.into());
+            }
             let spec = st
                 .desc()
                 .joint(name)
@@ -100,6 +115,9 @@ impl Control for LiveControl {
                 },
             );
             results.push(c);
+        }
+        if cancel.is_cancelled() {
+            return Err(CANCELLED.into());
         }
         warn_on_sidecar(st.install(results)).map_err(|e| e.to_string())?;
         Ok(CalibrateResponse { joints })
@@ -167,5 +185,58 @@ impl Control for LiveControl {
             Some(h) => h.rearm(),
             None => Err("this pipeline has no glove to re-arm".into()),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use exoglove_glove::GloveDescription;
+    use exoglove_server::api::PostureSamples;
+
+    fn control() -> LiveControl {
+        LiveControl {
+            state: Arc::new(LiveState::new(GloveDescription::default_glove()).unwrap()),
+            sim: None,
+            store: ProfileStore::new(None),
+            force_pause: None,
+            safety: None,
+        }
+    }
+
+    /// The paper's index PIP postures for the wizard's request.
+    fn request() -> CalibrateRequest {
+        let posture = |theta_deg: f64, alpha_deg: f64| PostureSamples {
+            theta_deg,
+            alpha_deg: vec![alpha_deg],
+        };
+        CalibrateRequest {
+            joints: BTreeMap::from([(
+                "index.pip".to_owned(),
+                vec![
+                    posture(0.0, 34.43),
+                    posture(30.0, 58.34),
+                    posture(60.0, 81.04),
+                    posture(90.0, 100.01),
+                ],
+            )]),
+        }
+    }
+
+    #[test]
+    fn a_cancelled_calibration_installs_nothing() {
+        let c = control();
+        let before = c.state.hello();
+        let cancel = Cancel::default();
+        cancel.cancel();
+        assert_eq!(
+            c.calibrate_cancellable(request(), &cancel).unwrap_err(),
+            CANCELLED
+        );
+        assert_eq!(c.state.hello(), before, "nothing installed");
+        // Not cancelled: the same request calibrates and installs.
+        let fit = c.calibrate(request()).unwrap();
+        assert!(fit.joints["index.pip"].e_max_deg < 0.2, "{fit:?}");
+        assert_ne!(c.state.hello(), before);
     }
 }
