@@ -9,6 +9,7 @@ fuzz_target!(|data: &[u8]| {
     {
         for j in &p.joints {
             exoglove_core::JointModel::new(j.name.clone(), &j.geometry()).expect("checked on load");
+            assert!(exoglove_core::ConstraintReport::of(&j.geometry()).all_hold(), "checked on load");
         }
     }
 });

@@ -14,7 +14,13 @@ use std::process::ExitCode;
 /// Software for exoskeleton force-feedback data gloves: measurement model,
 /// calibration, live glove, force feedback and design analysis.
 #[derive(Debug, Parser)]
-#[command(name = "exoglove", version, about, long_about = None)]
+#[command(
+    name = "exoglove",
+    version,
+    about,
+    long_about = None,
+    arg_required_else_help = true
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -47,20 +53,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
-        Err(e) if e.use_stderr() => {
-            // One line: clap's first line already names the bad argument.
-            let text = e.render().to_string();
-            eprintln!(
-                "{} (see --help)",
-                text.lines().next().unwrap_or("error: bad arguments")
-            );
-            return ExitCode::from(2);
-        }
-        Err(e) => {
-            // --help and --version
-            let _ = e.print();
-            return ExitCode::SUCCESS;
-        }
+        Err(e) => return exit::clap_error(&e),
     };
     let result = match cli.command {
         Command::Model(args) => cmd::model::run(&args),

@@ -67,6 +67,25 @@ pub enum ProfileError {
         /// Where we looked.
         dir: PathBuf,
     },
+    /// A joint's entry is unusable: its geometry is not a linkage or breaks
+    /// Eqs 7-10, it repeats a joint, or it does not fit the glove.
+    #[error("profile {path}: joint {joint}: {key}: {reason}")]
+    Joint {
+        /// The file.
+        path: PathBuf,
+        /// The joint, as named in the file.
+        joint: String,
+        /// The key (or keys) at fault (`l1_mm`, `h_mm`, `name`).
+        key: &'static str,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// The profile calibrates no joint.
+    #[error("profile {path}: joints: the list is empty (a profile calibrates at least one joint)")]
+    NoJoints {
+        /// The file.
+        path: PathBuf,
+    },
     /// A user name that cannot be a file name.
     #[error("user name {0:?} must be 1-64 characters of letters, digits, space, '-', '_' or '.'")]
     BadUser(String),
@@ -157,6 +176,18 @@ pub struct Profile {
     pub phalanx_mm: exoglove_publish::PhalanxMmJson,
 }
 
+/// How far a profile's `l1_mm` may differ from the glove description's
+/// (rounding in the JSON text only), mm.
+pub const L1_TOLERANCE_MM: f64 = 1e-6;
+
+/// A model error's message without its leading `joint: `, which the
+/// profile error already names.
+fn model_reason(e: &exoglove_core::ModelError, joint: &str) -> String {
+    let text = e.to_string();
+    text.strip_prefix(&format!("{joint}: "))
+        .map_or_else(|| text.clone(), str::to_owned)
+}
+
 /// Formats a device id as in profiles and messages.
 pub fn device_id_hex(id: u64) -> String {
     format!("{id:016x}")
@@ -202,16 +233,94 @@ impl Profile {
             path: path.to_owned(),
             message: e.to_string(),
         })?;
-        // A profile is only usable if every joint's geometry is a linkage.
-        for j in &p.joints {
-            if let Err(e) = exoglove_core::JointModel::new(j.name.clone(), &j.geometry()) {
-                return Err(ProfileError::Parse {
+        p.check_joints(path)?;
+        Ok(p)
+    }
+
+    /// Checks what a profile must be to measure with: at least one joint,
+    /// no joint twice, and every joint's geometry a linkage that satisfies
+    /// the paper's Eqs 7-10 (a calibration never returns one that does not;
+    /// a joint that breaks them would publish `ok: false` on every sample).
+    pub fn check_joints(&self, path: &Path) -> Result<(), ProfileError> {
+        if self.joints.is_empty() {
+            return Err(ProfileError::NoJoints {
+                path: path.to_owned(),
+            });
+        }
+        let bad = |joint: &JointProfile, key, reason: String| ProfileError::Joint {
+            path: path.to_owned(),
+            joint: joint.name.clone(),
+            key,
+            reason,
+        };
+        for (i, j) in self.joints.iter().enumerate() {
+            if self.joints[..i].iter().any(|o| o.name == j.name) {
+                return Err(bad(j, "name", "appears twice in joints".into()));
+            }
+            let g = j.geometry();
+            if let Err(e) = g.validate(&j.name) {
+                let key = match &e {
+                    exoglove_core::ModelError::InvalidLength { quantity: "l1", .. } => "l1_mm",
+                    _ => "h_mm",
+                };
+                return Err(bad(j, key, model_reason(&e, &j.name)));
+            }
+            if let Err(e) = exoglove_core::JointModel::new(j.name.clone(), &g) {
+                return Err(bad(j, "l1_mm, h_mm", model_reason(&e, &j.name)));
+            }
+            let report = exoglove_core::ConstraintReport::of(&g);
+            if let Some((c, margin_mm)) = report.violations().next() {
+                let key = match c {
+                    exoglove_core::Constraint::Eq7 | exoglove_core::Constraint::Eq8 => {
+                        "l1_mm, h_mm"
+                    }
+                    _ => "h_mm",
+                };
+                return Err(bad(
+                    j,
+                    key,
+                    format!(
+                        "l1 = {} mm, h = {:?} mm breaks {c} by {:.4} mm",
+                        j.l1_mm, j.h_mm, -margin_mm
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Errors unless the profile fits the glove description `desc`: every
+    /// joint is one of the glove's, with the glove's link length `l1`
+    /// (calibration solves h for the glove's l1; a profile with another l1
+    /// would measure another linkage).
+    pub fn check_glove(
+        &self,
+        path: &Path,
+        desc: &exoglove_glove::GloveDescription,
+    ) -> Result<(), ProfileError> {
+        for j in &self.joints {
+            let Some(spec) = desc.joint(&j.name) else {
+                return Err(ProfileError::Joint {
                     path: path.to_owned(),
-                    message: e.to_string(),
+                    joint: j.name.clone(),
+                    key: "name",
+                    reason: format!("is not a joint of the glove description {:?}", desc.name),
+                });
+            };
+            let glove_l1_mm = spec.nominal.l1_mm;
+            if (j.l1_mm - glove_l1_mm).abs() > L1_TOLERANCE_MM {
+                return Err(ProfileError::Joint {
+                    path: path.to_owned(),
+                    joint: j.name.clone(),
+                    key: "l1_mm",
+                    reason: format!(
+                        "{} mm, but the glove description's link is {glove_l1_mm} mm (a profile of another glove?)",
+                        j.l1_mm
+                    ),
                 });
             }
         }
-        Ok(p)
+        Ok(())
     }
 
     /// Errors unless the profile was made on `device_id`.
@@ -227,8 +336,32 @@ impl Profile {
         Ok(())
     }
 
-    /// Writes the profile to `path` atomically.
+    /// Writes the profile to `path` atomically (replacing a file there).
     pub fn save(&self, path: &Path) -> Result<(), ProfileError> {
+        let tmp = self.write_temp(path)?;
+        tmp.persist(path).map_err(|e| ProfileError::Io {
+            path: path.to_owned(),
+            source: e.error,
+        })?;
+        Ok(())
+    }
+
+    /// Writes the profile to `path` atomically and only if no file is there:
+    /// `Ok(false)` (nothing written) when one is.
+    pub fn save_new(&self, path: &Path) -> Result<bool, ProfileError> {
+        let tmp = self.write_temp(path)?;
+        match tmp.persist_noclobber(path) {
+            Ok(_) => Ok(true),
+            Err(e) if e.error.kind() == std::io::ErrorKind::AlreadyExists => Ok(false),
+            Err(e) => Err(ProfileError::Io {
+                path: path.to_owned(),
+                source: e.error,
+            }),
+        }
+    }
+
+    /// The profile's text in a synced temporary file beside `path`.
+    fn write_temp(&self, path: &Path) -> Result<tempfile::NamedTempFile, ProfileError> {
         let io = |source| ProfileError::Io {
             path: path.to_owned(),
             source,
@@ -243,13 +376,12 @@ impl Profile {
         tmp.write_all(text.as_bytes()).map_err(io)?;
         tmp.write_all(b"\n").map_err(io)?;
         tmp.as_file().sync_all().map_err(io)?;
-        tmp.persist(path).map_err(|e| io(e.error))?;
-        Ok(())
+        Ok(tmp)
     }
 }
 
 /// Where profiles live: `<data dir>/profiles/<user>/`, one file per wearing
-/// (`<created>.json`) plus `latest.json`.
+/// (named by the time it was saved, to the nanosecond) plus `latest.json`.
 #[derive(Debug, Clone)]
 pub struct ProfileStore {
     root: PathBuf,
@@ -291,18 +423,67 @@ impl ProfileStore {
     }
 
     /// Saves `profile` for its user; returns the path of the wearing's file.
+    ///
+    /// The file is named by the time of saving to the nanosecond
+    /// (`2025-11-20T10-00-00.123456789Z.json`) and created exclusively:
+    /// should another save have taken the name (two calibrations at once),
+    /// a counter is appended (`...Z-1.json`, `...Z-2.json`) until a name is
+    /// free, so no wearing ever replaces another. `latest.json` is then
+    /// replaced atomically (the last save wins).
     pub fn save(&self, profile: &Profile) -> Result<PathBuf, ProfileError> {
         valid_user(&profile.user)?;
-        let dir = self.root.join("profiles").join(&profile.user);
-        let stamp: String = profile
-            .created
-            .chars()
-            .map(|c| if c == ':' { '-' } else { c })
-            .collect();
-        let path = dir.join(format!("{stamp}.json"));
-        profile.save(&path)?;
+        let dir = self.user_dir(&profile.user);
+        let stamp: String =
+            humantime::format_rfc3339_nanos(std::time::SystemTime::now())
+                .to_string()
+                .chars()
+                .map(|c| if c == ':' { '-' } else { c })
+                .collect();
+        let mut n = 0u32;
+        let path = loop {
+            let name = if n == 0 {
+                format!("{stamp}.json")
+            } else {
+                format!("{stamp}-{n}.json")
+            };
+            let path = dir.join(name);
+            if profile.save_new(&path)? {
+                break path;
+            }
+            n = n.checked_add(1).ok_or_else(|| ProfileError::Io {
+                path: path.clone(),
+                source: std::io::Error::new(
+                    std::io::ErrorKind::AlreadyExists,
+                    "no free file name for this wearing",
+                ),
+            })?;
+        };
         profile.save(&dir.join("latest.json"))?;
         Ok(path)
+    }
+
+    /// The directory of `user`'s profiles (not checked).
+    fn user_dir(&self, user: &str) -> PathBuf {
+        self.root.join("profiles").join(user)
+    }
+
+    /// Checks, before any work, that profiles of `user` can be saved here:
+    /// the user name is valid and the directory can be created and written
+    /// (a file is created and removed in it). Errors name the directory.
+    pub fn check_writable(&self, user: &str) -> Result<(), ProfileError> {
+        valid_user(user)?;
+        let dir = self.user_dir(user);
+        let io = |source| ProfileError::Io {
+            path: dir.clone(),
+            source,
+        };
+        std::fs::create_dir_all(&dir).map_err(io)?;
+        let probe = tempfile::NamedTempFile::new_in(&dir).map_err(io)?;
+        let mut f = probe.as_file();
+        f.write_all(&[0u8; 4096]).map_err(io)?;
+        f.sync_all().map_err(io)?;
+        probe.close().map_err(io)?;
+        Ok(())
     }
 
     /// The latest profile of `user`.

@@ -1,7 +1,8 @@
 //! The calibration-profile decoder never panics, and every profile it
 //! accepts is usable: the always-run counterpart of the cargo-fuzz target
 //! `fuzz/fuzz_targets/profile.rs`, checking the same invariant (every
-//! joint builds a measurement model) and that an accepted profile saves to
+//! joint builds a measurement model and satisfies Eqs 7-10, no joint twice,
+//! at least one) and that an accepted profile saves to
 //! text that loads back the same, on arbitrary text and on structured
 //! mutations of a valid profile (byte flips, every truncation, duplicated
 //! and deleted lines, numbers replaced by NaN/inf/huge/negative values,
@@ -79,7 +80,18 @@ fn check(text: &str) -> Result<(), TestCaseError> {
         return Ok(());
     };
     prop_assert_eq!(p.profile_version, PROFILE_VERSION);
-    for j in &p.joints {
+    prop_assert!(!p.joints.is_empty(), "checked on load: at least one joint");
+    for (i, j) in p.joints.iter().enumerate() {
+        prop_assert!(
+            p.joints[..i].iter().all(|o| o.name != j.name),
+            "checked on load: {} once",
+            j.name
+        );
+        prop_assert!(
+            exoglove_core::ConstraintReport::of(&j.geometry()).all_hold(),
+            "checked on load: {} satisfies Eqs 7-10",
+            j.name
+        );
         let m = JointModel::new(j.name.clone(), &j.geometry());
         prop_assert!(m.is_ok(), "checked on load: {:?}", m.err());
         let m = m.unwrap();

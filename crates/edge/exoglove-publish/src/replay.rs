@@ -40,18 +40,65 @@ pub struct Recording {
     pub hello: Option<HelloMsg>,
 }
 
+/// The slowest replay speed accepted: 1/100 of the recorded pace.
+pub const MIN_SPEED: f64 = 0.01;
+/// The fastest finite replay speed accepted: 100 times the recorded pace
+/// (`inf` replays with no waiting at all).
+pub const MAX_SPEED: f64 = 100.0;
+/// The largest step of the capture clock between two rows that a replay
+/// waits for, either way: a longer one (a clock set by hours, a corrupted
+/// stamp) is not waited for (the row follows the previous one at once) and
+/// is reported in [`Recording::clock_jumps`].
+pub const MAX_CLOCK_STEP: Duration = Duration::from_secs(10);
+
 /// An invalid replay request.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum ReplayError {
-    /// The speed factor is not a positive number.
+    /// The speed factor is outside what a replay can honour.
     #[error(
-        "replay speed {speed} is invalid: it must be > 0 (1 = recorded pace, inf = as fast as possible)"
+        "replay speed {speed} is invalid: it must be within [{MIN_SPEED}, {MAX_SPEED}] (1 = recorded pace) or inf (as fast as possible)"
     )]
     InvalidSpeed {
         /// The speed given.
         speed: f64,
     },
+}
+
+/// Checks a replay speed: `inf`, or finite within
+/// [[`MIN_SPEED`], [`MAX_SPEED`]].
+pub fn check_speed(speed: f64) -> Result<(), ReplayError> {
+    if speed == f64::INFINITY || (MIN_SPEED..=MAX_SPEED).contains(&speed) {
+        Ok(())
+    } else {
+        Err(ReplayError::InvalidSpeed { speed })
+    }
+}
+
+/// A step of the capture clock between two rows longer than
+/// [`MAX_CLOCK_STEP`], which a replay does not wait for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ClockJump {
+    /// The row after the jump: its index in [`Recording::samples`] plus 1
+    /// (row 1 is the first sample after the header).
+    pub row: usize,
+    /// `capture_ns` of the row before.
+    pub from_ns: u64,
+    /// `capture_ns` of this row.
+    pub to_ns: u64,
+}
+
+impl ClockJump {
+    /// The step in seconds: positive forwards, negative backwards.
+    pub fn step_s(&self) -> f64 {
+        // Exact enough for a message; i128 holds any difference of u64s.
+        #[allow(
+            clippy::cast_precision_loss,
+            reason = "a message's seconds, not arithmetic"
+        )]
+        let ns = (i128::from(self.to_ns) - i128::from(self.from_ns)) as f64;
+        ns * 1e-9
+    }
 }
 
 impl Recording {
@@ -64,19 +111,54 @@ impl Recording {
     /// Each sample's offset from the first on the recorded capture clock.
     /// Should the clock have stepped back (a wall-clock adjustment during
     /// the recording), the offset holds at its previous value rather than
-    /// going back in time.
+    /// going back in time. A step of more than [`MAX_CLOCK_STEP`] either way
+    /// ([`Recording::clock_jumps`]) is not waited for: that row's offset is
+    /// the previous row's, and the clock goes on from there.
     pub fn offsets(&self) -> Vec<Duration> {
+        self.timeline().0
+    }
+
+    /// The steps of the capture clock longer than [`MAX_CLOCK_STEP`], in
+    /// file order (which [`Recording::offsets`] does not wait for).
+    pub fn clock_jumps(&self) -> Vec<ClockJump> {
+        self.timeline().1
+    }
+
+    /// The offsets and the jumps.
+    fn timeline(&self) -> (Vec<Duration>, Vec<ClockJump>) {
         let Some(first) = self.samples.first() else {
-            return Vec::new();
+            return (Vec::new(), Vec::new());
         };
-        let mut last = 0u64;
-        self.samples
+        let max_step = i128::try_from(MAX_CLOCK_STEP.as_nanos()).unwrap_or(i128::MAX);
+        let first_ns = i128::from(first.capture_ns);
+        // offset = capture_ns - first + shift, never below the last offset;
+        // a jump moves `shift` so that its row follows the previous at once.
+        let mut shift = 0i128;
+        let mut last = 0i128;
+        let mut prev_ns = first.capture_ns;
+        let mut jumps = Vec::new();
+        let offsets = self
+            .samples
             .iter()
-            .map(|s| {
-                last = last.max(s.capture_ns.saturating_sub(first.capture_ns));
-                Duration::from_nanos(last)
+            .enumerate()
+            .map(|(i, s)| {
+                let step = i128::from(s.capture_ns) - i128::from(prev_ns);
+                if step.abs() > max_step {
+                    jumps.push(ClockJump {
+                        row: i + 1,
+                        from_ns: prev_ns,
+                        to_ns: s.capture_ns,
+                    });
+                    shift = last - (i128::from(s.capture_ns) - first_ns);
+                }
+                prev_ns = s.capture_ns;
+                last = last.max(i128::from(s.capture_ns) - first_ns + shift);
+                // Each step adds at most MAX_CLOCK_STEP: within u64 ns for any
+                // file that fits in memory.
+                Duration::from_nanos(u64::try_from(last).unwrap_or(u64::MAX))
             })
-            .collect()
+            .collect();
+        (offsets, jumps)
     }
 
     /// The recorded duration (first to last sample).
@@ -85,7 +167,8 @@ impl Recording {
     }
 
     /// Plays the samples back at `speed` times the recorded pace (`1.0`:
-    /// as recorded; `f64::INFINITY`: no waiting). The clock starts now.
+    /// as recorded; `f64::INFINITY`: no waiting; else within
+    /// [[`MIN_SPEED`], [`MAX_SPEED`]]). The clock starts now.
     pub fn play(&self, speed: f64) -> Result<ReplayClock<'_>, ReplayError> {
         Ok(ReplayClock {
             schedule: self.schedule(speed)?,
@@ -97,9 +180,7 @@ impl Recording {
 
     /// When each sample is due, from the start of the replay, at `speed`.
     pub fn schedule(&self, speed: f64) -> Result<Vec<Duration>, ReplayError> {
-        if speed.is_nan() || speed <= 0.0 {
-            return Err(ReplayError::InvalidSpeed { speed });
-        }
+        check_speed(speed)?;
         Ok(self
             .offsets()
             .into_iter()

@@ -402,6 +402,30 @@ fn muscle_of(
     Ok(muscle)
 }
 
+/// Eqs 7-10 on a joint's nominal geometry: a joint that breaks one loads
+/// and then measures nothing (`ok: false` on every sample), so it is
+/// refused here, naming the keys the constraint involves.
+fn check_constraints(joint: &str, g: &Geometry) -> Result<(), GloveError> {
+    let report = exoglove_core::ConstraintReport::of(g);
+    let Some((constraint, margin_mm)) = report.violations().next() else {
+        return Ok(());
+    };
+    let h = g.h_mm.map(|h| h.to_string()).join(", ");
+    let (keys, value) = match constraint {
+        exoglove_core::Constraint::Eq7 | exoglove_core::Constraint::Eq8 => {
+            ("l1_mm, nominal_h_mm", format!("{}, [{h}]", g.l1_mm))
+        }
+        _ => ("nominal_h_mm", format!("[{h}]")),
+    };
+    Err(GloveError::Constraint {
+        joint: joint.to_owned(),
+        keys,
+        value,
+        constraint,
+        violation_mm: -margin_mm,
+    })
+}
+
 impl GloveDescription {
     /// The description shipped with exoglove.
     pub fn default_glove() -> GloveDescription {
@@ -435,6 +459,7 @@ impl GloveDescription {
             })?;
             let nominal = Geometry::new(j.l1_mm, j.nominal_h_mm);
             exoglove_core::JointModel::new(j.name.clone(), &nominal)?;
+            check_constraints(&j.name, &nominal)?;
             let s = SensorDto {
                 resolution_bits: j
                     .sensor

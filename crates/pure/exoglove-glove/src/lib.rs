@@ -61,6 +61,23 @@ pub enum GloveError {
         /// The duplicated value.
         value: String,
     },
+    /// A joint's nominal geometry breaks one of the paper's design
+    /// constraints (Eqs 7-10): it would load and then measure nothing.
+    #[error(
+        "glove description: joint {joint}: {keys} = {value}: breaks {constraint} by {violation_mm:.4} mm"
+    )]
+    Constraint {
+        /// Joint name.
+        joint: String,
+        /// The keys the constraint involves (`l1_mm, nominal_h_mm` or `nominal_h_mm`).
+        keys: &'static str,
+        /// Their values, as read.
+        value: String,
+        /// Which constraint.
+        constraint: exoglove_core::Constraint,
+        /// How far it is from holding (minus its margin), mm.
+        violation_mm: f64,
+    },
     /// A joint's measurement model is invalid.
     #[error(transparent)]
     Model(#[from] exoglove_core::ModelError),

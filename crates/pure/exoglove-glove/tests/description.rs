@@ -110,3 +110,50 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_nominal_geometry_breaking_eqs_7_to_10_is_refused_naming_the_joint_and_keys() {
+    let base = exoglove_glove::description::DEFAULT_GLOVE_TOML;
+    // Eq 7: 2 l1 = 60 < h2 + h4 = 190.
+    let text = base.replace(
+        "nominal_h_mm = [22.0, 7.0, 25.0, 10.5]",
+        "nominal_h_mm = [22.0, 80.0, 25.0, 110.0]",
+    );
+    assert_ne!(text, base, "the fixture names index.pip's nominal geometry");
+    let e = GloveDescription::from_toml_str(&text).unwrap_err();
+    let msg = e.to_string();
+    assert!(matches!(e, GloveError::Constraint { .. }), "{msg}");
+    for want in ["index.pip", "l1_mm", "nominal_h_mm", "Eq 7"] {
+        assert!(msg.contains(want), "{want} in {msg}");
+    }
+    assert_eq!(msg.lines().count(), 1, "{msg}");
+    // Eq 10 (h1 > h2 or h3 > h4) alone: h1 < h2 and h3 < h4, Eqs 7-9 hold.
+    let text = base.replace(
+        "nominal_h_mm = [22.0, 7.0, 25.0, 10.5]",
+        "nominal_h_mm = [5.0, 7.0, 5.0, 10.5]",
+    );
+    let e = GloveDescription::from_toml_str(&text).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("index.pip") && msg.contains("nominal_h_mm") && msg.contains("Eq 10"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn duplicate_joints_and_an_empty_joint_list_are_refused() {
+    let base = exoglove_glove::description::DEFAULT_GLOVE_TOML;
+    let text = base.replace("name = \"index.dip\"", "name = \"index.pip\"");
+    assert_ne!(text, base);
+    let e = GloveDescription::from_toml_str(&text).unwrap_err();
+    assert!(
+        matches!(e, GloveError::Duplicate { .. }) && e.to_string().contains("index.pip"),
+        "{e}"
+    );
+    let e = GloveDescription::from_toml_str("name = \"g\"\nhandedness = \"right\"\njoint = []\n")
+        .unwrap_err();
+    assert!(e.to_string().contains("at least one [[joint]]"), "{e}");
+    let e =
+        GloveDescription::from_toml_str("name = \"g\"\nhandedness = \"right\"\n").unwrap_err();
+    assert!(e.to_string().contains("joint"), "{e}");
+}

@@ -206,6 +206,19 @@ struct Output {
     seed: u64,
     joints: Vec<JointOut>,
     fingers: Vec<FingerOut>,
+    /// Joints whose E_max is implausible for block postures (absent when
+    /// none is, so the outputs of good data are unchanged).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    warnings: Vec<WarningOut>,
+}
+
+/// An implausible joint ([`exoglove_calib::plausibility`]).
+#[derive(Debug, Serialize)]
+struct WarningOut {
+    joint: String,
+    e_max_deg: f64,
+    threshold_deg: f64,
+    message: String,
 }
 
 #[derive(Debug, Serialize)]
@@ -325,6 +338,7 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
             ));
         }
     }
+    let warnings = implausible(&calibrated);
     let map = args.method == MethodArg::Map;
     let output = Output {
         method: method_name(args.method),
@@ -343,12 +357,31 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
         seed: args.seed,
         joints,
         fingers: fingers.iter().map(|(f, ph)| finger_out(*f, ph)).collect(),
+        warnings,
     };
+    for w in &output.warnings {
+        eprintln!("warning: {}", w.message);
+    }
     if args.json {
         out::json(&output)
     } else {
         out::line(&human(&output, args))
     }
+}
+
+/// The joints whose E_max is implausible for block postures, with the
+/// likely cause (printed on stderr; in `--json` also as `warnings`).
+fn implausible(calibrated: &[JointCalibration]) -> Vec<WarningOut> {
+    calibrated
+        .iter()
+        .filter_map(exoglove_calib::plausibility::check)
+        .map(|w| WarningOut {
+            joint: w.joint.clone(),
+            e_max_deg: w.e_max.deg(),
+            threshold_deg: w.threshold.deg(),
+            message: w.message(),
+        })
+        .collect()
 }
 
 /// The noise of `--placement-sd-deg`, `--sensor-sd-deg` and `--ruler-sd-mm`.

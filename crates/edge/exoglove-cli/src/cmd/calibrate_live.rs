@@ -40,8 +40,10 @@ pub fn run(c: &LiveCalibration) -> Result<()> {
     let spec: DeviceSpec = c.device.parse()?;
     let desc = live::load_glove(c.glove.as_deref())?;
     let store = ProfileStore::new(c.profile_dir.clone());
-    // Check the user name before asking anyone to hold still.
+    // Check the user name and that the profile can be saved before asking
+    // anyone to hold still.
     exoglove_live::profile::valid_user(&c.user)?;
+    live::preflight::profile_dir_writable(&store, &c.user)?;
     let sim: Option<Arc<SimHandle>> = match spec {
         DeviceSpec::Sim => {
             let s = SimSettings {

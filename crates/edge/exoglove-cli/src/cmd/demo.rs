@@ -26,8 +26,25 @@ pub struct DemoArgs {
     pub seed: u64,
 }
 
+/// Fails early, with advice that fits `demo` (which always serves the
+/// dashboard), when the dashboard's port is taken. (The run's own message
+/// would suggest `--no-web`, a flag of `run`.)
+fn port_free(args: &DemoArgs) -> Result<()> {
+    let addr = std::net::SocketAddr::new(args.bind, args.port);
+    match std::net::TcpListener::bind(addr) {
+        Ok(probe) => {
+            drop(probe);
+            Ok(())
+        }
+        Err(e) => anyhow::bail!(
+            "cannot serve the dashboard on {addr}: {e} (use --port to pick another, or --port 0 for any free one)"
+        ),
+    }
+}
+
 /// Runs the demo.
 pub fn run(args: &DemoArgs) -> Result<()> {
+    port_free(args)?;
     eprintln!(
         "exoglove demo: simulated glove (seed {}), calibration, live dashboard on http://{}:{}/",
         args.seed, args.bind, args.port

@@ -1,6 +1,6 @@
 //! `exoglove model`: theta from alpha, alpha from theta, or a table.
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::Args;
 use exoglove_core::{Angle, Geometry, JointModel};
 use serde::Serialize;
@@ -86,11 +86,12 @@ struct Summary {
 
 /// Runs `exoglove model`.
 pub fn run(args: &ModelArgs) -> Result<()> {
-    let h: [f64; 4] = args
-        .h_mm
-        .as_slice()
-        .try_into()
-        .context("--h-mm needs exactly four values h1,h2,h3,h4")?;
+    let h: [f64; 4] = args.h_mm.as_slice().try_into().map_err(|_| {
+        anyhow::anyhow!(
+            "--h-mm needs exactly four values h1,h2,h3,h4, got {}",
+            args.h_mm.len()
+        )
+    })?;
     let geometry = Geometry::new(args.l1_mm, h);
     let joint = JointModel::new(args.name.clone(), &geometry)?;
     geometry.constraints().require(&args.name)?;

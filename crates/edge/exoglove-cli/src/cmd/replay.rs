@@ -15,6 +15,13 @@
 //! falling back: a researcher looking at a replay must not be shown,
 //! silently, a calibration other than the recorded one. Moving the sidecar
 //! aside replays on the nominal geometry, deliberately.
+//!
+//! Limits: `--speed` is `inf` or within [0.01, 100] (checked before the
+//! file is read). A step of the capture clock of more than 10 s either way
+//! between two rows is not waited for (the row follows the previous one at
+//! once) and a note names the row. A file that ends mid-row (cut short)
+//! replays its whole rows with a note naming the file and the rows; the
+//! exit status stays 0, as the rows played are whole and correct.
 
 use crate::live::{self, LiveControl};
 use anyhow::{Context, Result, bail};
@@ -35,7 +42,8 @@ use std::sync::atomic::Ordering;
 pub struct ReplayArgs {
     /// A recording made with `exoglove run --record FILE`.
     pub file: PathBuf,
-    /// Pace: 1 = as recorded, 2 = twice as fast, inf = as fast as possible.
+    /// Pace: 1 = as recorded, 2 = twice as fast, inf = as fast as possible;
+    /// finite speeds within 0.01..=100.
     #[arg(long, default_value_t = 1.0)]
     pub speed: f64,
     /// Publish OSC to HOST:PORT.
@@ -58,6 +66,7 @@ pub struct ReplayArgs {
 
 /// Runs `exoglove replay`.
 pub fn run(args: &ReplayArgs) -> Result<()> {
+    exoglove_publish::replay::check_speed(args.speed).context("--speed")?;
     let rec = match Recording::open(&args.file) {
         Ok(rec) => rec,
         Err(RecordingError::Sidecar(e)) => {
@@ -69,10 +78,11 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         }
         Err(e) => return Err(e.into()),
     };
+    note_damage(&rec, &args.file);
     if rec.samples.is_empty() {
         bail!("recording {} holds no samples", args.file.display());
     }
-    let clock = rec.play(args.speed)?;
+    let clock = rec.play(args.speed).context("--speed")?;
     let mut publishers: Vec<Box<dyn Publisher>> = Vec::new();
     if let Some(t) = &args.osc {
         publishers.push(Box::new(exoglove_publish::osc::OscPublisher::new(t)?));
@@ -143,6 +153,38 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         p.flush()?;
     }
     crate::out::line(&format!("replayed {n} samples"))
+}
+
+/// The notes on a damaged recording: the rows its capture clock jumps at
+/// (not waited for; the first few named) and a last row cut short.
+fn note_damage(rec: &Recording, file: &std::path::Path) {
+    const NAMED: usize = 5;
+    let jumps = rec.clock_jumps();
+    for j in jumps.iter().take(NAMED) {
+        eprintln!(
+            "note: {} row {}: capture_ns steps by {:+.3} s (more than {} s): replayed without that wait",
+            file.display(),
+            j.row,
+            j.step_s(),
+            exoglove_publish::replay::MAX_CLOCK_STEP.as_secs()
+        );
+    }
+    if jumps.len() > NAMED {
+        eprintln!(
+            "note: {}: {} more capture-clock jumps, not waited for either",
+            file.display(),
+            jumps.len() - NAMED
+        );
+    }
+    if rec.skipped_partial_bytes > 0 {
+        eprintln!(
+            "note: {} ends mid-row (cut short): replaying its {} whole rows; the {} bytes of row {} are skipped",
+            file.display(),
+            rec.samples.len(),
+            rec.skipped_partial_bytes,
+            rec.samples.len() + 1
+        );
+    }
 }
 
 /// One line on the recorded hello: where from, how much of it is calibrated, which device.

@@ -178,11 +178,26 @@ struct Session {
 /// simulated user first goes through the block postures and the
 /// calibration is printed (the demo's path).
 pub fn run(args: &RunArgs) -> Result<()> {
+    preflight(args)?;
     let checked = check(args)?;
     let session = build(args, checked)?;
     let stop = live::ctrl_c_flag();
     let report = session.pipeline.run(session.connect, &stop);
     render(args, &report)
+}
+
+/// What must hold before any work (a calibration takes minutes): the
+/// profile directory of `--user` is writable (the dashboard's wizard saves
+/// there) and the `--record` file can be created.
+fn preflight(args: &RunArgs) -> Result<()> {
+    if let Some(user) = &args.user {
+        let store = ProfileStore::new(args.profile_dir.clone());
+        live::preflight::profile_dir_writable(&store, user)?;
+    }
+    if let Some(p) = &args.record {
+        live::preflight::record_path_writable(p)?;
+    }
+    Ok(())
 }
 
 /// Checks the arguments and reads the files they name, before anything starts.
@@ -200,6 +215,9 @@ fn check(args: &RunArgs) -> Result<Checked> {
         (None, Some(u)) => Some(store.latest(u)?),
         (None, None) => None,
     };
+    if let Some((path, p)) = &profile {
+        p.check_glove(path, &desc)?;
+    }
     let script = live::parse_script(&args.script, 45.0, 2.0)?;
     Ok(Checked {
         spec,
@@ -262,7 +280,13 @@ fn build(args: &RunArgs, c: Checked) -> Result<Session> {
     };
     let server = serve_dashboard(args, hub.as_ref(), control)?;
     match (&c.profile, &sim) {
-        (Some((path, p)), _) => install_profile(args, &state, path, p, &mut connect, &session_cfg)?,
+        (Some((path, p)), sim) => {
+            install_profile(args, &state, path, p, &mut connect, &session_cfg)?;
+            // Calibrated already: the simulator plays the script now.
+            if let Some(h) = sim {
+                h.device().hand_mut().set_script(c.script.clone());
+            }
+        }
         (None, Some(h)) => {
             calibrate_on_sim(args, &state, h, &c.script, &mut connect, &session_cfg)?
         }

@@ -109,5 +109,15 @@ pub fn print_calibration(
         let parts: Vec<String> = m.iter().map(|(k, v)| format!("{k} {v:.2}")).collect();
         t += &format!("\nphalanges {finger}: {} mm", parts.join(", "));
     }
-    crate::out::line(&t)
+    crate::out::line(&t)?;
+    // After the table, on stderr: joints whose fit block placement and
+    // sensor noise cannot explain.
+    for w in result
+        .joints
+        .iter()
+        .filter_map(exoglove_calib::plausibility::check)
+    {
+        eprintln!("warning: {}", w.message());
+    }
+    Ok(())
 }

@@ -6,6 +6,7 @@ pub mod connect;
 pub mod control;
 pub mod ctrl_c;
 pub mod glove;
+pub mod preflight;
 pub mod sim;
 pub mod terminal_user;
 

@@ -28,12 +28,22 @@ pub fn json(args: &[&str]) -> Value {
     serde_json::from_str(&ok(args)).unwrap()
 }
 
-/// Runs `exoglove ARGS`, asserts it failed as bad input (status 2) with one
-/// line on stderr, and returns that line.
+/// Runs `exoglove ARGS`, asserts it failed as bad input (status 2) and
+/// returns the error. A command's error is one line on stderr, and that
+/// line is returned. An error of the command line itself is clap's, printed
+/// whole: then its first paragraph (`error: ...` and, for a missing
+/// argument, the lines naming it) is returned, and the usage line and the
+/// pointer to `--help` must follow it.
 pub fn bad_input(args: &[&str]) -> String {
     let o = exoglove(args);
     assert_eq!(o.status.code(), Some(2), "{args:?}: {o:?}");
     let err = String::from_utf8(o.stderr).unwrap();
+    assert!(err.starts_with("error: "), "{err}");
+    if let Some((error, rest)) = err.split_once("\n\nUsage: ") {
+        // clap's error: the argument, then the usage and --help.
+        assert!(rest.contains("--help"), "clap's error points to --help: {err}");
+        return error.to_owned() + "\n";
+    }
     assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
     err
 }

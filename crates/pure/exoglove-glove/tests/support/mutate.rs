@@ -1,7 +1,8 @@
 //! Structured mutations of a valid decoder input, shared by the decoders'
 //! never-panic property tests (`exoglove-glove/tests/description_decoder.rs`,
 //! `exoglove-live/tests/profile_decoder.rs`,
-//! `exoglove-publish/tests/decoders_never_panic.rs`, each includes this file
+//! `exoglove-publish/tests/decoders_never_panic.rs`,
+//! `exoglove-force/tests/scene_decoder.rs`, each includes this file
 //! with `#[path]`).
 //!
 //! Random bytes almost never get past a decoder's first syntax check; these
