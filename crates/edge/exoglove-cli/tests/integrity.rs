@@ -356,7 +356,8 @@ fn absurd_replay_speeds_are_refused_naming_the_flag() {
     let csv = dir.path().join("r.csv");
     record(&csv, &[1_000, 2_000, 3_000]);
     for bad in ["1e-300", "0", "-1", "1e9", "nan"] {
-        let o = replay(&csv, &["--speed", bad]);
+        let flag = format!("--speed={bad}");
+        let o = replay(&csv, &[&flag]);
         assert_eq!(o.status.code(), Some(2), "{bad}: {}", stderr(&o));
         let e = stderr(&o);
         assert!(e.contains("--speed") && e.contains("0.01"), "{e}");

@@ -378,7 +378,7 @@ fn implausible(calibrated: &[JointCalibration]) -> Vec<WarningOut> {
         .map(|w| WarningOut {
             joint: w.joint.clone(),
             e_max_deg: w.e_max.deg(),
-            threshold_deg: w.threshold.deg(),
+            threshold_deg: exoglove_calib::plausibility::IMPLAUSIBLE_E_MAX_DEG,
             message: w.message(),
         })
         .collect()
