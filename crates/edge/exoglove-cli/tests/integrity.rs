@@ -276,7 +276,7 @@ fn clap_errors_name_the_argument_and_show_the_usage() {
     let e = stderr(&o);
     assert!(e.contains("--device") && e.contains("Usage:"), "{e}");
     let e = bad_input(&["run"]);
-    assert!(e.contains("--device <DEVICE>"), "{e}");
+    assert!(e.contains("required") && e.contains("--device <DEVICE>"), "{e}");
     // Plain `exoglove`: the help, status 2.
     let o = exoglove(&[]);
     assert_eq!(o.status.code(), Some(2));

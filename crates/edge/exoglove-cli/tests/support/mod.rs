@@ -31,17 +31,21 @@ pub fn json(args: &[&str]) -> Value {
 /// Runs `exoglove ARGS`, asserts it failed as bad input (status 2) and
 /// returns the error. A command's error is one line on stderr, and that
 /// line is returned. An error of the command line itself is clap's, printed
-/// whole: then its first paragraph (`error: ...` and, for a missing
-/// argument, the lines naming it) is returned, and the usage line and the
-/// pointer to `--help` must follow it.
+/// whole (it ends with clap's pointer to `--help`, and shows the usage line
+/// for a missing or unexpected argument): then its first paragraph is
+/// returned (`error: ...` naming the argument, and the lines that go with
+/// it: the missing arguments, the possible values), so the caller's checks
+/// apply to the error alone.
 pub fn bad_input(args: &[&str]) -> String {
     let o = exoglove(args);
     assert_eq!(o.status.code(), Some(2), "{args:?}: {o:?}");
     let err = String::from_utf8(o.stderr).unwrap();
     assert!(err.starts_with("error: "), "{err}");
-    if let Some((error, rest)) = err.split_once("\n\nUsage: ") {
-        // clap's error: the argument, then the usage and --help.
-        assert!(rest.contains("--help"), "clap's error points to --help: {err}");
+    if err
+        .trim_end()
+        .ends_with("For more information, try '--help'.")
+    {
+        let (error, _) = err.split_once("\n\n").expect("clap's paragraphs");
         return error.to_owned() + "\n";
     }
     assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
