@@ -32,7 +32,15 @@ fn stdout(o: &Output) -> String {
 /// spawned.
 fn spawn_calibration(dir: &Path, user: &str, seed: u64) -> std::process::Child {
     cmd()
-        .args(["calibrate", "--device", "sim", "--user", user, "--samples", "20"])
+        .args([
+            "calibrate",
+            "--device",
+            "sim",
+            "--user",
+            user,
+            "--samples",
+            "20",
+        ])
         .args(["--seed", &seed.to_string(), "--profile-dir"])
         .arg(dir)
         .stdout(Stdio::piped())
@@ -176,7 +184,14 @@ fn an_unwritable_profile_directory_is_refused_before_the_calibration() {
     std::fs::write(&blocker, "not a directory").unwrap();
     let t = Instant::now();
     let o = cmd()
-        .args(["calibrate", "--device", "sim", "--user", "frank", "--profile-dir"])
+        .args([
+            "calibrate",
+            "--device",
+            "sim",
+            "--user",
+            "frank",
+            "--profile-dir",
+        ])
         .arg(&blocker)
         .output()
         .unwrap();
@@ -184,7 +199,11 @@ fn an_unwritable_profile_directory_is_refused_before_the_calibration() {
     let e = stderr(&o);
     assert!(e.contains("store") && e.contains("--profile-dir"), "{e}");
     assert!(!e.contains("sim: "), "the glove never started: {e}");
-    assert!(stdout(&o).is_empty(), "no calibration table: {}", stdout(&o));
+    assert!(
+        stdout(&o).is_empty(),
+        "no calibration table: {}",
+        stdout(&o)
+    );
     assert_eq!(e.matches("os error").count(), 1, "the OS error once: {e}");
     assert!(t.elapsed() < Duration::from_secs(30));
 
@@ -195,7 +214,11 @@ fn an_unwritable_profile_directory_is_refused_before_the_calibration() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("cannot save profiles"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("cannot save profiles"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
@@ -211,7 +234,10 @@ fn a_bad_record_path_is_refused_before_the_calibration() {
         assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
         let e = stderr(&o);
         assert!(e.contains("--record"), "{e}");
-        assert!(!e.contains("calibrating"), "refused before calibrating: {e}");
+        assert!(
+            !e.contains("calibrating"),
+            "refused before calibrating: {e}"
+        );
         assert_eq!(e.trim_end().lines().count(), 1, "{e}");
     }
     // A good path is left as it was found: nothing created by the check.
@@ -261,8 +287,8 @@ fn an_implausible_e_max_is_warned_about_naming_the_joint_and_cause() {
     assert_eq!(warnings[0]["threshold_deg"], 3.0);
     assert!(warnings[0]["e_max_deg"].as_f64().unwrap() > 3.0);
     // Good data: no warning, no `warnings` key.
-    let good = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../examples/calibration/index_pip.toml");
+    let good =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../examples/calibration/index_pip.toml");
     let o = exoglove(&["calibrate", good.to_str().unwrap(), "--json"]);
     assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
     let v: Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -276,19 +302,33 @@ fn clap_errors_name_the_argument_and_show_the_usage() {
     let e = stderr(&o);
     assert!(e.contains("--device") && e.contains("Usage:"), "{e}");
     let e = bad_input(&["run"]);
-    assert!(e.contains("required") && e.contains("--device <DEVICE>"), "{e}");
+    assert!(
+        e.contains("required") && e.contains("--device <DEVICE>"),
+        "{e}"
+    );
     // Plain `exoglove`: the help, status 2.
     let o = exoglove(&[]);
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
-    assert!(e.contains("Usage:") && e.contains("calibrate") && e.contains("replay"), "{e}");
+    assert!(
+        e.contains("Usage:") && e.contains("calibrate") && e.contains("replay"),
+        "{e}"
+    );
     // --help is still success.
     assert_eq!(exoglove(&["--help"]).status.code(), Some(0));
 }
 
 #[test]
 fn wrong_value_counts_and_taken_ports_get_messages_that_fit_the_command() {
-    let e = bad_input(&["model", "--l1-mm", "30", "--h-mm", "1,2,3", "--alpha-deg", "50"]);
+    let e = bad_input(&[
+        "model",
+        "--l1-mm",
+        "30",
+        "--h-mm",
+        "1,2,3",
+        "--alpha-deg",
+        "50",
+    ]);
     assert!(e.contains("--h-mm") && e.contains("got 3"), "{e}");
     assert!(!e.contains("slice"), "{e}");
     let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();

@@ -433,12 +433,11 @@ impl ProfileStore {
     pub fn save(&self, profile: &Profile) -> Result<PathBuf, ProfileError> {
         valid_user(&profile.user)?;
         let dir = self.user_dir(&profile.user);
-        let stamp: String =
-            humantime::format_rfc3339_nanos(std::time::SystemTime::now())
-                .to_string()
-                .chars()
-                .map(|c| if c == ':' { '-' } else { c })
-                .collect();
+        let stamp: String = humantime::format_rfc3339_nanos(std::time::SystemTime::now())
+            .to_string()
+            .chars()
+            .map(|c| if c == ':' { '-' } else { c })
+            .collect();
         let mut n = 0u32;
         let path = loop {
             let name = if n == 0 {

@@ -201,5 +201,9 @@ fn an_unwritable_profile_directory_is_found_before_any_work() {
         ok.history("frank").unwrap().is_empty(),
         "the probe leaves nothing behind"
     );
-    assert!(ProfileStore::new(Some(dir.path().to_owned())).check_writable("../x").is_err());
+    assert!(
+        ProfileStore::new(Some(dir.path().to_owned()))
+            .check_writable("../x")
+            .is_err()
+    );
 }

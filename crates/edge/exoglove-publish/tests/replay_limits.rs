@@ -72,13 +72,17 @@ fn a_capture_clock_jump_is_not_waited_for_and_is_reported() {
     ];
     let rec = recording(&c);
     let offsets = rec.offsets();
-    let want = [0, 1, 1, 2, 2, 3].map(|x| Duration::from_secs(x));
+    let want = [0, 1, 1, 2, 2, 3].map(Duration::from_secs);
     assert_eq!(offsets, want);
     assert_eq!(rec.duration(), Duration::from_secs(3));
     let jumps = rec.clock_jumps();
     assert_eq!(jumps.len(), 2, "{jumps:?}");
     assert_eq!(jumps[0].row, 3);
-    assert!((jumps[0].step_s() - 1e9).abs() < 1.0, "{}", jumps[0].step_s());
+    assert!(
+        (jumps[0].step_s() - 1e9).abs() < 1.0,
+        "{}",
+        jumps[0].step_s()
+    );
     assert_eq!(jumps[1].row, 5);
     assert!((jumps[1].step_s() + 3_600.0).abs() < 1e-6);
     // A step of exactly the limit is waited for.

@@ -58,10 +58,20 @@ fn check(bytes: &[u8]) -> Result<(), TestCaseError> {
         prop_assert!(o.damping_n_s_per_mm.is_finite() && o.damping_n_s_per_mm >= 0.0);
         if let Shape::Cylinder { axis, .. } = &o.shape {
             let n = axis.iter().map(|x| x * x).sum::<f64>().sqrt();
-            prop_assert!((n - 1.0).abs() < 1e-9, "{}: axis {:?} normalised", o.name, axis);
+            prop_assert!(
+                (n - 1.0).abs() < 1e-9,
+                "{}: axis {:?} normalised",
+                o.name,
+                axis
+            );
         }
         let c = o.shape.center_mm();
-        prop_assert!(c.iter().all(|x| x.is_finite()), "{}: centre {:?}", o.name, c);
+        prop_assert!(
+            c.iter().all(|x| x.is_finite()),
+            "{}: centre {:?}",
+            o.name,
+            c
+        );
         for p in [c, [c[0] + 1.0, c[1] - 2.0, c[2] + 3.0], [0.0, 0.0, 0.0]] {
             let d = o.shape.signed_distance_mm(p);
             prop_assert!(!d.is_nan(), "{}: distance at {:?} is NaN", o.name, p);

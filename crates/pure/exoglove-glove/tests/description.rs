@@ -153,7 +153,6 @@ fn duplicate_joints_and_an_empty_joint_list_are_refused() {
     let e = GloveDescription::from_toml_str("name = \"g\"\nhandedness = \"right\"\njoint = []\n")
         .unwrap_err();
     assert!(e.to_string().contains("at least one [[joint]]"), "{e}");
-    let e =
-        GloveDescription::from_toml_str("name = \"g\"\nhandedness = \"right\"\n").unwrap_err();
+    let e = GloveDescription::from_toml_str("name = \"g\"\nhandedness = \"right\"\n").unwrap_err();
     assert!(e.to_string().contains("joint"), "{e}");
 }
