@@ -213,8 +213,9 @@ struct Session {
 /// or a panic sends Stop, and an error while building sends one more.
 pub fn run(args: &RunArgs) -> Result<()> {
     // Signal handlers and the panic hook first, so no moment of the run
-    // ends without the vent path.
+    // ends without the vent path; then what must hold before any work.
     let stop = live::ctrl_c_flag();
+    preflight(args)?;
     let checked = check(args)?;
     let spec = checked.spec.clone();
     let session = match build(args, checked) {
@@ -248,6 +249,20 @@ fn vent_after_error(spec: &DeviceSpec) {
     }
 }
 
+/// What must hold before any work (a calibration takes minutes): the
+/// profile directory of `--user` is writable (the dashboard's wizard saves
+/// there) and the `--record` file can be created.
+fn preflight(args: &RunArgs) -> Result<()> {
+    if let Some(user) = &args.user {
+        let store = ProfileStore::new(args.profile_dir.clone());
+        live::preflight::profile_dir_writable(&store, user)?;
+    }
+    if let Some(p) = &args.record {
+        live::preflight::record_path_writable(p)?;
+    }
+    Ok(())
+}
+
 /// Checks the arguments and reads the files they name, before anything starts.
 fn check(args: &RunArgs) -> Result<Checked> {
     let spec: DeviceSpec = args.device.parse()?;
@@ -263,6 +278,9 @@ fn check(args: &RunArgs) -> Result<Checked> {
         (None, Some(u)) => Some(store.latest(u)?),
         (None, None) => None,
     };
+    if let Some((path, p)) = &profile {
+        p.check_glove(path, &desc)?;
+    }
     let script = live::parse_script(&args.script, 45.0, 2.0)?;
     Ok(Checked {
         spec,
@@ -333,7 +351,13 @@ fn build(args: &RunArgs, c: Checked) -> Result<Session> {
     };
     let server = serve_dashboard(args, hub.as_ref(), control, device)?;
     match (&c.profile, &sim) {
-        (Some((path, p)), _) => install_profile(args, &state, path, p, &mut connect, &session_cfg)?,
+        (Some((path, p)), sim) => {
+            install_profile(args, &state, path, p, &mut connect, &session_cfg)?;
+            // Calibrated already: the simulator plays the script now.
+            if let Some(h) = sim {
+                h.device().hand_mut().set_script(c.script.clone());
+            }
+        }
         (None, Some(h)) => {
             calibrate_on_sim(args, &state, h, &c.script, &mut connect, &session_cfg)?
         }

@@ -7,6 +7,7 @@ pub mod control;
 pub mod ctrl_c;
 pub mod glove;
 pub mod http;
+pub mod preflight;
 pub mod run_file;
 pub mod sim;
 pub mod terminal_user;
