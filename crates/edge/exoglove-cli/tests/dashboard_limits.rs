@@ -153,7 +153,10 @@ fn the_run_file_is_private_holds_the_token_and_goes_with_the_server() {
     assert_eq!(info["schema_version"], 1);
     assert_eq!(info["token"], run.token.as_str());
     assert_eq!(info["url"], format!("http://{}", run.addr));
-    assert_eq!(info["device"], "sim");
+    // `--device sim` names the simulator's pseudo-terminal, so that
+    // `exoglove stop --device serial:/dev/pts/N` finds this run.
+    let device = info["device"].as_str().unwrap();
+    assert!(device.starts_with("serial:/dev/pts/"), "{device}");
     assert_eq!(info["pid"], run.child.id());
     // The token works, its absence does not.
     let pause = br#"{"for_s":0}"#;
