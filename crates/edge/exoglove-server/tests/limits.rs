@@ -151,6 +151,30 @@ fn the_forty_thousand_posture_request_is_refused_at_once_and_the_stream_keeps_ev
     let server = start(hub.clone(), control.clone());
     let addr = server.local_addr();
     let mut client = ws(addr, "").unwrap();
+    // The client's subscription starts on the server's side after the
+    // upgrade: warm-up samples (seq WARM) go out until the client has one,
+    // so the measured stream below starts after it is subscribed.
+    const WARM: u32 = 1_000_000;
+    let warmed = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let warm_up = {
+        let (hub, warmed) = (hub.clone(), warmed.clone());
+        std::thread::spawn(move || {
+            while !warmed.load(std::sync::atomic::Ordering::Relaxed) {
+                hub.publish_json(sample_json(&sample(WARM)).into());
+                std::thread::sleep(Duration::from_millis(5));
+            }
+        })
+    };
+    loop {
+        if let tungstenite::Message::Text(t) = client.read().unwrap() {
+            let v: serde_json::Value = serde_json::from_str(t.as_str()).unwrap();
+            if v["type"] == "sample" {
+                break;
+            }
+        }
+    }
+    warmed.store(true, std::sync::atomic::Ordering::Relaxed);
+    warm_up.join().unwrap();
     // The synthetic pipeline: 3000 samples at about 1 kHz on its own thread.
     let publisher = {
         let hub = hub.clone();
@@ -199,7 +223,7 @@ fn the_forty_thousand_posture_request_is_refused_at_once_and_the_stream_keeps_ev
     while next < 3000 {
         if let tungstenite::Message::Text(t) = client.read().unwrap() {
             let v: serde_json::Value = serde_json::from_str(t.as_str()).unwrap();
-            if v["type"] == "sample" {
+            if v["type"] == "sample" && v["seq"] != WARM {
                 assert_eq!(v["seq"], next, "a gap in the stream");
                 next += 1;
             }
