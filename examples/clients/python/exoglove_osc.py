@@ -13,7 +13,7 @@ time (NTP format), holding these messages:
 ===================================  =========  =====================================
 address                              type tags  value
 ===================================  =========  =====================================
-``/exoglove/frame``                  ``hhh``    seq, device_time_us, capture_ns (int64)
+``/exoglove/frame``                  ``hhhh``   seq, device_time_us, capture_ns, session (int64)
 ``/exoglove/<finger>/<joint>``       ``f``      theta, radians (only when valid)
 ``/exoglove/<finger>/<joint>/alpha`` ``f``      link angle alpha, radians
 ``/exoglove/<finger>/<joint>/ok``    ``T``/``F`` whether theta is valid this sample

@@ -119,6 +119,7 @@ class Sample:
 
     __slots__ = (
         "seq",
+        "session",
         "device_time_us",
         "capture_ns",
         "publish_ns",
@@ -134,6 +135,9 @@ class Sample:
         # Raises KeyError/TypeError/ValueError on a message that does not fit
         # the schema; the receiver counts it as malformed.
         self.seq = _uint(msg["seq"])
+        #: Device session: one more on every reconnect of the glove, whose
+        #: seq then starts over; (session, seq) names a sample.
+        self.session = _uint(msg.get("session", 0))
         self.device_time_us = _uint(msg["device_time_us"])
         self.capture_ns = _uint(msg.get("capture_ns", 0))
         self.publish_ns = _uint(msg.get("publish_ns", 0))
@@ -198,6 +202,7 @@ class ExogloveUdpReceiver:
         self.sock.settimeout(timeout)
         self.address = self.sock.getsockname()[:2]
         self.tracker = SequenceTracker()
+        self._session = None
         self.hello = None
         self.status = None
         self.samples_received = 0
@@ -251,6 +256,12 @@ class ExogloveUdpReceiver:
             except (KeyError, TypeError, ValueError, AttributeError):
                 self.malformed += 1
                 return None
+            if s.session != self._session:
+                # A new device session (the glove reconnected): its seq
+                # starts over, which is not a gap.
+                if self._session is not None:
+                    self.tracker.reset()
+                self._session = s.session
             if not self.tracker.observe(s.seq):
                 return None
             self.samples_received += 1

@@ -142,6 +142,7 @@ fn hello() -> HelloMsg {
 fn status() -> StatusMsg {
     StatusMsg {
         connected: true,
+        session: 1,
         rate_hz: 1000.0,
         drops: 0,
         corrupt_frames: 0,
@@ -171,6 +172,7 @@ fn sample(seq: u32, theta_rad: [f64; 2], ok: [bool; 2]) -> SampleMsg {
         .collect();
     SampleMsg {
         seq,
+        session: 1,
         device_time_us: 1000,
         capture_ns: T0_NS - 1_000_000,
         publish_ns: T0_NS - 900_000,
@@ -509,27 +511,54 @@ fn python_clients_follow_the_live_pipeline() {
     let osc = start_python("exoglove_osc.py", COUNT);
     let udp_to = format!("127.0.0.1:{}", udp.port);
     let osc_to = format!("127.0.0.1:{}", osc.port);
-    run_exoglove(&[
-        "run",
-        "--device",
-        "sim",
-        "--no-web",
-        "-q",
-        "--duration",
-        "1",
-        "--record",
-        csv.to_str().unwrap(),
-        "--udp-out",
-        &udp_to,
-        "--osc",
-        &osc_to,
-    ]);
+    // No --duration: the run goes on until both clients have their samples
+    // (however long a loaded machine takes), then stops on SIGINT as a user's
+    // Ctrl-C stops it.
+    let mut run = Kill(
+        exoglove()
+            .args([
+                "run",
+                "--device",
+                "sim",
+                "--no-web",
+                "-q",
+                "--record",
+                csv.to_str().unwrap(),
+                "--udp-out",
+                &udp_to,
+                "--osc",
+                &osc_to,
+            ])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let received = [("udp", udp.json(), false), ("osc", osc.json(), true)];
+    let killed = Command::new("kill")
+        .args(["-INT", &run.0.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let t = Instant::now();
+    let status = loop {
+        if let Some(s) = run.0.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            t.elapsed() < DEADLINE,
+            "exoglove run did not stop on SIGINT"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let mut err = String::new();
+    let _ = run.0.stderr.take().unwrap().read_to_string(&mut err);
+    assert!(status.success(), "exoglove run: {err}");
     let rec = exoglove_publish::read_recording(&csv).unwrap();
     assert_eq!(rec.joints.len(), 8, "{:?}", rec.joints);
     let by_seq: BTreeMap<u32, &SampleMsg> = rec.samples.iter().map(|s| (s.seq, s)).collect();
 
-    for (name, client, float32) in [("udp", udp, false), ("osc", osc, true)] {
-        let (samples, summary, _) = client.json();
+    for (name, (samples, summary, _), float32) in received {
         assert_eq!(samples.len(), COUNT, "{name}: {summary}");
         for (seq, s) in &samples {
             let want = by_seq

@@ -341,6 +341,7 @@ fn wrong_value_counts_and_taken_ports_get_messages_that_fit_the_command() {
 fn sample(seq: u32, capture_ns: u64) -> SampleMsg {
     SampleMsg {
         seq,
+        session: 1,
         device_time_us: u64::from(seq) * 1000,
         capture_ns,
         publish_ns: capture_ns,

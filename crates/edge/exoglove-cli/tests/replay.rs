@@ -357,6 +357,7 @@ fn library_recording(csv: &Path, n: u32) -> Vec<SampleMsg> {
     let samples: Vec<SampleMsg> = (0..n)
         .map(|seq| SampleMsg {
             seq,
+            session: 1,
             device_time_us: 1_000 * u64::from(seq),
             capture_ns: 1_765_000_000_000_000_000 + 1_000_000 * u64::from(seq),
             publish_ns: 1_765_000_000_000_000_000 + 1_000_000 * u64::from(seq) + 500,

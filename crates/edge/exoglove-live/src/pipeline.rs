@@ -90,6 +90,12 @@ pub struct PipelineReport {
     pub latency_max_us: f64,
     /// Publisher errors (counted, not fatal).
     pub publish_errors: u64,
+    /// Device sessions (successful connections) of the run; the samples of
+    /// the n-th carry `session` n.
+    pub sessions: u32,
+    /// Set when an essential publisher (the recording) failed: the run
+    /// ended there, and this says why.
+    pub fatal_error: Option<String>,
 }
 
 /// Callbacks for events the caller may want (a terminal status line, the
@@ -149,6 +155,10 @@ pub struct Pipeline {
     rearm_at_start: bool,
     /// The actuator was last told this latch state.
     actuator_latched: bool,
+    /// The current device session (0 before the first connection).
+    session_no: u32,
+    /// An essential publisher's failure: the run ends.
+    fatal: Option<String>,
 }
 
 fn percentile(sorted: &[f64], q: f64) -> f64 {
@@ -192,6 +202,8 @@ impl Pipeline {
             inbox: None,
             rearm_at_start: false,
             actuator_latched: false,
+            session_no: 0,
+            fatal: None,
         }
     }
 
@@ -260,6 +272,15 @@ impl Pipeline {
         }
         self.safety.disconnected(why);
         self.report_safety();
+    }
+
+    /// An earlier session of this process ended with its Stop (a startup
+    /// calibration, a profile's check): the glove's latch at the start is
+    /// this host's own, not reported as a foreign Stop
+    /// ([`SafetyState::expect_own_latch`]).
+    pub fn after_own_session(mut self) -> Pipeline {
+        self.safety.expect_own_latch();
+        self
     }
 
     /// Adds an actuator (force feedback) that commands the glove from the stream.
@@ -341,6 +362,8 @@ impl Pipeline {
             if ever_connected {
                 report.reconnects += 1;
             }
+            self.session_no += 1;
+            report.sessions = self.session_no;
             ever_connected = true;
             backoff = self.config.min_backoff;
             let info = session.info().clone();
@@ -373,11 +396,8 @@ impl Pipeline {
                 }
             }
         }
-        for p in &mut self.publishers {
-            if p.flush().is_err() {
-                report.publish_errors += 1;
-            }
-        }
+        self.flush_all(&mut report);
+        report.fatal_error = self.fatal.take();
         let mut all = std::mem::take(&mut stats.all_latency_us);
         all.sort_by(f64::total_cmp);
         report.latency_p50_us = percentile(&all, 0.50);
@@ -507,6 +527,7 @@ impl Pipeline {
                     };
                     let mut msg = SampleMsg {
                         seq: c.sample.seq,
+                        session: self.session_no,
                         device_time_us: c.sample.device_time_us,
                         capture_ns: c.capture_ns,
                         publish_ns: 0,
@@ -517,8 +538,11 @@ impl Pipeline {
                     msg.publish_ns = unix_ns();
                     let json = sample_json(&msg);
                     for p in &mut self.publishers {
-                        if p.publish(&msg, &json).is_err() {
+                        if let Err(e) = p.publish(&msg, &json) {
                             report.publish_errors += 1;
+                            if p.essential() && self.fatal.is_none() {
+                                self.fatal = Some(e.to_string());
+                            }
                         }
                     }
                     report.published += 1;
@@ -537,15 +561,28 @@ impl Pipeline {
             report.drops = base.0 + s.lost;
             report.corrupt_frames = base.1 + s.corrupt_frames;
             if last_flush.elapsed() >= Duration::from_secs(1) {
-                for p in &mut self.publishers {
-                    if p.flush().is_err() {
-                        report.publish_errors += 1;
-                    }
-                }
+                self.flush_all(report);
                 last_flush = Instant::now();
+            }
+            if self.fatal.is_some() {
+                // An essential publisher failed: end the run (the caller
+                // reports `fatal_error`), as a stop request would.
+                return None;
             }
             if stats.interval_start.elapsed() >= self.config.status_interval {
                 self.emit_status(stats, report, true, None);
+            }
+        }
+    }
+
+    /// Flushes every publisher; an essential one's failure ends the run.
+    fn flush_all(&mut self, report: &mut PipelineReport) {
+        for p in &mut self.publishers {
+            if let Err(e) = p.flush() {
+                report.publish_errors += 1;
+                if p.essential() && self.fatal.is_none() {
+                    self.fatal = Some(e.to_string());
+                }
             }
         }
     }
@@ -572,6 +609,7 @@ impl Pipeline {
             note,
             stop_latched: self.safety.latched(),
             watchdog_trips: self.safety.watchdog_trips(),
+            session: self.session_no,
         };
         // Keep at most a million latencies for the run's percentiles.
         if stats.all_latency_us.len() < 1_000_000 {

@@ -161,6 +161,9 @@ pub struct SafetyState {
     watchdog_flag: bool,
     watchdog_trips: u64,
     pending: Vec<Pending>,
+    /// A session of this host ended with its Stop before this state began:
+    /// the glove's latch, if the first samples show it, is this host's own.
+    own_latch_expected: bool,
     /// Requests whose command is to go out now.
     to_send: Vec<SafetyRequestKind>,
     events: Vec<SafetyEvent>,
@@ -224,6 +227,14 @@ impl SafetyState {
         }
         self.latched = true;
         self.rearm_seq = None;
+    }
+
+    /// An earlier session of this host (a startup calibration, a profile's
+    /// check) ended with the Stop every session end sends: if the glove's
+    /// first samples show `STOP_LATCHED`, that latch is this host's own, so
+    /// it latches without reporting a Stop that "this host did not send".
+    pub fn expect_own_latch(&mut self) {
+        self.own_latch_expected = true;
     }
 
     /// The commands to send now, oldest first; give each one's sequence
@@ -346,12 +357,18 @@ impl SafetyState {
             self.rearm_seq = None;
         }
         // While a Rearm is on its way, a latched flag is the old state.
-        if self.rearm_seq.is_none() && s.status.contains(StatusFlags::STOP_LATCHED) && !self.latched
-        {
+        let latched = s.status.contains(StatusFlags::STOP_LATCHED);
+        if self.rearm_seq.is_none() && latched && !self.latched {
             self.latched = true;
-            self.events.push(SafetyEvent::ExternalStop {
-                device_time_us: s.device_time_us,
-            });
+            if !self.own_latch_expected {
+                self.events.push(SafetyEvent::ExternalStop {
+                    device_time_us: s.device_time_us,
+                });
+            }
+        }
+        if self.rearm_seq.is_none() {
+            // Only the first samples can show the earlier session's latch.
+            self.own_latch_expected = false;
         }
         let wd = s.status.contains(StatusFlags::WATCHDOG_TRIPPED);
         if wd && !self.watchdog_flag {
@@ -393,6 +410,24 @@ mod tests {
             reply: Some(tx),
         });
         rx
+    }
+
+    #[test]
+    fn the_latch_an_earlier_session_of_this_host_left_is_not_reported_as_foreign() {
+        let mut st = SafetyState::new();
+        st.expect_own_latch();
+        st.on_sample(&sample(0, StatusFlags::STOP_LATCHED | StatusFlags::VENTED));
+        assert!(st.latched(), "still latched: nothing may be commanded");
+        assert!(st.take_events().is_empty());
+        // Once the first samples are past, a new latch is someone else's.
+        let mut st = SafetyState::new();
+        st.expect_own_latch();
+        st.on_sample(&sample(0, StatusFlags::STREAMING));
+        st.on_sample(&sample(0, StatusFlags::STOP_LATCHED));
+        assert!(matches!(
+            st.take_events()[..],
+            [SafetyEvent::ExternalStop { .. }]
+        ));
     }
 
     #[test]

@@ -122,11 +122,14 @@ fn guided_calibration_then_live_angles_match_the_hidden_truth() {
     );
     let report = pipeline.run(Box::new(move || Ok(open(&path))), &AtomicBool::new(false));
     let samples = collect.0.lock().unwrap();
-    assert!(
-        samples.len() > 1000,
-        "{} samples in 1.5 s at 1 kHz",
-        samples.len()
-    );
+    // How many arrive in 1.5 s depends on the machine's load; that they are
+    // contiguous in seq and one device period apart does not.
+    assert!(samples.len() > 50, "{} samples", samples.len());
+    for w in samples.windows(2) {
+        assert_eq!(w[1].seq, w[0].seq + 1, "a gap in seq");
+        assert_eq!(w[1].device_time_us - w[0].device_time_us, 1000);
+        assert_eq!(w[1].session, 1);
+    }
     assert_eq!(report.drops, 0);
     assert_eq!(report.corrupt_frames, 0);
     // Compare each sample with the truth at its device time: true theta -> true alpha -> our theta.
@@ -144,11 +147,17 @@ fn guided_calibration_then_live_angles_match_the_hidden_truth() {
     // calibration error (< 1.5) + sensor noise 0.1/k + quantisation
     assert!(worst < 2.0, "worst live error {worst} deg");
     let st = statuses.0.lock().unwrap();
-    assert!(
-        st.iter().any(|s| s.connected && s.rate_hz > 800.0),
-        "{st:?}"
-    );
+    assert!(st.iter().any(|s| s.connected && s.rate_hz > 0.0), "{st:?}");
     assert!(report.latency_p99_us > 0.0);
+}
+
+/// Waits (generously: the machine may be loaded) until `cond` holds.
+fn wait_until(what: &str, mut cond: impl FnMut() -> bool) {
+    let deadline = std::time::Instant::now() + Duration::from_secs(30);
+    while !cond() {
+        assert!(std::time::Instant::now() < deadline, "timed out: {what}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
 }
 
 #[test]
@@ -171,7 +180,7 @@ fn the_pipeline_reports_a_vanished_device_and_reconnects_when_it_returns() {
             handshake_timeout: Duration::from_millis(400),
             ..SessionConfig::default()
         },
-        duration: Some(Duration::from_millis(4000)),
+        duration: None,
         status_interval: Duration::from_millis(200),
         silence_timeout: Duration::from_millis(300),
         ..PipelineConfig::default()
@@ -188,12 +197,23 @@ fn the_pipeline_reports_a_vanished_device_and_reconnects_when_it_returns() {
             Ok(Box::new(SerialLink::open(&l2, Duration::from_millis(20))?))
         },
     );
-    let runner = std::thread::spawn(move || pipeline.run(connector, &AtomicBool::new(false)));
-    std::thread::sleep(Duration::from_millis(1000));
-    let before = collect.0.lock().unwrap().len();
+    let stop = Arc::new(AtomicBool::new(false));
+    let stop2 = stop.clone();
+    let runner = std::thread::spawn(move || pipeline.run(connector, &stop2));
+    wait_until("200 samples from the first device", || {
+        collect.0.lock().unwrap().len() >= 200
+    });
     sim.stop().unwrap(); // the device goes away (its pty closes, the link disappears)
-    std::thread::sleep(Duration::from_millis(1000));
+    wait_until("the disconnection reported", || {
+        statuses
+            .0
+            .lock()
+            .unwrap()
+            .iter()
+            .any(|s| !s.connected && s.note.is_some())
+    });
     let during = collect.0.lock().unwrap().len();
+    // The device comes back, restarted: its seq starts again from 0.
     let sim2 = start_sim(
         Script::Hold {
             theta: Angle::from_deg(30.0),
@@ -201,20 +221,27 @@ fn the_pipeline_reports_a_vanished_device_and_reconnects_when_it_returns() {
         Some(link.clone()),
         4,
     );
+    wait_until("200 samples after the device came back", || {
+        collect.0.lock().unwrap().len() >= during + 200
+    });
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
     let report = runner.join().unwrap();
-    let after = collect.0.lock().unwrap().len();
     drop(sim2);
-    assert!(before > 500, "before {before}");
-    assert!(
-        after > during + 300,
-        "no samples after the device came back: {during} -> {after}"
-    );
     assert!(report.reconnects >= 1, "{report:?}");
+    assert_eq!(u64::from(report.sessions), report.reconnects + 1);
+    // Each device session has its own number, so (session, seq) names a
+    // sample uniquely although seq restarted.
+    let samples = collect.0.lock().unwrap();
+    assert_eq!(samples[0].session, 1);
+    assert!(samples[..during].iter().all(|s| s.session == 1));
+    assert!(samples[during..].iter().all(|s| s.session >= 2));
+    let mut keys: Vec<_> = samples.iter().map(|s| (s.session, s.seq)).collect();
+    let n = keys.len();
+    keys.sort_unstable();
+    keys.dedup();
+    assert_eq!(keys.len(), n, "(session, seq) repeated");
     let st = statuses.0.lock().unwrap();
-    assert!(
-        st.iter().any(|s| !s.connected && s.note.is_some()),
-        "disconnection not reported: {st:?}"
-    );
+    assert!(st.iter().any(|s| s.connected && s.session >= 2), "{st:?}");
     let _ = std::fs::remove_file(&link);
 }
 

@@ -5,8 +5,13 @@
 //! One header line, then one row per sample. Columns, all unit-suffixed:
 //!
 //! ```text
-//! seq,device_time_us,capture_ns,publish_ns,<joint>.theta_rad,<joint>.alpha_rad,<joint>.ok,...,force0_n,force1_n,...
+//! seq,device_time_us,capture_ns,publish_ns,session,<joint>.theta_rad,<joint>.alpha_rad,<joint>.ok,...,force0_n,force1_n,...
 //! ```
+//!
+//! `session` counts the run's connections to the glove (1, then one more on
+//! every reconnect): the device restarts `seq` when it restarts, so a row is
+//! named by `(session, seq)`. Files written before the column existed have no
+//! `session`; the reader gives their rows session 0.
 //!
 //! The joints come in name order (as in [`SampleMsg::joints`]), three columns
 //! each; `ok` is `1` or `0`; forces come last, by channel. The joint set and
@@ -21,11 +26,19 @@
 //! file in **one write of complete lines**, at [`Publisher::flush`] (the
 //! pipeline calls it about once a second) or when the batch passes 64 KiB.
 //! A process killed at any moment therefore leaves a file of whole rows, and
-//! loses at most the batch not yet written. Should a write still be cut short
-//! (disk full, power loss, or a kill landing inside the `write(2)` itself,
-//! which Linux may end early), the reader drops the trailing partial line:
-//! [`read_recording`] returns only whole rows and says how many bytes it
-//! skipped.
+//! loses at most the batch not yet written.
+//!
+//! ## A write that fails
+//!
+//! A recording never keeps a half row nor goes on silently. When a write
+//! fails (disk full, file-size limit, I/O error) the recorder cuts the file
+//! back to its last whole row, stops recording, and returns an error naming
+//! the file, the rows kept and the cause; [`Publisher::essential`] is true,
+//! so the pipeline ends the run with that error instead of counting it. Should
+//! a write be cut short and the process die before the cut (power loss, a
+//! kill landing inside the `write(2)` itself), the reader drops the trailing
+//! partial line: [`read_recording`] returns only whole rows and says how many
+//! bytes it skipped.
 //!
 //! ## The `hello` sidecar
 //!
@@ -50,6 +63,8 @@ const NAME: &str = "csv";
 const BATCH_BYTES: usize = 64 * 1024;
 /// The fixed leading columns.
 const FIXED: [&str; 4] = ["seq", "device_time_us", "capture_ns", "publish_ns"];
+/// The column after [`FIXED`] (absent in older recordings).
+const SESSION: &str = "session";
 
 /// Writes a CSV recording, whole rows only (see the [module docs](self)).
 #[derive(Debug)]
@@ -60,6 +75,13 @@ pub struct CsvRecorder {
     layout: Option<(Vec<String>, usize)>,
     batch: String,
     rows: u64,
+    /// Rows in `batch`, not yet written.
+    batch_rows: u64,
+    /// Bytes and rows in the file: whole lines only.
+    written_bytes: u64,
+    written_rows: u64,
+    /// Set once a write failed: the recording has stopped.
+    stopped: bool,
     /// The `hello` in the sidecar, once one was written.
     hello: Option<HelloMsg>,
 }
@@ -81,6 +103,10 @@ impl CsvRecorder {
             layout: None,
             batch: String::with_capacity(BATCH_BYTES + 4096),
             rows: 0,
+            batch_rows: 0,
+            written_bytes: 0,
+            written_rows: 0,
+            stopped: false,
             hello: None,
         };
         sidecar::remove_hello_sidecar(&rec.path).map_err(|e| rec.sidecar_error(&e))?;
@@ -119,6 +145,16 @@ impl CsvRecorder {
         self.rows
     }
 
+    /// Rows in the file so far (whole lines, written).
+    pub fn rows_written(&self) -> u64 {
+        self.written_rows
+    }
+
+    /// Whether a write failed and the recording stopped.
+    pub fn stopped(&self) -> bool {
+        self.stopped
+    }
+
     fn sidecar_error(&self, e: &SidecarError) -> PublishError {
         self.other(e.to_string())
     }
@@ -132,6 +168,8 @@ impl CsvRecorder {
 
     fn start(&mut self, sample: &SampleMsg) -> Result<(), PublishError> {
         let mut header = FIXED.join(",");
+        header.push(',');
+        header.push_str(SESSION);
         for name in sample.joints.keys() {
             if !is_column_name(name) {
                 return Err(self.other(format!(
@@ -155,16 +193,41 @@ impl CsvRecorder {
     }
 
     fn write_batch(&mut self) -> Result<(), PublishError> {
+        if self.stopped {
+            return Err(self.other(format!(
+                "the recording stopped earlier; {} whole rows are in the file",
+                self.written_rows
+            )));
+        }
         if self.batch.is_empty() {
             return Ok(());
         }
         // One write of complete lines: the kill-safety of the format.
-        let result = self.file.write_all(self.batch.as_bytes());
-        self.batch.clear();
-        result.map_err(|source| PublishError::Io {
-            publisher: format!("{NAME} {}", self.path.display()),
-            source,
-        })
+        match self.file.write_all(self.batch.as_bytes()) {
+            Ok(()) => {
+                self.written_bytes += self.batch.len() as u64;
+                self.written_rows += self.batch_rows;
+                self.batch.clear();
+                self.batch_rows = 0;
+                Ok(())
+            }
+            Err(source) => {
+                // Part of the batch may be in the file, ending mid-row: cut
+                // it back to the last whole row, then stop recording.
+                self.stopped = true;
+                let cut = self.file.set_len(self.written_bytes);
+                let rows_lost = self.rows - self.written_rows;
+                self.batch.clear();
+                self.batch_rows = 0;
+                Err(PublishError::RecordingStopped {
+                    path: self.path.clone(),
+                    rows_kept: self.written_rows,
+                    rows_lost,
+                    cut_back: cut.is_ok(),
+                    source,
+                })
+            }
+        }
     }
 }
 
@@ -173,7 +236,14 @@ impl Publisher for CsvRecorder {
         NAME
     }
 
+    fn essential(&self) -> bool {
+        true
+    }
+
     fn publish(&mut self, sample: &SampleMsg, _json: &str) -> Result<(), PublishError> {
+        if self.stopped {
+            return self.write_batch();
+        }
         match &self.layout {
             None => self.start(sample)?,
             Some((joints, forces)) => {
@@ -195,8 +265,8 @@ impl Publisher for CsvRecorder {
         let b = &mut self.batch;
         let _ = write!(
             b,
-            "{},{},{},{}",
-            sample.seq, sample.device_time_us, sample.capture_ns, sample.publish_ns
+            "{},{},{},{},{}",
+            sample.seq, sample.device_time_us, sample.capture_ns, sample.publish_ns, sample.session
         );
         for v in sample.joints.values() {
             let _ = write!(
@@ -212,6 +282,7 @@ impl Publisher for CsvRecorder {
         }
         b.push('\n');
         self.rows += 1;
+        self.batch_rows += 1;
         if self.batch.len() >= BATCH_BYTES {
             self.write_batch()?;
         }
@@ -233,8 +304,11 @@ impl Publisher for CsvRecorder {
 
 impl Drop for CsvRecorder {
     fn drop(&mut self) {
-        // Best effort on a normal exit; nothing to report to at this point.
-        let _ = self.write_batch();
+        // Best effort on a normal exit; nothing to report to at this point
+        // (a failed write has already cut the file back to whole rows).
+        if !self.stopped {
+            let _ = self.write_batch();
+        }
     }
 }
 
@@ -329,7 +403,8 @@ pub fn parse_recording(bytes: &[u8]) -> Result<Recording, RecordingError> {
             hello: None,
         });
     }
-    let (joints, force_channels) = parse_header(&headers)?;
+    let (joints, force_channels, has_session) = parse_header(&headers)?;
+    let first_joint = FIXED.len() + usize::from(has_session);
     let mut samples = Vec::new();
     for record in reader.records() {
         let record = record.map_err(csv_error)?;
@@ -361,7 +436,7 @@ pub fn parse_recording(bytes: &[u8]) -> Result<Recording, RecordingError> {
         })?;
         let mut joint_values = BTreeMap::new();
         for (j, name) in joints.iter().enumerate() {
-            let base = FIXED.len() + 3 * j;
+            let base = first_joint + 3 * j;
             let (column, value) = field(base + 2);
             let ok = match value {
                 "1" | "true" => true,
@@ -384,12 +459,24 @@ pub fn parse_recording(bytes: &[u8]) -> Result<Recording, RecordingError> {
                 },
             );
         }
-        let first_force = FIXED.len() + 3 * joints.len();
+        let first_force = first_joint + 3 * joints.len();
+        let session = if has_session {
+            let v = int(FIXED.len())?;
+            u32::try_from(v).map_err(|e| RecordingError::Row {
+                line,
+                column: SESSION.into(),
+                value: v.to_string(),
+                reason: e.to_string(),
+            })?
+        } else {
+            0
+        };
         let forces_n = (0..force_channels)
             .map(|i| float(first_force + i))
             .collect::<Result<Vec<_>, _>>()?;
         samples.push(SampleMsg {
             seq,
+            session,
             device_time_us: int(1)?,
             capture_ns: int(2)?,
             publish_ns: int(3)?,
@@ -420,7 +507,10 @@ fn is_column_name(name: &str) -> bool {
     !name.is_empty() && !name.contains([',', '"', '\n', '\r'])
 }
 
-fn parse_header(headers: &::csv::StringRecord) -> Result<(Vec<String>, usize), RecordingError> {
+/// The header's joints, force channels, and whether it has the `session` column.
+fn parse_header(
+    headers: &::csv::StringRecord,
+) -> Result<(Vec<String>, usize, bool), RecordingError> {
     let bad = |column: usize, expected: String| RecordingError::Header {
         column: column + 1,
         found: headers.get(column).unwrap_or("").to_owned(),
@@ -431,8 +521,9 @@ fn parse_header(headers: &::csv::StringRecord) -> Result<(Vec<String>, usize), R
             return Err(bad(i, (*want).to_owned()));
         }
     }
+    let has_session = headers.get(FIXED.len()) == Some(SESSION);
     let mut joints = Vec::new();
-    let mut i = FIXED.len();
+    let mut i = FIXED.len() + usize::from(has_session);
     while let Some(name) = headers.get(i).and_then(|h| h.strip_suffix(".theta_rad")) {
         // What the recorder cannot write is no recording's: refused the same.
         if !is_column_name(name) {
@@ -466,5 +557,5 @@ fn parse_header(headers: &::csv::StringRecord) -> Result<(Vec<String>, usize), R
         forces += 1;
         i += 1;
     }
-    Ok((joints, forces))
+    Ok((joints, forces, has_session))
 }

@@ -18,7 +18,7 @@
 //!
 //! | address | type tags | value |
 //! |---|---|---|
-//! | `/exoglove/frame` | `hhh` | `seq`, `device_time_us`, `capture_ns` (int64) |
+//! | `/exoglove/frame` | `hhhh` | `seq`, `device_time_us`, `capture_ns`, `session` (int64; `session` counts the device connections, so `(session, seq)` is unique) |
 //! | `/exoglove/<finger>/<joint>` | `f` | flexion theta, **radians** (float32); only when the reading is valid |
 //! | `/exoglove/<finger>/<joint>/alpha` | `f` | link angle alpha from the sensor, radians |
 //! | `/exoglove/<finger>/<joint>/ok` | `T` or `F` | whether theta is valid this sample |
@@ -57,6 +57,12 @@ pub trait Publisher: Send {
     /// trailing newline; [`message::sample_json`] makes it), so JSON sinks
     /// need not serialise again.
     fn publish(&mut self, sample: &SampleMsg, json: &str) -> Result<(), PublishError>;
+    /// Whether the run must end when this publisher fails (the recording: a
+    /// run that cannot record stops rather than lose data without a word).
+    /// Other publishers' errors are counted and the run goes on.
+    fn essential(&self) -> bool {
+        false
+    }
     /// Flushes buffered output (called on shutdown and about once a second).
     fn flush(&mut self) -> Result<(), PublishError> {
         Ok(())
@@ -96,6 +102,25 @@ pub enum PublishError {
         /// Which publisher.
         publisher: String,
         /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A recording could not be written and has stopped.
+    #[error(
+        "{}: cannot write the recording ({source}); it stopped with {rows_kept} whole rows in the file{}, {rows_lost} rows not written",
+        path.display(),
+        if *cut_back { "" } else { " (the last may be cut short)" }
+    )]
+    RecordingStopped {
+        /// The recording.
+        path: std::path::PathBuf,
+        /// Whole rows in the file.
+        rows_kept: u64,
+        /// Rows accepted but not written.
+        rows_lost: u64,
+        /// Whether the file was cut back to its last whole row.
+        cut_back: bool,
+        /// The write's error.
         #[source]
         source: std::io::Error,
     },

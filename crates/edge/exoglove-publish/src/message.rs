@@ -27,8 +27,14 @@ pub struct JointValue {
 /// One published sample.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SampleMsg {
-    /// Device sequence number.
+    /// Device sequence number. It restarts when the device does, so it is
+    /// unique only within one [`session`](Self::session).
     pub seq: u32,
+    /// Device session: 1 for the run's first connection to the glove, one
+    /// more on every reconnect. `(session, seq)` names a sample uniquely
+    /// within a run. 0 in messages from before sessions were counted.
+    #[serde(default)]
+    pub session: u32,
     /// Device timestamp, microseconds since the device started.
     pub device_time_us: u64,
     /// When the host received the frame's last byte, ns since the Unix epoch.
@@ -187,6 +193,10 @@ pub struct StatusMsg {
     /// `WATCHDOG_TRIPPED` flag in the samples).
     #[serde(default)]
     pub watchdog_trips: u64,
+    /// The device session of the samples ([`SampleMsg::session`]); 0 before
+    /// the first connection.
+    #[serde(default)]
+    pub session: u32,
 }
 
 /// Any message, tagged by `"type"`.

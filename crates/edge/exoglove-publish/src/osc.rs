@@ -66,6 +66,7 @@ impl OscPublisher {
                 OscType::Long(i64::from(sample.seq)),
                 OscType::Long(i64::try_from(sample.device_time_us).unwrap_or(i64::MAX)),
                 OscType::Long(i64::try_from(sample.capture_ns).unwrap_or(i64::MAX)),
+                OscType::Long(i64::from(sample.session)),
             ],
         ));
         for (name, value) in &sample.joints {

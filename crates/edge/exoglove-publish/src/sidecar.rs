@@ -404,6 +404,7 @@ pub(crate) mod tests {
             (good.replace("\"hello\"", "\"status\""), "missing field"),
             (
                 crate::message::sample_json(&crate::SampleMsg {
+                    session: 1,
                     seq: 1,
                     device_time_us: 0,
                     capture_ns: 0,

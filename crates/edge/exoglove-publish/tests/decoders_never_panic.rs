@@ -49,6 +49,7 @@ const JOINTS: [&str; 3] = ["index.dip", "index.pip", "thumb.dip"];
 fn sample(seq: u32) -> SampleMsg {
     let t = f64::from(seq);
     SampleMsg {
+        session: 1,
         seq,
         device_time_us: 1_000 * u64::from(seq) + 7,
         capture_ns: 1_765_000_000_000_000_000 + 1_000_037 * u64::from(seq),
@@ -370,8 +371,8 @@ fn a_joint_repeated_in_the_header_is_an_error_naming_the_column() {
             found,
             expected,
         }) => {
-            // seq..publish_ns, then index.dip's three columns: the repeat is column 8.
-            assert_eq!((column, found.as_str()), (8, "index.dip.theta_rad"));
+            // seq..session, then index.dip's three columns: the repeat is column 9.
+            assert_eq!((column, found.as_str()), (9, "index.dip.theta_rad"));
             assert!(expected.contains("index.dip is repeated"), "{expected}");
         }
         other => panic!("expected a header error, got {other:?}"),

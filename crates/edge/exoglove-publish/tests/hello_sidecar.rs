@@ -17,6 +17,7 @@ const JOINTS: [&str; 3] = ["index.mp", "index.pip", "thumb.dip"];
 fn sample(seq: u32) -> SampleMsg {
     let t = f64::from(seq);
     SampleMsg {
+        session: 1,
         seq,
         device_time_us: 1_000 * u64::from(seq),
         capture_ns: 1_765_000_000_000_000_000 + 1_000_000 * u64::from(seq),

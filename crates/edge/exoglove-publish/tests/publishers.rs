@@ -39,6 +39,7 @@ fn sample(seq: u32) -> SampleMsg {
         },
     );
     SampleMsg {
+        session: 1,
         seq,
         device_time_us: 1_000 * u64::from(seq),
         capture_ns: 1_765_000_000_000_000_000 + 1_000_000 * u64::from(seq),
@@ -89,7 +90,8 @@ fn osc_bundle_is_received_and_decoded_by_rosc() {
         vec![
             OscType::Long(4),
             OscType::Long(4_000),
-            OscType::Long(i64::try_from(s.capture_ns).unwrap())
+            OscType::Long(i64::try_from(s.capture_ns).unwrap()),
+            OscType::Long(1)
         ]
     );
     let theta = |a: &str| match by_addr[a].as_slice() {
@@ -159,6 +161,7 @@ fn udp_json_sends_one_tagged_line_per_datagram() {
         phalanx_mm: BTreeMap::new(),
     };
     let status = StatusMsg {
+        session: 1,
         connected: true,
         rate_hz: 1000.0,
         drops: 0,
@@ -212,7 +215,7 @@ fn csv_header_is_unit_suffixed_and_rows_read_back_exactly() {
     let header = text.lines().next().unwrap();
     assert_eq!(
         header,
-        "seq,device_time_us,capture_ns,publish_ns,\
+        "seq,device_time_us,capture_ns,publish_ns,session,\
          index.mp.theta_rad,index.mp.alpha_rad,index.mp.ok,\
          index.pip.theta_rad,index.pip.alpha_rad,index.pip.ok,\
          thumb.dip.theta_rad,thumb.dip.alpha_rad,thumb.dip.ok,\
@@ -445,4 +448,15 @@ fn empty_and_header_only_recordings_have_no_samples() {
     let r = read_recording(&path).unwrap();
     assert!(r.samples.is_empty());
     assert_eq!(r.force_channels, 1);
+}
+
+#[test]
+fn a_recording_from_before_the_session_column_reads_with_session_0() {
+    let old = "seq,device_time_us,capture_ns,publish_ns,index.pip.theta_rad,index.pip.alpha_rad,index.pip.ok,force0_n\n\
+               7,7000,10,20,0.5,1.0,1,0.25\n";
+    let rec = exoglove_publish::csv::parse_recording(old.as_bytes()).unwrap();
+    assert_eq!(rec.joints, ["index.pip"]);
+    assert_eq!(rec.force_channels, 1);
+    assert_eq!((rec.samples[0].seq, rec.samples[0].session), (7, 0));
+    assert!((rec.samples[0].joints["index.pip"].theta_rad - 0.5).abs() < 1e-15);
 }

@@ -12,6 +12,7 @@ fn recording(capture_ns: &[u64]) -> Recording {
         .iter()
         .enumerate()
         .map(|(i, &c)| SampleMsg {
+            session: 1,
             seq: u32::try_from(i).unwrap(),
             device_time_us: 0,
             capture_ns: c,

@@ -637,6 +637,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut next = Instant::now();
     let mut last_status = Instant::now();
     hub.set_status(StatusMsg {
+        session: 1,
         connected: true,
         rate_hz: 0.0,
         drops: 0,
@@ -711,6 +712,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             );
             let sample = SampleMsg {
                 seq,
+                session: 1,
                 device_time_us: u64::try_from(now.duration_since(world.start).as_micros())
                     .unwrap_or(u64::MAX),
                 capture_ns,
@@ -726,6 +728,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if now.duration_since(last_status) >= Duration::from_secs(1) || connected != was_connected {
             let secs = now.duration_since(last_status).as_secs_f64().max(1e-3);
             hub.set_status(StatusMsg {
+                session: 1,
                 connected,
                 rate_hz: f64::from(sent_in_interval) / secs,
                 drops: 0,

@@ -124,6 +124,7 @@ fn calibration(joints: &[&str], postures: usize, samples: usize) -> String {
 
 fn sample(seq: u32) -> SampleMsg {
     SampleMsg {
+        session: 1,
         seq,
         device_time_us: u64::from(seq) * 1000,
         capture_ns: 1,

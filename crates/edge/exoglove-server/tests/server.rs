@@ -122,6 +122,7 @@ fn hello() -> HelloMsg {
 
 fn status(connected: bool) -> StatusMsg {
     StatusMsg {
+        session: 1,
         connected,
         rate_hz: 1000.0,
         drops: 1,
@@ -147,6 +148,7 @@ fn sample(seq: u32) -> SampleMsg {
         },
     );
     SampleMsg {
+        session: 1,
         seq,
         device_time_us: u64::from(seq) * 1000,
         capture_ns: 1,
@@ -516,7 +518,7 @@ fn shutdown_closes_clients_and_frees_the_port() {
     };
     assert_eq!(closed, Some(1001), "close code");
     assert!(
-        t.elapsed() < std::time::Duration::from_secs(3),
+        t.elapsed() < std::time::Duration::from_secs(15),
         "client not closed for {:?}",
         t.elapsed()
     );

@@ -5,7 +5,7 @@
 //! host) or a UDP port, in real time, on its own thread. The host opens it
 //! with `exoglove-device`'s transports exactly as it opens a real glove.
 
-use exoglove_protocol::{AckResult, Command, Decoder, Frame, FrameKind, encode};
+use exoglove_protocol::{AckResult, Command, CommandBody, Decoder, Frame, FrameKind, encode};
 use exoglove_sim::SimDevice;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -27,7 +27,14 @@ pub enum SimEndpoint {
         /// Optional stable symlink to the slave path.
         link: Option<PathBuf>,
     },
-    /// A UDP port; replies go to whoever sent the last command.
+    /// A UDP port serving one host at a time: the first sender is the
+    /// host, and it alone gets the samples. While it is heard from (hosts
+    /// send a heartbeat every 15 ms) datagrams from any other address are
+    /// dropped, except a Stop, which anyone may send: it is obeyed and
+    /// acked to its sender (what `exoglove stop --device udp:...` does).
+    /// Once the host has been silent for [`UDP_PEER_IDLE`], the next sender
+    /// becomes the host. A stray sender can neither steal the stream nor
+    /// command anything but a Stop.
     Udp {
         /// Address to bind (127.0.0.1 unless told otherwise).
         bind: SocketAddr,
@@ -87,9 +94,25 @@ pub struct SimHandle {
 /// Starts simulators.
 pub struct SimRunner;
 
+/// How long the UDP simulator's host may be silent before another sender
+/// can take its place ([`SimEndpoint::Udp`]).
+pub const UDP_PEER_IDLE: Duration = Duration::from_millis(500);
+
+/// The UDP simulator's host: its address and when it was last heard.
+struct UdpPeer {
+    addr: SocketAddr,
+    heard: Instant,
+}
+
 enum Line {
     Pty(TTYPort),
-    Udp(UdpSocket, Option<SocketAddr>),
+    Udp(UdpSocket, Option<UdpPeer>, Option<Foreign>),
+}
+
+/// The last datagram from a sender other than the UDP host.
+struct Foreign {
+    from: SocketAddr,
+    bytes: Vec<u8>,
 }
 
 impl Line {
@@ -117,11 +140,28 @@ impl Line {
                     Err(e) => Err(e),
                 }
             }
-            Line::Udp(s, peer) => {
+            Line::Udp(s, peer, foreign) => {
                 s.set_read_timeout(Some(wait.max(Duration::from_micros(50))))?;
                 match s.recv_from(buf) {
                     Ok((n, from)) => {
-                        *peer = Some(from);
+                        let now = Instant::now();
+                        match peer {
+                            Some(p) if p.addr == from => p.heard = now,
+                            Some(p) if now.duration_since(p.heard) < UDP_PEER_IDLE => {
+                                // Another sender: not our host. Only its Stop counts.
+                                *foreign = Some(Foreign {
+                                    from,
+                                    bytes: buf[..n].to_vec(),
+                                });
+                                return Ok(0);
+                            }
+                            _ => {
+                                *peer = Some(UdpPeer {
+                                    addr: from,
+                                    heard: now,
+                                })
+                            }
+                        }
                         Ok(n)
                     }
                     Err(e)
@@ -181,10 +221,10 @@ impl Line {
                 let _ = p.flush();
                 Ok(())
             }
-            Line::Udp(s, Some(peer)) => {
+            Line::Udp(s, Some(peer), _) => {
                 // Keep datagrams well under a typical MTU.
                 for chunk in bytes.chunks(1400) {
-                    match s.send_to(chunk, *peer) {
+                    match s.send_to(chunk, peer.addr) {
                         Ok(_) => {}
                         Err(e) if e.kind() == io::ErrorKind::ConnectionRefused => {}
                         Err(e) => return Err(e),
@@ -192,8 +232,28 @@ impl Line {
                 }
                 Ok(())
             }
-            Line::Udp(_, None) => Ok(()),
+            Line::Udp(_, None, _) => Ok(()),
         }
+    }
+
+    /// A datagram from a sender other than the UDP host, if one came.
+    fn take_foreign(&mut self) -> Option<Foreign> {
+        match self {
+            Line::Udp(_, _, foreign) => foreign.take(),
+            Line::Pty(_) => None,
+        }
+    }
+
+    /// Sends `bytes` to `to` (UDP only).
+    fn send_to(&self, bytes: &[u8], to: SocketAddr) -> io::Result<()> {
+        if let Line::Udp(s, _, _) = self {
+            match s.send_to(bytes, to) {
+                Ok(_) => {}
+                Err(e) if e.kind() == io::ErrorKind::ConnectionRefused => {}
+                Err(e) => return Err(e),
+            }
+        }
+        Ok(())
     }
 }
 
@@ -236,7 +296,7 @@ impl SimRunner {
             SimEndpoint::Udp { bind } => {
                 let s = UdpSocket::bind(bind)?;
                 let addr = s.local_addr()?.to_string();
-                (Line::Udp(s, None), addr, None, None)
+                (Line::Udp(s, None, None), addr, None, None)
             }
         };
         let device = Arc::new(Mutex::new(device));
@@ -299,6 +359,31 @@ fn run_loop(
         };
         let n = line.read(&mut buf, Duration::from_micros(wait_us))?;
         let now = micros_since(origin);
+        if let Some(f) = line.take_foreign() {
+            // Anyone may stop the glove; nothing else from a stranger.
+            let mut replies = Vec::new();
+            {
+                let mut d = lock(device);
+                for frame in Decoder::new().push(&f.bytes).flatten() {
+                    if let Frame::Command(c) = &frame
+                        && matches!(c.body, CommandBody::Stop)
+                    {
+                        let before = replies.len();
+                        d.handle(&frame, now, &mut replies);
+                        if let Some(w) = log.as_mut() {
+                            log_command(w, &d, c, &replies[before..], now);
+                        }
+                    }
+                }
+            }
+            let mut out = Vec::new();
+            for r in replies.iter().filter(|r| matches!(r, Frame::Ack(_))) {
+                encode(r, &mut out);
+            }
+            if !out.is_empty() {
+                line.send_to(&out, f.from)?;
+            }
+        }
         frames.clear();
         {
             let mut d = lock(device);

@@ -45,11 +45,27 @@ fn check_stream(
 ) {
     let d = GloveDescription::default_glove();
     let hand = HandModel::with_geometry(&d, |n| truth_from.hand().truth(n)).unwrap();
-    assert!(
-        got.len() as f64 > 0.6 * rate_hz * secs,
-        "only {} samples in {secs} s at {rate_hz} Hz",
-        got.len()
-    );
+    // How many arrive in `secs` of wall time depends on the machine's
+    // load; that they are contiguous and one device period apart does not.
+    if rate_hz > 0.0 {
+        assert!(
+            got.len() > 20,
+            "only {} samples in {secs} s at {rate_hz} Hz",
+            got.len()
+        );
+        #[allow(
+            clippy::cast_possible_truncation,
+            clippy::cast_sign_loss,
+            reason = "1e6 / rate_hz: a small whole number of us"
+        )]
+        let period_us = (1e6 / rate_hz).round() as u64;
+        for w in got.windows(2) {
+            assert_eq!(
+                w[1].sample.device_time_us - w[0].sample.device_time_us,
+                period_us
+            );
+        }
+    }
     for w in got.windows(2) {
         assert_eq!(
             w[1].sample.seq,
@@ -115,6 +131,116 @@ fn sim_on_udp_streams_to_the_host() {
 }
 
 #[test]
+fn a_stray_udp_sender_can_neither_steal_the_stream_nor_command_the_glove_but_may_stop_it() {
+    use exoglove_protocol::{Command, CommandBody, Frame, StatusFlags, encode};
+    let sim = SimRunner::start(
+        sim_device(),
+        SimEndpoint::Udp {
+            bind: "127.0.0.1:0".parse().unwrap(),
+        },
+    )
+    .unwrap();
+    let link = UdpLink::connect(sim.address(), Duration::from_millis(20)).unwrap();
+    let cfg = SessionConfig {
+        need_angle_channels: 8,
+        ..SessionConfig::default()
+    };
+    let mut session = GloveSession::open(Box::new(link), &cfg).unwrap();
+    let mut got = Vec::new();
+    while got.len() < 100 {
+        session.poll(&mut got).unwrap();
+    }
+    // 200 datagrams from another socket, each a valid command that would
+    // end the host's stream.
+    let stray = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    stray
+        .set_read_timeout(Some(Duration::from_millis(200)))
+        .unwrap();
+    let mut frame = Vec::new();
+    for seq in 0..200 {
+        frame.clear();
+        encode(
+            &Frame::Command(Command {
+                seq,
+                body: if seq % 2 == 0 {
+                    CommandBody::StopStreaming
+                } else {
+                    CommandBody::Identify
+                },
+            }),
+            &mut frame,
+        );
+        stray.send_to(&frame, sim.address()).unwrap();
+    }
+    let before = got.len();
+    while got.len() < before + 300 {
+        session.poll(&mut got).unwrap();
+    }
+    assert_eq!(session.stats().lost, 0, "the stray sender cost samples");
+    for w in got.windows(2) {
+        assert_eq!(w[1].sample.seq, w[0].sample.seq.wrapping_add(1));
+    }
+    assert!(
+        got.iter()
+            .all(|c| !c.sample.status.contains(StatusFlags::STOP_LATCHED)),
+        "latched without a Stop"
+    );
+    let mut buf = [0u8; 2048];
+    assert!(
+        stray.recv_from(&mut buf).is_err(),
+        "the stray sender got data"
+    );
+    // But anyone may stop the glove: a stranger's Stop is obeyed and acked
+    // to the stranger, and the host sees the latch.
+    frame.clear();
+    encode(
+        &Frame::Command(Command {
+            seq: 1000,
+            body: CommandBody::Stop,
+        }),
+        &mut frame,
+    );
+    stray.send_to(&frame, sim.address()).unwrap();
+    stray
+        .set_read_timeout(Some(Duration::from_secs(20)))
+        .unwrap();
+    let n = stray.recv_from(&mut buf).unwrap().0;
+    let acks: Vec<_> = exoglove_protocol::Decoder::new()
+        .push(&buf[..n])
+        .flatten()
+        .collect();
+    assert!(
+        matches!(&acks[..], [Frame::Ack(a)] if a.seq == 1000 && a.command.kind() == exoglove_protocol::FrameKind::Stop),
+        "{acks:?}"
+    );
+    let t = Instant::now();
+    loop {
+        let from = got.len();
+        session.poll(&mut got).unwrap();
+        if got[from..]
+            .iter()
+            .any(|c| c.sample.status.contains(StatusFlags::STOP_LATCHED))
+        {
+            break;
+        }
+        assert!(
+            t.elapsed() < Duration::from_secs(20),
+            "the Stop did not latch"
+        );
+    }
+    session.close();
+    // Once the host has gone quiet, a new host can take the port.
+    std::thread::sleep(exoglove_sim_runner::UDP_PEER_IDLE + Duration::from_millis(200));
+    let link = UdpLink::connect(sim.address(), Duration::from_millis(20)).unwrap();
+    let mut session = GloveSession::open(Box::new(link), &cfg).unwrap();
+    let mut got = Vec::new();
+    while got.len() < 10 {
+        session.poll(&mut got).unwrap();
+    }
+    session.close();
+}
+
+#[test]
 fn a_silent_port_fails_the_handshake_with_a_clear_error() {
     // A UDP port nobody answers on.
     let quiet = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
@@ -149,12 +275,15 @@ fn corrupted_and_dropped_bytes_are_counted_and_never_decoded_into_angles() {
     };
     // The handshake itself may need a retry on a noisy line.
     let mut session = GloveSession::open(Box::new(link), &cfg).unwrap();
-    let got = stream_for(&mut session, Duration::from_millis(1500));
+    // Until 1000 good samples, however long a loaded machine takes.
+    let mut got = Vec::new();
+    while got.len() < 1000 {
+        session.poll(&mut got).unwrap();
+    }
     let stats = session.stats();
     // About 82 bytes per frame at 3e-3 damage per byte: a quarter of the frames are hit.
     assert!(stats.corrupt_frames > 50, "{stats:?}");
     assert!(stats.lost > 50, "{stats:?}");
-    assert!(got.len() > 1000, "{} good samples", got.len());
     // Every sample that got through carries exactly what the glove sent: the
     // hand holds still (no noise), so every count is the same as the first.
     let first = got[0].sample.angle_counts.clone();

@@ -374,7 +374,12 @@ fn build(args: &RunArgs, c: Checked) -> Result<Session> {
         hub,
         state: Arc::clone(&state),
     };
-    let pipeline = pipeline(state.hand(), publishers, observer, cfg, force, inbox);
+    let mut pipeline = pipeline(state.hand(), publishers, observer, cfg, force, inbox);
+    if c.profile.is_some() || sim.is_some() {
+        // The profile's check or the startup calibration ended its session
+        // with a Stop: the glove's latch is this run's own.
+        pipeline = pipeline.after_own_session();
+    }
     Ok(Session {
         pipeline,
         connect,
@@ -667,6 +672,11 @@ fn render(args: &RunArgs, report: &PipelineReport) -> Result<()> {
         report.latency_p99_us,
         report.latency_max_us
     ))?;
+    if let Some(why) = &report.fatal_error {
+        // Nothing lost without a word: a recording that cannot be written
+        // ends the run (the file keeps its whole rows).
+        return Err(crate::exit::RuntimeFailure(format!("{why}; the run stopped")).into());
+    }
     if report.published == 0 {
         // A script that ran for its --duration and got nothing should not
         // see success (the reason was printed as the link was retried).
