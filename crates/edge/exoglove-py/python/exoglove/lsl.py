@@ -16,7 +16,9 @@ Two outlets:
 - ``NAME-markers``, type ``Markers``: one string channel, irregular rate;
   a JSON marker ``{"event": "calibration", ...}`` with the joints' h and
   E_max for the calibration in use when the bridge starts, and
-  ``{"event": "recalibration", ...}`` whenever the run recalibrates.
+  ``{"event": "recalibration", ...}`` whenever the run recalibrates. The
+  calibration in use is marked again whenever a marker consumer (LabRecorder)
+  connects, so a recording started after the bridge still has it.
 
 Timestamps are the device clock mapped to LSL's ``local_clock()``:
 ``t = device_time_us * 1e-6 + offset``, where ``offset`` is the smallest
@@ -105,6 +107,7 @@ class Bridge:
         self._offset: Optional[float] = None
         self._last_device_us: Optional[int] = None
         self._hellos_seen = 0
+        self._had_consumers = False
 
     def _open(self, first: List[Dict[str, Any]]) -> None:
         lsl = self._lsl
@@ -153,6 +156,11 @@ class Bridge:
             event = "calibration" if self._hellos_seen == 0 else "recalibration"
             self.markers.push_sample([_calibration_marker(event, hello)], self._lsl.local_clock())
             self._hellos_seen += 1
+        if self.pushed % 100 == 0:
+            consumers = self.markers.have_consumers()
+            if consumers and not self._had_consumers and hellos:
+                self.markers.push_sample([_calibration_marker("calibration", hellos[-1][1])], self._lsl.local_clock())
+            self._had_consumers = consumers
 
     def _push(self, m: Dict[str, Any]) -> None:
         t_dev = m["device_time_us"]

@@ -42,5 +42,6 @@ def read_recording(path: Union[str, "os.PathLike[str]"]) -> Recording:
     """
     columns, hello_json, skipped = _native.read_recording_columns(os.fspath(path))
     data = pd.DataFrame({name: values for name, values in columns})
-    hello = None if hello_json is None else json.loads(hello_json)
+    # As the stream sends it (and the sidecar stores it): tagged "type": "hello".
+    hello = None if hello_json is None else {"type": "hello", **json.loads(hello_json)}
     return Recording(data=data, hello=hello, skipped_partial_bytes=skipped)
