@@ -242,7 +242,10 @@ fn finger_json(f: Finger, ph: &Phalanges) -> Value {
     let mut r = serde_json::Map::new();
     for (kind, l) in ph.by_kind() {
         v.insert(kind.as_str().to_owned(), json!(l.value_mm));
-        r.insert(kind.as_str().to_owned(), json!([l.range_mm.0, l.range_mm.1]));
+        r.insert(
+            kind.as_str().to_owned(),
+            json!([l.range_mm.0, l.range_mm.1]),
+        );
     }
     json!({ "finger": f.as_str(), "phalanx_mm": v, "phalanx_range_mm": r })
 }

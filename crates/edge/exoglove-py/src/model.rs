@@ -38,7 +38,12 @@ impl JointModel {
     /// Applies `f` to a Python number (giving a float) or to anything numpy
     /// turns into a float array (giving an array of the same shape). The
     /// first element in error raises `ValueError` naming it (`joint[i]`).
-    fn map<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, f: ElementFn) -> PyResult<Py<PyAny>> {
+    fn map<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        f: ElementFn,
+    ) -> PyResult<Py<PyAny>> {
         if x.is_instance_of::<PyFloat>() || x.is_instance_of::<PyInt>() {
             let v: f64 = x.extract()?;
             let out = f(&self.inner, v).map_err(value_error)?;
@@ -151,12 +156,20 @@ impl JointModel {
     }
 
     /// Flexion theta (degrees) at link angle alpha (degrees), Eqs 1-4.
-    fn theta_deg<'py>(&self, py: Python<'py>, alpha_deg: &Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {
+    fn theta_deg<'py>(
+        &self,
+        py: Python<'py>,
+        alpha_deg: &Bound<'py, PyAny>,
+    ) -> PyResult<Py<PyAny>> {
         self.map(py, alpha_deg, theta_of)
     }
 
     /// Link angle alpha (degrees) at flexion theta (degrees).
-    fn alpha_deg<'py>(&self, py: Python<'py>, theta_deg: &Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {
+    fn alpha_deg<'py>(
+        &self,
+        py: Python<'py>,
+        theta_deg: &Bound<'py, PyAny>,
+    ) -> PyResult<Py<PyAny>> {
         self.map(py, theta_deg, alpha_of)
     }
 

@@ -24,15 +24,25 @@ pub fn read_recording_columns<'py>(
         .map_err(value_error)?;
     let cols = PyList::empty(py);
     let s = &rec.samples;
-    let u64s = |f: fn(&exoglove_publish::SampleMsg) -> u64| -> Vec<u64> { s.iter().map(f).collect() };
+    let u64s =
+        |f: fn(&exoglove_publish::SampleMsg) -> u64| -> Vec<u64> { s.iter().map(f).collect() };
     cols.append(("seq", u64s(|m| u64::from(m.seq)).into_pyarray(py)))?;
-    cols.append(("device_time_us", u64s(|m| m.device_time_us).into_pyarray(py)))?;
+    cols.append((
+        "device_time_us",
+        u64s(|m| m.device_time_us).into_pyarray(py),
+    ))?;
     cols.append(("capture_ns", u64s(|m| m.capture_ns).into_pyarray(py)))?;
     cols.append(("publish_ns", u64s(|m| m.publish_ns).into_pyarray(py)))?;
     for name in &rec.joints {
         let get = |m: &exoglove_publish::SampleMsg| m.joints.get(name).copied();
-        let theta: Vec<f64> = s.iter().map(|m| get(m).map_or(f64::NAN, |v| v.theta_rad)).collect();
-        let alpha: Vec<f64> = s.iter().map(|m| get(m).map_or(f64::NAN, |v| v.alpha_rad)).collect();
+        let theta: Vec<f64> = s
+            .iter()
+            .map(|m| get(m).map_or(f64::NAN, |v| v.theta_rad))
+            .collect();
+        let alpha: Vec<f64> = s
+            .iter()
+            .map(|m| get(m).map_or(f64::NAN, |v| v.alpha_rad))
+            .collect();
         let ok: Vec<bool> = s.iter().map(|m| get(m).is_some_and(|v| v.ok)).collect();
         cols.append((format!("{name}.theta_rad"), theta.into_pyarray(py)))?;
         cols.append((format!("{name}.alpha_rad"), alpha.into_pyarray(py)))?;
