@@ -38,6 +38,30 @@ def test_channel_labels_and_rate_helpers():
         nominal_rate_hz([5, 5, 5])
 
 
+def test_the_clock_map_keeps_device_spacing_and_slews_down():
+    from exoglove.lsl import SLEW_FRACTION, DeviceClockMap
+
+    # Latency 5 ms with jitter in the first second: the offset is its minimum.
+    first = [(100.0 + i * 1e-3 + 0.005 + (0.002 if i % 7 else 0.0), 1_000_000 + 1000 * i) for i in range(1000)]
+    m = DeviceClockMap(first)
+    assert m.offset == pytest.approx(100.0 + 0.005 - 1.0, abs=1e-12)
+    stamps = [m.stamp(a, d) for a, d in first]
+    assert np.allclose(np.diff(stamps), 1e-3, rtol=0, atol=1e-12)  # exactly the device's spacing
+    # Late arrivals (a stalled machine) change nothing.
+    t = [m.stamp(101.5 + 0.2, 1_000_000 + 1000 * 1000), m.stamp(101.7, 1_000_000 + 1000 * 1001)]
+    assert t[1] - t[0] == pytest.approx(1e-3, abs=1e-12)
+    # A latency 3 ms lower: slewed to, by at most 10 % of each step, then exact again.
+    before = m.offset
+    d0 = 1_000_000 + 1000 * 1002
+    out = [m.stamp(99.002 + (d0 + 1000 * i) * 1e-6, d0 + 1000 * i) for i in range(100)]
+    steps = np.diff(out)
+    assert (steps >= (1 - SLEW_FRACTION) * 1e-3 - 1e-12).all() and (steps <= 1e-3 + 1e-12).all()
+    assert m.offset == pytest.approx(before - 0.003, abs=1e-12)
+    assert np.allclose(steps[-50:], 1e-3, rtol=0, atol=1e-12)
+    # The device clock restarts: estimated anew.
+    assert m.stamp(200.0, 500) == pytest.approx(200.0, abs=1e-12)
+
+
 def resolve(prop, value, timeout_s=60.0):
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
@@ -99,12 +123,15 @@ def test_an_lsl_inlet_receives_the_live_sim_glove(sim_run, tmp_path):
         v = np.array(values)
         assert v.shape[1] == 8 and np.isfinite(v).all()
         assert (np.abs(v) < 3.2).all()  # radians, not degrees
-        # Timestamps are the device clock: 1 ms apart, consecutive (no gaps);
-        # the mapping's offset may step down rarely (a lower latency seen).
+        # Timestamps are the device clock: whole periods of 1 ms apart (one,
+        # unless the glove or the WebSocket lost samples on a loaded
+        # machine), exactly while the clock offset holds, within 10 % while
+        # it slews to a lower latency; never backwards.
         steps = np.diff(np.array(stamps))
-        on_grid = np.abs(steps - 0.001) < 1e-6
-        assert on_grid.mean() > 0.99, steps[~on_grid][:10]
-        assert (steps > 0).all()
+        k = np.round(steps / 0.001)
+        assert (k >= 1).all() and (steps > 0).all(), steps[k < 1][:10]
+        assert (np.abs(steps - k * 0.001) <= 0.1 * k * 0.001 + 1e-9).all()
+        # (That they are exact while the offset holds: test_the_clock_map_*.)
     finally:
         if bridge is not None and bridge.poll() is None:
             bridge.terminate()

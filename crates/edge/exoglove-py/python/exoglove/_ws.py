@@ -35,9 +35,20 @@ def _parse(url: str) -> Tuple[str, int, str]:
 class WebSocket:
     """A connected client; :meth:`recv` returns each text message."""
 
-    def __init__(self, url: str, timeout_s: float = 10.0) -> None:
+    def __init__(self, url: str, timeout_s: float = 10.0, rcvbuf_bytes: Optional[int] = None) -> None:
         host, port, path = _parse(url)
-        self._sock = socket.create_connection((host, port), timeout=timeout_s)
+        family, kind, proto, _, addr = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0]
+        self._sock = socket.socket(family, kind, proto)
+        if rcvbuf_bytes:
+            from .stream import large_receive_buffer
+
+            large_receive_buffer(self._sock, rcvbuf_bytes)  # before connect: it sets the TCP window
+        self._sock.settimeout(timeout_s)
+        try:
+            self._sock.connect(addr)
+        except OSError:
+            self._sock.close()
+            raise
         key = base64.b64encode(os.urandom(16)).decode()
         request = (
             f"GET {path} HTTP/1.1\r\nHost: {host}:{port}\r\nUpgrade: websocket\r\n"
@@ -45,6 +56,7 @@ class WebSocket:
         )
         self._sock.sendall(request.encode())
         self._buf = b""
+        self._parts: list = []
         head = self._read_until(b"\r\n\r\n", 16384)
         status = head.split(b"\r\n", 1)[0].decode("latin-1")
         if " 101 " not in status + " ":
@@ -72,12 +84,6 @@ class WebSocket:
         head, self._buf = self._buf.split(marker, 1)
         return head
 
-    def _read(self, n: int) -> bytes:
-        while len(self._buf) < n:
-            self._fill()
-        out, self._buf = self._buf[:n], self._buf[n:]
-        return out
-
     def _send(self, opcode: int, payload: bytes) -> None:
         mask = os.urandom(4)
         n = len(payload)
@@ -90,40 +96,66 @@ class WebSocket:
         masked = bytes(b ^ mask[i % 4] for i, b in enumerate(payload))
         self._sock.sendall(header + mask + masked)
 
+    def _frame(self) -> Optional[Tuple[int, bool, bytes]]:
+        """The first whole frame of the buffer, consumed, or ``None`` (nothing
+        consumed) while it is incomplete: a receive timeout never loses bytes."""
+        buf = self._buf
+        if len(buf) < 2:
+            return None
+        b0, b1 = buf[0], buf[1]
+        n = b1 & 0x7F
+        at = 2
+        if n == 126:
+            if len(buf) < 4:
+                return None
+            (n,) = struct.unpack("!H", buf[2:4])
+            at = 4
+        elif n == 127:
+            if len(buf) < 10:
+                return None
+            (n,) = struct.unpack("!Q", buf[2:10])
+            at = 10
+        if n > MAX_MESSAGE_BYTES:
+            raise WebSocketError(f"frame over {MAX_MESSAGE_BYTES} bytes")
+        mask = None
+        if b1 & 0x80:
+            if len(buf) < at + 4:
+                return None
+            mask = buf[at : at + 4]
+            at += 4
+        if len(buf) < at + n:
+            return None
+        payload = buf[at : at + n]
+        self._buf = buf[at + n :]
+        if mask:
+            payload = bytes(b ^ mask[i % 4] for i, b in enumerate(payload))
+        return b0 & 0x0F, bool(b0 & 0x80), payload
+
     def recv(self) -> str:
-        """The next text message; answers pings; ``EOFError`` at close."""
-        parts = []
-        size = 0
+        """The next text message; answers pings; ``EOFError`` at close.
+        A ``socket.timeout`` leaves the connection usable."""
         while True:
-            b0, b1 = self._read(2)
-            opcode, fin = b0 & 0x0F, b0 & 0x80
-            n = b1 & 0x7F
-            if n == 126:
-                (n,) = struct.unpack("!H", self._read(2))
-            elif n == 127:
-                (n,) = struct.unpack("!Q", self._read(8))
-            mask = self._read(4) if b1 & 0x80 else None
-            if n > MAX_MESSAGE_BYTES or size + n > MAX_MESSAGE_BYTES:
-                raise WebSocketError(f"message over {MAX_MESSAGE_BYTES} bytes")
-            payload = self._read(n)
-            if mask:
-                payload = bytes(b ^ mask[i % 4] for i, b in enumerate(payload))
+            frame = self._frame()
+            if frame is None:
+                self._fill()
+                continue
+            opcode, fin, payload = frame
             if opcode == 0x9:
                 self._send(0xA, payload)
-                continue
-            if opcode == 0xA:
-                continue
-            if opcode == 0x8:
+            elif opcode == 0x8:
                 try:
                     self._send(0x8, payload[:2])
                 except OSError:
                     pass
                 raise EOFError("websocket closed by the server")
-            if opcode in (0x1, 0x2, 0x0):
-                parts.append(payload)
-                size += n
+            elif opcode in (0x0, 0x1, 0x2):
+                self._parts.append(payload)
+                if sum(len(p) for p in self._parts) > MAX_MESSAGE_BYTES:
+                    raise WebSocketError(f"message over {MAX_MESSAGE_BYTES} bytes")
                 if fin:
-                    return b"".join(parts).decode("utf-8")
+                    message = b"".join(self._parts)
+                    self._parts = []
+                    return message.decode("utf-8")
 
     def close(self) -> None:
         try:

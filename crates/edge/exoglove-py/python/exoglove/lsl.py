@@ -21,11 +21,15 @@ Two outlets:
   connects, so a recording started after the bridge still has it.
 
 Timestamps are the device clock mapped to LSL's ``local_clock()``:
-``t = device_time_us * 1e-6 + offset``, where ``offset`` is the smallest
-``local_clock() - device time`` seen (over the first samples, then lowered
-whenever a sample would otherwise be stamped after it arrived). Samples
-therefore keep the device's spacing exactly, with the least transport
-latency observed; a device clock that restarts resets the mapping.
+``t = device_time_us * 1e-6 + offset``, where ``offset`` starts as the
+smallest ``arrival - device time`` over the first second of samples
+(arrival: when the receiving thread got the sample, on ``local_clock()``'s
+scale) and then holds, so that samples keep the device's spacing exactly.
+When a sample shows a lower latency than that, the offset slews down to it,
+by at most ``SLEW_FRACTION`` of each device step (timestamps stay strictly
+increasing, each step within 10 % of the device's); when the device clock
+restarts it is estimated anew. (A device clock slower than the host's is
+not followed: its samples drift earlier, by its rate error.)
 
 Usage::
 
@@ -41,12 +45,16 @@ import json
 import statistics
 import sys
 import time
-from typing import Any, Dict, List, Optional, Sequence
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from .stream import Stream
 
 #: Samples whose device-clock steps give the nominal rate.
 RATE_WINDOW = 100
+#: Device time over which the clock offset is first estimated, seconds.
+OFFSET_WINDOW_S = 1.0
+#: The most the clock offset slews per sample, as a fraction of the device step.
+SLEW_FRACTION = 0.1
 
 
 def channel_labels(joints: Sequence[str]) -> List[str]:
@@ -61,6 +69,36 @@ def nominal_rate_hz(device_times_us: Sequence[int]) -> float:
     if not steps:
         raise ValueError("the device clock did not advance over the first samples: no rate")
     return round(1e6 / statistics.median(steps), 3)
+
+
+class DeviceClockMap:
+    """Maps device time to the receiver's clock (see the module docs):
+    ``t = device_time_us * 1e-6 + offset``, the offset starting at the
+    lowest latency of the first samples, slewing down (by at most
+    ``SLEW_FRACTION`` of each device step) to any lower latency seen later,
+    re-estimated when the device clock restarts."""
+
+    def __init__(self, first: Sequence[Tuple[float, int]]) -> None:
+        """``first``: ``(arrival_s, device_time_us)`` of the first samples."""
+        if not first:
+            raise ValueError("the clock map needs at least one sample")
+        self.offset = min(a - d * 1e-6 for a, d in first)
+        self._target = self.offset
+        self._last_us: Optional[int] = None
+
+    def stamp(self, arrival_s: float, device_time_us: int) -> float:
+        """The timestamp of a sample that arrived at ``arrival_s``."""
+        latency = arrival_s - device_time_us * 1e-6
+        last = self._last_us
+        if last is not None and device_time_us < last:
+            self.offset = self._target = latency  # the device clock restarted
+        else:
+            self._target = min(self._target, latency)
+            if last is not None and self.offset > self._target:
+                step_s = (device_time_us - last) * 1e-6
+                self.offset -= min(self.offset - self._target, SLEW_FRACTION * step_s)
+        self._last_us = device_time_us
+        return device_time_us * 1e-6 + self.offset
 
 
 def _joint_order(stream: Stream, sample: Dict[str, Any]) -> List[str]:
@@ -104,17 +142,16 @@ class Bridge:
         self.markers: Any = None
         self.joints: List[str] = []
         self.pushed = 0
-        self._offset: Optional[float] = None
-        self._last_device_us: Optional[int] = None
+        self.clock: Optional[DeviceClockMap] = None
+        self._to_lsl = 0.0
         self._hellos_seen = 0
         self._had_consumers = False
 
-    def _open(self, first: List[Dict[str, Any]]) -> None:
+    def _open(self, first: List[Any]) -> None:
+        """Opens both outlets from the first ``(arrival_s, sample)`` pairs."""
         lsl = self._lsl
-        if self.stream.hello is None:
-            self.stream.wait_for_hello(0.0)
-        self.joints = _joint_order(self.stream, first[-1])
-        rate = self.rate_hz if self.rate_hz is not None else nominal_rate_hz([m["device_time_us"] for m in first])
+        self.joints = _joint_order(self.stream, first[-1][1])
+        rate = self.rate_hz if self.rate_hz is not None else nominal_rate_hz([m["device_time_us"] for _, m in first])
         self.rate_hz = rate
         hello = self.stream.hello or {}
         sid = self.source_id or f"exoglove-{hello.get('device_id') or 'unknown'}"
@@ -146,8 +183,9 @@ class Bridge:
         minfo = lsl.StreamInfo(f"{self.name}-markers", "Markers", 1, lsl.IRREGULAR_RATE, lsl.cf_string, f"{sid}-markers")
         minfo.desc().append_child_value("content", "calibration events (JSON)")
         self.markers = lsl.StreamOutlet(minfo)
-        now = lsl.local_clock()
-        self._offset = min(now - m["device_time_us"] * 1e-6 for m in first)
+        # time.monotonic() (the arrivals) on local_clock()'s scale.
+        self._to_lsl = lsl.local_clock() - time.monotonic()
+        self.clock = DeviceClockMap([(t + self._to_lsl, m["device_time_us"]) for t, m in first])
 
     def _markers(self) -> None:
         hellos = self.stream.hellos
@@ -162,16 +200,8 @@ class Bridge:
                 self.markers.push_sample([_calibration_marker("calibration", hellos[-1][1])], self._lsl.local_clock())
             self._had_consumers = consumers
 
-    def _push(self, m: Dict[str, Any]) -> None:
-        t_dev = m["device_time_us"]
-        now = self._lsl.local_clock()
-        if self._last_device_us is not None and t_dev < self._last_device_us:
-            self._offset = now - t_dev * 1e-6  # the device clock restarted
-        self._last_device_us = t_dev
-        t = t_dev * 1e-6 + self._offset
-        if t > now:
-            self._offset -= t - now
-            t = now
+    def _push(self, arrival_s: float, m: Dict[str, Any]) -> None:
+        t = self.clock.stamp(arrival_s + self._to_lsl, m["device_time_us"])
         nan = float("nan")
         values = []
         for name in self.joints:
@@ -184,13 +214,13 @@ class Bridge:
             on_open: Any = None) -> int:
         """Bridges until the stream ends, ``duration_s`` passes (from the first
         sample) or no sample comes for ``idle_timeout_s``; returns the samples pushed."""
-        first: List[Dict[str, Any]] = []
+        first: List[Any] = []
         end: Optional[float] = None
-        window = 2 if self.rate_hz is not None else RATE_WINDOW
-        for m in self.stream.samples(timeout_s=idle_timeout_s):
+        for arrival, m in self.stream.samples(timeout_s=idle_timeout_s, with_arrival=True):
             if self.outlet is None:
-                first.append(m)
-                if len(first) < window:
+                first.append((arrival, m))
+                span_s = (m["device_time_us"] - first[0][1]["device_time_us"]) * 1e-6
+                if len(first) < RATE_WINDOW or span_s < OFFSET_WINDOW_S:
                     continue
                 if self.hello_wait_s > 0 and self.stream.hello is None and self.stream.transport == "ws":
                     self.stream.wait_for_hello(self.hello_wait_s)
@@ -198,11 +228,11 @@ class Bridge:
                 if on_open is not None:
                     on_open(self)
                 end = None if duration_s is None else time.monotonic() + duration_s
-                for f in first:
-                    self._push(f)
+                for a_s, f in first:
+                    self._push(a_s, f)
                 first = []
             else:
-                self._push(m)
+                self._push(arrival, m)
             self._markers()
             if end is not None and time.monotonic() >= end:
                 break

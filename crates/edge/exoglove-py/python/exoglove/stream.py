@@ -9,7 +9,9 @@ Two transports, the messages of both being the live stream's JSON
   datagram per sample, no ``hello``.
 - WebSocket: :meth:`Stream.websocket` connects to ``ws://HOST:PORT/ws`` of
   ``exoglove run`` (its dashboard port); ``hello`` (the joints and their
-  calibration) comes on connect and again on every recalibration.
+  calibration) comes on connect and again on every recalibration. The
+  server lets a client lag by about a second of samples before it skips
+  some for that client: those show as gaps.
 
 A background thread receives into a ring buffer of ``buffer_samples``
 samples. Sequence gaps (samples the device sent that never arrived) are
@@ -31,8 +33,25 @@ import numpy as np
 
 from ._ws import WebSocket
 
-#: The kernel receive buffer asked for the UDP socket, bytes.
-UDP_RCVBUF_BYTES = 8 << 20
+#: The kernel receive buffer asked for (UDP and WebSocket), bytes: several
+#: seconds of samples, so that a reader stalled by a busy machine catches up
+#: instead of losing them.
+RCVBUF_BYTES = 8 << 20
+_SO_RCVBUFFORCE = getattr(socket, "SO_RCVBUFFORCE", 33)
+
+
+def large_receive_buffer(sock: socket.socket, size: int = RCVBUF_BYTES) -> None:
+    """Asks for a ``size``-byte receive buffer: beyond ``net.core.rmem_max``
+    where permitted (``SO_RCVBUFFORCE``), else up to it."""
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, _SO_RCVBUFFORCE, size)
+        return
+    except OSError:
+        pass
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, size)
+    except OSError:
+        pass
 
 Sample = Dict[str, Any]
 
@@ -45,7 +64,7 @@ class Stream:
             raise ValueError(f"buffer_samples = {buffer_samples} must be at least 1")
         self._source = source
         self._describe = describe
-        self._buffer: Deque[Tuple[int, Sample]] = collections.deque(maxlen=buffer_samples)
+        self._buffer: Deque[Tuple[int, Sample, float]] = collections.deque(maxlen=buffer_samples)
         self._count = 0  # samples received, the index of the next one
         self._cond = threading.Condition()
         self._closed = False
@@ -72,10 +91,7 @@ class Stream:
         """Listens for ``exoglove run --udp-out HOST:PORT`` on ``host:port``
         (``port = 0``: a free port, see :attr:`port`)."""
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        try:
-            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, UDP_RCVBUF_BYTES)
-        except OSError:
-            pass
+        large_receive_buffer(sock)
         sock.bind((host, port))
         sock.settimeout(0.2)
         return cls(("udp", sock), f"udp {host}:{sock.getsockname()[1]}", buffer_samples)
@@ -92,7 +108,7 @@ class Stream:
         8080). ``max_rate_hz`` asks the server to thin samples for this client."""
         if max_rate_hz is not None:
             url += ("&" if "?" in url else "?") + f"max_rate_hz={max_rate_hz:g}"
-        ws = WebSocket(url, timeout_s=timeout_s)
+        ws = WebSocket(url, timeout_s=timeout_s, rcvbuf_bytes=RCVBUF_BYTES)
         ws.settimeout(0.2)
         return cls(("ws", ws), url, buffer_samples)
 
@@ -154,6 +170,7 @@ class Stream:
                 self._cond.notify_all()
 
     def _add(self, msg: Sample) -> None:
+        arrival = time.monotonic()
         seq = msg.get("seq")
         if not isinstance(seq, int):
             self.malformed += 1
@@ -165,7 +182,7 @@ class Stream:
                 self.lost += step - 1 if step < (1 << 31) else 0
         self._last_seq = seq
         with self._cond:
-            self._buffer.append((self._count, msg))
+            self._buffer.append((self._count, msg, arrival))
             self._count += 1
             self._cond.notify_all()
 
@@ -202,8 +219,10 @@ class Stream:
         if self._error is not None:
             raise ConnectionError(f"{self._describe}: {self._error}") from self._error
 
-    def samples(self, timeout_s: Optional[float] = None) -> Iterator[Sample]:
-        """Yields every sample from now on, in order, as the stream's dict.
+    def samples(self, timeout_s: Optional[float] = None, with_arrival: bool = False) -> Iterator[Any]:
+        """Yields every sample from now on, in order, as the stream's dict
+        (with ``with_arrival``: ``(arrival_s, sample)``, ``arrival_s`` being
+        ``time.monotonic()`` when the receiving thread got it).
 
         Stops when the stream is closed, or after ``timeout_s`` seconds
         without a sample. A reader slower than the stream for longer than the
@@ -227,7 +246,8 @@ class Stream:
                     warnings.warn(f"{self._describe}: reader fell behind, {first - cursor} samples dropped from the buffer")
                     cursor = first
                 # The newest samples, walked from the end: O(new samples).
-                batch = [m for _, m in itertools.islice(reversed(self._buffer), self._count - cursor)]
+                newest = itertools.islice(reversed(self._buffer), self._count - cursor)
+                batch = [(t, m) if with_arrival else m for _, m, t in newest]
                 batch.reverse()
                 cursor = self._count
             yield from batch
@@ -246,7 +266,7 @@ class Stream:
         if not (seconds > 0):
             raise ValueError(f"seconds = {seconds} must be > 0")
         with self._cond:
-            msgs = [m for _, m in self._buffer]
+            msgs = [m for _, m, _ in self._buffer]
         if not msgs:
             return {"seq": np.zeros(0, np.uint64), "device_time_us": np.zeros(0, np.uint64), "time_s": np.zeros(0)}
         newest = msgs[-1]["device_time_us"]
