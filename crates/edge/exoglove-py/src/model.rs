@@ -6,6 +6,7 @@ use exoglove_core::{Angle, Constraint, Geometry, ModelError};
 use numpy::{AllowTypeChange, IntoPyArray, PyArrayLikeDyn, ndarray::ArrayD};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyFloat, PyInt};
+use rayon::prelude::*;
 
 /// The four-bar measurement model of one finger joint (Eqs 1-6 of the paper).
 #[pyclass(module = "exoglove._native", frozen)]
@@ -52,14 +53,48 @@ impl JointModel {
         let arr: PyArrayLikeDyn<'py, f64, AllowTypeChange> = x.extract()?;
         let view = arr.as_array();
         let shape = view.shape().to_vec();
-        let input: Vec<f64> = match view.as_slice() {
-            Some(s) => s.to_vec(),
-            None => view.iter().copied().collect(),
-        };
         let model = &self.inner;
-        let out = py.detach(|| map_slice(model, &input, f))?;
+        // A C-contiguous array is read in place; any other layout is copied once.
+        let out = match view.as_slice() {
+            Some(input) => py.detach(|| map_par(model, input, f))?,
+            None => {
+                let input: Vec<f64> = view.iter().copied().collect();
+                py.detach(|| map_par(model, &input, f))?
+            }
+        };
         let array = ArrayD::from_shape_vec(shape, out).map_err(value_error)?;
         Ok(array.into_pyarray(py).into_any().unbind())
+    }
+}
+
+/// Arrays from this length are split across threads (rayon).
+const PARALLEL_FROM: usize = 1 << 15;
+/// Elements per parallel task.
+const CHUNK: usize = 1 << 13;
+
+/// `f` over `input`, in parallel for long inputs; on an error, the serial
+/// pass names the first element in error (as [`map_slice`]).
+fn map_par(m: &exoglove_core::JointModel, input: &[f64], f: ElementFn) -> PyResult<Vec<f64>> {
+    if input.len() < PARALLEL_FROM {
+        return map_slice(m, input, f);
+    }
+    let mut out = vec![0.0; input.len()];
+    let all_ok = out
+        .par_chunks_mut(CHUNK)
+        .zip(input.par_chunks(CHUNK))
+        .all(|(o, i)| {
+            for (o, &x) in o.iter_mut().zip(i) {
+                match f(m, x) {
+                    Ok(v) => *o = v,
+                    Err(_) => return false,
+                }
+            }
+            true
+        });
+    if all_ok {
+        Ok(out)
+    } else {
+        map_slice(m, input, f)
     }
 }
 
