@@ -18,6 +18,9 @@ pub struct JointModel {
 /// One element function: degrees in, a value out, or the model's error.
 type ElementFn = fn(&exoglove_core::JointModel, f64) -> Result<f64, ModelError>;
 
+/// A whole chunk at once (input, output); false when an element is invalid.
+type ChunkFn = fn(&exoglove_core::JointModel, &[f64], &mut [f64]) -> bool;
+
 fn theta_of(m: &exoglove_core::JointModel, alpha_deg: f64) -> Result<f64, ModelError> {
     Ok(m.theta(Angle::from_deg(alpha_deg))?.deg())
 }
@@ -39,11 +42,13 @@ impl JointModel {
     /// Applies `f` to a Python number (giving a float) or to anything numpy
     /// turns into a float array (giving an array of the same shape). The
     /// first element in error raises `ValueError` naming it (`joint[i]`).
+    /// `fast`, if given, computes whole chunks of an array instead of `f`.
     fn map<'py>(
         &self,
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
         f: ElementFn,
+        fast: Option<ChunkFn>,
     ) -> PyResult<Py<PyAny>> {
         if x.is_instance_of::<PyFloat>() || x.is_instance_of::<PyInt>() {
             let v: f64 = x.extract()?;
@@ -56,10 +61,10 @@ impl JointModel {
         let model = &self.inner;
         // A C-contiguous array is read in place; any other layout is copied once.
         let out = match view.as_slice() {
-            Some(input) => py.detach(|| map_par(model, input, f))?,
+            Some(input) => py.detach(|| map_par(model, input, f, fast))?,
             None => {
                 let input: Vec<f64> = view.iter().copied().collect();
-                py.detach(|| map_par(model, &input, f))?
+                py.detach(|| map_par(model, &input, f, fast))?
             }
         };
         let array = ArrayD::from_shape_vec(shape, out).map_err(value_error)?;
@@ -74,28 +79,54 @@ const CHUNK: usize = 1 << 13;
 
 /// `f` over `input`, in parallel for long inputs; on an error, the serial
 /// pass names the first element in error (as [`map_slice`]).
-fn map_par(m: &exoglove_core::JointModel, input: &[f64], f: ElementFn) -> PyResult<Vec<f64>> {
-    if input.len() < PARALLEL_FROM {
-        return map_slice(m, input, f);
-    }
+fn map_par(
+    m: &exoglove_core::JointModel,
+    input: &[f64],
+    f: ElementFn,
+    fast: Option<ChunkFn>,
+) -> PyResult<Vec<f64>> {
     let mut out = vec![0.0; input.len()];
-    let all_ok = out
-        .par_chunks_mut(CHUNK)
-        .zip(input.par_chunks(CHUNK))
-        .all(|(o, i)| {
-            for (o, &x) in o.iter_mut().zip(i) {
-                match f(m, x) {
-                    Ok(v) => *o = v,
-                    Err(_) => return false,
-                }
+    let chunk = |o: &mut [f64], i: &[f64]| -> bool {
+        if let Some(fast) = fast {
+            return fast(m, i, o);
+        }
+        for (o, &x) in o.iter_mut().zip(i) {
+            match f(m, x) {
+                Ok(v) => *o = v,
+                Err(_) => return false,
             }
-            true
-        });
+        }
+        true
+    };
+    let all_ok = if input.len() < PARALLEL_FROM {
+        input
+            .chunks(CHUNK)
+            .zip(out.chunks_mut(CHUNK))
+            .all(|(i, o)| chunk(o, i))
+    } else {
+        out.par_chunks_mut(CHUNK)
+            .zip(input.par_chunks(CHUNK))
+            .all(|(o, i)| chunk(o, i))
+    };
     if all_ok {
         Ok(out)
     } else {
         map_slice(m, input, f)
     }
+}
+
+/// theta (degrees) of a chunk of alphas (degrees) through
+/// `JointModel::theta_batch`; false when an alpha is invalid.
+fn theta_chunk(m: &exoglove_core::JointModel, alpha_deg: &[f64], theta_deg: &mut [f64]) -> bool {
+    let alphas: Vec<Angle> = alpha_deg.iter().map(|&a| Angle::from_deg(a)).collect();
+    let mut thetas = vec![Angle::from_rad(0.0); alphas.len()];
+    if m.theta_batch(&alphas, &mut thetas).is_err() {
+        return false;
+    }
+    for (o, t) in theta_deg.iter_mut().zip(&thetas) {
+        *o = t.deg();
+    }
+    true
 }
 
 /// `f` over `input`, stopping at the first error (renamed `joint[i]`).
@@ -196,7 +227,8 @@ impl JointModel {
         py: Python<'py>,
         alpha_deg: &Bound<'py, PyAny>,
     ) -> PyResult<Py<PyAny>> {
-        self.map(py, alpha_deg, theta_of)
+        // The core's batch loop (no Result per element): the hot path.
+        self.map(py, alpha_deg, theta_of, Some(theta_chunk))
     }
 
     /// Link angle alpha (degrees) at flexion theta (degrees).
@@ -205,12 +237,12 @@ impl JointModel {
         py: Python<'py>,
         theta_deg: &Bound<'py, PyAny>,
     ) -> PyResult<Py<PyAny>> {
-        self.map(py, theta_deg, alpha_of)
+        self.map(py, theta_deg, alpha_of, None)
     }
 
     /// Sensitivity k = |d alpha / d theta| at flexion theta (degrees), Eq 6.
     fn k<'py>(&self, py: Python<'py>, theta_deg: &Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {
-        self.map(py, theta_deg, k_of)
+        self.map(py, theta_deg, k_of, None)
     }
 
     /// Joint torque per newton of muscle force at flexion theta (degrees), N mm (Eq 5).
@@ -219,7 +251,7 @@ impl JointModel {
         py: Python<'py>,
         theta_deg: &Bound<'py, PyAny>,
     ) -> PyResult<Py<PyAny>> {
-        self.map(py, theta_deg, torque_of)
+        self.map(py, theta_deg, torque_of, None)
     }
 
     /// The design constraints Eqs 7-10: per constraint its formula, margin
