@@ -112,7 +112,11 @@ mod tests {
             ([0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]),
         ] {
             let q = quat_from_axes(x, y, z);
-            for (axis, want) in [([1.0, 0.0, 0.0], x), ([0.0, 1.0, 0.0], y), ([0.0, 0.0, 1.0], z)] {
+            for (axis, want) in [
+                ([1.0, 0.0, 0.0], x),
+                ([0.0, 1.0, 0.0], y),
+                ([0.0, 0.0, 1.0], z),
+            ] {
                 let got = rotate(q, axis);
                 assert!(norm(sub(got, want)) < 1e-15, "{q:?}: {got:?} vs {want:?}");
             }

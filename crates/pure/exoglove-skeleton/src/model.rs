@@ -1,9 +1,9 @@
 //! [`SkeletonModel`]: the hand's fixed geometry in OpenXR hand space, and
 //! [`SkeletonModel::pose`], the 26 joint poses for one set of joint angles.
 
+use crate::SkeletonError;
 use crate::joint::{JOINT_COUNT, XrJoint};
 use crate::math::{Quat, Vec3, add, cross, dot, norm, quat_from_axes, scale, sub};
-use crate::SkeletonError;
 use exoglove_core::hand::dip_from_pip;
 use exoglove_core::{Angle, Finger, HandPhalanges, JointKind, JointName};
 use exoglove_force::HandLayout;
@@ -130,7 +130,11 @@ fn rotate_layout(v: Vec3) -> Vec3 {
 }
 
 /// Bone lengths of the flexing bones of one finger (mm), the thumb's third 0.
-fn bones(finger: Finger, layout: [f64; 3], calibrated: Option<&exoglove_core::PhalanxLengths>) -> [f64; 3] {
+fn bones(
+    finger: Finger,
+    layout: [f64; 3],
+    calibrated: Option<&exoglove_core::PhalanxLengths>,
+) -> [f64; 3] {
     match (finger, calibrated) {
         (Finger::Thumb, Some(l)) => [l.pip_mm, l.dip_mm, 0.0],
         (Finger::Thumb, None) => [layout[1], layout[2], 0.0],
@@ -162,7 +166,11 @@ impl SkeletonModel {
         if rest.wrist_mm.iter().any(|x| !x.is_finite()) {
             return Err(SkeletonError::InvalidLength {
                 what: "rest.wrist_mm".into(),
-                value: rest.wrist_mm.into_iter().find(|x| !x.is_finite()).unwrap_or(f64::NAN),
+                value: rest
+                    .wrist_mm
+                    .into_iter()
+                    .find(|x| !x.is_finite())
+                    .unwrap_or(f64::NAN),
             });
         }
         check("rest.carpal_fraction".into(), rest.carpal_fraction)?;
@@ -191,7 +199,10 @@ impl SkeletonModel {
             let forward = rotate_layout(f.direction);
             let palmar = rotate_layout(f.palmar);
             let cmc_mm = if finger == Finger::Thumb {
-                check("thumb metacarpal (layout phalanx_mm[0]), mm".into(), f.phalanx_mm[0])?;
+                check(
+                    "thumb metacarpal (layout phalanx_mm[0]), mm".into(),
+                    f.phalanx_mm[0],
+                )?;
                 sub(base_mm, scale(forward, f.phalanx_mm[0]))
             } else {
                 // The wrist is the origin of hand space.
@@ -313,13 +324,19 @@ impl SkeletonModel {
             };
             // The metacarpal bone, at rest: -Z along it, +Y the finger's
             // dorsal direction made perpendicular to it.
-            let m = scale(sub(c.base_mm, c.cmc_mm), 1.0 / norm(sub(c.base_mm, c.cmc_mm)));
+            let m = scale(
+                sub(c.base_mm, c.cmc_mm),
+                1.0 / norm(sub(c.base_mm, c.cmc_mm)),
+            );
             let dorsal = scale(c.palmar, -1.0);
             let up = sub(dorsal, scale(m, dot(dorsal, m)));
             let up = scale(up, 1.0 / norm(up));
             let back = scale(m, -1.0);
-            joints[ids[0].index()] =
-                rest_joint(c.cmc_mm, quat_from_axes(cross(up, back), up, back), c.radius_mm);
+            joints[ids[0].index()] = rest_joint(
+                c.cmc_mm,
+                quat_from_axes(cross(up, back), up, back),
+                c.radius_mm,
+            );
             // The flexing bones: bone k points cos q forward + sin q palmar,
             // q the sum of the flexions up to joint k.
             let mut p = c.base_mm;

@@ -3,7 +3,7 @@
 use exoglove_core::{Angle, Finger, HandPhalanges, JointKind, JointName, PhalanxLengths};
 use exoglove_force::HandLayout;
 use exoglove_glove::Handedness;
-use exoglove_skeleton::{HandPose, RestPose, SkeletonModel, XrJoint, rotate};
+use exoglove_skeleton::{RestPose, SkeletonModel, XrJoint, rotate};
 use proptest::prelude::*;
 use std::collections::BTreeMap;
 
@@ -48,7 +48,14 @@ fn phalanges_strategy() -> impl Strategy<Value = HandPhalanges> {
             .zip(v.chunks(3))
             .map(|(f, c)| {
                 let mp_mm = (f != Finger::Thumb).then_some(c[0]);
-                (f, PhalanxLengths { mp_mm, pip_mm: c[1], dip_mm: c[2] })
+                (
+                    f,
+                    PhalanxLengths {
+                        mp_mm,
+                        pip_mm: c[1],
+                        dip_mm: c[2],
+                    },
+                )
             })
             .collect()
     })
@@ -164,7 +171,8 @@ proptest! {
 #[test]
 fn zero_flexion_gives_straight_fingers_along_the_spec_axes() {
     let m = model(&HandPhalanges::new());
-    let zero: BTreeMap<JointName, Angle> = all_joints().into_iter().map(|j| (j, Angle::ZERO)).collect();
+    let zero: BTreeMap<JointName, Angle> =
+        all_joints().into_iter().map(|j| (j, Angle::ZERO)).collect();
     for hand in [Handedness::Right, Handedness::Left] {
         let pose = m.pose(hand, &zero).unwrap();
         for f in Finger::ALL {
@@ -172,15 +180,26 @@ fn zero_flexion_gives_straight_fingers_along_the_spec_axes() {
             let q0 = pose.joint(js[0]).orientation_xyzw;
             let fwd = rotate(q0, [0.0, 0.0, -1.0]);
             for w in js.windows(2) {
-                let d = unit(sub(pose.joint(w[1]).position_m, pose.joint(w[0]).position_m));
+                let d = unit(sub(
+                    pose.joint(w[1]).position_m,
+                    pose.joint(w[0]).position_m,
+                ));
                 assert!(norm(sub(d, fwd)) < 1e-12, "{hand:?} {f}: {d:?} vs {fwd:?}");
                 let q = pose.joint(w[1]).orientation_xyzw;
-                assert!(q.iter().zip(q0).all(|(a, b)| (a - b).abs() < 1e-12), "{f}: {q:?} vs {q0:?}");
+                assert!(
+                    q.iter().zip(q0).all(|(a, b)| (a - b).abs() < 1e-12),
+                    "{f}: {q:?} vs {q0:?}"
+                );
             }
             if f != Finger::Thumb {
                 // The layout's fingers point forward, nails up: the identity.
                 assert!(norm(sub(fwd, [0.0, 0.0, -1.0])) < 1e-12, "{f}: {fwd:?}");
-                assert!(q0.iter().zip([0.0, 0.0, 0.0, 1.0]).all(|(a, b)| (a - b).abs() < 1e-12), "{f}: {q0:?}");
+                assert!(
+                    q0.iter()
+                        .zip([0.0, 0.0, 0.0, 1.0])
+                        .all(|(a, b)| (a - b).abs() < 1e-12),
+                    "{f}: {q0:?}"
+                );
             }
         }
         // The thumb is on the thumb side: -X for the right hand, +X for the left.
@@ -191,9 +210,11 @@ fn zero_flexion_gives_straight_fingers_along_the_spec_axes() {
             Handedness::Left => assert!(thumb_x > little_x),
         }
         // Fingertips forward of the wrist, the palm between.
-        assert!(pose.joint(XrJoint::MiddleTip).position_m[2] < pose.joint(XrJoint::Palm).position_m[2]);
+        assert!(
+            pose.joint(XrJoint::MiddleTip).position_m[2] < pose.joint(XrJoint::Palm).position_m[2]
+        );
         assert!(pose.joint(XrJoint::Palm).position_m[2] < 0.0);
-        assert_eq!(pose.joint(XrJoint::Wrist).position_m, [0.0; 3]);
+        assert!(norm(pose.joint(XrJoint::Wrist).position_m) < 1e-15);
     }
 }
 
@@ -202,7 +223,10 @@ fn flexion_turns_the_finger_towards_the_palm() {
     let m = model(&HandPhalanges::new());
     let angles = BTreeMap::from([(JointName::parse("index.mp").unwrap(), Angle::RIGHT)]);
     let p = m.pose(Handedness::Right, &angles).unwrap();
-    let d = sub(p.joint(XrJoint::IndexIntermediate).position_m, p.joint(XrJoint::IndexProximal).position_m);
+    let d = sub(
+        p.joint(XrJoint::IndexIntermediate).position_m,
+        p.joint(XrJoint::IndexProximal).position_m,
+    );
     assert!(d[1] < -0.04 && d[2].abs() < 1e-12, "{d:?}");
 }
 
@@ -212,55 +236,105 @@ fn unmeasured_joints_follow_the_rule_and_say_so() {
     let j = |s: &str| JointName::parse(s).unwrap();
     // The reference glove's joints: thumb PIP/DIP, index and middle MP/PIP/DIP.
     let angles: BTreeMap<JointName, Angle> = [
-        ("thumb.pip", 0.2), ("thumb.dip", 0.3), ("index.mp", 0.4), ("index.pip", 0.5),
-        ("index.dip", 0.6), ("middle.mp", 0.7), ("middle.pip", 0.8), ("middle.dip", 0.9),
+        ("thumb.pip", 0.2),
+        ("thumb.dip", 0.3),
+        ("index.mp", 0.4),
+        ("index.pip", 0.5),
+        ("index.dip", 0.6),
+        ("middle.mp", 0.7),
+        ("middle.pip", 0.8),
+        ("middle.dip", 0.9),
     ]
     .into_iter()
     .map(|(n, a)| (j(n), Angle::from_rad(a)))
     .collect();
     let p = m.pose(Handedness::Right, &angles).unwrap();
-    let measured: Vec<&str> = XrJoint::ALL.into_iter().filter(|x| p.joint(*x).measured).map(XrJoint::as_str).collect();
+    let measured: Vec<&str> = XrJoint::ALL
+        .into_iter()
+        .filter(|x| p.joint(*x).measured)
+        .map(XrJoint::as_str)
+        .collect();
     assert_eq!(
         measured,
         [
-            "thumb_proximal", "thumb_distal", "thumb_tip",
-            "index_proximal", "index_intermediate", "index_distal", "index_tip",
-            "middle_proximal", "middle_intermediate", "middle_distal", "middle_tip",
+            "thumb_proximal",
+            "thumb_distal",
+            "thumb_tip",
+            "index_proximal",
+            "index_intermediate",
+            "index_distal",
+            "index_tip",
+            "middle_proximal",
+            "middle_intermediate",
+            "middle_distal",
+            "middle_tip",
         ]
     );
     // Ring and little copy the middle finger's angles: same joint orientations.
-    for (r, mid) in [(XrJoint::RingDistal, XrJoint::MiddleDistal), (XrJoint::LittleIntermediate, XrJoint::MiddleIntermediate)] {
+    for (r, mid) in [
+        (XrJoint::RingDistal, XrJoint::MiddleDistal),
+        (XrJoint::LittleIntermediate, XrJoint::MiddleIntermediate),
+    ] {
         let (a, b) = (p.joint(r).orientation_xyzw, p.joint(mid).orientation_xyzw);
-        assert!(a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12), "{r}: {a:?} vs {b:?}");
+        assert!(
+            a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12),
+            "{r}: {a:?} vs {b:?}"
+        );
     }
     // A missing DIP angle is Eq 16 of the PIP's.
-    let only_pip = BTreeMap::from([(j("index.mp"), Angle::ZERO), (j("index.pip"), Angle::from_deg(90.0))]);
+    let only_pip = BTreeMap::from([
+        (j("index.mp"), Angle::ZERO),
+        (j("index.pip"), Angle::from_deg(90.0)),
+    ]);
     let p = m.pose(Handedness::Right, &only_pip).unwrap();
-    let d = rotate(p.joint(XrJoint::IndexDistal).orientation_xyzw, [0.0, 0.0, -1.0]);
-    let i = rotate(p.joint(XrJoint::IndexIntermediate).orientation_xyzw, [0.0, 0.0, -1.0]);
-    let between = (d.iter().zip(i).map(|(a, b)| a * b).sum::<f64>()).acos().to_degrees();
+    let d = rotate(
+        p.joint(XrJoint::IndexDistal).orientation_xyzw,
+        [0.0, 0.0, -1.0],
+    );
+    let i = rotate(
+        p.joint(XrJoint::IndexIntermediate).orientation_xyzw,
+        [0.0, 0.0, -1.0],
+    );
+    let between = (d.iter().zip(i).map(|(a, b)| a * b).sum::<f64>())
+        .acos()
+        .to_degrees();
     assert!((between - 53.13).abs() < 0.01, "{between}");
-    assert!(p.joint(XrJoint::IndexIntermediate).measured && !p.joint(XrJoint::IndexDistal).measured);
+    assert!(
+        p.joint(XrJoint::IndexIntermediate).measured && !p.joint(XrJoint::IndexDistal).measured
+    );
 }
 
 #[test]
 fn invalid_input_is_an_error_naming_it() {
     let m = model(&HandPhalanges::new());
-    let angles = BTreeMap::from([(JointName::parse("ring.pip").unwrap(), Angle::from_rad(f64::NAN))]);
+    let angles = BTreeMap::from([(
+        JointName::parse("ring.pip").unwrap(),
+        Angle::from_rad(f64::NAN),
+    )]);
     let e = m.pose(Handedness::Right, &angles).unwrap_err();
     assert!(e.to_string().contains("ring.pip"), "{e}");
     let mut ph = HandPhalanges::new();
-    ph.insert(Finger::Index, PhalanxLengths { mp_mm: Some(40.0), pip_mm: -1.0, dip_mm: 10.0 });
+    ph.insert(
+        Finger::Index,
+        PhalanxLengths {
+            mp_mm: Some(40.0),
+            pip_mm: -1.0,
+            dip_mm: 10.0,
+        },
+    );
     let e = SkeletonModel::new(&HandLayout::default(), &ph, &RestPose::default()).unwrap_err();
     assert!(e.to_string().contains("index bone 1"), "{e}");
-    let rest = RestPose { carpal_fraction: 1.5, ..RestPose::default() };
+    let rest = RestPose {
+        carpal_fraction: 1.5,
+        ..RestPose::default()
+    };
     let e = SkeletonModel::new(&HandLayout::default(), &HandPhalanges::new(), &rest).unwrap_err();
     assert!(e.to_string().contains("carpal_fraction"), "{e}");
-    let layout = HandLayout::new([("index".to_owned(), HandLayout::default().finger("index").unwrap().clone())]).unwrap();
+    let layout = HandLayout::new([(
+        "index".to_owned(),
+        HandLayout::default().finger("index").unwrap().clone(),
+    )])
+    .unwrap();
     let e = SkeletonModel::new(&layout, &HandPhalanges::new(), &RestPose::default()).unwrap_err();
     assert!(e.to_string().contains("no finger thumb"), "{e}");
 }
-
-/// `HandPose` is what the publishers serialise; this keeps the import used.
-#[allow(dead_code)]
-fn _types(_: &HandPose) {}
