@@ -8,6 +8,10 @@
 //! seq,device_time_us,capture_ns,publish_ns,<joint>.theta_rad,<joint>.alpha_rad,<joint>.ok,...,force0_n,force1_n,...
 //! ```
 //!
+//! With `--skeleton openxr` the 26 OpenXR joints follow, nine columns each
+//! (`xr.<joint>.x_m,y_m,z_m` position in metres, `qx,qy,qz,qw` the unit
+//! quaternion, `radius_m`, `measured` 1 or 0; see [`crate::skeleton`]).
+//!
 //! The joints come in name order (as in [`SampleMsg::joints`]), three columns
 //! each; `ok` is `1` or `0`; forces come last, by channel. The joint set and
 //! the number of force channels are fixed by the first sample: a later sample
@@ -38,6 +42,7 @@
 
 use crate::replay::Recording;
 use crate::sidecar::{self, SidecarError};
+use crate::skeleton::{self, SkeletonMsg};
 use crate::{HelloMsg, JointValue, PublishError, Publisher, SampleMsg};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -62,6 +67,8 @@ pub struct CsvRecorder {
     rows: u64,
     /// The `hello` in the sidecar, once one was written.
     hello: Option<HelloMsg>,
+    /// Whether the header has the skeleton's columns (fixed by the first sample).
+    with_skeleton: bool,
 }
 
 impl CsvRecorder {
@@ -82,6 +89,7 @@ impl CsvRecorder {
             batch: String::with_capacity(BATCH_BYTES + 4096),
             rows: 0,
             hello: None,
+            with_skeleton: false,
         };
         sidecar::remove_hello_sidecar(&rec.path).map_err(|e| rec.sidecar_error(&e))?;
         Ok(rec)
@@ -130,7 +138,7 @@ impl CsvRecorder {
         }
     }
 
-    fn start(&mut self, sample: &SampleMsg) -> Result<(), PublishError> {
+    fn start(&mut self, sample: &SampleMsg, with_skeleton: bool) -> Result<(), PublishError> {
         let mut header = FIXED.join(",");
         for name in sample.joints.keys() {
             if !is_column_name(name) {
@@ -145,6 +153,12 @@ impl CsvRecorder {
         for i in 0..sample.forces_n.len() {
             let _ = write!(header, ",force{i}_n");
         }
+        if with_skeleton {
+            for c in skeleton::csv_columns() {
+                let _ = write!(header, ",{c}");
+            }
+        }
+        self.with_skeleton = with_skeleton;
         header.push('\n');
         self.batch.push_str(&header);
         self.layout = Some((
@@ -168,14 +182,14 @@ impl CsvRecorder {
     }
 }
 
-impl Publisher for CsvRecorder {
-    fn name(&self) -> &str {
-        NAME
-    }
-
-    fn publish(&mut self, sample: &SampleMsg, _json: &str) -> Result<(), PublishError> {
+impl CsvRecorder {
+    fn row(
+        &mut self,
+        sample: &SampleMsg,
+        skeleton: Option<&SkeletonMsg>,
+    ) -> Result<(), PublishError> {
         match &self.layout {
-            None => self.start(sample)?,
+            None => self.start(sample, skeleton.is_some())?,
             Some((joints, forces)) => {
                 if *forces != sample.forces_n.len()
                     || joints.len() != sample.joints.len()
@@ -188,6 +202,18 @@ impl Publisher for CsvRecorder {
                         sample.forces_n.len(),
                         joints,
                         forces
+                    )));
+                }
+                if self.with_skeleton != skeleton.is_some() {
+                    return Err(self.other(format!(
+                        "sample {} {} a skeleton; the recording's header {}",
+                        sample.seq,
+                        if skeleton.is_some() { "has" } else { "has no" },
+                        if self.with_skeleton {
+                            "has skeleton columns"
+                        } else {
+                            "has none"
+                        }
                     )));
                 }
             }
@@ -210,12 +236,39 @@ impl Publisher for CsvRecorder {
         for f in &sample.forces_n {
             let _ = write!(b, ",{f}");
         }
+        if let Some(sk) = skeleton {
+            for j in &sk.joints {
+                for v in j.position_m.iter().chain(&j.orientation_xyzw) {
+                    let _ = write!(b, ",{v}");
+                }
+                let _ = write!(b, ",{},{}", j.radius_m, if j.measured { 1 } else { 0 });
+            }
+        }
         b.push('\n');
         self.rows += 1;
         if self.batch.len() >= BATCH_BYTES {
             self.write_batch()?;
         }
         Ok(())
+    }
+}
+
+impl Publisher for CsvRecorder {
+    fn name(&self) -> &str {
+        NAME
+    }
+
+    fn publish(&mut self, sample: &SampleMsg, _json: &str) -> Result<(), PublishError> {
+        self.row(sample, None)
+    }
+
+    fn publish_skeleton(
+        &mut self,
+        sample: &SampleMsg,
+        skeleton: &SkeletonMsg,
+        _json: &str,
+    ) -> Result<(), PublishError> {
+        self.row(sample, Some(skeleton))
     }
 
     fn hello(&mut self, hello: &HelloMsg, _json: &str) -> Result<(), PublishError> {
@@ -458,13 +511,26 @@ fn parse_header(headers: &::csv::StringRecord) -> Result<(Vec<String>, usize), R
         i += 3;
     }
     let mut forces = 0;
-    while i < headers.len() {
+    while i < headers.len() && !headers.get(i).is_some_and(|h| h.starts_with("xr.")) {
         let want = format!("force{forces}_n");
         if headers.get(i) != Some(want.as_str()) {
             return Err(bad(i, format!("<joint>.theta_rad or {want}")));
         }
         forces += 1;
         i += 1;
+    }
+    // The skeleton's columns (`--skeleton openxr`), all or none: a replay
+    // reads the joints and recomputes nothing from them.
+    if i < headers.len() {
+        let want = skeleton::csv_columns();
+        for (k, w) in want.iter().enumerate() {
+            if headers.get(i + k) != Some(w.as_str()) {
+                return Err(bad(i + k, w.clone()));
+            }
+        }
+        if headers.len() != i + want.len() {
+            return Err(bad(i + want.len(), "the end of the header".into()));
+        }
     }
     Ok((joints, forces))
 }

@@ -23,6 +23,17 @@
 //! | `/exoglove/<finger>/<joint>/alpha` | `f` | link angle alpha from the sensor, radians |
 //! | `/exoglove/<finger>/<joint>/ok` | `T` or `F` | whether theta is valid this sample |
 //! | `/exoglove/force/<channel>` | `f` | force-sensor reading, newtons |
+//! | `/exoglove/skeleton/<xr_joint>` | `ffffffffT`/`F` | with `--skeleton openxr`, each of the 26 OpenXR joints (`index_tip`): position x, y, z (metres), orientation qx, qy, qz, qw, radius (metres), measured |
+//!
+//! Besides the samples, these go out as single messages (not bundled):
+//!
+//! | address | type tags | value |
+//! |---|---|---|
+//! | `/exoglove/hello` | `issss` | schema version, software version, device id (hex, `""` before the first connection), firmware (`""` likewise), handedness (`left`/`right`, `""` if unknown); at start, on every connection and recalibration, and about once a second |
+//! | `/exoglove/status` | `TffhhhhT` | connected (`T`/`F`), rate (Hz), latency p99 (us), drops, corrupt frames, reconnects, watchdog trips, stop latched (`T`/`F`); about once a second |
+//!
+//! The full `hello` (the joints, their calibration, the phalanx lengths) is
+//! JSON only (the WebSocket, `--udp-out`).
 //!
 //! `<finger>/<joint>` is the joint name with the dot turned into a slash
 //! (`index.pip` -> `/exoglove/index/pip`). A joint whose reading is invalid
@@ -34,6 +45,7 @@ pub mod message;
 pub mod osc;
 pub mod replay;
 pub mod sidecar;
+pub mod skeleton;
 pub mod udp_json;
 
 pub use crate::csv::{CsvRecorder, RecordingError, read_recording};
@@ -44,6 +56,7 @@ pub use message::{
 pub use osc::OscPublisher;
 pub use replay::{Recording, ReplayClock, ReplayError};
 pub use sidecar::SidecarError;
+pub use skeleton::{SkeletonJointMsg, SkeletonMsg};
 pub use udp_json::UdpJsonPublisher;
 
 /// A sink for published samples. The pipeline thread calls every publisher
@@ -57,6 +70,20 @@ pub trait Publisher: Send {
     /// trailing newline; [`message::sample_json`] makes it), so JSON sinks
     /// need not serialise again.
     fn publish(&mut self, sample: &SampleMsg, json: &str) -> Result<(), PublishError>;
+    /// Publishes one sample with its OpenXR skeleton (`--skeleton openxr`).
+    /// `json` is the tagged `sample` with the `skeleton` member already in
+    /// it ([`skeleton::with_skeleton_json`]). By default the sample goes out
+    /// as [`Publisher::publish`] would send it, with that `json`: JSON sinks
+    /// need nothing more; OSC and CSV add the skeleton's addresses and columns.
+    fn publish_skeleton(
+        &mut self,
+        sample: &SampleMsg,
+        skeleton: &SkeletonMsg,
+        json: &str,
+    ) -> Result<(), PublishError> {
+        let _ = skeleton;
+        self.publish(sample, json)
+    }
     /// Flushes buffered output (called on shutdown and about once a second).
     fn flush(&mut self) -> Result<(), PublishError> {
         Ok(())

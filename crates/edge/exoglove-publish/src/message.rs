@@ -3,10 +3,12 @@
 //! key; times are nanoseconds since the Unix epoch (`_ns`) or device
 //! microseconds (`_us`); angles are radians on the wire (`_rad`).
 //!
-//! Each message has a `"type"` tag: `hello` (once per connection), `sample`
-//! (every frame), `status` (about once a second).
+//! Each message has a `"type"` tag: `hello` (on connection, on every change,
+//! and on the datagram streams about once a second), `sample` (every frame),
+//! `status` (about once a second).
 
 use exoglove_core::{Finger, HandPhalanges, JointName, PhalanxRule};
+pub use exoglove_glove::Handedness;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -93,6 +95,10 @@ pub struct HelloMsg {
     pub joints: Vec<JointInfo>,
     /// Phalanx lengths by finger and phalanx (`{"index": {"mp": 42.9, ...}}`), mm.
     pub phalanx_mm: PhalanxMmJson,
+    /// Which hand the glove is for (the glove description's `handedness`);
+    /// absent in recordings made before it was sent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub handedness: Option<Handedness>,
 }
 
 /// Phalanx lengths as JSON writes them: by finger name, then by the name of
@@ -153,7 +159,14 @@ impl HelloMsg {
             firmware,
             joints,
             phalanx_mm,
+            handedness: None,
         }
+    }
+
+    /// This `hello` saying the glove is for `hand`.
+    pub fn with_handedness(mut self, hand: Handedness) -> HelloMsg {
+        self.handedness = Some(hand);
+        self
     }
 }
 

@@ -1,7 +1,9 @@
 //! OSC over UDP: one bundle per sample (the address space is in the
 //! [crate docs](crate#osc-address-space)). Encoding is the `rosc` crate's.
 
-use crate::{PublishError, Publisher, SampleMsg};
+use crate::skeleton::{SkeletonMsg, osc_address};
+use crate::{HelloMsg, PublishError, Publisher, SampleMsg, StatusMsg};
+use exoglove_skeleton::XrJoint;
 use rosc::{OscBundle, OscMessage, OscPacket, OscTime, OscType};
 use std::collections::HashMap;
 use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
@@ -34,6 +36,8 @@ pub struct OscPublisher {
     socket: UdpSocket,
     target: SocketAddr,
     addrs: HashMap<String, JointAddrs>,
+    /// `/exoglove/skeleton/<joint>`, by `XrHandJointEXT` index.
+    skeleton_addrs: Vec<String>,
     buf: Vec<u8>,
 }
 
@@ -48,6 +52,7 @@ impl OscPublisher {
             socket,
             target,
             addrs: HashMap::new(),
+            skeleton_addrs: XrJoint::ALL.iter().map(|j| osc_address(None, *j)).collect(),
             buf: Vec::with_capacity(1024),
         })
     }
@@ -102,6 +107,85 @@ impl OscPublisher {
     }
 }
 
+impl OscPublisher {
+    /// The bundle for `sample` with its skeleton: [`OscPublisher::bundle`]
+    /// plus `/exoglove/skeleton/<joint>` `ffffffff` and `T`/`F` (position
+    /// x, y, z in metres, quaternion x, y, z, w, radius in metres, measured)
+    /// for each of the 26 joints.
+    pub fn bundle_with_skeleton(
+        &mut self,
+        sample: &SampleMsg,
+        skeleton: &SkeletonMsg,
+    ) -> OscPacket {
+        let mut packet = self.bundle(sample);
+        if let OscPacket::Bundle(b) = &mut packet {
+            for (addr, j) in self.skeleton_addrs.iter().zip(&skeleton.joints) {
+                let mut args = Vec::with_capacity(9);
+                // OSC floats are 32-bit: the narrowing is the format's.
+                #[allow(clippy::cast_possible_truncation)]
+                for v in j
+                    .position_m
+                    .iter()
+                    .chain(&j.orientation_xyzw)
+                    .chain(std::iter::once(&j.radius_m))
+                {
+                    args.push(OscType::Float(*v as f32));
+                }
+                args.push(OscType::Bool(j.measured));
+                b.content.push(message(addr.clone(), args));
+            }
+        }
+        packet
+    }
+
+    fn send_packet(&mut self, packet: &OscPacket) -> Result<(), PublishError> {
+        self.buf.clear();
+        rosc::encoder::encode_into(packet, &mut self.buf).map_err(|e| PublishError::Other {
+            publisher: NAME.to_owned(),
+            message: format!("OSC encoding failed: {e}"),
+        })?;
+        send(&self.socket, &self.buf, self.target, NAME)
+    }
+}
+
+/// `/exoglove/hello` (see the [crate docs](crate#osc-address-space)).
+pub fn hello_message(hello: &HelloMsg) -> OscPacket {
+    let s = |v: &Option<String>| OscType::String(v.clone().unwrap_or_default());
+    let hand = match hello.handedness {
+        Some(exoglove_glove::Handedness::Left) => "left",
+        Some(exoglove_glove::Handedness::Right) => "right",
+        None => "",
+    };
+    message(
+        "/exoglove/hello".to_owned(),
+        vec![
+            OscType::Int(i32::try_from(hello.schema_version).unwrap_or(i32::MAX)),
+            OscType::String(hello.software_version.clone()),
+            s(&hello.device_id),
+            s(&hello.firmware),
+            OscType::String(hand.to_owned()),
+        ],
+    )
+}
+
+/// `/exoglove/status` (see the [crate docs](crate#osc-address-space)).
+pub fn status_message(status: &StatusMsg) -> OscPacket {
+    let long = |v: u64| OscType::Long(i64::try_from(v).unwrap_or(i64::MAX));
+    // OSC floats are 32-bit: the narrowing is the format's.
+    #[allow(clippy::cast_possible_truncation)]
+    let args = vec![
+        OscType::Bool(status.connected),
+        OscType::Float(status.rate_hz as f32),
+        OscType::Float(status.latency_p99_us as f32),
+        long(status.drops),
+        long(status.corrupt_frames),
+        long(status.reconnects),
+        long(status.watchdog_trips),
+        OscType::Bool(status.stop_latched),
+    ];
+    message("/exoglove/status".to_owned(), args)
+}
+
 fn message(addr: String, args: Vec<OscType>) -> OscPacket {
     OscPacket::Message(OscMessage { addr, args })
 }
@@ -122,12 +206,25 @@ impl Publisher for OscPublisher {
 
     fn publish(&mut self, sample: &SampleMsg, _json: &str) -> Result<(), PublishError> {
         let packet = self.bundle(sample);
-        self.buf.clear();
-        rosc::encoder::encode_into(&packet, &mut self.buf).map_err(|e| PublishError::Other {
-            publisher: NAME.to_owned(),
-            message: format!("OSC encoding failed: {e}"),
-        })?;
-        send(&self.socket, &self.buf, self.target, NAME)
+        self.send_packet(&packet)
+    }
+
+    fn publish_skeleton(
+        &mut self,
+        sample: &SampleMsg,
+        skeleton: &SkeletonMsg,
+        _json: &str,
+    ) -> Result<(), PublishError> {
+        let packet = self.bundle_with_skeleton(sample, skeleton);
+        self.send_packet(&packet)
+    }
+
+    fn hello(&mut self, hello: &HelloMsg, _json: &str) -> Result<(), PublishError> {
+        self.send_packet(&hello_message(hello))
+    }
+
+    fn status(&mut self, status: &StatusMsg, _json: &str) -> Result<(), PublishError> {
+        self.send_packet(&status_message(status))
     }
 }
 

@@ -69,6 +69,7 @@ fn hello_for(names: &[String], shift_mm: f64) -> HelloMsg {
                 ("dip".to_owned(), 18.8 + shift_mm),
             ]),
         )]),
+        handedness: None,
     }
 }
 

@@ -157,6 +157,7 @@ fn udp_json_sends_one_tagged_line_per_datagram() {
         firmware: Some("1.2.3".into()),
         joints: vec![],
         phalanx_mm: BTreeMap::new(),
+        handedness: None,
     };
     let status = StatusMsg {
         connected: true,

@@ -117,6 +117,7 @@ fn hello() -> HelloMsg {
             e_max_deg: None,
         }],
         phalanx_mm: BTreeMap::new(),
+        handedness: None,
     }
 }
 
