@@ -61,7 +61,11 @@ fn receive_json(s: &UdpSocket, until: Duration, max: usize) -> Vec<serde_json::V
     let t = Instant::now();
     while t.elapsed() < until && out.len() < max {
         if let Ok(n) = s.recv(&mut buf) {
-            out.push(serde_json::from_slice(&buf[..n]).unwrap());
+            let v: serde_json::Value = serde_json::from_slice(&buf[..n]).unwrap();
+            // `hello` and `status` come too (about once a second): samples only.
+            if v["type"] == "sample" {
+                out.push(v);
+            }
         }
     }
     out

@@ -15,6 +15,8 @@
 //! * [`state`]: the live session's state (calibrations in use, device,
 //!   recording) and the `hello` the dashboard and the recording's sidecar
 //!   announce.
+//! * [`streams`]: `hello` and `status` on the datagram streams, and the
+//!   OpenXR skeleton stage (`--skeleton openxr`).
 //! * [`safety`]: the host's side of the glove's Stop latch: a Stop it did
 //!   not send stops it commanding; only a user's Rearm lifts it.
 //!
@@ -27,6 +29,7 @@ pub mod pipeline;
 pub mod profile;
 pub mod safety;
 pub mod state;
+pub mod streams;
 
 pub use pipeline::{Actuator, Connector, Pipeline, PipelineConfig, PipelineReport, Smoothing};
 pub use profile::{Profile, ProfileError, ProfileStore};

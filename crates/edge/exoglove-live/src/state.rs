@@ -155,6 +155,7 @@ impl LiveState {
             dev.firmware,
             joints,
         )
+        .with_handedness(self.desc.handedness)
     }
 
     /// Installs calibrations: the pipeline measures with them from its next

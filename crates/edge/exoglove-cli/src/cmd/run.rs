@@ -105,6 +105,9 @@ pub struct RunArgs {
     /// next to the error against the simulator's truth.
     #[arg(long)]
     pub expected_error: bool,
+    /// Stream options (`--skeleton`).
+    #[command(flatten)]
+    pub streams: super::run_streams::StreamArgs,
 }
 
 /// Prints a status line to stderr every interval.
@@ -112,6 +115,8 @@ struct StatusLine {
     quiet: bool,
     hub: Option<Hub>,
     state: Arc<LiveState>,
+    /// `hello` and `status` on the datagram streams.
+    announcer: exoglove_live::streams::Announcer,
 }
 
 impl Observer for StatusLine {
@@ -119,6 +124,7 @@ impl Observer for StatusLine {
         if let Some(h) = &self.hub {
             h.set_status(s.clone());
         }
+        self.announcer.status(s);
         if !self.quiet {
             let safety = match (s.stop_latched, s.watchdog_trips) {
                 (false, 0) => String::new(),
@@ -333,7 +339,8 @@ fn build(args: &RunArgs, c: Checked) -> Result<Session> {
         ..SessionConfig::default()
     };
     let hub = (!args.no_web).then(Hub::new);
-    let state = Arc::new(live_state(c.desc, hub.as_ref())?);
+    let announcer = super::run_streams::announcer(args.osc.as_deref(), args.udp_out.as_deref())?;
+    let state = Arc::new(live_state(c.desc, hub.as_ref(), &announcer)?);
     let force_pause = args.force_feedback.then(PauseLease::default);
     let (safety, inbox) = safety_channel();
     let control = LiveControl {
@@ -366,13 +373,14 @@ fn build(args: &RunArgs, c: Checked) -> Result<Session> {
             args.device
         ),
     }
-    let publishers = publishers(args, &state, hub.as_ref())?;
+    let publishers = publishers(args, &state, hub.as_ref(), &announcer)?;
     let force = force_loop(args, &state, force_pause)?;
     let cfg = pipeline_config(args, c.smoothing, c.duration, session_cfg);
     let observer = StatusLine {
         quiet: args.quiet,
         hub,
         state: Arc::clone(&state),
+        announcer,
     };
     let pipeline = pipeline(state.hand(), publishers, observer, cfg, force, inbox);
     Ok(Session {
@@ -423,13 +431,20 @@ fn pipeline_config(
 }
 
 /// The live state of a session on `desc`, announcing its `hello` to the
-/// dashboard's hub when there is one.
-fn live_state(desc: GloveDescription, hub: Option<&Hub>) -> Result<LiveState> {
+/// dashboard's hub when there is one and to the datagram streams.
+fn live_state(
+    desc: GloveDescription,
+    hub: Option<&Hub>,
+    announcer: &exoglove_live::streams::Announcer,
+) -> Result<LiveState> {
     let state = LiveState::new(desc)?;
-    Ok(match hub.cloned() {
-        Some(sink) => state.with_hello_sink(Box::new(move |hello| sink.set_hello(hello))),
-        None => state,
-    })
+    let (hub, streams) = (hub.cloned(), announcer.clone());
+    Ok(state.with_hello_sink(Box::new(move |hello| {
+        if let Some(h) = &hub {
+            h.set_hello(hello.clone());
+        }
+        streams.hello(hello);
+    })))
 }
 
 /// One line on the smoothing in use.
@@ -576,22 +591,17 @@ fn calibrate_on_sim(
     Ok(())
 }
 
-/// OSC, UDP JSON, the CSV recording (with its `hello` sidecar) and the
-/// dashboard's stream, as asked.
+/// OSC and UDP JSON (behind `announcer`), the CSV recording (with its
+/// `hello` sidecar) and the dashboard's stream, as asked; behind the
+/// skeleton stage with `--skeleton`.
 fn publishers(
     args: &RunArgs,
-    state: &LiveState,
+    state: &Arc<LiveState>,
     hub: Option<&Hub>,
+    announcer: &exoglove_live::streams::Announcer,
 ) -> Result<Vec<Box<dyn Publisher>>> {
-    let mut publishers: Vec<Box<dyn Publisher>> = Vec::new();
-    if let Some(t) = &args.osc {
-        publishers.push(Box::new(exoglove_publish::osc::OscPublisher::new(t)?));
-    }
-    if let Some(t) = &args.udp_out {
-        publishers.push(Box::new(exoglove_publish::udp_json::UdpJsonPublisher::new(
-            t,
-        )?));
-    }
+    let mut publishers: Vec<Box<dyn Publisher>> = vec![Box::new(announcer.publisher())];
+    announcer.hello(state.hello());
     if let Some(p) = &args.record {
         let mut rec = exoglove_publish::csv::CsvRecorder::create(p)?;
         // The calibration the recording is measured with, beside it
@@ -604,7 +614,7 @@ fn publishers(
         h.set_hello(state.hello());
         publishers.push(Box::new(h.publisher()));
     }
-    Ok(publishers)
+    super::run_streams::arrange(&args.streams, state, publishers)
 }
 
 /// The force loop with `--force-feedback`: the scene and settings read,

@@ -1,0 +1,62 @@
+//! `exoglove run`'s stream options (flattened into [`super::run::RunArgs`])
+//! and how the publishers are arranged behind them: the datagram streams
+//! (`--udp-out`, `--osc`) behind an [`Announcer`] that gives them `hello` and
+//! `status`, and, with `--skeleton openxr`, every publisher behind the
+//! skeleton stage.
+
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
+use exoglove_live::LiveState;
+use exoglove_live::streams::{Announcer, SkeletonStage};
+use exoglove_publish::Publisher;
+use std::sync::Arc;
+
+/// A hand-skeleton format to add to every sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SkeletonFormat {
+    /// The 26 joints of OpenXR's XR_EXT_hand_tracking: position (m),
+    /// orientation (unit quaternion x, y, z, w), radius (m), measured.
+    Openxr,
+}
+
+/// Stream options of `exoglove run`.
+#[derive(Debug, Args, Clone, Default)]
+pub struct StreamArgs {
+    /// Add the hand skeleton to every sample on every stream (WebSocket and
+    /// UDP JSON `skeleton`, OSC `/exoglove/skeleton/<joint>`, CSV `xr.*`
+    /// columns). Off by default: the stream stays small.
+    #[arg(long, value_name = "FORMAT", value_enum)]
+    pub skeleton: Option<SkeletonFormat>,
+}
+
+/// The announcer over the datagram streams `--osc` and `--udp-out` ask for
+/// (none: an announcer with nothing to send to).
+pub fn announcer(osc: Option<&str>, udp_out: Option<&str>) -> Result<Announcer> {
+    let mut publishers: Vec<Box<dyn Publisher>> = Vec::new();
+    if let Some(t) = osc {
+        publishers.push(Box::new(
+            exoglove_publish::osc::OscPublisher::new(t).context("--osc")?,
+        ));
+    }
+    if let Some(t) = udp_out {
+        publishers.push(Box::new(
+            exoglove_publish::udp_json::UdpJsonPublisher::new(t).context("--udp-out")?,
+        ));
+    }
+    Ok(Announcer::new(publishers))
+}
+
+/// `publishers` as the pipeline gets them: as they are, or behind the
+/// skeleton stage with `--skeleton`.
+pub fn arrange(
+    args: &StreamArgs,
+    state: &Arc<LiveState>,
+    publishers: Vec<Box<dyn Publisher>>,
+) -> Result<Vec<Box<dyn Publisher>>> {
+    Ok(match args.skeleton {
+        None => publishers,
+        Some(SkeletonFormat::Openxr) => vec![Box::new(
+            SkeletonStage::new(publishers, Arc::clone(state)).context("--skeleton openxr")?,
+        )],
+    })
+}

@@ -1,0 +1,192 @@
+//! `hello`/`status` on the datagram streams and `--skeleton openxr`, through
+//! the real CLI on the simulated glove.
+
+use std::io::{BufRead, BufReader};
+use std::net::UdpSocket;
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+struct Kill(Child);
+impl Drop for Kill {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// `exoglove run ARGS`, its stderr lines in a channel.
+fn run(args: &[&str]) -> (Kill, mpsc::Receiver<String>) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_exoglove"))
+        .arg("run")
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let err = child.stderr.take().unwrap();
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(err).lines().map_while(Result::ok) {
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    (Kill(child), rx)
+}
+
+/// Waits (generously: the simulated calibration comes first) for a stderr
+/// line starting with `prefix`.
+fn wait_for(lines: &mpsc::Receiver<String>, prefix: &str) {
+    let deadline = Instant::now() + Duration::from_secs(120);
+    let mut seen = Vec::new();
+    while Instant::now() < deadline {
+        match lines.recv_timeout(Duration::from_millis(200)) {
+            Ok(l) if l.starts_with(prefix) => return,
+            Ok(l) => seen.push(l),
+            Err(mpsc::RecvTimeoutError::Timeout) => {}
+            Err(mpsc::RecvTimeoutError::Disconnected) => break,
+        }
+    }
+    panic!("no {prefix:?} line; stderr: {seen:#?}");
+}
+
+fn recv_json(s: &UdpSocket) -> Option<serde_json::Value> {
+    let mut buf = vec![0u8; 65_536];
+    let n = s.recv(&mut buf).ok()?;
+    Some(serde_json::from_slice(&buf[..n]).unwrap())
+}
+
+/// A loopback port nobody listens on yet.
+fn free_port() -> String {
+    let s = UdpSocket::bind("127.0.0.1:0").unwrap();
+    s.local_addr().unwrap().to_string()
+}
+
+#[test]
+fn a_udp_client_started_after_the_stream_began_gets_hello_within_1_5_s() {
+    let addr = free_port();
+    let (_run, lines) = run(&[
+        "--device",
+        "sim",
+        "--no-web",
+        "--duration",
+        "60",
+        "--udp-out",
+        &addr,
+    ]);
+    // The stream has begun: the pipeline has printed a status line.
+    wait_for(&lines, "status:");
+    let rx = UdpSocket::bind(&addr).unwrap();
+    rx.set_read_timeout(Some(Duration::from_millis(100)))
+        .unwrap();
+    let t = Instant::now();
+    let mut hello = None;
+    let mut samples = 0;
+    let mut status = None;
+    while t.elapsed() < Duration::from_secs(4) && (hello.is_none() || status.is_none()) {
+        let Some(v) = recv_json(&rx) else { continue };
+        match v["type"].as_str() {
+            Some("hello") if hello.is_none() => hello = Some((t.elapsed(), v)),
+            Some("status") if status.is_none() => status = Some(v),
+            Some("sample") => samples += 1,
+            _ => {}
+        }
+    }
+    let (after, hello) = hello.expect("no hello within 4 s");
+    assert!(
+        after <= Duration::from_millis(1500),
+        "hello after {after:?}"
+    );
+    assert_eq!(hello["handedness"], "right", "{hello}");
+    assert!(
+        hello["device_id"].as_str().is_some_and(|s| !s.is_empty()),
+        "{hello}"
+    );
+    assert!(
+        hello["joints"].as_array().is_some_and(|j| j.len() == 8),
+        "{hello}"
+    );
+    let status = status.expect("no status within 4 s");
+    assert_eq!(status["connected"], true, "{status}");
+    assert!(status["drops"].is_u64(), "{status}");
+    assert!(samples > 0);
+}
+
+#[test]
+fn skeleton_openxr_adds_26_joint_poses_to_the_stream_and_the_recording() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("s.csv");
+    let rx = UdpSocket::bind("127.0.0.1:0").unwrap();
+    rx.set_read_timeout(Some(Duration::from_millis(100)))
+        .unwrap();
+    let addr = rx.local_addr().unwrap().to_string();
+    let (mut run, lines) = run(&[
+        "--device",
+        "sim",
+        "--no-web",
+        "--duration",
+        "4",
+        "--skeleton",
+        "openxr",
+        "--udp-out",
+        &addr,
+        "--record",
+        csv.to_str().unwrap(),
+    ]);
+    wait_for(&lines, "status:");
+    let t = Instant::now();
+    let mut hello = None;
+    let mut sample = None;
+    while t.elapsed() < Duration::from_secs(10) && (hello.is_none() || sample.is_none()) {
+        let Some(v) = recv_json(&rx) else { continue };
+        match v["type"].as_str() {
+            Some("hello") => hello = Some(v),
+            Some("sample") => sample = Some(v),
+            _ => {}
+        }
+    }
+    let (hello, sample) = (hello.expect("hello"), sample.expect("sample"));
+    let sk = &sample["skeleton"];
+    assert_eq!(sk["space"], "openxr");
+    assert_eq!(sk["handedness"], "right");
+    let joints = sk["joints"].as_array().unwrap();
+    assert_eq!(joints.len(), 26);
+    let j = |name: &str| joints.iter().find(|j| j["name"] == name).unwrap();
+    let pos = |name: &str| -> Vec<f64> {
+        j(name)["position_m"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    let dist = |a: &str, b: &str| -> f64 {
+        pos(a)
+            .iter()
+            .zip(pos(b))
+            .map(|(x, y)| (x - y).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    // The bones are the calibrated phalanges of the hello.
+    let mp_mm = hello["phalanx_mm"]["index"]["mp"].as_f64().unwrap();
+    let pip_mm = hello["phalanx_mm"]["index"]["pip"].as_f64().unwrap();
+    assert!((dist("index_proximal", "index_intermediate") - mp_mm * 1e-3).abs() < 1e-9);
+    assert!((dist("index_intermediate", "index_distal") - pip_mm * 1e-3).abs() < 1e-9);
+    assert_eq!(j("index_tip")["measured"], true);
+    assert_eq!(j("ring_tip")["measured"], false);
+    assert_eq!(j("palm")["measured"], false);
+    // The run ends by itself; the recording has the skeleton's columns.
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while run.0.try_wait().unwrap().is_none() {
+        assert!(Instant::now() < deadline, "run did not end");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header = text.lines().next().unwrap();
+    assert!(header.contains(",xr.index_tip.x_m,"), "{header}");
+    let rec = exoglove_publish::read_recording(&csv).unwrap();
+    assert!(!rec.samples.is_empty());
+}
