@@ -136,6 +136,7 @@ fn hello() -> HelloMsg {
             })
             .collect(),
         phalanx_mm: BTreeMap::new(),
+        handedness: None,
     }
 }
 

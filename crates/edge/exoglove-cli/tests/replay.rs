@@ -334,6 +334,7 @@ fn a_run_recording_replays_with_its_sidecar_hello_on_the_dashboard() {
             })
             .collect(),
         phalanx_mm: table.phalanx_mm,
+        handedness: None,
     };
     write_hello_sidecar(&csv, &recorded).unwrap();
 
@@ -444,6 +445,7 @@ fn a_corrupt_or_foreign_sidecar_is_refused_naming_the_file() {
             e_max_deg: None,
         }],
         phalanx_mm: BTreeMap::new(),
+        handedness: None,
     };
     for (text, why) in [
         (
