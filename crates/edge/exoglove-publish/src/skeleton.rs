@@ -49,10 +49,11 @@ impl SkeletonMsg {
                 .iter()
                 .map(|j| {
                     let p = pose.joint(*j);
+                    // `+ 0.0` turns -0.0 into 0.0: the JSON reads `0.0`.
                     SkeletonJointMsg {
                         name: j.as_str().to_owned(),
-                        position_m: p.position_m,
-                        orientation_xyzw: p.orientation_xyzw,
+                        position_m: p.position_m.map(|v| v + 0.0),
+                        orientation_xyzw: p.orientation_xyzw.map(|v| v + 0.0),
                         radius_m: p.radius_m,
                         measured: p.measured,
                     }
