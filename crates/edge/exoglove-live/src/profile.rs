@@ -385,6 +385,8 @@ impl Profile {
 #[derive(Debug, Clone)]
 pub struct ProfileStore {
     root: PathBuf,
+    /// One of two gloves of each user ([`ProfileStore::with_hand`]).
+    hand: Option<String>,
 }
 
 /// Checks that `user` can name a profile directory.
@@ -414,7 +416,17 @@ impl ProfileStore {
                     .map(|d| d.data_dir().to_owned())
             })
             .unwrap_or_else(|| PathBuf::from(".exoglove"));
-        ProfileStore { root }
+        ProfileStore { root, hand: None }
+    }
+
+    /// This store for one of two gloves of a user (`left`, `right` or a
+    /// device's name): its profiles live in `profiles/USER/hands/HAND/`, so
+    /// two gloves of one user never overwrite each other's profile.
+    // todo: `exoglove profiles` lists only the one-glove profiles.
+    pub fn with_hand(mut self, hand: &str) -> Result<ProfileStore, ProfileError> {
+        valid_user(hand)?;
+        self.hand = Some(hand.to_owned());
+        Ok(self)
     }
 
     /// The root directory.
@@ -463,7 +475,11 @@ impl ProfileStore {
 
     /// The directory of `user`'s profiles (not checked).
     fn user_dir(&self, user: &str) -> PathBuf {
-        self.root.join("profiles").join(user)
+        let dir = self.root.join("profiles").join(user);
+        match &self.hand {
+            Some(h) => dir.join("hands").join(h),
+            None => dir,
+        }
     }
 
     /// Checks, before any work, that profiles of `user` can be saved here:
@@ -488,7 +504,7 @@ impl ProfileStore {
     /// The latest profile of `user`.
     pub fn latest(&self, user: &str) -> Result<(PathBuf, Profile), ProfileError> {
         valid_user(user)?;
-        let dir = self.root.join("profiles").join(user);
+        let dir = self.user_dir(user);
         let path = dir.join("latest.json");
         if !path.exists() {
             return Err(ProfileError::NotFound {
@@ -527,7 +543,7 @@ impl ProfileStore {
     /// `latest.json`, which repeats the newest).
     pub fn history(&self, user: &str) -> Result<Vec<PathBuf>, ProfileError> {
         valid_user(user)?;
-        let dir = self.root.join("profiles").join(user);
+        let dir = self.user_dir(user);
         let entries = std::fs::read_dir(&dir).map_err(|source| match source.kind() {
             std::io::ErrorKind::NotFound => ProfileError::NotFound {
                 user: user.to_owned(),

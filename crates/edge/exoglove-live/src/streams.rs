@@ -279,3 +279,75 @@ impl Publisher for SkeletonStage {
         Ok(())
     }
 }
+
+/// Two hands in one run: every sample's joint names prefixed by the hand
+/// (`left.index.pip`), so that both hands' streams can share a target.
+pub struct PrefixStage {
+    prefix: String,
+    inner: Vec<Box<dyn Publisher>>,
+}
+
+impl PrefixStage {
+    /// Joint names `PREFIX.finger.joint` for the publishers `inner`.
+    pub fn new(prefix: impl Into<String>, inner: Vec<Box<dyn Publisher>>) -> PrefixStage {
+        PrefixStage {
+            prefix: prefix.into(),
+            inner,
+        }
+    }
+
+    fn renamed(&self, sample: &SampleMsg) -> SampleMsg {
+        let mut s = sample.clone();
+        s.joints = sample
+            .joints
+            .iter()
+            .map(|(k, v)| (format!("{}.{k}", self.prefix), *v))
+            .collect();
+        s
+    }
+}
+
+impl Publisher for PrefixStage {
+    fn name(&self) -> &str {
+        "hand-prefix"
+    }
+
+    fn publish(&mut self, sample: &SampleMsg, _json: &str) -> Result<(), PublishError> {
+        let s = self.renamed(sample);
+        let json = exoglove_publish::message::sample_json(&s);
+        let mut first_err = None;
+        for p in &mut self.inner {
+            if let Err(e) = p.publish(&s, &json) {
+                first_err.get_or_insert(e);
+            }
+        }
+        first_err.map_or(Ok(()), Err)
+    }
+
+    fn publish_skeleton(
+        &mut self,
+        sample: &SampleMsg,
+        skeleton: &SkeletonMsg,
+        _json: &str,
+    ) -> Result<(), PublishError> {
+        let s = self.renamed(sample);
+        let json = with_skeleton_json(&exoglove_publish::message::sample_json(&s), skeleton);
+        let mut first_err = None;
+        for p in &mut self.inner {
+            if let Err(e) = p.publish_skeleton(&s, skeleton, &json) {
+                first_err.get_or_insert(e);
+            }
+        }
+        first_err.map_or(Ok(()), Err)
+    }
+
+    fn flush(&mut self) -> Result<(), PublishError> {
+        let mut first_err = None;
+        for p in &mut self.inner {
+            if let Err(e) = p.flush() {
+                first_err.get_or_insert(e);
+            }
+        }
+        first_err.map_or(Ok(()), Err)
+    }
+}
