@@ -24,6 +24,10 @@ pub struct DemoArgs {
     /// Seed of the simulated glove.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Simulated gloves: 1 (a right hand) or 2 (both hands; the dashboard
+    /// shows the right one).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
+    pub hands: u8,
 }
 
 /// Fails early, with advice that fits `demo` (which always serves the
@@ -74,5 +78,26 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         quiet: false,
         expected_error: true,
         streams: Default::default(),
+        hands: crate::cmd::run_hands::HandsArgs {
+            entries: demo_hands(args.hands),
+            ..Default::default()
+        },
     })
+}
+
+/// The simulated gloves of `--hands N`: none for one (the plain run), a
+/// right and a left one for two.
+fn demo_hands(n: u8) -> Vec<crate::cmd::run_hands::HandEntry> {
+    use exoglove_glove::Handedness;
+    if n < 2 {
+        return Vec::new();
+    }
+    [Handedness::Right, Handedness::Left]
+        .into_iter()
+        .map(|hand| crate::cmd::run_hands::HandEntry {
+            hand,
+            device: "sim".into(),
+            glove: None,
+        })
+        .collect()
 }

@@ -11,6 +11,7 @@ pub mod model;
 pub mod profiles;
 pub mod replay;
 pub mod run;
+pub mod run_hands;
 pub mod run_streams;
 pub mod sim;
 pub mod stop;

@@ -33,7 +33,12 @@ use std::time::Duration;
 #[derive(Debug, Args, Clone)]
 pub struct RunArgs {
     /// The glove: serial:PATH, udp:HOST:PORT, or sim (an in-process simulated glove on a pseudo-terminal).
-    #[arg(long, value_name = "DEVICE")]
+    #[arg(
+        long,
+        value_name = "DEVICE",
+        required_unless_present = "hands",
+        default_value = ""
+    )]
     pub device: String,
     /// Glove description (TOML); default: the shipped one.
     #[arg(long, value_name = "FILE")]
@@ -108,6 +113,9 @@ pub struct RunArgs {
     /// Stream options (`--skeleton`).
     #[command(flatten)]
     pub streams: super::run_streams::StreamArgs,
+    /// Two gloves (`--hands`).
+    #[command(flatten)]
+    pub hands: super::run_hands::HandsArgs,
 }
 
 /// Prints a status line to stderr every interval.
@@ -221,6 +229,9 @@ pub fn run(args: &RunArgs) -> Result<()> {
     // Signal handlers and the panic hook first, so no moment of the run
     // ends without the vent path; then what must hold before any work.
     let stop = live::ctrl_c_flag();
+    if let Some(both) = super::run_hands::dispatch(args) {
+        return both;
+    }
     preflight(args)?;
     let checked = check(args)?;
     let spec = checked.spec.clone();
@@ -260,7 +271,7 @@ fn vent_after_error(spec: &DeviceSpec) {
 /// there) and the `--record` file can be created.
 fn preflight(args: &RunArgs) -> Result<()> {
     if let Some(user) = &args.user {
-        let store = ProfileStore::new(args.profile_dir.clone());
+        let store = super::run_hands::store(args)?;
         live::preflight::profile_dir_writable(&store, user)?;
     }
     if let Some(p) = &args.record {
@@ -272,8 +283,8 @@ fn preflight(args: &RunArgs) -> Result<()> {
 /// Checks the arguments and reads the files they name, before anything starts.
 fn check(args: &RunArgs) -> Result<Checked> {
     let spec: DeviceSpec = args.device.parse()?;
-    let desc = live::load_glove(args.glove.as_deref())?;
-    let store = ProfileStore::new(args.profile_dir.clone());
+    let desc = super::run_hands::glove_for(args, live::load_glove(args.glove.as_deref())?);
+    let store = super::run_hands::store(args)?;
     let duration = duration(args.duration_s)?;
     if args.rate_hz == 0 || args.rate_hz > 20_000 {
         bail!("--rate must be 1..=20000 Hz, got {}", args.rate_hz);
@@ -614,7 +625,12 @@ fn publishers(
         h.set_hello(state.hello());
         publishers.push(Box::new(h.publisher()));
     }
-    super::run_streams::arrange(&args.streams, state, publishers)
+    super::run_streams::arrange(
+        &args.streams,
+        super::run_hands::prefix(args),
+        state,
+        publishers,
+    )
 }
 
 /// The force loop with `--force-feedback`: the scene and settings read,

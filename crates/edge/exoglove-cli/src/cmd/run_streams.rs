@@ -7,7 +7,7 @@
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use exoglove_live::LiveState;
-use exoglove_live::streams::{Announcer, SkeletonStage};
+use exoglove_live::streams::{Announcer, PrefixStage, SkeletonStage};
 use exoglove_publish::Publisher;
 use std::sync::Arc;
 
@@ -47,12 +47,28 @@ pub fn announcer(osc: Option<&str>, udp_out: Option<&str>) -> Result<Announcer> 
 }
 
 /// `publishers` as the pipeline gets them: as they are, or behind the
-/// skeleton stage with `--skeleton`.
+/// skeleton stage with `--skeleton`; in a two-glove run, the datagram
+/// streams behind the stage that prefixes joint names with `prefix` (each
+/// hand records its own file, whose sidecar names the hand).
+// todo: the dashboard's page reads `finger.joint` names only, so its stream
+// is left unprefixed.
 pub fn arrange(
     args: &StreamArgs,
+    prefix: Option<&str>,
     state: &Arc<LiveState>,
     publishers: Vec<Box<dyn Publisher>>,
 ) -> Result<Vec<Box<dyn Publisher>>> {
+    let publishers = match prefix {
+        None => publishers,
+        Some(p) => {
+            let (web, rest): (Vec<_>, Vec<_>) = publishers
+                .into_iter()
+                .partition(|x| matches!(x.name(), "websocket" | "csv"));
+            let mut v: Vec<Box<dyn Publisher>> = vec![Box::new(PrefixStage::new(p, rest))];
+            v.extend(web);
+            v
+        }
+    };
     Ok(match args.skeleton {
         None => publishers,
         Some(SkeletonFormat::Openxr) => vec![Box::new(
