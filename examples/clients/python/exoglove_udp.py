@@ -127,6 +127,7 @@ class Sample:
         "ok",
         "forces_n",
         "force",
+        "fingertips_m",
         "raw",
     )
 
@@ -149,12 +150,31 @@ class Sample:
         self.forces_n = [_num(f) for f in forces]
         #: Force-feedback state (``exoglove run --force-feedback``), or None.
         self.force = msg.get("force")
+        #: With ``exoglove run --skeleton openxr``: each fingertip's position
+        #: in OpenXR hand space (metres; +Y up, -Z forward), by finger.
+        self.fingertips_m = _fingertips(msg.get("skeleton"))
         #: The whole decoded message, for fields this client does not know.
         self.raw = msg
 
     def valid_theta_rad(self):
         """theta of the joints whose reading is valid this sample."""
         return {k: v for k, v in self.theta_rad.items() if self.ok[k]}
+
+
+_FINGERS = ("thumb", "index", "middle", "ring", "little")
+
+
+def _fingertips(skeleton):
+    if not isinstance(skeleton, dict) or not isinstance(skeleton.get("joints"), list):
+        return {}
+    tips = {}
+    for j in skeleton["joints"]:
+        name = j.get("name", "") if isinstance(j, dict) else ""
+        finger, _, part = name.partition("_")
+        p = j.get("position_m") if part == "tip" else None
+        if finger in _FINGERS and isinstance(p, list) and len(p) == 3:
+            tips[finger] = [_num(v) for v in p]
+    return tips
 
 
 def _uint(v):
@@ -336,6 +356,11 @@ def _sample_line(s, hello=None):
     line = "  ".join(parts) + "  [deg]"
     if s.forces_n:
         line += "  forces " + " ".join("--" if f is None else f"{f:.2f}" for f in s.forces_n) + " N"
+    if s.fingertips_m:
+        line += "  tips " + " ".join(
+            f"{f} ({' '.join('--' if v is None else f'{v * 1e3:.1f}' for v in p)})"
+            for f, p in s.fingertips_m.items()
+        ) + " mm"
     return line
 
 
@@ -351,6 +376,8 @@ def _sample_json(s):
     }
     if s.force is not None:
         out["force"] = s.force
+    if s.fingertips_m:
+        out["fingertips_m"] = s.fingertips_m
     return out
 
 

@@ -190,3 +190,54 @@ fn skeleton_openxr_adds_26_joint_poses_to_the_stream_and_the_recording() {
     let rec = exoglove_publish::read_recording(&csv).unwrap();
     assert!(!rec.samples.is_empty());
 }
+
+#[test]
+fn the_python_udp_receiver_prints_fingertip_positions() {
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../examples/clients/python/exoglove_udp.py");
+    let mut client = Kill(
+        Command::new("python3")
+            .arg(&script)
+            .args(["--port", "0", "--count", "50", "--json", "--timeout", "90"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let mut line = String::new();
+    BufReader::new(client.0.stderr.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let port = line.trim().rsplit(':').next().unwrap().to_owned();
+    let to = format!("127.0.0.1:{port}");
+    let (_run, _lines) = run(&[
+        "--device",
+        "sim",
+        "--no-web",
+        "-q",
+        "--duration",
+        "30",
+        "--skeleton",
+        "openxr",
+        "--udp-out",
+        &to,
+    ]);
+    let out = BufReader::new(client.0.stdout.take().unwrap());
+    let mut tips = None;
+    for l in out.lines().map_while(Result::ok) {
+        let v: serde_json::Value = serde_json::from_str(&l).unwrap();
+        if v["type"] == "sample" {
+            tips = Some(v["fingertips_m"].clone());
+            break;
+        }
+    }
+    let tips = tips.expect("no sample printed");
+    for finger in ["thumb", "index", "middle", "ring", "little"] {
+        let p = tips[finger]
+            .as_array()
+            .unwrap_or_else(|| panic!("{finger}: {tips}"));
+        assert_eq!(p.len(), 3);
+        // Forward of the wrist: hand space's -Z.
+        assert!(p[2].as_f64().unwrap() < 0.0, "{finger}: {tips}");
+    }
+}
