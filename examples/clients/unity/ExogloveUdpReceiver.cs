@@ -29,6 +29,12 @@
 //
 // Units: radians everywhere (as on the wire); degrees only at Unity's Quaternion.AngleAxis, which
 // takes degrees.
+//
+// OpenXR skeleton (`exoglove run --skeleton openxr`): assign Transforms to OpenXR joint names
+// (index_proximal, index_intermediate, ..., see XR_EXT_hand_tracking) in xrBones, all children of
+// one Transform that stands for exoglove's hand space (origin at the wrist); each gets the joint's
+// local position and rotation every frame. OpenXR is right-handed and Unity left-handed: a position
+// (x, y, z) becomes (x, y, -z) and a rotation (x, y, z, w) becomes (-x, -y, z, w).
 
 using System;
 using System.Collections.Generic;
@@ -62,6 +68,32 @@ namespace Exoglove
         [NonSerialized] public bool hasRest;
     }
 
+    /// <summary>One Transform driven by one OpenXR joint pose (`--skeleton openxr`).</summary>
+    [Serializable]
+    public class XrBone
+    {
+        [Tooltip("OpenXR joint name, e.g. index_proximal")]
+        public string joint = "index_proximal";
+
+        [Tooltip("A child of the hand-space Transform; its local position and rotation are set every frame")]
+        public Transform bone;
+    }
+
+    /// <summary>One OpenXR joint pose of a sample, in exoglove's (OpenXR's, right-handed) hand space.</summary>
+    public struct XrJointPose
+    {
+        public double X, Y, Z;       // metres
+        public double Qx, Qy, Qz, Qw; // unit quaternion
+        public double RadiusM;
+        public bool Measured;
+
+        /// <summary>The position in Unity's left-handed axes.</summary>
+        public Vector3 UnityPosition() { return new Vector3((float)X, (float)Y, (float)-Z); }
+
+        /// <summary>The rotation in Unity's left-handed axes.</summary>
+        public Quaternion UnityRotation() { return new Quaternion((float)-Qx, (float)-Qy, (float)Qz, (float)Qw); }
+    }
+
     /// <summary>One joint's value in a sample (radians).</summary>
     public struct JointValue
     {
@@ -82,6 +114,10 @@ namespace Exoglove
         public ulong PublishNs;
         public readonly Dictionary<string, JointValue> Joints = new Dictionary<string, JointValue>();
         public double[] ForcesN = new double[0];
+        /// <summary>The OpenXR joint poses by joint name (empty without `--skeleton openxr`).</summary>
+        public readonly Dictionary<string, XrJointPose> Skeleton = new Dictionary<string, XrJointPose>();
+        /// <summary>"left" or "right" with a skeleton, else null.</summary>
+        public string SkeletonHandedness;
     }
 
     /// <summary>Receives exoglove's UDP JSON lines and poses finger bones from them.</summary>
@@ -96,6 +132,9 @@ namespace Exoglove
 
         [Header("Bones")]
         public List<JointBone> bones = new List<JointBone>();
+
+        [Header("OpenXR skeleton (exoglove run --skeleton openxr)")]
+        public List<XrBone> xrBones = new List<XrBone>();
 
         readonly object gate = new object();
         // Guarded by gate:
@@ -192,6 +231,15 @@ namespace Exoglove
                 // Degrees only here: Quaternion.AngleAxis takes degrees.
                 float deg = (float)(theta * Mathf.Rad2Deg) + b.offsetDegrees;
                 b.bone.localRotation = b.restRotation * Quaternion.AngleAxis(deg, b.axis);
+            }
+            ExogloveSample s;
+            if (xrBones.Count == 0 || !TryGetLatest(out s)) return;
+            foreach (var x in xrBones)
+            {
+                XrJointPose p;
+                if (x == null || x.bone == null || !s.Skeleton.TryGetValue(x.joint ?? "", out p)) continue;
+                x.bone.localPosition = p.UnityPosition();
+                x.bone.localRotation = p.UnityRotation();
             }
         }
 
@@ -381,7 +429,44 @@ namespace Exoglove
                     s.ForcesN[i] = n != null ? n.ToDouble() : double.NaN;
                 }
             }
+            object skeleton;
+            if (msg.TryGetValue("skeleton", out skeleton) && !TryReadSkeleton(skeleton as Dictionary<string, object>, s))
+                return false;
             sample = s;
+            return true;
+        }
+
+        /// <summary>Reads a sample's "skeleton" object into s; false if it does not fit the schema.</summary>
+        public static bool TryReadSkeleton(Dictionary<string, object> sk, ExogloveSample s)
+        {
+            object joints;
+            if (sk == null || !sk.TryGetValue("joints", out joints) || !(joints is List<object>)) return false;
+            string hand;
+            s.SkeletonHandedness = TryGetString(sk, "handedness", out hand) ? hand : null;
+            foreach (var o in (List<object>)joints)
+            {
+                var j = o as Dictionary<string, object>;
+                string name;
+                object pos, rot, measured;
+                if (j == null || !TryGetString(j, "name", out name)
+                    || !j.TryGetValue("position_m", out pos) || !j.TryGetValue("orientation_xyzw", out rot))
+                    return false;
+                var p = pos as List<object>;
+                var q = rot as List<object>;
+                if (p == null || q == null || p.Count != 3 || q.Count != 4) return false;
+                Func<List<object>, int, double> at = (l, i) =>
+                {
+                    var n = l[i] as MiniJson.Number;
+                    return n != null ? n.ToDouble() : double.NaN;
+                };
+                s.Skeleton[name] = new XrJointPose
+                {
+                    X = at(p, 0), Y = at(p, 1), Z = at(p, 2),
+                    Qx = at(q, 0), Qy = at(q, 1), Qz = at(q, 2), Qw = at(q, 3),
+                    RadiusM = Number(j, "radius_m"),
+                    Measured = j.TryGetValue("measured", out measured) && measured is bool && (bool)measured,
+                };
+            }
             return true;
         }
 

@@ -22,6 +22,7 @@ namespace UnityEngine
     public class Transform : Component
     {
         public Quaternion localRotation = Quaternion.identity;
+        public Vector3 localPosition;
     }
 
     public struct Vector3
