@@ -745,3 +745,62 @@ test('the wizard never captures a finger that force-feedback brakes hold, and go
     assert.deepEqual(await page.evaluate(() => window.exoglove.wiz.captures['index.pip'].map((p) => p.theta_deg)), [0, 30, 60, 90]);
   });
 });
+
+test('the skeleton view draws both hands from above and from the side', async () => {
+  await withDashboard('12-skeleton', async (page) => {
+    await connected(page);
+    assert.equal(await page.locator('#skeleton-card').isHidden(), true, 'no skeleton yet: no card');
+    // Two hands of straight fingers along -Z, the left the right mirrored (x -> -x).
+    const hands = {};
+    for (const hand of ['right', 'left']) {
+      const sx = hand === 'right' ? 1 : -1;
+      const joints = [
+        { name: 'palm', position_m: [0, 0, -0.045] },
+        { name: 'wrist', position_m: [0, 0, 0] },
+      ];
+      const fingers = { thumb: [-0.045, -0.04], index: [-0.02, 0], middle: [0, 0], ring: [0.019, 0], little: [0.036, 0] };
+      for (const [f, [x, y]] of Object.entries(fingers)) {
+        const parts = f === 'thumb' ? ['metacarpal', 'proximal', 'distal', 'tip'] : ['metacarpal', 'proximal', 'intermediate', 'distal', 'tip'];
+        parts.forEach((p, k) => joints.push({ name: `${f}_${p}`, position_m: [sx * x, y, -0.02 - 0.03 * k] }));
+      }
+      for (const j of joints) Object.assign(j, { orientation_xyzw: [0, 0, 0, 1], radius_m: 0.008, measured: j.name.startsWith('index') });
+      hands[hand] = { space: 'openxr', handedness: hand, joints };
+    }
+    assert.equal(hands.right.joints.length, 26);
+    await page.evaluate((hands) => {
+      for (const sk of Object.values(hands)) onSample(Object.assign({}, window.exoglove.state.latest, { skeleton: sk }));
+    }, hands);
+    await page.waitForFunction(() => {
+      const d = window.exogloveSkeleton.skel.lastDraw;
+      return d && d.chains === 20;
+    });
+    assert.equal(await page.locator('#skeleton-card').isVisible(), true);
+    const d = await page.evaluate(() => window.exogloveSkeleton.skel.lastDraw);
+    // 2 views x 2 hands x (4 fingers x 6 points + the thumb's 5).
+    assert.deepEqual(d, { views: 2, chains: 20, joints: 116 });
+    // Ink where each hand's index tip projects, in both views; the thumbs on their own sides.
+    const seen = await page.evaluate(() => {
+      const c = document.querySelector('#skeleton');
+      const ctx = c.getContext('2d');
+      const dpr = window.devicePixelRatio || 1;
+      const pw = c.clientWidth / 2, h = c.clientHeight;
+      const { skel, skeletonProject } = window.exogloveSkeleton;
+      const out = {};
+      for (const hand of ['left', 'right']) {
+        const J = skel.hands[hand].joints;
+        for (const [k, v] of [[0, 'top'], [1, 'side']]) {
+          const [x, y] = skeletonProject(v, J.index_tip.position_m, pw, h);
+          const px = ctx.getImageData(Math.round((k * pw + x) * dpr) - 2, Math.round(y * dpr) - 2, 5, 5).data;
+          let ink = 0;
+          for (let i = 3; i < px.length; i += 4) ink = Math.max(ink, px[i]);
+          out[`${hand}-${v}`] = ink;
+        }
+        out[`${hand}-thumb-x`] = skeletonProject('top', J.thumb_tip.position_m, pw, h)[0];
+      }
+      out.mid = skeletonProject('top', [0, 0, 0], pw, h)[0]; // the wrist's x
+      return out;
+    });
+    for (const k of ['left-top', 'left-side', 'right-top', 'right-side']) assert.ok(seen[k] > 0, `${k}: no ink (${JSON.stringify(seen)})`);
+    assert.ok(seen['right-thumb-x'] < seen.mid && seen['left-thumb-x'] > seen.mid, JSON.stringify(seen));
+  });
+});

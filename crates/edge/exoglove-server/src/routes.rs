@@ -69,6 +69,11 @@ const ASSETS: &[(&str, &str, &str)] = &[
         include_str!("../assets/js/hand.js"),
     ),
     (
+        "/js/skeleton.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../assets/js/skeleton.js"),
+    ),
+    (
         "/js/design.js",
         "text/javascript; charset=utf-8",
         include_str!("../assets/js/design.js"),

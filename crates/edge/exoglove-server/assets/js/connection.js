@@ -161,6 +161,7 @@ function onSample(m) {
     }
   }
   wizardOnSample(m, now);
+  skeletonOnSample(m);
   dirty = true;
 }
 
