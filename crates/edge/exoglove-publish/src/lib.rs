@@ -23,7 +23,7 @@
 //! | `/exoglove/<finger>/<joint>/alpha` | `f` | link angle alpha from the sensor, radians |
 //! | `/exoglove/<finger>/<joint>/ok` | `T` or `F` | whether theta is valid this sample |
 //! | `/exoglove/force/<channel>` | `f` | force-sensor reading, newtons |
-//! | `/exoglove/skeleton/<xr_joint>` | `ffffffffT`/`F` | with `--skeleton openxr`, each of the 26 OpenXR joints (`index_tip`): position x, y, z (metres), orientation qx, qy, qz, qw, radius (metres), measured |
+//! | `/exoglove/skeleton/<xr_joint>` | `ffffffffT`/`F` | with `--skeleton openxr`, each of the 26 OpenXR joints (`index_tip`): position x, y, z (metres), orientation qx, qy, qz, qw, radius (metres), measured; two gloves in one run: `/exoglove/<hand>/skeleton/<xr_joint>` |
 //!
 //! Besides the samples, these go out as single messages (not bundled):
 //!

@@ -38,6 +38,8 @@ pub struct OscPublisher {
     addrs: HashMap<String, JointAddrs>,
     /// `/exoglove/skeleton/<joint>`, by `XrHandJointEXT` index.
     skeleton_addrs: Vec<String>,
+    /// The hand in `skeleton_addrs`, once a two-glove run's samples showed one.
+    skeleton_prefix: Option<String>,
     buf: Vec<u8>,
 }
 
@@ -53,6 +55,7 @@ impl OscPublisher {
             target,
             addrs: HashMap::new(),
             skeleton_addrs: XrJoint::ALL.iter().map(|j| osc_address(None, *j)).collect(),
+            skeleton_prefix: None,
             buf: Vec::with_capacity(1024),
         })
     }
@@ -111,13 +114,33 @@ impl OscPublisher {
     /// The bundle for `sample` with its skeleton: [`OscPublisher::bundle`]
     /// plus `/exoglove/skeleton/<joint>` `ffffffff` and `T`/`F` (position
     /// x, y, z in metres, quaternion x, y, z, w, radius in metres, measured)
-    /// for each of the 26 joints.
+    /// for each of the 26 joints (`/exoglove/<hand>/skeleton/<joint>` when
+    /// the sample's joints are named `<hand>.finger.joint`, two gloves in one
+    /// run).
     pub fn bundle_with_skeleton(
         &mut self,
         sample: &SampleMsg,
         skeleton: &SkeletonMsg,
     ) -> OscPacket {
         let mut packet = self.bundle(sample);
+        // Two gloves in one run name their joints `left.index.pip`: the
+        // skeleton's addresses then carry the hand too.
+        let hand = match skeleton.handedness {
+            exoglove_glove::Handedness::Left => "left",
+            exoglove_glove::Handedness::Right => "right",
+        };
+        let prefixed = sample
+            .joints
+            .keys()
+            .next()
+            .is_some_and(|k| k.strip_prefix(hand).is_some_and(|r| r.starts_with('.')));
+        if prefixed && self.skeleton_prefix.as_deref() != Some(hand) {
+            self.skeleton_addrs = XrJoint::ALL
+                .iter()
+                .map(|j| osc_address(Some(hand), *j))
+                .collect();
+            self.skeleton_prefix = Some(hand.to_owned());
+        }
         if let OscPacket::Bundle(b) = &mut packet {
             for (addr, j) in self.skeleton_addrs.iter().zip(&skeleton.joints) {
                 let mut args = Vec::with_capacity(9);

@@ -116,6 +116,32 @@ fn osc_carries_the_skeleton_hello_and_status() {
         .count();
     assert_eq!(skeleton_msgs, 26);
 
+    // Two gloves in one run: `right.index.mp` puts the hand in the skeleton's addresses.
+    let mut two = sample(2);
+    two.joints = two
+        .joints
+        .into_iter()
+        .map(|(k, v)| (format!("right.{k}"), v))
+        .collect();
+    p.publish_skeleton(&two, &sk, "").unwrap();
+    let n = rx.recv(&mut buf).unwrap();
+    let (_, OscPacket::Bundle(b)) = rosc::decoder::decode_udp(&buf[..n]).unwrap() else {
+        panic!("not a bundle")
+    };
+    let addrs: Vec<&str> = b
+        .content
+        .iter()
+        .filter_map(|m| match m {
+            OscPacket::Message(m) => Some(m.addr.as_str()),
+            _ => None,
+        })
+        .collect();
+    assert!(
+        addrs.contains(&"/exoglove/right/skeleton/index_tip"),
+        "{addrs:?}"
+    );
+    assert!(addrs.contains(&"/exoglove/right/index/mp"), "{addrs:?}");
+
     p.hello(&hello(), &hello_json(&hello())).unwrap();
     let n = rx.recv(&mut buf).unwrap();
     let (_, OscPacket::Message(m)) = rosc::decoder::decode_udp(&buf[..n]).unwrap() else {

@@ -5,7 +5,9 @@
 //! `FILE.<hand>.csv`, and its profiles are keyed by user and hand.
 //!
 //! todo: the dashboard serves the first hand only (the second runs with
-//! `--no-web`); OSC skeleton addresses are not yet prefixed by hand.
+//! `--no-web`); `exoglove calibrate --device` has no hand yet (a two-glove
+//! user's profiles are saved from the dashboard's wizard of the first hand,
+//! or placed in `profiles/USER/hands/HAND/`).
 
 use super::run::RunArgs;
 use anyhow::{Context, Result, bail};
