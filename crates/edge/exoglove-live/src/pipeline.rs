@@ -540,7 +540,7 @@ impl Pipeline {
                     for p in &mut self.publishers {
                         if let Err(e) = p.publish(&msg, &json) {
                             report.publish_errors += 1;
-                            if p.essential() && self.fatal.is_none() {
+                            if e.ends_run() && self.fatal.is_none() {
                                 self.fatal = Some(e.to_string());
                             }
                         }
@@ -580,7 +580,7 @@ impl Pipeline {
         for p in &mut self.publishers {
             if let Err(e) = p.flush() {
                 report.publish_errors += 1;
-                if p.essential() && self.fatal.is_none() {
+                if e.ends_run() && self.fatal.is_none() {
                     self.fatal = Some(e.to_string());
                 }
             }

@@ -13,6 +13,10 @@
 //! named by `(session, seq)`. Files written before the column existed have no
 //! `session`; the reader gives their rows session 0.
 //!
+//! With `--skeleton openxr` the 26 OpenXR joints follow, nine columns each
+//! (`xr.<joint>.x_m,y_m,z_m` position in metres, `qx,qy,qz,qw` the unit
+//! quaternion, `radius_m`, `measured` 1 or 0; see [`crate::skeleton`]).
+//!
 //! The joints come in name order (as in [`SampleMsg::joints`]), three columns
 //! each; `ok` is `1` or `0`; forces come last, by channel. The joint set and
 //! the number of force channels are fixed by the first sample: a later sample
@@ -33,8 +37,9 @@
 //! A recording never keeps a half row nor goes on silently. When a write
 //! fails (disk full, file-size limit, I/O error) the recorder cuts the file
 //! back to its last whole row, stops recording, and returns an error naming
-//! the file, the rows kept and the cause; [`Publisher::essential`] is true,
-//! so the pipeline ends the run with that error instead of counting it. Should
+//! the file, the rows kept and the cause ([`PublishError::RecordingStopped`], which
+//! [ends the run](PublishError::ends_run): the pipeline stops with it
+//! instead of counting it). Should
 //! a write be cut short and the process die before the cut (power loss, a
 //! kill landing inside the `write(2)` itself), the reader drops the trailing
 //! partial line: [`read_recording`] returns only whole rows and says how many
@@ -51,6 +56,7 @@
 
 use crate::replay::Recording;
 use crate::sidecar::{self, SidecarError};
+use crate::skeleton::{self, SkeletonMsg};
 use crate::{HelloMsg, JointValue, PublishError, Publisher, SampleMsg};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -84,6 +90,8 @@ pub struct CsvRecorder {
     stopped: bool,
     /// The `hello` in the sidecar, once one was written.
     hello: Option<HelloMsg>,
+    /// Whether the header has the skeleton's columns (fixed by the first sample).
+    with_skeleton: bool,
 }
 
 impl CsvRecorder {
@@ -108,6 +116,7 @@ impl CsvRecorder {
             written_rows: 0,
             stopped: false,
             hello: None,
+            with_skeleton: false,
         };
         sidecar::remove_hello_sidecar(&rec.path).map_err(|e| rec.sidecar_error(&e))?;
         Ok(rec)
@@ -166,7 +175,7 @@ impl CsvRecorder {
         }
     }
 
-    fn start(&mut self, sample: &SampleMsg) -> Result<(), PublishError> {
+    fn start(&mut self, sample: &SampleMsg, with_skeleton: bool) -> Result<(), PublishError> {
         let mut header = FIXED.join(",");
         header.push(',');
         header.push_str(SESSION);
@@ -183,6 +192,12 @@ impl CsvRecorder {
         for i in 0..sample.forces_n.len() {
             let _ = write!(header, ",force{i}_n");
         }
+        if with_skeleton {
+            for c in skeleton::csv_columns() {
+                let _ = write!(header, ",{c}");
+            }
+        }
+        self.with_skeleton = with_skeleton;
         header.push('\n');
         self.batch.push_str(&header);
         self.layout = Some((
@@ -194,10 +209,13 @@ impl CsvRecorder {
 
     fn write_batch(&mut self) -> Result<(), PublishError> {
         if self.stopped {
-            return Err(self.other(format!(
-                "the recording stopped earlier; {} whole rows are in the file",
-                self.written_rows
-            )));
+            return Err(PublishError::RecordingStopped {
+                path: self.path.clone(),
+                rows_kept: self.written_rows,
+                rows_lost: self.rows - self.written_rows,
+                cut_back: true,
+                source: std::io::Error::other("an earlier write failed"),
+            });
         }
         if self.batch.is_empty() {
             return Ok(());
@@ -231,21 +249,17 @@ impl CsvRecorder {
     }
 }
 
-impl Publisher for CsvRecorder {
-    fn name(&self) -> &str {
-        NAME
-    }
-
-    fn essential(&self) -> bool {
-        true
-    }
-
-    fn publish(&mut self, sample: &SampleMsg, _json: &str) -> Result<(), PublishError> {
+impl CsvRecorder {
+    fn row(
+        &mut self,
+        sample: &SampleMsg,
+        skeleton: Option<&SkeletonMsg>,
+    ) -> Result<(), PublishError> {
         if self.stopped {
             return self.write_batch();
         }
         match &self.layout {
-            None => self.start(sample)?,
+            None => self.start(sample, skeleton.is_some())?,
             Some((joints, forces)) => {
                 if *forces != sample.forces_n.len()
                     || joints.len() != sample.joints.len()
@@ -258,6 +272,18 @@ impl Publisher for CsvRecorder {
                         sample.forces_n.len(),
                         joints,
                         forces
+                    )));
+                }
+                if self.with_skeleton != skeleton.is_some() {
+                    return Err(self.other(format!(
+                        "sample {} {} a skeleton; the recording's header {}",
+                        sample.seq,
+                        if skeleton.is_some() { "has" } else { "has no" },
+                        if self.with_skeleton {
+                            "has skeleton columns"
+                        } else {
+                            "has none"
+                        }
                     )));
                 }
             }
@@ -280,6 +306,14 @@ impl Publisher for CsvRecorder {
         for f in &sample.forces_n {
             let _ = write!(b, ",{f}");
         }
+        if let Some(sk) = skeleton {
+            for j in &sk.joints {
+                for v in j.position_m.iter().chain(&j.orientation_xyzw) {
+                    let _ = write!(b, ",{v}");
+                }
+                let _ = write!(b, ",{},{}", j.radius_m, if j.measured { 1 } else { 0 });
+            }
+        }
         b.push('\n');
         self.rows += 1;
         self.batch_rows += 1;
@@ -287,6 +321,25 @@ impl Publisher for CsvRecorder {
             self.write_batch()?;
         }
         Ok(())
+    }
+}
+
+impl Publisher for CsvRecorder {
+    fn name(&self) -> &str {
+        NAME
+    }
+
+    fn publish(&mut self, sample: &SampleMsg, _json: &str) -> Result<(), PublishError> {
+        self.row(sample, None)
+    }
+
+    fn publish_skeleton(
+        &mut self,
+        sample: &SampleMsg,
+        skeleton: &SkeletonMsg,
+        _json: &str,
+    ) -> Result<(), PublishError> {
+        self.row(sample, Some(skeleton))
     }
 
     fn hello(&mut self, hello: &HelloMsg, _json: &str) -> Result<(), PublishError> {
@@ -549,13 +602,26 @@ fn parse_header(
         i += 3;
     }
     let mut forces = 0;
-    while i < headers.len() {
+    while i < headers.len() && !headers.get(i).is_some_and(|h| h.starts_with("xr.")) {
         let want = format!("force{forces}_n");
         if headers.get(i) != Some(want.as_str()) {
             return Err(bad(i, format!("<joint>.theta_rad or {want}")));
         }
         forces += 1;
         i += 1;
+    }
+    // The skeleton's columns (`--skeleton openxr`), all or none: a replay
+    // reads the joints and recomputes nothing from them.
+    if i < headers.len() {
+        let want = skeleton::csv_columns();
+        for (k, w) in want.iter().enumerate() {
+            if headers.get(i + k) != Some(w.as_str()) {
+                return Err(bad(i + k, w.clone()));
+            }
+        }
+        if headers.len() != i + want.len() {
+            return Err(bad(i + want.len(), "the end of the header".into()));
+        }
     }
     Ok((joints, forces, has_session))
 }
