@@ -77,6 +77,7 @@ pub mod problem;
 pub mod report;
 mod residual;
 pub mod samples;
+pub mod testing;
 
 pub use calibrate::calibrate_joint;
 pub use error::CalibError;

@@ -1,0 +1,164 @@
+//! `optimal` on random noisy joints whose bounds and relations pin the
+//! optimum: the distribution of [`exoglove_calib::testing::random_joints`].
+//!
+//! ```text
+//! cargo bench -p exoglove-calib --bench random_joints -- [--seed 1] [--n 1000] [--lsq] [--write FILE] [--only NAME] [--probe NAME]
+//! ```
+//!
+//! Draws the joints, writes them as calibration-file text and reads them
+//! back (so they are the joints `exoglove calibrate FILE` sees; `--write FILE`
+//! keeps that file), then calibrates each once with the default options,
+//! timing each call by the CPU time of the thread (`CLOCK_THREAD_CPUTIME_ID`;
+//! wall time where that is missing), which a
+//! loaded machine does not inflate. Prints the median, 99th percentile and
+//! maximum time per joint, `--probe NAME` the progress of one joint over budgets, the boxes, and how many are proven (gap closed within the default
+//! tolerance), with the slowest joints.
+#![allow(missing_docs)]
+
+use exoglove_calib::testing::{calibration_file_text, random_joints};
+use exoglove_calib::{
+    CertificateKind, Method, Objective, Options, calibrate_joint, parse_calibration_file,
+};
+use std::time::Instant;
+
+/// CPU time of this thread, ns (`CLOCK_THREAD_CPUTIME_ID`; wall time on a
+/// loaded machine includes other processes' turns).
+fn cpu_ns() -> u64 {
+    use nix::time::{ClockId, clock_gettime};
+    clock_gettime(ClockId::CLOCK_THREAD_CPUTIME_ID).map_or(0, |t| {
+        t.tv_sec() as u64 * 1_000_000_000 + t.tv_nsec() as u64
+    })
+}
+
+fn pct(sorted: &[f64], p: f64) -> f64 {
+    let i = ((sorted.len() as f64 - 1.0) * p).round() as usize;
+    sorted[i]
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let value = |flag: &str| {
+        args.iter()
+            .position(|a| a == flag)
+            .and_then(|i| args.get(i + 1))
+            .cloned()
+    };
+    let seed: u64 = value("--seed").map_or(1, |s| s.parse().expect("--seed: an integer"));
+    let n: usize = value("--n").map_or(1000, |s| s.parse().expect("--n: an integer"));
+    let lsq = args.iter().any(|a| a == "--lsq");
+    let text = calibration_file_text(&random_joints(seed, n));
+    if let Some(path) = value("--write") {
+        std::fs::write(&path, &text).expect("--write: a writable path");
+    }
+    let file = parse_calibration_file(&text).expect("the generated file parses");
+    let opts = Options {
+        objective: if lsq {
+            Objective::LeastSquares
+        } else {
+            Objective::Minimax
+        },
+        ..Options::default()
+    };
+    if let Some(name) = value("--probe") {
+        let j = file
+            .joints
+            .iter()
+            .find(|j| j.problem.name == name)
+            .expect("--probe: a joint name");
+        for budget in [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 50_000] {
+            let o = Options {
+                max_boxes: budget,
+                ..opts
+            };
+            let Ok(c) = calibrate_joint(&j.problem, &Method::Optimal, &o) else {
+                println!("budget {budget}: no feasible point yet");
+                continue;
+            };
+            let cert = c.certificate.expect("certified");
+            println!(
+                "budget {budget}: value {:.9} deg, lower {:.9} deg, boxes {}",
+                match opts.objective {
+                    Objective::Minimax => c.e_max.deg(),
+                    Objective::LeastSquares => c.e_rms.deg(),
+                },
+                cert.lower_bound.deg(),
+                cert.boxes
+            );
+            if cert.closed {
+                break;
+            }
+        }
+        return;
+    }
+    let only = value("--only");
+    let mut rows = Vec::with_capacity(n);
+    let all = Instant::now();
+    for j in &file.joints {
+        if only.as_ref().is_some_and(|o| *o != j.problem.name) {
+            continue;
+        }
+        let (t0, c0) = (Instant::now(), cpu_ns());
+        let cal = calibrate_joint(&j.problem, &Method::Optimal, &opts);
+        let (wall_us, cpu_us) = (
+            t0.elapsed().as_secs_f64() * 1e6,
+            (cpu_ns() - c0) as f64 * 1e-3,
+        );
+        let us = if cpu_ns() > 0 { cpu_us } else { wall_us };
+        let cert = cal.as_ref().ok().and_then(|c| c.certificate);
+        rows.push((us, j.problem.name.clone(), cert));
+    }
+    let total_s = all.elapsed().as_secs_f64();
+    let total_cpu_s: f64 = rows.iter().map(|r| r.0).sum::<f64>() * 1e-6;
+    let mut t: Vec<f64> = rows.iter().map(|r| r.0).collect();
+    t.sort_by(f64::total_cmp);
+    let certs: Vec<_> = rows.iter().filter_map(|r| r.2).collect();
+    let lp = certs
+        .iter()
+        .filter(|c| c.kind == CertificateKind::LinearProgram)
+        .count();
+    let bnb: Vec<_> = certs
+        .iter()
+        .filter(|c| c.kind == CertificateKind::BranchAndBound)
+        .collect();
+    let proven = certs.iter().filter(|c| c.closed).count();
+    let mut boxes: Vec<f64> = bnb.iter().map(|c| c.boxes as f64).collect();
+    boxes.sort_by(f64::total_cmp);
+    let failed = rows.len() - certs.len();
+    println!(
+        "random_joints seed {seed}, {n} joints, {}: {proven} proven, {} not proven, {failed} errors; \
+         {lp} by the LP certificate, {} by branch and bound",
+        opts.objective.name(),
+        certs.len() - proven,
+        bnb.len()
+    );
+    println!(
+        "CPU time per joint: median {:.1} us, p99 {:.1} us, max {:.1} us; total {:.3} s CPU, {:.3} s wall",
+        pct(&t, 0.5),
+        pct(&t, 0.99),
+        t[t.len() - 1],
+        total_cpu_s,
+        total_s,
+    );
+    if !boxes.is_empty() {
+        println!(
+            "boxes (branch and bound): median {:.0}, p99 {:.0}, max {:.0}, total {:.0}",
+            pct(&boxes, 0.5),
+            pct(&boxes, 0.99),
+            boxes[boxes.len() - 1],
+            boxes.iter().sum::<f64>()
+        );
+    }
+    rows.sort_by(|a, b| b.0.total_cmp(&a.0));
+    println!("slowest:");
+    for (us, name, cert) in rows.iter().take(8) {
+        match cert {
+            Some(c) => println!(
+                "  {name}: {us:.0} us, {} boxes, gap {:.2e} deg, {}",
+                c.boxes,
+                c.gap.deg(),
+                if c.closed { "proven" } else { "NOT proven" }
+            ),
+            None => println!("  {name}: {us:.0} us, error"),
+        }
+    }
+}
