@@ -6,7 +6,7 @@ use crate::family;
 use crate::ga;
 use crate::lp;
 use crate::problem::{JointProblem, MapOptions, Method, Objective, Options, Prepared};
-use crate::report::{Certificate, CertificateKind, GaStats, JointCalibration};
+use crate::report::{Certificate, CertificateKind, GaStats, JointCalibration, TwoPostureSolution};
 use exoglove_core::{Angle, Geometry, JointModel};
 
 /// Calibrates one joint.
@@ -338,6 +338,7 @@ fn finish(
         constraints: geometry.constraints(),
         certificate,
         ga,
+        two_posture: None,
     })
 }
 
@@ -366,14 +367,8 @@ fn two_posture(p: &Prepared, o: &Options) -> Result<JointCalibration, CalibError
     let (i0, i90) = (find(0.0)?, find(90.0)?);
     let (h1, h3) = (n[0], n[2]);
     let s2 = p.d[i0] - (h1 - h3) * (h1 - h3);
-    let fail = |why: String| CalibError::ResultViolates {
-        joint: p.name.clone(),
-        method: "two-posture",
-        h_mm: [h1, f64::NAN, h3, f64::NAN],
-        violated: why,
-    };
     if s2 <= 0.0 {
-        return Err(fail("Eq 11 at 0 deg (|h1 - h3| exceeds |AC|)".into()));
+        return two_posture_lsq(p, o, "Eq 11 at 0 deg (|h1 - h3| exceeds |AC|)");
     }
     let s = s2.sqrt();
     // 2 h4^2 + 2 (h1 - s - h3) h4 + h1^2 + (s + h3)^2 - AC_90^2 = 0
@@ -384,7 +379,7 @@ fn two_posture(p: &Prepared, o: &Options) -> Result<JointCalibration, CalibError
     );
     let disc = qb * qb - 4.0 * qa * qc;
     if disc < 0.0 {
-        return Err(fail("Eq 11 at 90 deg (no real h4)".into()));
+        return two_posture_lsq(p, o, "Eq 11 at 90 deg (no real h4)");
     }
     let roots = [
         (-qb + disc.sqrt()) / (2.0 * qa),
@@ -418,10 +413,15 @@ fn two_posture(p: &Prepared, o: &Options) -> Result<JointCalibration, CalibError
                     phi,
                     h_range_mm: range,
                 };
-                return finish(p, "two-posture", o.objective, c, None, None);
+                let mut cal = finish(p, "two-posture", o.objective, c, None, None)?;
+                cal.two_posture = Some(TwoPostureSolution::Root);
+                return Ok(cal);
             }
             Some(v) => why = v,
         }
+    }
+    if why == "h2, h4 >= 0" {
+        return two_posture_lsq(p, o, "Eq 11 at 90 deg (no root with h2, h4 >= 0)");
     }
     Err(CalibError::ResultViolates {
         joint: p.name.clone(),
@@ -429,4 +429,70 @@ fn two_posture(p: &Prepared, o: &Options) -> Result<JointCalibration, CalibError
         h_mm: last,
         violated: why,
     })
+}
+
+/// The two-posture method where Eq 11 at 90 deg has no usable root
+/// ([`TwoPostureSolution::LeastSquares`]): `h1, h3` at the ruler values,
+/// `(h2, h4) >= 0` minimising the squared theta errors at the postures.
+fn two_posture_lsq(
+    p: &Prepared,
+    o: &Options,
+    reason: &str,
+) -> Result<JointCalibration, CalibError> {
+    let n = p.nominal_mm.unwrap_or([f64::NAN; 4]);
+    let (h1, h3) = (n[0], n[2]);
+    let x = crate::fit::levenberg_marquardt(
+        [n[1], n[3]],
+        |x, r, jac| {
+            r.clear();
+            jac.clear();
+            let (h2, h4) = (x[0], x[1]);
+            let (r1, r2) = (h1.hypot(h2), h3.hypot(h4));
+            if !(r1 > 0.0 && r2 > 0.0) {
+                return false;
+            }
+            let phi = h1.atan2(h2) + h3.atan2(h4);
+            for (ti, di) in p.t.iter().zip(&p.d) {
+                let Some((th, g)) = crate::fit::theta_and_grad(r1, r2, phi, *di) else {
+                    return false;
+                };
+                r.push(th - ti);
+                // d/dh2 through r1 (h2 / r1) and phi (-h1 / r1^2); d/dh4 likewise.
+                jac.push([
+                    g[0] * h2 / r1 - h1 / (r1 * r1),
+                    g[1] * h4 / r2 - h3 / (r2 * r2),
+                ]);
+            }
+            true
+        },
+        |x| {
+            x[0] = x[0].max(0.0);
+            x[1] = x[1].max(0.0);
+        },
+        200,
+    );
+    let Some([h2, h4]) = x else {
+        return Err(CalibError::ResultViolates {
+            joint: p.name.clone(),
+            method: "two-posture",
+            h_mm: [h1, f64::NAN, h3, f64::NAN],
+            violated: format!("{reason}, and the ruler values are out of the linkage's reach"),
+        });
+    };
+    let h = [h1, h2, h3, h4];
+    let (r1, r2) = (h1.hypot(h2), h3.hypot(h4));
+    let phi = h1.atan2(h2) + h3.atan2(h4);
+    let range = family::choose(p, r1, r2, phi).map_or(h.map(|x| (x, x)), |c| c.h_range_mm);
+    let c = family::Choice {
+        h_mm: h,
+        r1,
+        r2,
+        phi,
+        h_range_mm: range,
+    };
+    let mut cal = finish(p, "two-posture", o.objective, c, None, None)?;
+    cal.two_posture = Some(TwoPostureSolution::LeastSquares {
+        reason: reason.to_owned(),
+    });
+    Ok(cal)
 }

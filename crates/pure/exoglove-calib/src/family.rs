@@ -14,29 +14,89 @@ use crate::problem::{Prepared, STRICT_MARGIN_MM};
 use core::f64::consts::FRAC_PI_2;
 use exoglove_core::Geometry;
 
+/// Intervals held without allocating (the feasible set of a family is
+/// rarely more than a few; more spill into a `Vec`).
+const INLINE: usize = 16;
+
 /// A sorted list of disjoint closed intervals.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub(crate) struct IntervalSet(pub Vec<(f64, f64)>);
+#[derive(Debug, Clone, Default)]
+pub(crate) struct IntervalSet {
+    len: usize,
+    inline: [(f64, f64); INLINE],
+    spill: Vec<(f64, f64)>,
+}
+
+impl PartialEq for IntervalSet {
+    fn eq(&self, o: &Self) -> bool {
+        self.iter().eq(o.iter())
+    }
+}
 
 impl IntervalSet {
     pub fn single(lo: f64, hi: f64) -> Self {
+        let mut out = IntervalSet::default();
         if lo <= hi {
-            IntervalSet(vec![(lo, hi)])
-        } else {
-            IntervalSet(Vec::new())
+            out.push((lo, hi));
         }
+        out
+    }
+
+    /// The set of the given intervals (sorted, disjoint).
+    #[cfg(test)]
+    pub fn from_slice(v: &[(f64, f64)]) -> Self {
+        let mut out = IntervalSet::default();
+        for x in v {
+            out.push(*x);
+        }
+        out
     }
 
     pub fn is_empty(&self) -> bool {
-        self.0.is_empty()
+        self.len == 0
+    }
+
+    #[cfg(test)]
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// The `i`-th interval.
+    pub fn get(&self, i: usize) -> (f64, f64) {
+        if i < INLINE {
+            self.inline[i]
+        } else {
+            self.spill[i - INLINE]
+        }
+    }
+
+    /// The intervals in order.
+    pub fn iter(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
+        (0..self.len).map(|i| self.get(i))
+    }
+
+    fn push(&mut self, x: (f64, f64)) {
+        if self.len < INLINE {
+            self.inline[self.len] = x;
+        } else {
+            self.spill.push(x);
+        }
+        self.len += 1;
+    }
+
+    fn last_mut(&mut self) -> Option<&mut (f64, f64)> {
+        match self.len {
+            0 => None,
+            n if n <= INLINE => Some(&mut self.inline[n - 1]),
+            _ => self.spill.last_mut(),
+        }
     }
 
     pub fn intersect(&self, o: &IntervalSet) -> IntervalSet {
-        let mut out = Vec::new();
+        let mut out = IntervalSet::default();
         let (mut i, mut k) = (0, 0);
-        while i < self.0.len() && k < o.0.len() {
-            let (a, b) = self.0[i];
-            let (c, d) = o.0[k];
+        while i < self.len && k < o.len {
+            let (a, b) = self.get(i);
+            let (c, d) = o.get(k);
             let lo = a.max(c);
             let hi = b.min(d);
             if lo <= hi {
@@ -48,20 +108,27 @@ impl IntervalSet {
                 k += 1;
             }
         }
-        IntervalSet(out)
+        out
     }
 
     pub fn union(&self, o: &IntervalSet) -> IntervalSet {
-        let mut all: Vec<(f64, f64)> = self.0.iter().chain(o.0.iter()).copied().collect();
-        all.sort_by(|x, y| x.0.total_cmp(&y.0));
-        let mut out: Vec<(f64, f64)> = Vec::with_capacity(all.len());
-        for (lo, hi) in all {
+        // Merge the two sorted lists.
+        let mut out = IntervalSet::default();
+        let (mut i, mut k) = (0, 0);
+        while i < self.len || k < o.len {
+            let next = if k >= o.len || (i < self.len && self.get(i).0 <= o.get(k).0) {
+                i += 1;
+                self.get(i - 1)
+            } else {
+                k += 1;
+                o.get(k - 1)
+            };
             match out.last_mut() {
-                Some(last) if lo <= last.1 => last.1 = last.1.max(hi),
-                _ => out.push((lo, hi)),
+                Some(last) if next.0 <= last.1 => last.1 = last.1.max(next.1),
+                _ => out.push(next),
             }
         }
-        IntervalSet(out)
+        out
     }
 }
 
@@ -83,17 +150,23 @@ pub(crate) fn superlevel(u: f64, v: f64, s: f64, dom: (f64, f64)) -> IntervalSet
     // Roots of r cos(b - psi) = -s.
     let psi = v.atan2(u);
     let w = (-s / r).clamp(-1.0, 1.0).acos();
-    let mut pts = vec![dom.0, dom.1];
+    // The domain's ends and the roots inside it (at most 5 of each base).
+    let mut buf = [0.0; 12];
+    buf[0] = dom.0;
+    buf[1] = dom.1;
+    let mut n = 2;
     for base in [psi + w, psi - w] {
         for k in -2..=2 {
             let b = base + f64::from(k) * 2.0 * core::f64::consts::PI;
             if b > dom.0 && b < dom.1 {
-                pts.push(b);
+                buf[n] = b;
+                n += 1;
             }
         }
     }
+    let pts = &mut buf[..n];
     pts.sort_by(f64::total_cmp);
-    let mut out: Vec<(f64, f64)> = Vec::new();
+    let mut out = IntervalSet::default();
     for win in pts.windows(2) {
         let (a, b) = (win[0], win[1]);
         if b <= a {
@@ -109,7 +182,7 @@ pub(crate) fn superlevel(u: f64, v: f64, s: f64, dom: (f64, f64)) -> IntervalSet
     if out.is_empty() && dom.0 >= dom.1 && f(dom.0) >= 0.0 {
         out.push(dom);
     }
-    IntervalSet(out)
+    out
 }
 
 /// `(u_k, v_k)` with `h_k(b) = u_k cos b + v_k sin b`.
@@ -337,7 +410,7 @@ pub(crate) fn choose(p: &Prepared, r1: f64, r2: f64, phi: f64) -> Option<Choice>
     let mut best: Option<(f64, usize, f64, (f64, f64))> = None;
     for (oi, (&(a, b), set)) in orders.iter().zip(&sets).enumerate() {
         let c = coefficients(a, b, phi);
-        for &(lo, hi) in &set.0 {
+        for (lo, hi) in set.iter() {
             for (k, (u, v)) in c.iter().enumerate() {
                 let (x, y) = sinusoid_range(*u, *v, lo, hi);
                 range[k].0 = range[k].0.min(x);
@@ -411,9 +484,8 @@ mod tests {
                 let b = FRAC_PI_2 * f64::from(i) / 1000.0;
                 let val = u * b.cos() + v * b.sin() + s;
                 let inside = set
-                    .0
                     .iter()
-                    .any(|(lo, hi)| b >= *lo - 1e-12 && b <= *hi + 1e-12);
+                    .any(|(lo, hi)| b >= lo - 1e-12 && b <= hi + 1e-12);
                 if val > 1e-9 {
                     assert!(inside, "{u} {v} {s} b={b}");
                 }
@@ -426,9 +498,18 @@ mod tests {
 
     #[test]
     fn interval_set_algebra() {
-        let a = IntervalSet(vec![(0.0, 1.0), (2.0, 3.0)]);
-        let b = IntervalSet(vec![(0.5, 2.5)]);
-        assert_eq!(a.intersect(&b).0, vec![(0.5, 1.0), (2.0, 2.5)]);
-        assert_eq!(a.union(&b).0, vec![(0.0, 3.0)]);
+        let a = IntervalSet::from_slice(&[(0.0, 1.0), (2.0, 3.0)]);
+        let b = IntervalSet::from_slice(&[(0.5, 2.5)]);
+        let v = |s: IntervalSet| s.iter().collect::<Vec<_>>();
+        assert_eq!(v(a.intersect(&b)), vec![(0.5, 1.0), (2.0, 2.5)]);
+        assert_eq!(v(a.union(&b)), vec![(0.0, 3.0)]);
+        // Beyond the inline capacity the intervals spill and stay in order.
+        let many: Vec<(f64, f64)> = (0..40)
+            .map(|k| (f64::from(k), f64::from(k) + 0.5))
+            .collect();
+        let m = IntervalSet::from_slice(&many);
+        assert_eq!(v(m.intersect(&IntervalSet::single(-1.0, 100.0))), many);
+        assert_eq!(v(m.union(&IntervalSet::default())), many);
+        assert_eq!(m.intersect(&b).len(), 3); // [0.5, 0.5], [1, 1.5], [2, 2.5]
     }
 }

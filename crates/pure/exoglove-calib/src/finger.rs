@@ -230,6 +230,7 @@ mod tests {
             constraints: ConstraintReport::of(&g),
             certificate: None,
             ga: None,
+            two_posture: None,
         }
     }
 

@@ -75,10 +75,9 @@ fn evaluate(p: &Prepared, obj: Objective, h: [f64; 4], buf: &mut Vec<f64>) -> In
     }
 }
 
-/// Runs the GA.
-///
-/// todo: a fixed number of generations, as the paper gives none; an early
-/// stop on stagnation would save most of the evaluations on easy joints.
+/// Runs the GA: `o.generations` generations, or fewer when
+/// `o.stall_generations` is set and the best individual (by Deb's rules) has
+/// not improved for that many generations in a row.
 pub(crate) fn run(p: &Prepared, obj: Objective, o: &GaOptions) -> GaResult {
     let mut rng = ChaCha8Rng::seed_from_u64(o.seed);
     let m = STRICT_MARGIN_MM;
@@ -95,7 +94,19 @@ pub(crate) fn run(p: &Prepared, obj: Objective, o: &GaOptions) -> GaResult {
         })
         .collect();
     let pm = 0.25;
+    let best_of = |pop: &[Ind]| {
+        pop.iter()
+            .copied()
+            .reduce(|a, b| if b.better(&a) { b } else { a })
+    };
+    let mut best_so_far = best_of(&pop);
+    let mut stalled = 0usize;
+    let mut generations = 0usize;
     for _ in 0..o.generations {
+        if o.stall_generations.is_some_and(|k| stalled >= k.max(1)) {
+            break;
+        }
+        generations += 1;
         pop.sort_by(|a, b| {
             if a.better(b) {
                 core::cmp::Ordering::Less
@@ -152,12 +163,16 @@ pub(crate) fn run(p: &Prepared, obj: Objective, o: &GaOptions) -> GaResult {
             }
         }
         pop = next;
+        let gen_best = best_of(&pop);
+        match (gen_best, best_so_far) {
+            (Some(g), Some(b)) if g.better(&b) => {
+                best_so_far = Some(g);
+                stalled = 0;
+            }
+            _ => stalled += 1,
+        }
     }
-    let best = pop
-        .iter()
-        .copied()
-        .reduce(|a, b| if b.better(&a) { b } else { a })
-        .unwrap_or(pop[0]);
+    let best = best_of(&pop).unwrap_or(pop[0]);
     GaResult {
         h_mm: best.h,
         value: if best.violation == 0.0 {
@@ -165,7 +180,7 @@ pub(crate) fn run(p: &Prepared, obj: Objective, o: &GaOptions) -> GaResult {
         } else {
             f64::INFINITY
         },
-        generations: o.generations,
+        generations,
         evaluations,
     }
 }

@@ -86,5 +86,5 @@ pub use problem::{
     Bounds, GaOptions, HParam, JointProblem, MapOptions, Method, Objective, Options, Posture,
     Relation, STRICT_MARGIN_MM,
 };
-pub use report::{Certificate, CertificateKind, GaStats, JointCalibration};
+pub use report::{Certificate, CertificateKind, GaStats, JointCalibration, TwoPostureSolution};
 pub use samples::CombinedPosture;

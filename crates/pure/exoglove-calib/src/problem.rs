@@ -183,6 +183,12 @@ pub struct GaOptions {
     pub eta_mutation: f64,
     /// Number of best individuals copied unchanged into the next generation.
     pub elites: usize,
+    /// Early stop: end the run once the best individual (feasible before
+    /// infeasible, then by objective, or by violation) has not improved for
+    /// this many generations in a row (at least 1). `None` (the default, as
+    /// in the paper) always runs `generations`. The result reports the
+    /// generations actually run.
+    pub stall_generations: Option<usize>,
 }
 
 impl GaOptions {
@@ -200,6 +206,7 @@ impl Default for GaOptions {
             eta_crossover: 15.0,
             eta_mutation: 20.0,
             elites: 2,
+            stall_generations: None,
         }
     }
 }

@@ -54,6 +54,24 @@ pub struct GaStats {
     pub evaluations: usize,
 }
 
+/// How the two-posture method got its `h2, h4`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TwoPostureSolution {
+    /// A root of Eq 11 at 0 and 90 deg (the method as published).
+    Root,
+    /// Eq 11 at 90 deg has no usable root (`reason`: none real, or none with
+    /// `h2, h4 >= 0`, which noise causes in about half of the sessions
+    /// where the true `h4` sits near the vertex of its parabola): `h1, h3`
+    /// stay at the ruler values and `(h2, h4)` minimise the squared theta
+    /// errors at the postures (Levenberg-Marquardt from the ruler values),
+    /// as a user of the method would do. The result then does not satisfy
+    /// Eq 11 exactly; its residuals say by how much.
+    LeastSquares {
+        /// Why the roots could not be used.
+        reason: String,
+    },
+}
+
 /// The calibration of one joint: the `h` returned, what the data determine,
 /// how well it fits, and how sure we are that nothing fits better.
 #[derive(Debug, Clone, PartialEq)]
@@ -87,4 +105,6 @@ pub struct JointCalibration {
     pub certificate: Option<Certificate>,
     /// GA statistics (`ga` only).
     pub ga: Option<GaStats>,
+    /// How `h2, h4` were found (`two-posture` only).
+    pub two_posture: Option<TwoPostureSolution>,
 }

@@ -280,3 +280,100 @@ fn map_uses_the_ruler_values_and_says_what_it_needs() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn ga_early_stop_ends_a_stalled_run_and_reports_its_generations() {
+    let p = pip();
+    let full = GaOptions::default();
+    let run = |o: GaOptions| calibrate_joint(&p, &Method::Ga(o), &Options::default()).unwrap();
+    let all = run(full);
+    assert_eq!(
+        all.ga.unwrap().generations,
+        full.generations,
+        "no early stop by default"
+    );
+    let early = GaOptions {
+        stall_generations: Some(10),
+        ..full
+    };
+    let a = run(early);
+    let stats = a.ga.unwrap();
+    assert!(
+        stats.generations < full.generations && stats.generations >= 10,
+        "{} generations",
+        stats.generations
+    );
+    assert!(stats.evaluations < all.ga.unwrap().evaluations);
+    // Deterministic for its seed, inside the constraints, and still near the paper's GA.
+    assert_eq!(run(early), a);
+    assert_inside(&p, &a);
+    assert!(a.e_max.deg() < 0.3, "{}", a.e_max.deg());
+    // A stall longer than the run changes nothing.
+    let long = GaOptions {
+        stall_generations: Some(10 * full.generations),
+        ..full
+    };
+    assert_eq!(run(long), all);
+}
+
+#[test]
+fn two_posture_without_a_real_root_falls_back_to_least_squares_and_says_so() {
+    use exoglove_calib::TwoPostureSolution;
+    use exoglove_core::{Geometry, JointModel};
+    let g = Geometry::PAPER_INDEX_PIP;
+    let m = JointModel::new("index.pip", &g).unwrap();
+    let joint = |lower_90_deg: f64| JointProblem {
+        name: "index.pip".into(),
+        l1_mm: g.l1_mm,
+        postures: [0.0, 90.0]
+            .iter()
+            .map(|&t| {
+                let a = m.alpha(Angle::from_deg(t)).unwrap();
+                let shift = if t == 90.0 { lower_90_deg } else { 0.0 };
+                Posture {
+                    theta: Angle::from_deg(t),
+                    alpha_samples: vec![a - Angle::from_deg(shift)],
+                }
+            })
+            .collect(),
+        bounds: Bounds {
+            h_mm: [(0.0, 120.0); 4],
+        },
+        relations: Vec::new(),
+        nominal_mm: Some(g.h_mm),
+    };
+    let run = |p: &JointProblem| calibrate_joint(p, &Method::TwoPosture, &Options::default());
+    // Exact alphas: a root, which fits exactly.
+    let exact = run(&joint(0.0)).unwrap();
+    assert_eq!(exact.two_posture, Some(TwoPostureSolution::Root));
+    assert!(exact.e_max.deg() < 1e-6, "{}", exact.e_max.deg());
+    // A smaller alpha at 90 deg leaves Eq 11 there without a real h4.
+    let (p, c) = (1..40)
+        .map(|k| joint(0.25 * f64::from(k)))
+        .find_map(|p| {
+            let c = run(&p).ok()?;
+            matches!(c.two_posture, Some(TwoPostureSolution::LeastSquares { .. })).then_some((p, c))
+        })
+        .expect("some shift has no real root");
+    let Some(TwoPostureSolution::LeastSquares { reason }) = &c.two_posture else {
+        unreachable!()
+    };
+    assert!(reason.starts_with("Eq 11 at 90 deg"), "{reason}");
+    assert_inside(&p, &c);
+    assert_eq!((c.geometry.h_mm[0], c.geometry.h_mm[2]), (g.h_mm[0], g.h_mm[2]));
+    assert!(c.e_max.deg() > 1e-6, "no exact solution, so a residual");
+    // Least squares: moving h2 or h4 a little does not fit better.
+    let sq = |h: [f64; 4]| -> f64 {
+        let m = JointModel::new("t", &Geometry::new(g.l1_mm, h)).unwrap();
+        p.postures
+            .iter()
+            .map(|q| (m.theta(q.alpha_samples[0]).unwrap() - q.theta).rad().powi(2))
+            .sum()
+    };
+    let h = c.geometry.h_mm;
+    for (k, d) in [(1, 0.01), (1, -0.01), (3, 0.01), (3, -0.01)] {
+        let mut x = h;
+        x[k] += d;
+        assert!(sq(x) >= sq(h) * (1.0 - 1e-9), "h{} {d:+}", k + 1);
+    }
+}

@@ -8,8 +8,7 @@ use crate::simulate::{self, TrialHand};
 use crate::stats::Summary;
 use crate::uncertainty::{Interval, Ranking, median_interval};
 use exoglove_calib::{
-    Bounds, CalibError, GaOptions, JointProblem, MapOptions, Method, Objective, Options,
-    calibrate_joint, samples,
+    Bounds, GaOptions, JointProblem, MapOptions, Method, Objective, Options, calibrate_joint,
 };
 use exoglove_core::{Angle, Geometry, Identifiable, JointModel};
 
@@ -281,73 +280,11 @@ pub fn calibrate(
         nominal_mm: m.estimator.uses_ruler().then_some(hand.ruler_mm),
     };
     let opts = engine_options(plan, objective);
-    match calibrate_joint(&problem, &method, &opts) {
-        Ok(c) => Ok(c.identifiable),
-        // No real root, or no root with h2, h4 >= 0.
-        Err(CalibError::ResultViolates { violated, .. })
-            if m.estimator == Estimator::TwoPosture
-                && (violated.starts_with("Eq 11") || violated.starts_with("h2, h4 >= 0")) =>
-        {
-            two_posture_lsq(&problem, &opts)
-        }
-        Err(e) => Err(e.to_string()),
-    }
-}
-
-/// The two-posture method when Eq 11 at 90 deg has no real root for h4
-/// (or none with h2, h4 >= 0):
-/// h1, h3 stay at the ruler values and (h2, h4) minimise the squared theta
-/// errors at the two postures (Levenberg-Marquardt from the ruler values),
-/// as a user of the method would do. At the Table 1 PIP truth the true h4
-/// sits near the vertex of the parabola whose roots the method takes, so
-/// about half of the noisy sessions have no real root.
-// todo: exoglove-calib's TwoPosture returns an error in this case; it could
-// return this closest solution with its residual instead, and the fallback
-// here would go.
-fn two_posture_lsq(p: &JointProblem, opts: &Options) -> Result<Identifiable, String> {
-    let n = p.nominal_mm.ok_or("two-posture needs the ruler values")?;
-    let mut t = Vec::new();
-    let mut d = Vec::new();
-    for (j, q) in p.postures.iter().enumerate() {
-        let c = samples::combine(JOINT, j, q, opts).map_err(|e| e.to_string())?;
-        t.push(c.theta.rad());
-        d.push(crate::fit::ac2(p.l1_mm, c.alpha));
-    }
-    let (h1, h3) = (n[0], n[2]);
-    let x = crate::fit::levenberg_marquardt(
-        [n[1], n[3]],
-        |x, r, jac| {
-            r.clear();
-            jac.clear();
-            let (h2, h4) = (x[0], x[1]);
-            let (r1, r2) = (h1.hypot(h2), h3.hypot(h4));
-            if r1 <= 0.0 || r2 <= 0.0 {
-                return false;
-            }
-            let phi = h1.atan2(h2) + h3.atan2(h4);
-            for (ti, di) in t.iter().zip(&d) {
-                let Some((th, g)) = crate::fit::theta_and_grad(r1, r2, phi, *di) else {
-                    return false;
-                };
-                r.push(th - ti);
-                // d/dh2 through r1 (h2 / r1) and phi (-h1 / r1^2); d/dh4 likewise.
-                jac.push([
-                    g[0] * h2 / r1 - h1 / (r1 * r1),
-                    g[1] * h4 / r2 - h3 / (r2 * r2),
-                ]);
-            }
-            true
-        },
-        |x| {
-            x[0] = x[0].max(0.0);
-            x[1] = x[1].max(0.0);
-        },
-        200,
-    )
-    .ok_or("two-posture: the ruler values are out of the linkage's reach")?;
-    let g = Geometry::new(p.l1_mm, [h1, x[0], h3, x[1]]);
-    g.validate(JOINT).map_err(|e| e.to_string())?;
-    Ok(g.identifiable())
+    // The two-posture method's no-root case is the engine's least-squares
+    // fallback (reported in the result as `TwoPostureSolution::LeastSquares`).
+    calibrate_joint(&problem, &method, &opts)
+        .map(|c| c.identifiable)
+        .map_err(|e| e.to_string())
 }
 
 /// Runs trial `trial` of `plan` (does not validate the plan).

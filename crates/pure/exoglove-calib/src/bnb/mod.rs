@@ -88,7 +88,7 @@ mod tests;
 
 use crate::problem::{Objective, Prepared};
 use interval::Interval;
-use phi::BetaCell;
+use phi::Keyed;
 
 /// Result of the branch and bound.
 #[derive(Debug, Clone, Copy)]
@@ -166,7 +166,12 @@ struct Solver<'a> {
     /// next box (the parent's minimiser, `(s, q, phi)`); set to this box's.
     hint: Option<[f64; 3]>,
     /// The cells of the search in [`Solver::phi_end`] (kept for their allocation).
-    cells: core::cell::RefCell<Vec<(BetaCell, f64)>>,
+    cells: core::cell::RefCell<std::collections::BinaryHeap<Keyed>>,
+    /// The gap tolerance of the search (rad, in the metric of the gap).
+    tol: f64,
+    /// Where the incumbent being tried may have a feasible `phi` (an
+    /// enclosure; the whole line when nothing narrower is known).
+    phi_window: Interval,
 }
 
 impl<'a> Solver<'a> {
@@ -190,6 +195,8 @@ impl<'a> Solver<'a> {
             guess: None,
             hint: None,
             cells: Default::default(),
+            tol: 0.0,
+            phi_window: Interval::ENTIRE,
         }
     }
 

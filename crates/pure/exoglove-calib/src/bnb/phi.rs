@@ -164,6 +164,28 @@ impl BetaCell {
     }
 }
 
+/// A cell with its key, ordered by the key (the queue of [`Solver::phi_end`]
+/// pops the largest).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Keyed(BetaCell, f64);
+
+impl PartialEq for Keyed {
+    fn eq(&self, o: &Self) -> bool {
+        self.1.total_cmp(&o.1).is_eq()
+    }
+}
+impl Eq for Keyed {}
+impl PartialOrd for Keyed {
+    fn partial_cmp(&self, o: &Self) -> Option<core::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Keyed {
+    fn cmp(&self, o: &Self) -> core::cmp::Ordering {
+        self.1.total_cmp(&o.1)
+    }
+}
+
 /// What the constraints do on a cell.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum CellState {
@@ -301,18 +323,13 @@ impl Solver<'_> {
         }
         let mut cells = core::mem::take(&mut *self.cells.borrow_mut());
         cells.clear();
-        cells.push((root, root.key(upper)));
+        cells.push(Keyed(root, root.key(upper)));
         let mut end = None;
         for _ in 0..PHI_END_STEPS {
             // The cell with the best bound.
-            let Some((k, _)) = cells
-                .iter()
-                .enumerate()
-                .max_by(|a, b| a.1.1.total_cmp(&b.1.1))
-            else {
+            let Some(Keyed(c, bound)) = cells.pop() else {
                 break;
             };
-            let (c, bound) = cells.swap_remove(k);
             let st = self.cell(r1, r2, &c);
             if st == CellState::Nowhere {
                 continue;
@@ -322,14 +339,11 @@ impl Solver<'_> {
                 break;
             }
             for half in c.halves() {
-                cells.push((half, half.key(upper)));
+                cells.push(Keyed(half, half.key(upper)));
             }
         }
         // Budget spent: the best remaining bound is still valid.
-        let end = end.or_else(|| {
-            let best = cells.iter().map(|c| c.1).fold(f64::NEG_INFINITY, f64::max);
-            best.is_finite().then_some(best)
-        });
+        let end = end.or_else(|| cells.peek().map(|c| c.1).filter(|b| b.is_finite()));
         *self.cells.borrow_mut() = cells;
         end.map(sign)
     }
