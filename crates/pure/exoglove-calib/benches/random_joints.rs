@@ -30,9 +30,9 @@ fn cpu_ns() -> u64 {
     })
 }
 
-fn pct(sorted: &[f64], p: f64) -> f64 {
-    let i = ((sorted.len() as f64 - 1.0) * p).round() as usize;
-    sorted[i]
+/// The `pct`-th percentile (nearest rank) of sorted values.
+fn pct<T: Copy>(sorted: &[T], pct: usize) -> T {
+    sorted[(sorted.len() - 1) * pct / 100]
 }
 
 fn main() {
@@ -121,8 +121,8 @@ fn main() {
         .filter(|c| c.kind == CertificateKind::BranchAndBound)
         .collect();
     let proven = certs.iter().filter(|c| c.closed).count();
-    let mut boxes: Vec<f64> = bnb.iter().map(|c| c.boxes as f64).collect();
-    boxes.sort_by(f64::total_cmp);
+    let mut boxes: Vec<usize> = bnb.iter().map(|c| c.boxes).collect();
+    boxes.sort_unstable();
     let failed = rows.len() - certs.len();
     println!(
         "random_joints seed {seed}, {n} joints, {}: {proven} proven, {} not proven, {failed} errors; \
@@ -133,19 +133,19 @@ fn main() {
     );
     println!(
         "CPU time per joint: median {:.1} us, p99 {:.1} us, max {:.1} us; total {:.3} s CPU, {:.3} s wall",
-        pct(&t, 0.5),
-        pct(&t, 0.99),
+        pct(&t, 50),
+        pct(&t, 99),
         t[t.len() - 1],
         total_cpu_s,
         total_s,
     );
     if !boxes.is_empty() {
         println!(
-            "boxes (branch and bound): median {:.0}, p99 {:.0}, max {:.0}, total {:.0}",
-            pct(&boxes, 0.5),
-            pct(&boxes, 0.99),
+            "boxes (branch and bound): median {}, p99 {}, max {}, total {}",
+            pct(&boxes, 50),
+            pct(&boxes, 99),
             boxes[boxes.len() - 1],
-            boxes.iter().sum::<f64>()
+            boxes.iter().sum::<usize>()
         );
     }
     rows.sort_by(|a, b| b.0.total_cmp(&a.0));

@@ -325,11 +325,10 @@ fn two_posture_without_a_real_root_falls_back_to_least_squares_and_says_so() {
     let joint = |lower_90_deg: f64| JointProblem {
         name: "index.pip".into(),
         l1_mm: g.l1_mm,
-        postures: [0.0, 90.0]
+        postures: [(0.0, 0.0), (90.0, lower_90_deg)]
             .iter()
-            .map(|&t| {
+            .map(|&(t, shift)| {
                 let a = m.alpha(Angle::from_deg(t)).unwrap();
-                let shift = if t == 90.0 { lower_90_deg } else { 0.0 };
                 Posture {
                     theta: Angle::from_deg(t),
                     alpha_samples: vec![a - Angle::from_deg(shift)],
@@ -360,14 +359,21 @@ fn two_posture_without_a_real_root_falls_back_to_least_squares_and_says_so() {
     };
     assert!(reason.starts_with("Eq 11 at 90 deg"), "{reason}");
     assert_inside(&p, &c);
-    assert_eq!((c.geometry.h_mm[0], c.geometry.h_mm[2]), (g.h_mm[0], g.h_mm[2]));
+    assert_eq!(
+        (c.geometry.h_mm[0], c.geometry.h_mm[2]),
+        (g.h_mm[0], g.h_mm[2])
+    );
     assert!(c.e_max.deg() > 1e-6, "no exact solution, so a residual");
     // Least squares: moving h2 or h4 a little does not fit better.
     let sq = |h: [f64; 4]| -> f64 {
         let m = JointModel::new("t", &Geometry::new(g.l1_mm, h)).unwrap();
         p.postures
             .iter()
-            .map(|q| (m.theta(q.alpha_samples[0]).unwrap() - q.theta).rad().powi(2))
+            .map(|q| {
+                (m.theta(q.alpha_samples[0]).unwrap() - q.theta)
+                    .rad()
+                    .powi(2)
+            })
             .sum()
     };
     let h = c.geometry.h_mm;

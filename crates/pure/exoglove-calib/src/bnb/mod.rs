@@ -41,6 +41,10 @@
 //!   if a relation or Eq 7-10 cuts it, the nearest feasible `phi` is
 //!   searched, with the exact test where the sampled one fails (near a pinned
 //!   family it misses the few feasible members, and the gap could not close).
+//!   Points of a box search only the box's `phi` enclosure (no feasible
+//!   `phi` of theirs lies outside it), the bisection stops at a hundredth of
+//!   the gap tolerance, and no incumbent is tried on a box about to be
+//!   dropped within the tolerance.
 //!
 //! Boxes are processed best bound first ([`search`]); the certified gap is
 //! the incumbent minus the smallest bound left (or dropped within tolerance).
@@ -66,6 +70,15 @@
 //! Lagrangian one is not, the region being non-convex). Those endgames also
 //! cost much more per box, mostly in the incumbent's `phi` search with the
 //! exact feasibility test, and a rare such joint still runs to the box budget.
+//! On the `random_joints` bench the slowest joints are of two kinds: a few
+//! hundred boxes at 30-80 us each, nearly all of it the incumbent's exact
+//! feasibility tests along a relation (the feasible `phi` set at a point
+//! has a closed-form boundary, `max over b of b + U(b)` with `U` the
+//! relation-limited end of `beta3`, which would replace the bisection), and
+//! 1 000-2 000 boxes where the incumbent stays far from the optimum for the
+//! first few hundred boxes (1.8 deg against 0.906 on one) while wide boxes
+//! have zero bounds: a local solve on the active set (the binding bound and
+//! relation as equalities, two unknowns left) would give the optimum early.
 //! todo: wide boxes in `s` get a zero bound (the remainders exceed the
 //! residuals). An interval bound on slices of the box along `s` is tighter
 //! there but cost more than it saved; a relaxation exact in the data term (the
