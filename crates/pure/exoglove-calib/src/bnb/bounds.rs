@@ -46,9 +46,6 @@ pub(super) struct Bound {
     /// The minimiser of the box's least-squares relaxation, `(s, q, phi)`,
     /// where its children start theirs.
     pub hint: Option<[f64; 3]>,
-    /// An enclosure of the `phi` of every possibly feasible point of the box
-    /// (from [`Solver::grid_phi`]): where the incumbents of the box search.
-    pub phi: Interval,
 }
 
 /// `g = (r1^2 + r2^2 - d) / (2 r1 r2)` in `s = r1 + r2`, `q = r1 - r2`.
@@ -269,7 +266,6 @@ impl Solver<'_> {
                 split_s: ws >= wq,
                 guess: None,
                 hint: None,
-                phi,
             });
         };
         let split_s = if ws > MAX_ASPECT * wq {
@@ -294,7 +290,6 @@ impl Solver<'_> {
             split_s,
             guess,
             hint: self.hint,
-            phi,
         })
     }
 

@@ -13,14 +13,8 @@ const SCAN: usize = 8;
 /// Members sampled by the cheap sufficient feasibility test during the scan.
 const POINTS: usize = 9;
 
-/// Most bisection steps from the best scanned `phi` towards the unconstrained best.
+/// Bisection steps from the best scanned `phi` towards the unconstrained best.
 const REFINE_STEPS: usize = 30;
-
-/// The bisection stops once the bracket is below this fraction of the gap
-/// tolerance: the objective (`E_max`, or the RMS error) changes by at most
-/// `|delta phi|` along `phi`, so the incumbent is then within that fraction
-/// of the tolerance of the boundary's value.
-const REFINE_FRACTION: f64 = 0.01;
 
 impl Solver<'_> {
     /// Tries `(r1, r2)` as an incumbent; returns its objective when feasible
@@ -49,8 +43,7 @@ impl Solver<'_> {
         let [c2, c3] = self.betas();
         // Shrunk by the strict margin, so that the clipped phi passes the exact test.
         let m = 1.01 * STRICT_MARGIN_MM;
-        let range = (beta_interval(r1, c2.shrunk(m)) + beta_interval(r2, c3.shrunk(m)))
-            .intersect(self.phi_window);
+        let range = beta_interval(r1, c2.shrunk(m)) + beta_interval(r2, c3.shrunk(m));
         if range.is_empty() {
             return None;
         }
@@ -97,11 +90,7 @@ impl Solver<'_> {
         }
         let (mut good, _) = found?;
         let mut bad = phi0;
-        let stop = REFINE_FRACTION * self.tol;
         for _ in 0..REFINE_STEPS {
-            if (good - bad).abs() <= stop {
-                break;
-            }
             let m = 0.5 * (good + bad);
             if ok(m) {
                 good = m;

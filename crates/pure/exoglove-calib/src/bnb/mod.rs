@@ -41,10 +41,6 @@
 //!   if a relation or Eq 7-10 cuts it, the nearest feasible `phi` is
 //!   searched, with the exact test where the sampled one fails (near a pinned
 //!   family it misses the few feasible members, and the gap could not close).
-//!   Points of a box search only the box's `phi` enclosure (no feasible
-//!   `phi` of theirs lies outside it), the bisection stops at a hundredth of
-//!   the gap tolerance, and no incumbent is tried on a box about to be
-//!   dropped within the tolerance.
 //!
 //! Boxes are processed best bound first ([`search`]); the certified gap is
 //! the incumbent minus the smallest bound left (or dropped within tolerance).
@@ -180,11 +176,6 @@ struct Solver<'a> {
     hint: Option<[f64; 3]>,
     /// The cells of the search in [`Solver::phi_end`] (kept for their allocation).
     cells: core::cell::RefCell<std::collections::BinaryHeap<Keyed>>,
-    /// The gap tolerance of the search (rad, in the metric of the gap).
-    tol: f64,
-    /// Where the incumbent being tried may have a feasible `phi` (an
-    /// enclosure; the whole line when nothing narrower is known).
-    phi_window: Interval,
 }
 
 impl<'a> Solver<'a> {
@@ -208,8 +199,6 @@ impl<'a> Solver<'a> {
             guess: None,
             hint: None,
             cells: Default::default(),
-            tol: 0.0,
-            phi_window: Interval::ENTIRE,
         }
     }
 

@@ -91,7 +91,6 @@ impl Solver<'_> {
 
     /// The branch and bound itself (see [`super::solve`]).
     pub(super) fn search(mut self, tol: f64, max_boxes: usize, start: &[(f64, f64)]) -> BnbOutcome {
-        self.tol = tol;
         for &(x, y) in start {
             if self.in_root(x, y) {
                 self.try_point(x, y);
@@ -154,26 +153,15 @@ impl Solver<'_> {
         let Some(bd) = self.lower_bound(s, q, hint) else {
             return;
         };
-        // A box about to be dropped within the tolerance cannot improve the
-        // incumbent by more than that: no incumbent is tried there.
-        if self.best.is_none_or(|b| bd.lb < b.value) && !self.closes(bd.lb, tol) {
+        if self.best.is_none_or(|b| bd.lb < b.value) {
             // The model's minimiser first; the centre if there is none or
             // it is not feasible (each try may search phi along a relation).
-            // Points of the box search phi only in the box's enclosure.
-            let in_box = |x: f64, y: f64| s.contains(x + y) && q.contains(x - y);
-            let tried = bd.guess.is_some_and(|(x, y)| {
-                self.phi_window = if in_box(x, y) {
-                    bd.phi
-                } else {
-                    Interval::ENTIRE
-                };
-                self.in_root(x, y) && self.try_point(x, y).is_some()
-            });
+            let tried = bd
+                .guess
+                .is_some_and(|(x, y)| self.in_root(x, y) && self.try_point(x, y).is_some());
             if !tried {
-                self.phi_window = bd.phi;
                 self.try_centre(s, q);
             }
-            self.phi_window = Interval::ENTIRE;
         }
         if self.closes(bd.lb, tol) {
             queue.dropped_floor = queue.dropped_floor.min(bd.lb);
