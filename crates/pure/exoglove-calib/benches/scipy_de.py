@@ -36,10 +36,11 @@ cases = {
     "index.mp": (35.0, [(0, 60.08), (30, 85.41), (60, 109.3), (90, 128.4)],
                  [(24.99, 26), (20, 25), (25, 30), (10, 16)], [(0, 2), (3, 1)]),
 }
-for name, (l1, post, bounds, rel) in cases.items():
-    f = lambda h: model_emax(h, l1, post) + 1e3 * violation(h, l1, rel)
-    t0 = time.perf_counter()
-    r = differential_evolution(f, bounds, tol=1e-10, polish=True, seed=1, maxiter=5000)
-    dt = time.perf_counter() - t0
-    print(f"{name}: E_max {model_emax(r.x, l1, post):.4f} deg, violation {violation(r.x, l1, rel):.2e}, "
-          f"{r.nfev} evaluations, {dt:.2f} s, h = {np.round(r.x, 4)}")
+if __name__ == "__main__":
+    for name, (l1, post, bounds, rel) in cases.items():
+        f = lambda h: model_emax(h, l1, post) + 1e3 * violation(h, l1, rel)
+        t0 = time.perf_counter()
+        r = differential_evolution(f, bounds, tol=1e-10, polish=True, seed=1, maxiter=5000)
+        dt = time.perf_counter() - t0
+        print(f"{name}: E_max {model_emax(r.x, l1, post):.4f} deg, violation {violation(r.x, l1, rel):.2e}, "
+              f"{r.nfev} evaluations, {dt:.2f} s, h = {np.round(r.x, 4)}")
