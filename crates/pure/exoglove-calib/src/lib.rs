@@ -77,6 +77,7 @@ pub mod problem;
 pub mod report;
 mod residual;
 pub mod samples;
+pub mod testing;
 
 pub use calibrate::calibrate_joint;
 pub use error::CalibError;
@@ -85,5 +86,5 @@ pub use problem::{
     Bounds, GaOptions, HParam, JointProblem, MapOptions, Method, Objective, Options, Posture,
     Relation, STRICT_MARGIN_MM,
 };
-pub use report::{Certificate, CertificateKind, GaStats, JointCalibration};
+pub use report::{Certificate, CertificateKind, GaStats, JointCalibration, TwoPostureSolution};
 pub use samples::CombinedPosture;

@@ -66,6 +66,15 @@
 //! Lagrangian one is not, the region being non-convex). Those endgames also
 //! cost much more per box, mostly in the incumbent's `phi` search with the
 //! exact feasibility test, and a rare such joint still runs to the box budget.
+//! On the `random_joints` bench the slowest joints are of two kinds: a few
+//! hundred boxes at 30-80 us each, nearly all of it the incumbent's exact
+//! feasibility tests along a relation (the feasible `phi` set at a point
+//! has a closed-form boundary, `max over b of b + U(b)` with `U` the
+//! relation-limited end of `beta3`, which would replace the bisection), and
+//! 1 000-2 000 boxes where the incumbent stays far from the optimum for the
+//! first few hundred boxes (1.8 deg against 0.906 on one) while wide boxes
+//! have zero bounds: a local solve on the active set (the binding bound and
+//! relation as equalities, two unknowns left) would give the optimum early.
 //! todo: wide boxes in `s` get a zero bound (the remainders exceed the
 //! residuals). An interval bound on slices of the box along `s` is tighter
 //! there but cost more than it saved; a relaxation exact in the data term (the
@@ -88,7 +97,7 @@ mod tests;
 
 use crate::problem::{Objective, Prepared};
 use interval::Interval;
-use phi::BetaCell;
+use phi::Keyed;
 
 /// Result of the branch and bound.
 #[derive(Debug, Clone, Copy)]
@@ -166,7 +175,7 @@ struct Solver<'a> {
     /// next box (the parent's minimiser, `(s, q, phi)`); set to this box's.
     hint: Option<[f64; 3]>,
     /// The cells of the search in [`Solver::phi_end`] (kept for their allocation).
-    cells: core::cell::RefCell<Vec<(BetaCell, f64)>>,
+    cells: core::cell::RefCell<std::collections::BinaryHeap<Keyed>>,
 }
 
 impl<'a> Solver<'a> {
