@@ -242,6 +242,7 @@ mod tests {
             h_range_mm: g.h_mm.map(|h| (h, h)),
             constraints: ConstraintReport::of(&g),
             certificate: None,
+            two_posture: None,
             ga: None,
         }
     }
