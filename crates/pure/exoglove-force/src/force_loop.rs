@@ -21,6 +21,7 @@
 //!   sample came for `stale_after_us` (host time), well before the glove's own
 //!   watchdog would.
 
+use crate::client::{CURL_HYSTERESIS_RAD, ClientForce, JointOverride};
 use crate::controller::{ChannelOutput, ForceChannel};
 use crate::error::{ForceError, finite};
 use crate::hand::FingerLayout;
@@ -59,6 +60,9 @@ pub struct JointForce {
     pub measured_n: f64,
     /// Whether this joint's brake is engaged.
     pub braked: bool,
+    /// Whether the application commanded this joint's force or brake this
+    /// step (the scene's contribution was ignored, [`crate::client`]).
+    pub client: bool,
 }
 
 /// Brake and pressure set-points for the glove, with what led to them.
@@ -129,6 +133,9 @@ struct LoopJoint {
     theta_prev: Option<f64>,
     rate_rad_s: f64,
     braked: bool,
+    curl_braked: bool,
+    /// The application commanded this joint last step.
+    client: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -248,6 +255,8 @@ impl ForceLoop {
                 theta_prev: None,
                 rate_rad_s: 0.0,
                 braked: false,
+                curl_braked: false,
+                client: false,
             });
         }
         // Build each finger's chain: from its most proximal measured joint to the tip.
@@ -324,6 +333,24 @@ impl ForceLoop {
         &self.scene
     }
 
+    /// Replaces the scene's objects (an application moved, added or removed
+    /// one); the hand layout stays. Checked like a scene file.
+    pub fn set_objects(&mut self, objects: Vec<crate::SceneObject>) -> Result<(), ForceError> {
+        let scene = Scene {
+            objects,
+            hand: self.scene.hand.clone(),
+        };
+        scene.validate()?;
+        self.scene = scene;
+        Ok(())
+    }
+
+    /// The force limit of each joint (input order), N: the largest set-point
+    /// any source can reach.
+    pub fn max_force_n(&self) -> impl Iterator<Item = f64> + '_ {
+        self.joints.iter().map(|j| j.channel.max_force_n())
+    }
+
     /// The fingers as placed (for drawing the virtual hand).
     pub fn fingers(&self) -> impl Iterator<Item = (&Finger, &Pose)> {
         self.fingers.iter().map(|f| (&f.finger, &f.pose))
@@ -379,6 +406,8 @@ impl ForceLoop {
         for j in &mut self.joints {
             j.channel.reset();
             j.braked = false;
+            j.curl_braked = false;
+            j.client = false;
             j.theta_prev = None;
             j.rate_rad_s = 0.0;
         }
@@ -454,7 +483,23 @@ impl ForceLoop {
         readings: &[JointReading],
         forces_n: &[f64],
     ) -> Result<Option<SetPoints>, StepFault> {
-        match self.step_inner(now_us, sample_us, readings, forces_n) {
+        self.step_with(now_us, sample_us, readings, forces_n, &[])
+    }
+
+    /// [`ForceLoop::step`] with the application's commands: `overrides` is
+    /// empty (the scene alone) or one per joint, in input order (see
+    /// [`crate::client`] for which source wins). A wrong length or an
+    /// invalid target (NaN, negative) is a [`StepFault`] like any invalid
+    /// input.
+    pub fn step_with(
+        &mut self,
+        now_us: u64,
+        sample_us: u64,
+        readings: &[JointReading],
+        forces_n: &[f64],
+        overrides: &[JointOverride],
+    ) -> Result<Option<SetPoints>, StepFault> {
+        match self.step_inner(now_us, sample_us, readings, forces_n, overrides) {
             Ok(r) => Ok(r),
             Err(e) => Err(self.fault(e)),
         }
@@ -514,8 +559,16 @@ impl ForceLoop {
         sample_us: u64,
         readings: &[JointReading],
         forces_n: &[f64],
+        overrides: &[JointOverride],
     ) -> Result<Option<SetPoints>, ForceError> {
         self.check(readings, forces_n)?;
+        if !overrides.is_empty() && overrides.len() != self.joints.len() {
+            return Err(ForceError::Length {
+                what: "joint overrides",
+                got: overrides.len(),
+                need: self.joints.len(),
+            });
+        }
         // A stale gap or a device clock that went back (a reconnect): start afresh.
         let dt_us = match self.last_sample_us {
             Some(t) if sample_us >= t && sample_us - t <= self.controller.stale_after_us => {
@@ -597,14 +650,47 @@ impl ForceLoop {
         for (i, j) in self.joints.iter_mut().enumerate() {
             let tau = self.fingers[j.finger].torques_nmm[j.segment];
             // The object pushes the finger open (tau < 0); the muscle resists flexion.
-            let resist_nmm = (-tau).max(0.0);
-            let target = if j.braked && resist_nmm > 0.0 {
-                j.model.force_for_torque_n(readings[i].alpha, resist_nmm)?
+            let scene_nmm = (-tau).max(0.0);
+            let ov = overrides.get(i).copied().unwrap_or_default();
+            if j.client && !ov.owns_joint() {
+                // The application's command ended (its lease, a release):
+                // that joint goes to zero force at once, like a vent.
+                j.channel.reset();
+            }
+            j.client = ov.owns_joint();
+            let (mut braked, target, resist_nmm) = if ov.owns_joint() {
+                let (target, nmm) = match ov.force {
+                    None => (0.0, 0.0),
+                    Some(ClientForce::Newtons(f)) => (client_value(&j.name, "force", f)?, 0.0),
+                    Some(ClientForce::TorqueNmm(t)) => {
+                        let t = client_value(&j.name, "torque", t)?;
+                        (j.model.force_for_torque_n(readings[i].alpha, t)?, t)
+                    }
+                };
+                let braked = ov.brake.unwrap_or(target > 0.0);
+                (braked, if braked { target } else { 0.0 }, nmm)
             } else {
-                0.0
+                let target = if j.braked && scene_nmm > 0.0 {
+                    j.model.force_for_torque_n(readings[i].alpha, scene_nmm)?
+                } else {
+                    0.0
+                };
+                (j.braked, target, scene_nmm)
             };
+            match ov.curl_limit {
+                Some(limit) => {
+                    let th = readings[i].theta.rad();
+                    if th >= limit.rad() {
+                        j.curl_braked = true;
+                    } else if th < limit.rad() - CURL_HYSTERESIS_RAD {
+                        j.curl_braked = false;
+                    }
+                }
+                None => j.curl_braked = false,
+            }
+            braked |= j.curl_braked;
             let out = j.channel.step(target, forces_n[i], dt_s)?;
-            if j.braked {
+            if braked {
                 brakes = brakes.with(j.muscle_channel)?;
             }
             sp.pressures_kpa[j.muscle_channel] = out.pressure_kpa;
@@ -613,7 +699,8 @@ impl ForceLoop {
                 target_n: target,
                 output: out,
                 measured_n: forces_n[i],
-                braked: j.braked,
+                braked,
+                client: ov.owns_joint(),
             };
         }
         sp.brakes = brakes;
@@ -629,6 +716,21 @@ impl ForceLoop {
         self.active = !sp.is_vented();
         Ok(Some(sp))
     }
+}
+
+/// A client's force or torque target must be finite and >= 0.
+fn client_value(joint: &str, quantity: &'static str, v: f64) -> Result<f64, ForceError> {
+    let v = finite(joint, quantity, v)?;
+    if v < 0.0 {
+        return Err(ForceError::OutOfRange {
+            location: joint.to_owned(),
+            quantity,
+            value: v,
+            min: 0.0,
+            max: f64::INFINITY,
+        });
+    }
+    Ok(v)
 }
 
 #[cfg(test)]

@@ -45,6 +45,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod client;
 pub mod controller;
 pub mod error;
 pub mod force_loop;
@@ -55,13 +56,14 @@ pub mod scene;
 pub mod settings;
 mod vec3;
 
+pub use client::{ClientForce, JointOverride};
 pub use controller::{ChannelOutput, ForceChannel, INTEGRAL_HOLD_S};
 pub use error::ForceError;
 pub use force_loop::{ForceLoop, JointForce, LoopMode, SetPoints, StepFault};
 pub use hand::{FingerLayout, HandLayout, phalanx_lengths_mm};
 pub use kinematics::{Contact, Finger, Pose};
 pub use pam::Pam;
-pub use scene::{MAX_SCENE_OBJECTS, Scene, SceneObject, Shape};
+pub use scene::{MAX_SCENE_OBJECTS, ObjectSpec, Scene, SceneObject, Shape};
 pub use settings::{ControllerSettings, ForceSettings, MuscleLimits};
 pub use vec3::Vec3;
 

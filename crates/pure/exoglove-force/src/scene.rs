@@ -89,6 +89,15 @@ impl Shape {
         }
     }
 
+    /// Moves the object: its centre becomes `c`, mm.
+    pub fn set_center_mm(&mut self, c: Vec3) {
+        match self {
+            Shape::Sphere { center_mm, .. }
+            | Shape::Box { center_mm, .. }
+            | Shape::Cylinder { center_mm, .. } => *center_mm = c,
+        }
+    }
+
     /// Radius of a ball around the centre that holds the whole object, mm.
     pub fn bounding_radius_mm(&self) -> f64 {
         match self {
@@ -295,24 +304,100 @@ pub struct Scene {
 #[serde(deny_unknown_fields)]
 struct SceneDto {
     #[serde(default)]
-    object: Vec<ObjectDto>,
+    object: Vec<ObjectSpec>,
     #[serde(default)]
     hand: BTreeMap<String, FingerDto>,
 }
 
-#[derive(Debug, Deserialize)]
+/// The fields of one `[[object]]` of a scene file (also taken as JSON by
+/// the haptics command channel): see the module docs.
+#[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct ObjectDto {
-    name: Option<String>,
-    shape: String,
-    center_mm: [f64; 3],
-    radius_mm: Option<f64>,
-    half_extents_mm: Option<[f64; 3]>,
-    axis: Option<[f64; 3]>,
-    half_length_mm: Option<f64>,
-    stiffness_n_per_mm: f64,
+pub struct ObjectSpec {
+    /// Name (default `#N`).
+    pub name: Option<String>,
+    /// `sphere`, `box` or `cylinder`.
+    pub shape: String,
+    /// Centre in the hand frame, mm.
+    pub center_mm: [f64; 3],
+    /// Sphere and cylinder radius, mm.
+    pub radius_mm: Option<f64>,
+    /// Box half edge lengths, mm.
+    pub half_extents_mm: Option<[f64; 3]>,
+    /// Cylinder axis (normalised here).
+    pub axis: Option<[f64; 3]>,
+    /// Cylinder half length, mm.
+    pub half_length_mm: Option<f64>,
+    /// Penalty stiffness, N/mm.
+    pub stiffness_n_per_mm: f64,
+    /// Penalty damping, N s/mm (default 0).
     #[serde(default)]
-    damping_n_s_per_mm: f64,
+    pub damping_n_s_per_mm: f64,
+}
+
+impl SceneObject {
+    /// One object from its fields as a scene file writes them (an
+    /// `[[object]]` table, or the same keys as JSON), checked like a scene's
+    /// object. `index` (from 1) names an object without a name (`#index`).
+    pub fn from_spec(o: ObjectSpec, index: usize) -> Result<SceneObject, ForceError> {
+        let name = o.name.unwrap_or_else(|| format!("#{index}"));
+        let loc = format!("object {name}");
+        let shape = match o.shape.as_str() {
+            "sphere" => {
+                refuse(&loc, "half_extents_mm", o.half_extents_mm)?;
+                refuse(&loc, "axis", o.axis)?;
+                refuse(&loc, "half_length_mm", o.half_length_mm)?;
+                Shape::Sphere {
+                    center_mm: o.center_mm,
+                    radius_mm: need(&loc, "radius_mm", "sphere", o.radius_mm)?,
+                }
+            }
+            "box" => {
+                refuse(&loc, "radius_mm", o.radius_mm)?;
+                refuse(&loc, "axis", o.axis)?;
+                refuse(&loc, "half_length_mm", o.half_length_mm)?;
+                Shape::Box {
+                    center_mm: o.center_mm,
+                    half_extents_mm: need(&loc, "half_extents_mm", "box", o.half_extents_mm)?,
+                }
+            }
+            "cylinder" => {
+                refuse(&loc, "half_extents_mm", o.half_extents_mm)?;
+                let axis = need(&loc, "axis", "cylinder", o.axis)?;
+                let n = norm(axis);
+                if !(n.is_finite() && n > 1e-9) {
+                    return Err(invalid(
+                        &loc,
+                        "axis",
+                        format!("{axis:?}"),
+                        "must be finite and non-zero",
+                    ));
+                }
+                Shape::Cylinder {
+                    center_mm: o.center_mm,
+                    axis: scale(axis, 1.0 / n),
+                    radius_mm: need(&loc, "radius_mm", "cylinder", o.radius_mm)?,
+                    half_length_mm: need(&loc, "half_length_mm", "cylinder", o.half_length_mm)?,
+                }
+            }
+            other => {
+                return Err(invalid(
+                    &loc,
+                    "shape",
+                    other,
+                    "must be sphere, box or cylinder",
+                ));
+            }
+        };
+        let object = SceneObject {
+            name,
+            shape,
+            stiffness_n_per_mm: o.stiffness_n_per_mm,
+            damping_n_s_per_mm: o.damping_n_s_per_mm,
+        };
+        Scene::new(vec![object.clone()])?;
+        Ok(object)
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -467,61 +552,7 @@ impl Scene {
         })?;
         let mut objects = Vec::with_capacity(dto.object.len());
         for (i, o) in dto.object.into_iter().enumerate() {
-            let name = o.name.unwrap_or_else(|| format!("#{}", i + 1));
-            let loc = format!("object {name}");
-            let shape = match o.shape.as_str() {
-                "sphere" => {
-                    refuse(&loc, "half_extents_mm", o.half_extents_mm)?;
-                    refuse(&loc, "axis", o.axis)?;
-                    refuse(&loc, "half_length_mm", o.half_length_mm)?;
-                    Shape::Sphere {
-                        center_mm: o.center_mm,
-                        radius_mm: need(&loc, "radius_mm", "sphere", o.radius_mm)?,
-                    }
-                }
-                "box" => {
-                    refuse(&loc, "radius_mm", o.radius_mm)?;
-                    refuse(&loc, "axis", o.axis)?;
-                    refuse(&loc, "half_length_mm", o.half_length_mm)?;
-                    Shape::Box {
-                        center_mm: o.center_mm,
-                        half_extents_mm: need(&loc, "half_extents_mm", "box", o.half_extents_mm)?,
-                    }
-                }
-                "cylinder" => {
-                    refuse(&loc, "half_extents_mm", o.half_extents_mm)?;
-                    let axis = need(&loc, "axis", "cylinder", o.axis)?;
-                    let n = norm(axis);
-                    if !(n.is_finite() && n > 1e-9) {
-                        return Err(invalid(
-                            &loc,
-                            "axis",
-                            format!("{axis:?}"),
-                            "must be finite and non-zero",
-                        ));
-                    }
-                    Shape::Cylinder {
-                        center_mm: o.center_mm,
-                        axis: scale(axis, 1.0 / n),
-                        radius_mm: need(&loc, "radius_mm", "cylinder", o.radius_mm)?,
-                        half_length_mm: need(&loc, "half_length_mm", "cylinder", o.half_length_mm)?,
-                    }
-                }
-                other => {
-                    return Err(invalid(
-                        &loc,
-                        "shape",
-                        other,
-                        "must be sphere, box or cylinder",
-                    ));
-                }
-            };
-            objects.push(SceneObject {
-                name,
-                shape,
-                stiffness_n_per_mm: o.stiffness_n_per_mm,
-                damping_n_s_per_mm: o.damping_n_s_per_mm,
-            });
+            objects.push(SceneObject::from_spec(o, i + 1)?);
         }
         let mut hand = HandLayout::default();
         for (finger, f) in dto.hand {

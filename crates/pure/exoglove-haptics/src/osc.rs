@@ -1,0 +1,225 @@
+//! OSC commands under `/exoglove/haptics/...`, decoded into the same
+//! [`Message`]s as JSON (and checked by the same code).
+//!
+//! Every message's first argument is the run's token (a string); a last
+//! integer argument, where shown, is the lease `ttl_ms`:
+//!
+//! | address | arguments |
+//! |---|---|
+//! | `/exoglove/haptics/claim` | token, client name, \[ttl_ms\] |
+//! | `/exoglove/haptics/release` | token |
+//! | `/exoglove/haptics/force/<finger>/<joint>` | token, force N (float), \[ttl_ms\] |
+//! | `/exoglove/haptics/torque/<finger>/<joint>` | token, torque N mm (float), \[ttl_ms\] |
+//! | `/exoglove/haptics/brake/<finger>/<joint>` | token, lock (int 0/1 or bool), \[ttl_ms\] |
+//! | `/exoglove/haptics/curl_limit/<finger>` or `.../<finger>/<joint>` | token, max theta deg (float), \[ttl_ms\] |
+//! | `/exoglove/haptics/scene_move/<name>` | token, x, y, z mm (floats), \[ttl_ms\] |
+//! | `/exoglove/haptics/scene_remove/<name>` | token |
+//! | `/exoglove/haptics/json` | one JSON message as a string (any op, e.g. `scene_add`) |
+//!
+//! A packet (at most [`crate::MAX_MESSAGE_BYTES`]) may be a bundle of at
+//! most [`MAX_BUNDLE_MESSAGES`] messages; nested bundles count their messages.
+
+use crate::command::{MAX_MESSAGE_BYTES, Message, clip, decode, decode_object};
+use crate::refusal::{Code, Refusal};
+use rosc::{OscMessage, OscPacket, OscType};
+use serde_json::{Map, Value};
+
+/// The address prefix.
+pub const OSC_PREFIX: &str = "/exoglove/haptics/";
+/// Most messages one packet may carry.
+pub const MAX_BUNDLE_MESSAGES: usize = 64;
+
+/// Decodes one OSC packet into its messages (each decoded or refused), at
+/// most [`MAX_BUNDLE_MESSAGES`] answers. Never panics.
+pub fn decode_osc(bytes: &[u8]) -> Vec<Result<Message, Refusal>> {
+    if bytes.len() > MAX_MESSAGE_BYTES {
+        return vec![Err(Refusal::new(
+            Code::TooLarge,
+            format!(
+                "OSC packet of {} bytes; at most {MAX_MESSAGE_BYTES}",
+                bytes.len()
+            ),
+        ))];
+    }
+    let packet = match rosc::decoder::decode_udp(bytes) {
+        Ok((_, p)) => p,
+        Err(e) => {
+            return vec![Err(Refusal::new(
+                Code::BadJson,
+                format!("not an OSC packet: {e}"),
+            ))];
+        }
+    };
+    let mut out = Vec::new();
+    let mut stack = vec![packet];
+    while let Some(p) = stack.pop() {
+        if out.len() >= MAX_BUNDLE_MESSAGES {
+            out.push(Err(Refusal::new(
+                Code::TooLarge,
+                format!("more than {MAX_BUNDLE_MESSAGES} messages in one packet"),
+            )));
+            break;
+        }
+        match p {
+            OscPacket::Message(m) => out.push(message(&m)),
+            OscPacket::Bundle(b) => stack.extend(b.content.into_iter().rev()),
+        }
+    }
+    out
+}
+
+fn arg_str(a: &OscType) -> Option<&str> {
+    match a {
+        OscType::String(s) => Some(s),
+        _ => None,
+    }
+}
+
+fn arg_num(a: &OscType) -> Option<f64> {
+    match a {
+        OscType::Float(x) => Some(f64::from(*x)),
+        OscType::Double(x) => Some(*x),
+        OscType::Int(x) => Some(f64::from(*x)),
+        OscType::Long(x) => Some(*x as f64),
+        _ => None,
+    }
+}
+
+fn bad(addr: &str, what: &str) -> Refusal {
+    Refusal::new(Code::BadField, format!("{}: {what}", clip(addr)))
+}
+
+/// One OSC message as a [`Message`].
+pub fn message(m: &OscMessage) -> Result<Message, Refusal> {
+    let addr = m.addr.as_str();
+    let Some(rest) = addr.strip_prefix(OSC_PREFIX) else {
+        return Err(Refusal::new(
+            Code::UnknownOp,
+            format!("address {} is not under {OSC_PREFIX}", clip(addr)),
+        ));
+    };
+    let parts: Vec<&str> = rest.split('/').collect();
+    if parts[0] == "json" {
+        let s = m
+            .args
+            .first()
+            .and_then(arg_str)
+            .ok_or_else(|| bad(addr, "needs one string argument, a JSON message"))?;
+        return decode(s.as_bytes());
+    }
+    let mut args = m.args.iter();
+    let token = args.next().and_then(arg_str).ok_or_else(|| {
+        bad(
+            addr,
+            "the first argument must be the run's token (a string)",
+        )
+    })?;
+    let mut obj = Map::new();
+    obj.insert("op".into(), Value::String(parts[0].to_owned()));
+    obj.insert("token".into(), Value::String(token.to_owned()));
+    let joint = |obj: &mut Map<String, Value>| -> Result<(), Refusal> {
+        match parts.as_slice() {
+            [_, f, j] => {
+                obj.insert("joint".into(), Value::String(format!("{f}.{j}")));
+                Ok(())
+            }
+            _ => Err(bad(addr, "the address ends in /<finger>/<joint>")),
+        }
+    };
+    let num = |a: Option<&OscType>, what: &str| -> Result<Value, Refusal> {
+        a.and_then(arg_num)
+            .and_then(serde_json::Number::from_f64)
+            .map(Value::Number)
+            .ok_or_else(|| bad(addr, &format!("needs {what} (a finite number)")))
+    };
+    let mut ttl_allowed = true;
+    match parts[0] {
+        "claim" => {
+            let c = args
+                .next()
+                .and_then(arg_str)
+                .ok_or_else(|| bad(addr, "needs the client name (a string)"))?;
+            obj.insert("client".into(), Value::String(c.to_owned()));
+        }
+        "release" => ttl_allowed = false,
+        "force" => {
+            joint(&mut obj)?;
+            obj.insert("force_n".into(), num(args.next(), "the force in N")?);
+        }
+        "torque" => {
+            joint(&mut obj)?;
+            obj.insert("torque_nmm".into(), num(args.next(), "the torque in N mm")?);
+        }
+        "brake" => {
+            joint(&mut obj)?;
+            let lock = match args.next() {
+                Some(OscType::Bool(b)) => *b,
+                Some(OscType::Int(0)) => false,
+                Some(OscType::Int(1)) => true,
+                _ => return Err(bad(addr, "needs lock: 0, 1, true or false")),
+            };
+            obj.insert("lock".into(), Value::Bool(lock));
+        }
+        "curl_limit" => {
+            match parts.as_slice() {
+                [_, f] => obj.insert("finger".into(), Value::String((*f).to_owned())),
+                [_, f, j] => obj.insert("joint".into(), Value::String(format!("{f}.{j}"))),
+                _ => {
+                    return Err(bad(
+                        addr,
+                        "the address ends in /<finger> or /<finger>/<joint>",
+                    ));
+                }
+            };
+            obj.insert(
+                "max_theta_deg".into(),
+                num(args.next(), "the largest flexion in degrees")?,
+            );
+        }
+        "scene_move" => {
+            let [_, name] = parts.as_slice() else {
+                return Err(bad(addr, "the address ends in /<object name>"));
+            };
+            obj.insert("name".into(), Value::String((*name).to_owned()));
+            let c = [
+                num(args.next(), "x in mm")?,
+                num(args.next(), "y in mm")?,
+                num(args.next(), "z in mm")?,
+            ];
+            obj.insert("center_mm".into(), Value::Array(c.to_vec()));
+        }
+        "scene_remove" => {
+            let [_, name] = parts.as_slice() else {
+                return Err(bad(addr, "the address ends in /<object name>"));
+            };
+            obj.insert("name".into(), Value::String((*name).to_owned()));
+            ttl_allowed = false;
+        }
+        other => {
+            return Err(Refusal::new(
+                Code::UnknownOp,
+                format!(
+                    "unknown OSC command {}: claim, release, force, torque, brake, curl_limit, scene_move, scene_remove, json",
+                    clip(other)
+                ),
+            ));
+        }
+    }
+    if let Some(a) = args.next() {
+        match a {
+            OscType::Int(t) if ttl_allowed => {
+                obj.insert("ttl_ms".into(), Value::from(*t));
+            }
+            _ => {
+                return Err(bad(
+                    addr,
+                    "too many arguments (the last may be ttl_ms, an int)",
+                ));
+            }
+        }
+    }
+    if args.next().is_some() {
+        return Err(bad(addr, "too many arguments"));
+    }
+    decode_object(&obj)
+}
