@@ -668,6 +668,11 @@ impl ForceLoop {
                     }
                 };
                 let braked = ov.brake.unwrap_or(target > 0.0);
+                if !braked {
+                    // A released brake passes no force to the finger: no
+                    // pressure either (nothing to ramp down).
+                    j.channel.reset();
+                }
                 (braked, if braked { target } else { 0.0 }, nmm)
             } else {
                 let target = if j.braked && scene_nmm > 0.0 {
