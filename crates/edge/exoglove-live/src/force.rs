@@ -10,6 +10,7 @@
 //! ([`crate::safety`]) vents the set-points and commands nothing until a
 //! user re-arms.
 
+use crate::haptics::{ClientLink, HapticsHub, joint_infos};
 use crate::pipeline::Actuator;
 use exoglove_force::{ForceLoop, LoopMode, Scene, SetPoints};
 use exoglove_glove::{HandModel, JointReading};
@@ -37,6 +38,8 @@ pub struct ForceFeedback {
     latched: bool,
     /// Faults seen (counted; each one vented).
     pub faults: u64,
+    /// Commands from applications ([`crate::haptics`]), when taken.
+    client: Option<ClientLink>,
 }
 
 fn identities(hand: &HandModel) -> Vec<exoglove_core::Identifiable> {
@@ -63,6 +66,7 @@ impl ForceFeedback {
             paused: false,
             latched: false,
             faults: 0,
+            client: None,
         })
     }
 
@@ -70,6 +74,30 @@ impl ForceFeedback {
     pub fn with_pause(mut self, lease: PauseLease) -> ForceFeedback {
         self.pause = lease;
         self
+    }
+
+    /// Takes commands from applications through `hub` (every message must
+    /// carry `token`, the run's; `None`: no token needed), on the joints of
+    /// `hand` with this loop's limits.
+    pub fn with_haptics(
+        mut self,
+        hub: &HapticsHub,
+        hand: &HandModel,
+        token: Option<String>,
+    ) -> ForceFeedback {
+        let names = self.scene.objects.iter().map(|o| o.name.clone()).collect();
+        hub.install(
+            exoglove_haptics::Haptics::new(joint_infos(hand, &self.lp), token)
+                .with_scene_names(names),
+        );
+        self.client = Some(ClientLink::new(hub.clone(), &self.scene));
+        self
+    }
+
+    fn veto(&mut self, why: Option<&'static str>) {
+        if let Some(c) = &mut self.client {
+            c.veto(why);
+        }
     }
 
     /// Applies the pause lease: switching off vents at once; an expired lease
@@ -122,6 +150,7 @@ impl Actuator for ForceFeedback {
         }
         self.apply_pause(out);
         if self.paused {
+            self.veto(Some("force feedback is paused by the dashboard"));
             return;
         }
         if self.models.len() != hand.len() || identities(hand) != self.models {
@@ -141,12 +170,21 @@ impl Actuator for ForceFeedback {
                 .status
                 .intersects(StatusFlags::FORCE_SENSOR_FAULT | StatusFlags::WATCHDOG_TRIPPED)
         {
+            self.veto(Some(
+                "the glove reported a force-sensor fault or a watchdog trip: vented",
+            ));
             self.vent(out);
             return;
         }
+        self.veto(None);
+        let empty: &[exoglove_force::JointOverride] = &[];
+        let overrides = match &mut self.client {
+            Some(c) => c.before_step(&mut self.lp, sample.device_time_us),
+            None => empty,
+        };
         match self
             .lp
-            .step(now_us, sample.device_time_us, readings, forces_n)
+            .step_with(now_us, sample.device_time_us, readings, forces_n, overrides)
         {
             Ok(Some(sp)) => self.push(sp, out),
             Ok(None) => {}
@@ -162,6 +200,9 @@ impl Actuator for ForceFeedback {
             return;
         }
         if let Some(sp) = self.lp.tick(now_us) {
+            if sp.mode == LoopMode::Stale {
+                self.veto(Some("the glove's stream is stale: zero force"));
+            }
             self.push(sp, out);
         }
     }
@@ -174,6 +215,10 @@ impl Actuator for ForceFeedback {
 
     fn on_latch(&mut self, latched: bool) {
         self.latched = latched;
+        self.veto(
+            latched
+                .then_some("a Stop is latched: re-arm from the dashboard or restart exoglove run"),
+        );
         if latched {
             // The glove already vented; the stream shows the loop vented too.
             self.last = Some(self.lp.vent());
@@ -188,11 +233,27 @@ impl Actuator for ForceFeedback {
             LoopMode::Stale => "stale",
             LoopMode::Vented => "vented",
         };
+        let scene = self.lp.scene();
         let mut contacts: Vec<String> = self
             .lp
             .contacts()
             .iter()
-            .filter_map(|c| self.scene.objects.get(c.object).map(|o| o.name.clone()))
+            .filter_map(|c| scene.objects.get(c.object).map(|o| o.name.clone()))
+            .collect();
+        let joint_mode = sp
+            .joints
+            .iter()
+            .map(|j| {
+                match sp.mode {
+                    LoopMode::Stale => "stale",
+                    LoopMode::Vented | LoopMode::Disabled => "vented",
+                    _ if self.latched || self.paused => "vented",
+                    LoopMode::Active if j.client => "client",
+                    LoopMode::Active if j.braked || j.output.setpoint_n > 0.0 => "scene",
+                    LoopMode::Active => "idle",
+                }
+                .to_owned()
+            })
             .collect();
         contacts.sort();
         contacts.dedup();
@@ -204,6 +265,8 @@ impl Actuator for ForceFeedback {
             pressure_kpa: sp.joints.iter().map(|j| j.output.pressure_kpa).collect(),
             braked: sp.joints.iter().map(|j| j.braked).collect(),
             contacts,
+            joint_mode,
+            holder: self.client.as_ref().and_then(|c| c.holder.clone()),
         })
     }
 }

@@ -15,6 +15,9 @@
 //! * [`state`]: the live session's state (calibrations in use, device,
 //!   recording) and the `hello` the dashboard and the recording's sidecar
 //!   announce.
+//! * [`haptics`]: force feedback commanded by applications at runtime
+//!   (UDP JSON lines, OSC, the dashboard's WebSocket), leased, owned by one
+//!   client at a time, through the same limits as the scene.
 //! * [`safety`]: the host's side of the glove's Stop latch: a Stop it did
 //!   not send stops it commanding; only a user's Rearm lifts it.
 //!
@@ -23,6 +26,7 @@
 
 pub mod force;
 pub mod guided;
+pub mod haptics;
 pub mod pipeline;
 pub mod profile;
 pub mod safety;

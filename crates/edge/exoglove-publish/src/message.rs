@@ -61,6 +61,13 @@ pub struct ForceMsg {
     pub braked: Vec<bool>,
     /// Objects in contact, by name.
     pub contacts: Vec<String>,
+    /// Per joint: who commands it: `idle`, `scene`, `client` (an
+    /// application, through the haptics commands), `vented` or `stale`.
+    #[serde(default)]
+    pub joint_mode: Vec<String>,
+    /// The application holding the glove's haptics (`name (address)`), if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub holder: Option<String>,
 }
 
 /// Static description of one joint for drawing the hand and the linkage.

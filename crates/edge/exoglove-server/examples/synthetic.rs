@@ -191,6 +191,8 @@ impl ForceSynth {
             } else {
                 vec!["ball".to_owned()]
             },
+            joint_mode: Vec::new(),
+            holder: None,
         })
     }
 }

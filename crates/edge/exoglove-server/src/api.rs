@@ -131,6 +131,19 @@ pub trait Control: Send + Sync + 'static {
     fn rearm(&self) -> Result<String, String> {
         Err("this pipeline has no glove to re-arm".into())
     }
+
+    /// A haptics command (one JSON message, docs/haptics.md) from WebSocket
+    /// client `client` (`ws #N`); returns the answer, one JSON object. The
+    /// message carries the run's token itself. Default: refused.
+    fn haptics(&self, client: &str, message: &str) -> String {
+        let _ = (client, message);
+        r#"{"ack":null,"ok":false,"code":"inhibited","reason":"this server takes no haptics commands"}"#.into()
+    }
+
+    /// WebSocket client `client` closed: its haptics claim ends.
+    fn haptics_closed(&self, client: &str) {
+        let _ = client;
+    }
 }
 
 /// One posture of one joint: the flexion the block imposes and the link

@@ -449,14 +449,24 @@ async fn ws(
         .max_message_size(MAX_WS_MESSAGE_BYTES)
         .max_frame_size(MAX_WS_MESSAGE_BYTES)
         .on_upgrade(move |socket| async move {
-            client(socket, app, min_interval).await;
+            let key = format!(
+                "ws #{}",
+                NEXT_CLIENT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+            );
+            let control = Arc::clone(&app.control);
+            client(socket, app, min_interval, &key).await;
+            // However the client ended, its haptics claim ends with it.
+            control.haptics_closed(&key);
             drop(slot);
             drop(tracked);
         })
 }
 
+/// Numbers WebSocket clients (`ws #N`), for the haptics holder's name.
+static NEXT_CLIENT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+
 /// One WebSocket client: `hello` and `status` first, then the stream.
-async fn client(socket: WebSocket, app: AppState, min_interval: Option<Duration>) {
+async fn client(socket: WebSocket, app: AppState, min_interval: Option<Duration>, key: &str) {
     // Subscribe before reading the stored hello, so nothing falls between.
     let mut rx = app.hub.subscribe();
     let mut stop = app.stop.clone();
@@ -508,10 +518,17 @@ async fn client(socket: WebSocket, app: AppState, min_interval: Option<Duration>
                 }
             }
             msg = incoming.next() => match msg {
-                // Pings are answered by the library; anything else from the
-                // client is ignored: no message a client sends changes any
-                // state (a control message added here must check the token).
+                // Pings are answered by the library. A text message is a
+                // haptics command: it carries the run's token itself, the
+                // Host and Origin were checked at the upgrade, and its size
+                // is capped (MAX_WS_MESSAGE_BYTES). Anything else is ignored.
                 Some(Ok(Message::Close(_)) | Err(_)) | None => return,
+                Some(Ok(Message::Text(text))) => {
+                    let ack = app.control.haptics(key, text.as_str());
+                    if sink.send(Message::Text(ack.into())).await.is_err() {
+                        return;
+                    }
+                }
                 Some(Ok(_)) => {}
             },
             changed = stop.changed() => {

@@ -73,5 +73,6 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         force_settings: None,
         quiet: false,
         expected_error: true,
+        haptics: Default::default(),
     })
 }

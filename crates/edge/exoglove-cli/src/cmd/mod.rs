@@ -11,5 +11,6 @@ pub mod model;
 pub mod profiles;
 pub mod replay;
 pub mod run;
+pub mod run_haptics;
 pub mod sim;
 pub mod stop;

@@ -109,6 +109,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
                 store: ProfileStore::new(None),
                 force_pause: None,
                 safety: None,
+                haptics: Default::default(),
             };
             let config = exoglove_server::ServeConfig::new(
                 addr,

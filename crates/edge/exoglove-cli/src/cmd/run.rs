@@ -105,6 +105,9 @@ pub struct RunArgs {
     /// next to the error against the simulator's truth.
     #[arg(long)]
     pub expected_error: bool,
+    /// Haptics commands from applications.
+    #[command(flatten)]
+    pub haptics: super::run_haptics::HapticsArgs,
 }
 
 /// Prints a status line to stderr every interval.
@@ -201,6 +204,8 @@ struct Session {
     _server: Option<ServerHandle>,
     /// The in-process simulator, running until the run ends.
     _sim: Option<Arc<SimHandle>>,
+    /// Haptics command listeners, served until the run ends.
+    _haptics: super::run_haptics::Listeners,
 }
 
 /// Runs the pipeline as `args` say. With `--device sim` and no profile the
@@ -336,12 +341,14 @@ fn build(args: &RunArgs, c: Checked) -> Result<Session> {
     let state = Arc::new(live_state(c.desc, hub.as_ref())?);
     let force_pause = args.force_feedback.then(PauseLease::default);
     let (safety, inbox) = safety_channel();
+    let haptics_hub = exoglove_live::haptics::HapticsHub::default();
     let control = LiveControl {
         state: Arc::clone(&state),
         sim: sim.clone(),
         store: c.store,
         force_pause: force_pause.clone(),
         safety: Some(safety),
+        haptics: haptics_hub.clone(),
     };
     // The device the run file names, so that `exoglove stop --device D`
     // finds this run (with `--device sim`, D is the simulator's pty).
@@ -368,6 +375,18 @@ fn build(args: &RunArgs, c: Checked) -> Result<Session> {
     }
     let publishers = publishers(args, &state, hub.as_ref())?;
     let force = force_loop(args, &state, force_pause)?;
+    let hand_now = state
+        .hand()
+        .read()
+        .map_or_else(|e| e.into_inner().clone(), |h| h.clone());
+    let (force, haptics) = super::run_haptics::attach(
+        &args.haptics,
+        force,
+        &haptics_hub,
+        &hand_now,
+        server.as_ref().map(ServerHandle::token),
+        args.quiet,
+    )?;
     let cfg = pipeline_config(args, c.smoothing, c.duration, session_cfg);
     let observer = StatusLine {
         quiet: args.quiet,
@@ -380,6 +399,7 @@ fn build(args: &RunArgs, c: Checked) -> Result<Session> {
         connect,
         _server: server,
         _sim: sim,
+        _haptics: haptics,
     })
 }
 

@@ -13,6 +13,7 @@ use exoglove_calib::{Posture, calibrate_joint};
 use exoglove_core::Angle;
 use exoglove_live::force::PauseLease;
 use exoglove_live::guided::{GuidedConfig, joint_problem};
+use exoglove_live::haptics::HapticsHub;
 use exoglove_live::profile::ProfileStore;
 use exoglove_live::safety::SafetyHandle;
 use exoglove_live::{LiveState, StateError};
@@ -53,6 +54,8 @@ pub struct LiveControl {
     pub force_pause: Option<PauseLease>,
     /// The pipeline's Stop and Rearm requests, when a pipeline owns a glove.
     pub safety: Option<SafetyHandle>,
+    /// Haptics commands from WebSocket clients (refused unless a force loop installed itself).
+    pub haptics: HapticsHub,
 }
 
 impl Control for LiveControl {
@@ -186,6 +189,14 @@ impl Control for LiveControl {
             None => Err("this pipeline has no glove to re-arm".into()),
         }
     }
+
+    fn haptics(&self, client: &str, message: &str) -> String {
+        self.haptics.handle(client, message.as_bytes()).to_json()
+    }
+
+    fn haptics_closed(&self, client: &str) {
+        self.haptics.disconnect(client);
+    }
 }
 
 #[cfg(test)]
@@ -201,6 +212,7 @@ mod tests {
             store: ProfileStore::new(None),
             force_pause: None,
             safety: None,
+            haptics: Default::default(),
         }
     }
 
