@@ -284,6 +284,18 @@ pub fn decode(bytes: &[u8]) -> Result<Message, Refusal> {
 
 /// Decodes one message already parsed as a JSON object.
 pub fn decode_object(obj: &Map<String, Value>) -> Result<Message, Refusal> {
+    // The id first, so that every later refusal answers it.
+    let id =
+        match obj.get("id") {
+            None => None,
+            Some(v) => Some(v.as_u64().ok_or_else(|| {
+                Refusal::new(Code::BadField, "`id` must be a non-negative integer")
+            })?),
+        };
+    decode_fields(obj, id).map_err(|r| r.with_id(id))
+}
+
+fn decode_fields(obj: &Map<String, Value>, id: Option<u64>) -> Result<Message, Refusal> {
     let op = string(obj, "op")?;
     let Some((_, fields)) = KNOWN.iter().find(|(o, _)| *o == op) else {
         return Err(Refusal::new(
@@ -303,13 +315,6 @@ pub fn decode_object(obj: &Map<String, Value>) -> Result<Message, Refusal> {
             ));
         }
     }
-    let id =
-        match obj.get("id") {
-            None => None,
-            Some(v) => Some(v.as_u64().ok_or_else(|| {
-                Refusal::new(Code::BadField, "`id` must be a non-negative integer")
-            })?),
-        };
     let token = match obj.get("token") {
         None => None,
         Some(Value::String(s)) => Some(s.clone()),
@@ -332,12 +337,11 @@ pub fn decode_object(obj: &Map<String, Value>) -> Result<Message, Refusal> {
             }
         },
     };
-    let command = command(op, obj).map_err(|r| r.with_id(id))?;
     Ok(Message {
         id,
         token,
         ttl_us: ttl_ms * 1000,
-        command,
+        command: command(op, obj)?,
     })
 }
 

@@ -12,7 +12,8 @@
 //! command extends it to at least `now + ttl`; once it lapses (the client
 //! crashed or went quiet), or on `release`, or when the client's connection
 //! closes ([`Haptics::disconnect`]), every joint and object of that client
-//! returns to idle at once.
+//! returns to idle at once. A command refused only because the host
+//! inhibits clients (below) still keeps the holder's claim alive.
 //!
 //! **Safety.** Nothing here can exceed a limit: a force above the joint's
 //! limit is refused (not clipped), and whatever is accepted still passes the
@@ -97,6 +98,8 @@ pub struct Haptics {
     token: Option<String>,
     holder: Option<Holder>,
     now_us: u64,
+    /// A first [`Haptics::set_time`] came (until then nothing is accepted).
+    started: bool,
     inhibit: Option<&'static str>,
     objects: Vec<Leased<()>>,
     object_list: Vec<SceneObject>,
@@ -123,6 +126,7 @@ impl Haptics {
             token,
             holder: None,
             now_us: 0,
+            started: false,
             inhibit: None,
             objects: Vec::new(),
             object_list: Vec::new(),
@@ -168,6 +172,7 @@ impl Haptics {
             self.drop_holder();
         }
         self.now_us = now_us;
+        self.started = true;
         if self.holder.as_ref().is_some_and(|h| now_us >= h.expires_us) {
             self.drop_holder();
         }
@@ -292,6 +297,12 @@ impl Haptics {
 
     fn apply_inner(&mut self, key: &str, m: Message) -> Result<Ack, Refusal> {
         self.check_token(&m)?;
+        if !self.started {
+            return Err(Refusal::new(
+                Code::Inhibited,
+                "no sample from the glove yet: leases run in its device time",
+            ));
+        }
         let expires_us = self.now_us.saturating_add(m.ttl_us);
         let mine = self.holder.as_ref().is_some_and(|h| h.key == key);
         match &m.command {
@@ -335,6 +346,11 @@ impl Haptics {
             });
         }
         if let Some(why) = self.inhibit {
+            // The holder is still there: its claim lives on through a pause,
+            // a Stop or a trip (its commands do not).
+            if let Some(h) = &mut self.holder {
+                h.expires_us = h.expires_us.max(expires_us);
+            }
             return Err(Refusal::new(Code::Inhibited, why));
         }
         self.rate()?;

@@ -17,6 +17,12 @@ fn haptics() -> Haptics {
         })
         .collect();
     let mut h = Haptics::new(joints, Some("tok".into())).with_scene_names(vec!["ball".into()]);
+    let a = h.handle(A, br#"{"op":"claim","client":"early","token":"tok"}"#);
+    assert_eq!(
+        a.code,
+        Some(Code::Inhibited),
+        "nothing before the first sample"
+    );
     h.set_time(10_000);
     h
 }

@@ -11,7 +11,9 @@ fn haptics() -> Haptics {
         max_force_n: 12.0,
         max_torque_nmm: 300.0,
     }];
-    Haptics::new(joints, Some("tok".into()))
+    let mut h = Haptics::new(joints, Some("tok".into()));
+    h.set_time(0);
+    h
 }
 
 fn json_like() -> impl Strategy<Value = String> {

@@ -1,0 +1,481 @@
+//! Haptics commands from an application, end to end: this test is the
+//! client process, talking UDP JSON lines to a real `exoglove run
+//! --force-feedback --haptics-in`, reading the stream it publishes
+//! (`--udp-out`, with the simulated glove's force-sensor readings and the
+//! force state) and, for the hostile client, the glove's own command log.
+//!
+//! Every check is in device time or in logic; deadlines are generous; every
+//! process is stopped by the test; loopback only.
+
+use serde_json::{Value, json};
+use std::io::{BufRead, BufReader};
+use std::net::UdpSocket;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+const WATCHDOG_TRIPPED: u64 = 1 << 1;
+
+fn exoglove() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_exoglove"))
+}
+
+struct Kill(Child);
+impl Drop for Kill {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// Samples from `--udp-out`, collected by a thread.
+struct Stream {
+    samples: Arc<Mutex<Vec<Value>>>,
+    port: u16,
+}
+
+impl Stream {
+    fn new() -> Stream {
+        let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+        let port = sock.local_addr().unwrap().port();
+        sock.set_read_timeout(Some(Duration::from_millis(200)))
+            .unwrap();
+        let samples = Arc::new(Mutex::new(Vec::new()));
+        let sink = Arc::clone(&samples);
+        std::thread::spawn(move || {
+            let mut buf = vec![0u8; 65_536];
+            loop {
+                let Ok(n) = sock.recv(&mut buf) else {
+                    if Arc::strong_count(&sink) == 1 {
+                        return;
+                    }
+                    continue;
+                };
+                for line in buf[..n].split(|&b| b == b'\n') {
+                    if let Ok(v) = serde_json::from_slice::<Value>(line)
+                        && v["type"] == "sample"
+                    {
+                        sink.lock().unwrap().push(v);
+                    }
+                }
+            }
+        });
+        Stream { samples, port }
+    }
+
+    fn latest(&self) -> Option<Value> {
+        self.samples.lock().unwrap().last().cloned()
+    }
+
+    fn snapshot(&self) -> Vec<Value> {
+        self.samples.lock().unwrap().clone()
+    }
+
+    /// Waits until a sample satisfies `pred` (at most `within`).
+    fn wait(&self, within: Duration, what: &str, pred: impl Fn(&Value) -> bool) -> Value {
+        let t = Instant::now();
+        while t.elapsed() < within {
+            if let Some(s) = self.latest()
+                && pred(&s)
+            {
+                return s;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        panic!(
+            "{what}: not in the stream within {within:?}; latest {:?}",
+            self.latest()
+        );
+    }
+}
+
+/// `exoglove run` with haptics on `127.0.0.1:0`; returns the process, the
+/// haptics address and the token (both from its stderr).
+fn start_run(
+    device: &str,
+    stream: &Stream,
+    extra: &[&str],
+) -> (Kill, String, String, Arc<Mutex<Vec<String>>>) {
+    let mut child = exoglove()
+        .args(["run", "--device", device, "--no-web", "--force-feedback"])
+        .args(["--haptics-in", "127.0.0.1:0", "--duration", "300"])
+        .args(["--udp-out", &format!("127.0.0.1:{}", stream.port)])
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let lines = Arc::new(Mutex::new(Vec::new()));
+    let sink = Arc::clone(&lines);
+    let err = child.stderr.take().unwrap();
+    std::thread::spawn(move || {
+        for l in BufReader::new(err).lines().map_while(Result::ok) {
+            sink.lock().unwrap().push(l);
+        }
+    });
+    let out = child.stdout.take().unwrap();
+    let out_lines = Arc::clone(&lines);
+    std::thread::spawn(move || {
+        for l in BufReader::new(out).lines().map_while(Result::ok) {
+            out_lines.lock().unwrap().push(format!("stdout: {l}"));
+        }
+    });
+    let t = Instant::now();
+    loop {
+        let found = lines
+            .lock()
+            .unwrap()
+            .iter()
+            .find(|l| l.starts_with("haptics:"))
+            .cloned();
+        if let Some(l) = found {
+            let addr = l
+                .split("JSON lines on udp ")
+                .nth(1)
+                .and_then(|r| r.split([',', ';']).next())
+                .unwrap()
+                .trim()
+                .to_owned();
+            let token = l.rsplit("token ").next().unwrap().trim().to_owned();
+            return (Kill(child), addr, token, lines);
+        }
+        assert!(
+            t.elapsed() < Duration::from_secs(90),
+            "no haptics line from run:\n{}",
+            lines.lock().unwrap().join("\n")
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// A haptics client on its own UDP socket.
+struct Client {
+    sock: UdpSocket,
+    token: String,
+    id: u64,
+}
+
+impl Client {
+    fn new(addr: &str, token: &str) -> Client {
+        let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+        sock.connect(addr).unwrap();
+        sock.set_read_timeout(Some(Duration::from_secs(10)))
+            .unwrap();
+        Client {
+            sock,
+            token: token.to_owned(),
+            id: 0,
+        }
+    }
+
+    /// Sends `msg` (with the token and a new id) and returns the answer.
+    fn send(&mut self, mut msg: Value) -> Value {
+        self.id += 1;
+        msg["id"] = json!(self.id);
+        if msg.get("token").is_none() {
+            msg["token"] = json!(self.token);
+        }
+        self.sock.send(msg.to_string().as_bytes()).unwrap();
+        self.answer(self.id)
+    }
+
+    fn answer(&self, id: u64) -> Value {
+        let mut buf = vec![0u8; 65_536];
+        loop {
+            let n = self.sock.recv(&mut buf).expect("an answer");
+            for line in buf[..n].split(|&b| b == b'\n') {
+                if let Ok(v) = serde_json::from_slice::<Value>(line)
+                    && v["ack"] == json!(id)
+                {
+                    return v;
+                }
+            }
+        }
+    }
+}
+
+fn joint_index(sample: &Value, joint: &str) -> usize {
+    sample["force"]["joints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .position(|j| j == joint)
+        .unwrap()
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap()
+}
+
+#[test]
+fn a_commanded_3_n_reaches_the_force_sensor_and_the_lease_ends_it_in_time() {
+    let stream = Stream::new();
+    let (_run, addr, token, err) = start_run("sim", &stream, &["--script", "hold"]);
+    let first = stream.wait(Duration::from_secs(60), "force state", |s| {
+        s["force"].is_object()
+    });
+    let pip = joint_index(&first, "index.pip");
+    let mut app = Client::new(&addr, &token);
+    let a = app.send(json!({"op":"claim","client":"e2e","ttl_ms":1000}));
+    assert_eq!(a["ok"], true, "{a}");
+    // A second client is refused, naming the holder.
+    let mut other = Client::new(&addr, &token);
+    let b = other.send(json!({"op":"claim","client":"intruder"}));
+    assert_eq!(b["ok"], false, "{b}");
+    assert_eq!(b["code"], "held");
+    assert!(b["holder"].as_str().unwrap().contains("e2e"), "{b}");
+    // Hold 3 N on index.pip (leases of 200 ms, renewed every 40 ms) until
+    // the stream shows 700 ms of device time in which index.pip was the
+    // client's throughout (a watchdog trip of a loaded machine vents and
+    // interrupts it: then it goes on).
+    let ttl_us = 200_000.0;
+    let t0 = Instant::now();
+    let (expires_us, steady, samples) = loop {
+        if t0.elapsed() > Duration::from_secs(150) {
+            let modes: std::collections::BTreeMap<String, usize> = stream
+                .snapshot()
+                .iter()
+                .rev()
+                .take(5000)
+                .fold(Default::default(), |mut m, s| {
+                    *m.entry(format!(
+                        "{}/{}",
+                        s["force"]["mode"], s["force"]["joint_mode"][pip]
+                    ))
+                    .or_default() += 1;
+                    m
+                });
+            panic!(
+                "no 700 ms of steady client force in 150 s: modes of the last 5000 samples {modes:?}\n{}",
+                err.lock().unwrap().join("\n")
+            );
+        }
+        let a = app.send(json!({"op":"force","joint":"index.pip","force_n":3.0,"ttl_ms":200}));
+        if a["code"] == "not_holder" {
+            assert_eq!(
+                app.send(json!({"op":"claim","client":"e2e","ttl_ms":1000}))["ok"],
+                true
+            );
+            continue;
+        }
+        std::thread::sleep(Duration::from_millis(40));
+        if a["ok"] != true {
+            assert_eq!(a["code"], "inhibited", "{a}");
+            continue;
+        }
+        let expires_us = f(&a["expires_us"]);
+        let sent_us = expires_us - ttl_us;
+        let samples = stream.snapshot();
+        let run: Vec<&Value> = samples
+            .iter()
+            .filter(|s| {
+                let t = f(&s["device_time_us"]);
+                t > sent_us - 700_000.0 && t <= sent_us
+            })
+            .collect();
+        let client = run
+            .iter()
+            .all(|s| s["force"]["joint_mode"][pip] == "client");
+        if run.len() > 300 && client {
+            let steady: Vec<f64> = run
+                .iter()
+                .filter(|s| f(&s["device_time_us"]) > sent_us - 300_000.0)
+                .map(|s| f(&s["forces_n"][pip]))
+                .collect();
+            break (expires_us, steady, samples);
+        }
+    };
+    assert!(steady.len() > 100, "{} steady samples", steady.len());
+    let mean = steady.iter().sum::<f64>() / steady.len() as f64;
+    assert!(
+        (mean - 3.0).abs() <= 0.03,
+        "index.pip's force sensor reads {mean:.4} N in steady state, commanded 3 N"
+    );
+    let s = samples.last().unwrap();
+    assert_eq!(s["force"]["joint_mode"][pip], "client", "{s}");
+    assert_eq!(s["force"]["mode"], "active", "{s}");
+    assert!(s["force"]["holder"].as_str().unwrap().contains("e2e"));
+    // The lease runs out: zero force within ttl + 20 ms of device time.
+    stream.wait(Duration::from_secs(30), "samples after the lease", |s| {
+        f(&s["device_time_us"]) > expires_us + 100_000.0
+    });
+    let after: Vec<Value> = stream
+        .snapshot()
+        .into_iter()
+        .filter(|s| f(&s["device_time_us"]) >= expires_us + 20_000.0)
+        .collect();
+    assert!(!after.is_empty());
+    for s in &after {
+        let t = f(&s["device_time_us"]);
+        let measured = f(&s["forces_n"][pip]);
+        assert!(
+            measured.abs() < 0.25,
+            "at device time {t} (lease ended {expires_us}) index.pip still reads {measured} N"
+        );
+        assert_eq!(f(&s["force"]["setpoint_n"][pip]), 0.0, "{s}");
+        assert_eq!(s["force"]["braked"][pip], false, "{s}");
+        assert_ne!(s["force"]["joint_mode"][pip], "client");
+    }
+    assert!(app.send(json!({"op":"release"}))["ok"] == true);
+    let b = other.send(json!({"op":"claim","client":"next"}));
+    assert_eq!(b["ok"], true, "free after release: {b}");
+    drop(err);
+}
+
+/// A simulated glove with its command log (device time, what it accepted).
+fn start_sim(dir: &Path) -> (Kill, String, PathBuf) {
+    let log = dir.join("log.jsonl");
+    let link = dir.join("pty");
+    let mut child = exoglove()
+        .args(["sim", "--script", "hold", "--duration", "120", "--link"])
+        .arg(&link)
+        .arg("--log-commands")
+        .arg(&log)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    (Kill(child), format!("serial:{}", link.display()), log)
+}
+
+#[test]
+fn a_hostile_client_never_passes_the_limits_nor_stalls_the_stream() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_sim, device, log) = start_sim(dir.path());
+    let stream = Stream::new();
+    let (mut run, addr, token, err) = start_run(&device, &stream, &[]);
+    stream.wait(Duration::from_secs(60), "force state", |s| {
+        s["force"].is_object()
+    });
+    let mut c = Client::new(&addr, &token);
+    assert_eq!(
+        c.send(json!({"op":"claim","client":"hostile","ttl_ms":1000}))["ok"],
+        true
+    );
+    let bad = [
+        r#"{"op":"force","joint":"index.pip","force_n":1e9,"ttl_ms":1000}"#,
+        r#"{"op":"force","joint":"index.pip","force_n":-3,"ttl_ms":1000}"#,
+        r#"{"op":"force","joint":"index.pip","force_n":NaN}"#,
+        r#"{"op":"force","joint":"index.nope","force_n":3}"#,
+        r#"{"op":"force","joint":"index.pip","force_n":"3"}"#,
+        r#"{"op":"torque","joint":"index.pip","torque_nmm":1e12}"#,
+        r#"{"op":"force","joint":"index.pip","force_n":3,"ttl_ms":100000}"#,
+        r#"not json at all"#,
+    ];
+    for b in bad {
+        let mut v: Value = match serde_json::from_str(b) {
+            Ok(v) => v,
+            Err(_) => {
+                c.sock.send(b.as_bytes()).unwrap();
+                continue;
+            }
+        };
+        v["token"] = json!(token);
+        let a = c.send(v);
+        assert_eq!(a["ok"], false, "{b} accepted: {a}");
+        assert!(a["reason"].as_str().is_some_and(|r| !r.is_empty()));
+    }
+    // A flood: 20 000 commands as fast as this machine sends them (about
+    // 10 kHz and more), each asking the limit on every index joint, mixed
+    // with garbage; answers are not read (the socket's buffer overflows).
+    let flood = UdpSocket::bind("127.0.0.1:0").unwrap();
+    flood.connect(&addr).unwrap();
+    let start_us = f(&stream.latest().unwrap()["device_time_us"]);
+    for k in 0..20_000u32 {
+        let joint = ["index.mp", "index.pip", "index.dip"][k as usize % 3];
+        let msg = match k % 4 {
+            0 => format!(
+                "{{\"op\":\"force\",\"joint\":\"{joint}\",\"force_n\":1e300,\"token\":\"{token}\"}}"
+            ),
+            1 => format!(
+                "{{\"op\":\"force\",\"joint\":\"{joint}\",\"force_n\":15,\"token\":\"{token}\"}}"
+            ),
+            2 => "{\"op\":".repeat(200),
+            _ => format!(
+                "{{\"op\":\"brake\",\"joint\":\"{joint}\",\"lock\":true,\"token\":\"{token}\"}}"
+            ),
+        };
+        let _ = c.sock.send(msg.as_bytes());
+        let _ = flood.send(b"{\"op\":\"claim\",\"client\":\"second\"}");
+        if k % 10 == 0 {
+            std::thread::sleep(Duration::from_micros(500));
+        }
+    }
+    let end_us = f(&stream.latest().unwrap()["device_time_us"]);
+    // Let the stream run on a little, then stop the run (it vents).
+    stream.wait(Duration::from_secs(30), "samples after the flood", |s| {
+        f(&s["device_time_us"]) > end_us + 300_000.0
+    });
+    assert_eq!(
+        c.send(json!({"op":"claim","client":"hostile","ttl_ms":1000}))["ok"],
+        true
+    );
+    let mut second = Client::new(&addr, &token);
+    let b = second.send(json!({"op":"claim","client":"second"}));
+    assert_eq!(b["code"], "held", "{b}");
+    let _ = Command::new("kill")
+        .args(["-s", "INT", &run.0.id().to_string()])
+        .status();
+    let t = Instant::now();
+    while run.0.try_wait().unwrap().is_none() && t.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // The glove's side: every Actuate within the pressure limit, no watchdog trip.
+    let lines: Vec<Value> = std::fs::read_to_string(&log)
+        .unwrap()
+        .lines()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect();
+    let actuates: Vec<&Value> = lines.iter().filter(|l| l["command"] == "Actuate").collect();
+    assert!(actuates.len() > 100, "{} Actuates", actuates.len());
+    let peak = actuates
+        .iter()
+        .map(|l| f(&l["max_setpoint_kpa"]))
+        .fold(0.0, f64::max);
+    assert!(peak > 0.0, "the flood's valid commands did drive force");
+    assert!(
+        peak <= 400.0,
+        "a pressure of {peak} kPa passed the 400 kPa limit"
+    );
+    for l in &lines {
+        assert!(
+            l["event"] != "watchdog_trip"
+                && l["status"].as_u64().unwrap_or(0) & WATCHDOG_TRIPPED == 0,
+            "the host went silent long enough for the glove's watchdog: {l}"
+        );
+    }
+    // The host's side: the stream never stalled (no sample lost between the
+    // glove and the host; device time advanced through the flood) and no set-point passed 15 N.
+    let report = err.lock().unwrap().join("\n");
+    let summary = report
+        .lines()
+        .find(|l| l.starts_with("stdout: published"))
+        .unwrap_or_else(|| panic!("no summary:\n{report}"));
+    assert!(
+        summary.contains("drops 0;") && summary.contains("corrupt frames 0;"),
+        "{summary}"
+    );
+    let samples = stream.snapshot();
+    let during: Vec<&Value> = samples
+        .iter()
+        .filter(|s| (start_us..=end_us).contains(&f(&s["device_time_us"])))
+        .collect();
+    assert!(during.len() > 10);
+    for s in &samples {
+        if let Some(sp) = s["force"]["setpoint_n"].as_array() {
+            for x in sp {
+                assert!(f(x) <= 15.0 + 1e-9, "set-point {x} N past the limit: {s}");
+            }
+        }
+        if let Some(p) = s["force"]["pressure_kpa"].as_array() {
+            for x in p {
+                assert!(f(x) <= 400.0 + 1e-9, "{s}");
+            }
+        }
+    }
+}
