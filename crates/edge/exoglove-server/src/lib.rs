@@ -36,7 +36,10 @@
 //!   [`exoglove_publish::message`]). `?max_rate_hz=N` thins samples to at
 //!   most N per second for that client (the dashboard asks for 120);
 //!   `hello` and `status` always go through. A WebSocket opened by a page of
-//!   another origin is refused (403), so no other site can read the stream;
+//!   another origin is refused (403), so no other site can read the stream.
+//!   A text message from the client is a haptics command (docs/haptics.md,
+//!   carrying the run's token itself), answered with one text message by
+//!   [`Control::haptics`];
 //! - `/api/...` the wizard's JSON endpoints, listed in [`api`].
 //!
 //! ## Who may drive it

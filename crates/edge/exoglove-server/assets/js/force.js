@@ -91,9 +91,11 @@ function renderForce() {
   } else {
     banner.hidden = true;
   }
-  $('#force-contacts').innerHTML = f.contacts.length
+  $('#force-contacts').innerHTML = (f.contacts.length
     ? 'in contact: ' + f.contacts.map((c) => '<span class="chip">' + esc(c) + '</span>').join(' ')
-    : '<span class="muted">no contact</span>';
+    : '<span class="muted">no contact</span>') +
+    // The application holding the glove's haptics (docs/haptics.md), if any.
+    (f.holder ? ' <span class="chip holder" id="force-holder" title="the application commanding the force feedback">held by ' + esc(f.holder) + '</span>' : '');
   let peak = 0;
   f.setpoint_n.concat(f.measured_n).forEach((x) => { if (Number.isFinite(x)) peak = Math.max(peak, x); });
   // (A reading a hair above the limit, sensor noise, does not rescale.)
@@ -104,6 +106,10 @@ function renderForce() {
     const braked = !!f.braked[i];
     r.row.classList.toggle('braked', braked);
     r.brake.textContent = braked ? 'braked' : 'free';
+    // Who commands the joint: idle, scene, client, vented or stale.
+    const jm = f.joint_mode && f.joint_mode[i];
+    r.row.dataset.source = jm || '';
+    r.row.title = jm ? 'commanded by: ' + jm : '';
     r.set.style.width = pct(f.setpoint_n[i]);
     r.meas.style.width = pct(f.measured_n[i]);
     r.setV.textContent = 'set ' + forceN(f.setpoint_n[i]);
