@@ -78,6 +78,14 @@ impl HapticsHub {
         }
     }
 
+    /// Advances the leases to device time `now_us` (the force loop does
+    /// this at every sample; for tests and other drivers).
+    pub fn set_time(&self, now_us: u64) {
+        if let Some(h) = self.lock().as_mut() {
+            h.set_time(now_us);
+        }
+    }
+
     /// Who holds the glove, as `name (key)`.
     pub fn holder(&self) -> Option<String> {
         self.lock()
