@@ -119,13 +119,17 @@ fn main() {
     let client = std::thread::spawn(move || {
         let s = UdpSocket::bind("127.0.0.1:0").unwrap();
         s.connect(addr).unwrap();
-        s.set_read_timeout(Some(Duration::from_millis(100))).unwrap();
+        s.set_read_timeout(Some(Duration::from_millis(100)))
+            .unwrap();
         let mut buf = [0u8; 4096];
         // Claim once the glove streams (the claim needs a first sample).
         loop {
-            s.send(br#"{"op":"claim","client":"bench","ttl_ms":1000}"#).unwrap();
+            s.send(br#"{"op":"claim","client":"bench","ttl_ms":1000}"#)
+                .unwrap();
             if let Ok(n) = s.recv(&mut buf)
-                && std::str::from_utf8(&buf[..n]).unwrap_or("").contains("\"ok\":true")
+                && std::str::from_utf8(&buf[..n])
+                    .unwrap_or("")
+                    .contains("\"ok\":true")
             {
                 break;
             }
@@ -137,9 +141,7 @@ fn main() {
         let mut k: u64 = 0;
         while start.elapsed().as_secs_f64() < secs {
             let lock = (k / 10) % 2 == 0;
-            let msg = format!(
-                r#"{{"op":"brake","joint":"index.pip","lock":{lock},"ttl_ms":200}}"#
-            );
+            let msg = format!(r#"{{"op":"brake","joint":"index.pip","lock":{lock},"ttl_ms":200}}"#);
             let t = Instant::now();
             s.send(msg.as_bytes()).unwrap();
             if k % 10 == 0 {

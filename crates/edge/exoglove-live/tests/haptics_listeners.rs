@@ -85,7 +85,11 @@ fn osc_messages_and_bundles_are_decoded_like_json() {
         content: vec![
             msg(
                 "/exoglove/haptics/force/index/pip",
-                vec![OscType::String("tok".into()), OscType::Float(3.0), OscType::Int(200)],
+                vec![
+                    OscType::String("tok".into()),
+                    OscType::Float(3.0),
+                    OscType::Int(200),
+                ],
             ),
             msg(
                 "/exoglove/haptics/force/index/pip",
@@ -95,7 +99,10 @@ fn osc_messages_and_bundles_are_decoded_like_json() {
                 "/exoglove/haptics/brake/index/mp",
                 vec![OscType::String("tok".into()), OscType::Int(1)],
             ),
-            msg("/exoglove/haptics/curl_limit/index", vec![OscType::String("tok".into()), OscType::Float(40.0)]),
+            msg(
+                "/exoglove/haptics/curl_limit/index",
+                vec![OscType::String("tok".into()), OscType::Float(40.0)],
+            ),
             msg("/exoglove/other", vec![]),
         ],
     });

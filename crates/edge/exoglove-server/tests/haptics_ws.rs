@@ -114,7 +114,10 @@ fn websocket_haptics_commands_are_answered_owned_and_released_on_close() {
         &format!(r#"{{"op":"claim","client":"other","token":"{TOKEN}"}}"#),
     );
     assert_eq!(r["code"], "held", "{r}");
-    assert!(r["holder"].as_str().unwrap().starts_with("unity (ws #"), "{r}");
+    assert!(
+        r["holder"].as_str().unwrap().starts_with("unity (ws #"),
+        "{r}"
+    );
     assert!(hub.holder().is_some());
     a.close(None).unwrap();
     // The server notices the close and ends the claim.
