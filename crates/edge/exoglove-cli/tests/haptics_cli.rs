@@ -6,6 +6,7 @@
 //!
 //! Every check is in device time or in logic; deadlines are generous; every
 //! process is stopped by the test; loopback only.
+#![allow(clippy::float_cmp, reason = "a vented or reset set-point is exactly 0.0")]
 
 use serde_json::{Value, json};
 use std::io::{BufRead, BufReader};
@@ -135,6 +136,7 @@ fn start_run(
                 .push(format!("stdout: {l}"));
         }
     });
+    let kill = Kill(child);
     let t = Instant::now();
     loop {
         let found = lines
@@ -152,7 +154,7 @@ fn start_run(
                 .trim()
                 .to_owned();
             let token = l.rsplit("token ").next().unwrap().trim().to_owned();
-            return (Kill(child), addr, token, lines);
+            return (kill, addr, token, lines);
         }
         assert!(
             t.elapsed() < Duration::from_secs(90),
@@ -443,7 +445,7 @@ fn a_hostile_client_never_passes_the_limits_nor_stalls_the_stream() {
         };
         let _ = c.sock.send(msg.as_bytes());
         let _ = flood.send(b"{\"op\":\"claim\",\"client\":\"second\"}");
-        if k % 10 == 0 {
+        if k.is_multiple_of(10) {
             std::thread::sleep(Duration::from_micros(500));
         }
     }

@@ -140,11 +140,11 @@ fn main() {
         let start = Instant::now();
         let mut k: u64 = 0;
         while start.elapsed().as_secs_f64() < secs {
-            let lock = (k / 10) % 2 == 0;
+            let lock = (k / 10).is_multiple_of(2);
             let msg = format!(r#"{{"op":"brake","joint":"index.pip","lock":{lock},"ttl_ms":200}}"#);
             let t = Instant::now();
             s.send(msg.as_bytes()).unwrap();
-            if k % 10 == 0 {
+            if k.is_multiple_of(10) {
                 sends.push((t, lock));
             }
             while s.recv(&mut buf).is_ok() {}

@@ -456,7 +456,7 @@ impl Haptics {
                 }
             }
             Command::SceneAdd { object } => {
-                if self.scene_names.iter().any(|n| *n == object.name) {
+                if self.scene_names.contains(&object.name) {
                     return Err(Refusal::new(
                         Code::BadField,
                         format!(

@@ -1,4 +1,5 @@
 //! The command model against hostile and ordinary clients.
+#![allow(clippy::float_cmp, reason = "JSON numbers of a few digits round-trip exactly")]
 
 use exoglove_core::JointName;
 use exoglove_force::ClientForce;
