@@ -4,6 +4,6 @@
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let out = exoglove_haptics::decode_osc(data);
-    assert!(out.len() <= exoglove_haptics::osc::MAX_BUNDLE_MESSAGES + 1);
+    let out = exoglove_live::haptics_osc::decode_osc(data);
+    assert!(out.len() <= exoglove_live::haptics_osc::MAX_BUNDLE_MESSAGES + 1);
 });

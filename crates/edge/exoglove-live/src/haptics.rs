@@ -17,7 +17,8 @@
 
 use exoglove_force::{ForceLoop, JointOverride, Scene, SceneObject};
 use exoglove_glove::HandModel;
-use exoglove_haptics::{Ack, Code, Haptics, JointInfo, MAX_MESSAGE_BYTES, Refusal, decode_osc};
+use crate::haptics_osc::decode_osc;
+use exoglove_haptics::{Ack, Code, Haptics, JointInfo, MAX_MESSAGE_BYTES, Refusal};
 use std::net::{SocketAddr, UdpSocket};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};

@@ -27,6 +27,7 @@
 pub mod force;
 pub mod guided;
 pub mod haptics;
+pub mod haptics_osc;
 pub mod pipeline;
 pub mod profile;
 pub mod safety;

@@ -217,8 +217,9 @@ fn name(obj: &Map<String, Value>) -> Result<String, Refusal> {
     Ok(s.to_owned())
 }
 
-/// At most 40 characters of a string from a client, for messages.
-pub(crate) fn clip(s: &str) -> String {
+/// At most 40 characters of a string from a client (control characters
+/// replaced), for answers.
+pub fn clip(s: &str) -> String {
     let mut out: String = s
         .chars()
         .take(40)

@@ -5,8 +5,8 @@
 //! and the rules that keep them safe.
 //!
 //! * [`command`]: the messages (claim, release, force, torque, brake, curl
-//!   limit, scene add / move / remove) and their JSON decoding;
-//!   [`osc`]: the same under `/exoglove/haptics/...`.
+//!   limit, scene add / move / remove) and their JSON decoding (OSC, on the
+//!   edge, builds the same JSON objects: `exoglove_live::haptics_osc`).
 //! * [`Haptics`] ([`state`]): the run's token, single-owner arbitration
 //!   (claim / release, naming the holder), leases (`ttl_ms`, default 100,
 //!   at most 1000) evaluated against a time the caller passes in, per-joint
@@ -42,13 +42,11 @@
 //! ```
 
 pub mod command;
-pub mod osc;
 pub mod refusal;
 pub mod state;
 
 pub use command::{
     Command, DEFAULT_TTL_MS, MAX_MESSAGE_BYTES, MAX_TTL_MS, Message, Target, decode,
 };
-pub use osc::{OSC_PREFIX, decode_osc};
 pub use refusal::{Ack, Code, Refusal};
 pub use state::{Haptics, Holder, JointInfo, MAX_CLIENT_OBJECTS};

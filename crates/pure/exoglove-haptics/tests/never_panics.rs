@@ -2,7 +2,7 @@
 //! search further; these run on every test run).
 
 use exoglove_core::JointName;
-use exoglove_haptics::{Haptics, JointInfo, decode, decode_osc};
+use exoglove_haptics::{Haptics, JointInfo, decode};
 use proptest::prelude::*;
 
 fn haptics() -> Haptics {
@@ -68,19 +68,4 @@ proptest! {
         }
     }
 
-    #[test]
-    fn osc_decoding_never_panics(bytes in proptest::collection::vec(any::<u8>(), 0..600)) {
-        let _ = decode_osc(&bytes);
-    }
-
-    #[test]
-    fn osc_messages_never_panic(addr in "/exoglove/haptics/[a-z_]{0,12}(/[a-z.]{0,8}){0,3}", f in any::<f32>(), i in any::<i32>(), s in ".{0,20}") {
-        use rosc::{OscMessage, OscPacket, OscType};
-        for args in [vec![], vec![OscType::String(s.clone())], vec![OscType::String("tok".into()), OscType::Float(f), OscType::Int(i)], vec![OscType::String("tok".into()), OscType::String(s.clone()), OscType::Int(i), OscType::Float(f)]] {
-            let p = OscPacket::Message(OscMessage { addr: addr.clone(), args });
-            if let Ok(b) = rosc::encoder::encode(&p) {
-                let _ = decode_osc(&b);
-            }
-        }
-    }
 }

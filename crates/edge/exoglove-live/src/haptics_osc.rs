@@ -1,5 +1,6 @@
 //! OSC commands under `/exoglove/haptics/...`, decoded into the same
-//! [`Message`]s as JSON (and checked by the same code).
+//! [`Message`]s as JSON (and checked by the same code, the pure
+//! `exoglove-haptics`; OSC's `rosc` stays on the edge).
 //!
 //! Every message's first argument is the run's token (a string); a last
 //! integer argument, where shown, is the lease `ttl_ms`:
@@ -16,11 +17,11 @@
 //! | `/exoglove/haptics/scene_remove/<name>` | token |
 //! | `/exoglove/haptics/json` | one JSON message as a string (any op, e.g. `scene_add`) |
 //!
-//! A packet (at most [`crate::MAX_MESSAGE_BYTES`]) may be a bundle of at
+//! A packet (at most [`exoglove_haptics::MAX_MESSAGE_BYTES`]) may be a bundle of at
 //! most [`MAX_BUNDLE_MESSAGES`] messages; nested bundles count their messages.
 
-use crate::command::{MAX_MESSAGE_BYTES, Message, clip, decode, decode_object};
-use crate::refusal::{Code, Refusal};
+use exoglove_haptics::command::{MAX_MESSAGE_BYTES, Message, clip, decode, decode_object};
+use exoglove_haptics::{Code, Refusal};
 use rosc::{OscMessage, OscPacket, OscType};
 use serde_json::{Map, Value};
 
