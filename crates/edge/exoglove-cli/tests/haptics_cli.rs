@@ -6,7 +6,10 @@
 //!
 //! Every check is in device time or in logic; deadlines are generous; every
 //! process is stopped by the test; loopback only.
-#![allow(clippy::float_cmp, reason = "a vented or reset set-point is exactly 0.0")]
+#![allow(
+    clippy::float_cmp,
+    reason = "a vented or reset set-point is exactly 0.0"
+)]
 
 use serde_json::{Value, json};
 use std::io::{BufRead, BufReader};

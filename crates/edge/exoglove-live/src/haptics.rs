@@ -15,9 +15,9 @@
 //! every client (its leases dropped, its commands refused saying why); the
 //! glove's own watchdog vents whatever the host does.
 
+use crate::haptics_osc::decode_osc;
 use exoglove_force::{ForceLoop, JointOverride, Scene, SceneObject};
 use exoglove_glove::HandModel;
-use crate::haptics_osc::decode_osc;
 use exoglove_haptics::{Ack, Code, Haptics, JointInfo, MAX_MESSAGE_BYTES, Refusal};
 use std::net::{SocketAddr, UdpSocket};
 use std::sync::atomic::{AtomicBool, Ordering};

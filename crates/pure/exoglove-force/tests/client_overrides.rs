@@ -1,6 +1,9 @@
 //! The application's per-joint commands (`ForceLoop::step_with`): the one
 //! precedence rule, and the same limits, slew and headroom as the scene.
-#![allow(clippy::float_cmp, reason = "a vented or reset set-point is exactly 0.0")]
+#![allow(
+    clippy::float_cmp,
+    reason = "a vented or reset set-point is exactly 0.0"
+)]
 
 use exoglove_core::Angle;
 use exoglove_force::{

@@ -1,5 +1,8 @@
 //! The command model against hostile and ordinary clients.
-#![allow(clippy::float_cmp, reason = "JSON numbers of a few digits round-trip exactly")]
+#![allow(
+    clippy::float_cmp,
+    reason = "JSON numbers of a few digits round-trip exactly"
+)]
 
 use exoglove_core::JointName;
 use exoglove_force::ClientForce;
