@@ -17,6 +17,9 @@
 //!   announce.
 //! * [`streams`]: `hello` and `status` on the datagram streams, and the
 //!   OpenXR skeleton stage (`--skeleton openxr`).
+//! * [`haptics`]: force feedback commanded by applications at runtime
+//!   (UDP JSON lines, OSC, the dashboard's WebSocket), leased, owned by one
+//!   client at a time, through the same limits as the scene.
 //! * [`safety`]: the host's side of the glove's Stop latch: a Stop it did
 //!   not send stops it commanding; only a user's Rearm lifts it.
 //!
@@ -25,6 +28,8 @@
 
 pub mod force;
 pub mod guided;
+pub mod haptics;
+pub mod haptics_osc;
 pub mod pipeline;
 pub mod profile;
 pub mod safety;

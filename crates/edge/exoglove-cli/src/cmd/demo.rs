@@ -82,6 +82,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
             entries: demo_hands(args.hands),
             ..Default::default()
         },
+        haptics: Default::default(),
     })
 }
 

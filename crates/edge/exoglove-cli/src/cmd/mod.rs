@@ -13,5 +13,6 @@ pub mod replay;
 pub mod run;
 pub mod run_hands;
 pub mod run_streams;
+pub mod run_haptics;
 pub mod sim;
 pub mod stop;
