@@ -8,6 +8,7 @@ use crate::wire::serialize;
 /// The frame delimiter. COBS-encoded bytes never contain it.
 pub const DELIMITER: u8 = 0x00;
 
+#[cfg(feature = "std")]
 /// Append the line encoding of `frame` to `out`: `0x00`, COBS(header, body,
 /// CRC-32C), `0x00`. At most [`MAX_ENCODED_LEN`] bytes.
 ///
@@ -76,11 +77,13 @@ fn encode_into_array(frame: &Frame, buf: &mut [u8; MAX_ENCODED_LEN]) -> usize {
 /// assert_eq!((bytes[0], bytes[bytes.len() - 1]), (0, 0));
 /// // port.write_all(bytes)?;
 /// ```
+#[cfg(feature = "std")]
 #[derive(Debug, Clone, Default)]
 pub struct Encoder {
     buf: Vec<u8>,
 }
 
+#[cfg(feature = "std")]
 impl Encoder {
     /// An encoder with room for one frame of any kind.
     pub fn new() -> Encoder {

@@ -6,6 +6,10 @@
 //! The full specification, with byte layouts and test vectors, is
 //! `docs/protocol.md`.
 //!
+//! `no_std` without its default `std` feature (which adds only the
+//! `Vec`-based [`encode`] and [`Encoder`]): the glove firmware
+//! (`exoglove-firmware`) decodes and encodes with this same crate.
+//!
 //! * **Framing**: `0x00`, COBS(frame), `0x00`. The decoder resynchronises at
 //!   the next `0x00` after any garbage; at most one frame is lost per burst.
 //! * **Integrity**: CRC-32C over every frame ([`crc32c`]).
@@ -40,6 +44,8 @@
 //! assert_eq!(seqs.stats().lost, 0);
 //! ```
 
+#![cfg_attr(not(feature = "std"), no_std)]
+
 mod decode;
 mod encode;
 pub mod error;
@@ -52,7 +58,9 @@ mod wire;
 pub use arrayvec::{ArrayString, ArrayVec};
 
 pub use decode::{Decoder, DecoderStats, Events};
-pub use encode::{DELIMITER, Encoder, encode, encode_to_slice, encoded_len};
+pub use encode::{DELIMITER, encode_to_slice, encoded_len};
+#[cfg(feature = "std")]
+pub use encode::{Encoder, encode};
 pub use error::{DecodeError, EncodeError, ValueError};
 pub use frame::{
     Ack, AckResult, Actuate, Command, CommandBody, CommandKind, CommandSequencer, DeviceInfo,
@@ -69,5 +77,5 @@ pub use sequence::{
 pub use types::{ChannelCounts, ChannelMask, FirmwareVersion, Pressure, StatusFlags};
 pub use wire::crc32c;
 
-#[cfg(test)]
+#[cfg(all(test, feature = "std"))]
 mod tests;

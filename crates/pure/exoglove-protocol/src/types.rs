@@ -44,7 +44,7 @@ impl Pressure {
     /// [`ValueError::PressureOutOfRange`] when `kpa` is not finite, negative,
     /// or above [`Pressure::MAX`] (6553.5 kPa). Never clamps.
     pub fn from_kpa(kpa: f64) -> Result<Pressure, ValueError> {
-        let steps = (kpa / Self::STEP_KPA).round();
+        let steps = round_half_away(kpa / Self::STEP_KPA);
         if !steps.is_finite() || steps < 0.0 || steps > f64::from(u16::MAX) {
             return Err(ValueError::PressureOutOfRange {
                 kpa,
@@ -65,6 +65,28 @@ impl Pressure {
     /// The pressure in kPa.
     pub fn kpa(self) -> f64 {
         f64::from(self.0) * Self::STEP_KPA
+    }
+}
+
+/// `x` rounded to the nearest integer, halves away from zero, as
+/// `f64::round` does (which `core` lacks); non-finite values pass through.
+fn round_half_away(x: f64) -> f64 {
+    if !x.is_finite() || x.abs() >= 4_503_599_627_370_496.0 {
+        // Beyond 2^52 every f64 is already an integer.
+        return x;
+    }
+    // |x| < 2^52: the cast is exact in both directions.
+    #[allow(clippy::cast_possible_truncation)]
+    let t = x as i64;
+    #[allow(clippy::cast_precision_loss)]
+    let t = t as f64;
+    let frac = x - t;
+    if frac >= 0.5 {
+        t + 1.0
+    } else if frac <= -0.5 {
+        t - 1.0
+    } else {
+        t
     }
 }
 
