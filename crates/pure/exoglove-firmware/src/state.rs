@@ -320,10 +320,9 @@ impl Firmware {
         !self.brakes.is_empty() || self.setpoints().iter().any(|p| *p > Pressure::ZERO)
     }
 
-    /// Advances the device to `now_us`: runs the watchdog, then reads and
-    /// emits every sample due since the last poll, at most `max_burst`; later
-    /// ones are skipped and flagged `OVERRUN` (a gap in the sample numbers).
-    /// Call it at least once per millisecond (the watchdog's resolution).
+    /// Advances the device to `now_us`: [`Firmware::watchdog`], then
+    /// [`Firmware::stream`]. Call it at least once per millisecond (the
+    /// watchdog's resolution).
     pub fn poll(
         &mut self,
         now_us: u64,
@@ -331,6 +330,15 @@ impl Firmware {
         emit: &mut impl FnMut(Frame),
         max_burst: usize,
     ) {
+        self.watchdog(now_us, hw);
+        self.stream(now_us, hw, emit, max_burst);
+    }
+
+    /// Runs the watchdog at `now_us`: when no valid host frame came for
+    /// longer than the timeout while an output is on, vents every muscle,
+    /// releases every brake and sets `WATCHDOG_TRIPPED | VENTED`. Returns
+    /// whether it tripped now.
+    pub fn watchdog(&mut self, now_us: u64, hw: &mut (impl Valves + Brakes)) -> bool {
         let timeout_us = u64::from(self.watchdog_ms.get()) * 1000;
         if self.outputs_active() && now_us.saturating_sub(self.last_host_frame_us) > timeout_us {
             self.vent(hw);
@@ -340,7 +348,21 @@ impl Firmware {
                 last_host_frame_us: self.last_host_frame_us,
                 vented_at_us: now_us,
             });
+            return true;
         }
+        false
+    }
+
+    /// Reads and emits every sample due up to `now_us` while streaming, at
+    /// most `max_burst`; later ones are skipped and flagged `OVERRUN` (a gap
+    /// in the sample numbers, as on a line that cannot keep up).
+    pub fn stream(
+        &mut self,
+        now_us: u64,
+        hw: &mut impl Hardware,
+        emit: &mut impl FnMut(Frame),
+        max_burst: usize,
+    ) {
         if !self.streaming {
             return;
         }

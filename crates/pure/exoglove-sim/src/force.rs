@@ -38,9 +38,7 @@ use exoglove_core::{Angle, JointModel};
 use exoglove_force::{ForceError, Pam};
 use exoglove_glove::{AngleSensor, ForceSensor, GloveDescription, MuscleSpec};
 use exoglove_protocol::{ArrayVec, ChannelMask, MAX_FORCE_CHANNELS};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Normal};
+use crate::noise;
 
 /// Parameters of the simulated force path: how the built glove differs
 /// from its description, and its transmission and sensors.
@@ -114,7 +112,7 @@ struct ForceJoint {
 pub struct GloveForce {
     joints: Vec<ForceJoint>,
     params: SimForceParams,
-    rng: ChaCha8Rng,
+    seed: u64,
     thetas: Vec<Angle>,
 }
 
@@ -152,7 +150,7 @@ impl GloveForce {
         GloveForce {
             joints,
             params,
-            rng: ChaCha8Rng::seed_from_u64(seed),
+            seed,
             thetas: Vec::new(),
         }
     }
@@ -221,7 +219,7 @@ impl GloveForce {
     pub fn apply_stops(&mut self, hand: &VirtualHand, t_us: u64, counts: &mut [u32]) {
         let mut thetas = core::mem::take(&mut self.thetas);
         hand.true_theta(t_us, &mut thetas);
-        let normal = Normal::new(0.0, self.params.angle_noise_sd.rad().max(0.0)).ok();
+        let sd = self.params.angle_noise_sd.rad().max(0.0);
         for (j, th) in self.joints.iter().zip(&thetas) {
             let (Some(lock), Some(model)) = (j.lock, &j.model) else {
                 continue;
@@ -232,7 +230,8 @@ impl GloveForce {
             let Ok(alpha) = model.alpha(lock) else {
                 continue;
             };
-            let noisy = alpha + Angle::from_rad(normal.map_or(0.0, |n| n.sample(&mut self.rng)));
+            let z = noise::normal(self.seed, noise::STOP_STREAM, t_us, j.sensor.channel as u64);
+            let noisy = alpha + Angle::from_rad(sd * z);
             if let (Ok(c), Some(slot)) = (j.sensor.counts(noisy), counts.get_mut(j.sensor.channel))
             {
                 *slot = c;
@@ -284,10 +283,12 @@ impl GloveForce {
         self.params.sheath_efficiency * self.muscle_force_n(i, p)
     }
 
-    /// The force sensors' counts for `channels` force channels (sensor noise
+    /// The force sensors' counts at device time `t_us` for `channels` force
+    /// channels (sensor noise, a function of seed, `t_us` and joint,
     /// included); channels without a joint read their zero-force offset.
     pub fn force_counts(
-        &mut self,
+        &self,
+        t_us: u64,
         pressures_kpa: &[f64],
         brakes: ChannelMask,
         channels: usize,
@@ -297,10 +298,10 @@ impl GloveForce {
         for _ in 0..channels.min(MAX_FORCE_CHANNELS) {
             out.push(0);
         }
-        let normal = Normal::new(0.0, self.params.force_noise_sd_n.max(0.0)).ok();
+        let sd = self.params.force_noise_sd_n.max(0.0);
         for i in 0..self.joints.len() {
             let f = self.joint_force_n(i, pressures_kpa, brakes);
-            let noise = normal.map_or(0.0, |n| n.sample(&mut self.rng));
+            let noise = sd * noise::normal(self.seed, noise::FORCE_STREAM, t_us, i as u64);
             let j = &self.joints[i];
             let Some(slot) = out.get_mut(j.force.channel) else {
                 continue;

@@ -1,14 +1,16 @@
 //! The simulated hand: hidden true geometry per joint, motion scripts, the
 //! finger placement of a simulated user on the standard block, sensor noise
 //! and quantisation. Pure: time is an argument (microseconds of device time),
-//! randomness comes from a caller-seeded ChaCha8.
+//! noise a function of the caller's seed, the device time (or placement
+//! number) and the channel, so a seed gives the same session whatever the
+//! host's timing.
 
 use exoglove_core::hand::dip_from_pip;
 use exoglove_core::{Angle, Geometry, JointModel};
 use exoglove_glove::{AngleSensor, GloveDescription, GloveError, JointKind};
+use crate::noise;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Normal};
 
 /// What the simulated fingers do.
 #[derive(Debug, Clone, PartialEq)]
@@ -93,6 +95,9 @@ pub struct VirtualHand {
     joints: Vec<SimJoint>,
     script: Script,
     noise: NoiseModel,
+    seed: u64,
+    /// Placements so far (the key of the next placement's errors).
+    placements: u64,
     rng: ChaCha8Rng,
     /// Posture chosen by `place` (block angle), the time it was chosen and the
     /// flexion the fingers moved from.
@@ -160,6 +165,8 @@ impl VirtualHand {
             joints,
             script,
             noise,
+            seed,
+            placements: 0,
             rng: ChaCha8Rng::seed_from_u64(seed),
             placed: None,
             channels: desc.angle_channels(),
@@ -185,15 +192,18 @@ impl VirtualHand {
     /// The simulated user puts the fingers on the standard block at `block`
     /// at device time `now_us`: every MP and PIP joint moves (over
     /// [`MOVE_TIME_US`]) to `block` plus its own placement error, DIP joints to
-    /// Eq 16 of the block angle plus theirs.
+    /// Eq 16 of the block angle plus theirs. The placement errors are drawn
+    /// from the seed and the number of the placement, not from the time.
     pub fn place(&mut self, block: Angle, now_us: u64) {
         let from: Vec<Angle> = (0..self.joints.len())
             .map(|i| self.target_theta(i, now_us))
             .collect();
-        let sd = self.noise.placement_sd.rad();
-        let normal = Normal::new(0.0, sd.max(0.0)).ok();
-        for j in &mut self.joints {
-            j.placement = Angle::from_rad(normal.map_or(0.0, |n| n.sample(&mut self.rng)));
+        let sd = self.noise.placement_sd.rad().max(0.0);
+        let k = self.placements;
+        self.placements += 1;
+        for (i, j) in self.joints.iter_mut().enumerate() {
+            let z = noise::normal(self.seed, noise::PLACE_STREAM, k, i as u64);
+            j.placement = Angle::from_rad(sd * z);
         }
         self.placed = Some((block, now_us, from));
     }
@@ -267,19 +277,27 @@ impl VirtualHand {
     /// The raw angle-sensor counts at `t_us`: true theta through the true
     /// linkage to alpha, plus sensor noise, quantised by the sensor. A
     /// flexion outside the linkage's reach saturates at the end of the reach.
+    /// The noise is a function of (seed, `t_us`, channel): the same time
+    /// gives the same counts, however often and in whatever order it is asked.
     pub fn sample_counts(&mut self, t_us: u64, counts: &mut Vec<u32>) {
         let mut thetas = Vec::with_capacity(self.joints.len());
         self.true_theta(t_us, &mut thetas);
         counts.clear();
         counts.resize(self.channels, 0);
-        let normal = Normal::new(0.0, self.noise.sensor_sd.rad().max(0.0)).ok();
+        let sd = self.noise.sensor_sd.rad().max(0.0);
         for (j, theta) in self.joints.iter().zip(thetas) {
             let (lo, hi) = j.model.theta_range();
             let alpha = j
                 .model
                 .alpha(theta.max(lo).min(hi))
                 .unwrap_or_else(|_| j.model.alpha_range().0);
-            let noisy = alpha + Angle::from_rad(normal.map_or(0.0, |n| n.sample(&mut self.rng)));
+            let z = noise::normal(
+                self.seed,
+                noise::ANGLE_STREAM,
+                t_us,
+                j.sensor.channel as u64,
+            );
+            let noisy = alpha + Angle::from_rad(sd * z);
             let max = j.sensor.max_counts();
             counts[j.sensor.channel] = j
                 .sensor
@@ -293,8 +311,8 @@ impl VirtualHand {
         }
     }
 
-    /// A uniform random number in `[0, 1)` from the hand's generator (for
-    /// callers that need randomness in step with the simulation).
+    /// A uniform random number in `[0, 1)` from the hand's own generator
+    /// (seeded like the hand; the sensor noise does not draw from it).
     pub fn uniform(&mut self) -> f64 {
         self.rng.random::<f64>()
     }

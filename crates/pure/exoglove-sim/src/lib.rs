@@ -4,15 +4,22 @@
 //! glove: a virtual hand with hidden true geometry per joint (index finger:
 //! the paper's Table 1), motion scripts, a simulated user who places the
 //! fingers on the standard block with a placement error, sensor noise and
-//! quantisation.
+//! quantisation, and the glove's force path (brakes, muscles, force
+//! sensors). [`SimDevice`] runs the real firmware core (`exoglove-firmware`)
+//! on that simulated hardware ([`SimHardware`]).
 //!
-//! **Pure: time is an argument, randomness a caller-seeded ChaCha8.** The
-//! runner that puts it on a pseudo-terminal or a UDP port is an edge crate.
+//! **Pure: time is an argument; noise is a function of the caller's seed,
+//! the device time and the channel**, so a seed gives the same stream
+//! whatever the host's timing. The runner that puts it on a pseudo-terminal
+//! or a UDP port is an edge crate.
 
 pub mod device;
 pub mod force;
 pub mod hand;
+pub mod hardware;
+mod noise;
 
-pub use device::{SimDevice, WatchdogTrip};
+pub use device::{SimDevice, WatchdogTrip, sim_config};
 pub use force::{GloveForce, SimForceParams};
 pub use hand::{NoiseModel, Script, VirtualHand, default_truth};
+pub use hardware::SimHardware;

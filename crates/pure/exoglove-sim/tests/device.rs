@@ -113,13 +113,8 @@ fn watchdog_vents_within_its_timeout_when_the_host_goes_silent() {
         0,
         &mut out,
     );
-    let mut pressures = ArrayVec::new();
-    pressures.push(Pressure::from_kpa(200.0).unwrap());
-    let act = Actuate {
-        brakes: ChannelMask::from_channels([0]).unwrap(),
-        pressures,
-    };
-    dev.handle(&cmd(2, CommandBody::Actuate(act)), 10_000, &mut out);
+    let act = actuate(&[200.0], &[0]);
+    dev.handle(&cmd(2, act), 10_000, &mut out);
     // Heartbeats keep it alive.
     for t in (10_000..200_000).step_by(20_000) {
         dev.handle(&cmd(3, CommandBody::Heartbeat), t, &mut out);
@@ -182,14 +177,7 @@ fn a_stalled_caller_shows_up_as_a_sequence_gap_and_overrun() {
 fn stop_vents_every_muscle_and_releases_every_brake_at_once() {
     let mut dev = device();
     let mut out = Vec::new();
-    let mut pressures = ArrayVec::new();
-    pressures.push(Pressure::from_kpa(150.0).unwrap());
-    pressures.push(Pressure::from_kpa(90.0).unwrap());
-    let act = Actuate {
-        brakes: ChannelMask::from_channels([0, 1]).unwrap(),
-        pressures,
-    };
-    dev.handle(&cmd(1, CommandBody::Actuate(act)), 0, &mut out);
+    dev.handle(&cmd(1, actuate_150_kpa_brakes_0_1()), 0, &mut out);
     for t in (0..100_000).step_by(1000) {
         dev.handle(&cmd(2, CommandBody::Heartbeat), t, &mut out);
         dev.poll(t, &mut out, 8);
@@ -209,14 +197,22 @@ fn stop_vents_every_muscle_and_releases_every_brake_at_once() {
     );
 }
 
-fn actuate_150_kpa_brakes_0_1() -> CommandBody {
+/// An Actuate for the default glove's 8 muscles: `kpa` for the first
+/// channels, the others vented; brakes `brakes` engaged.
+fn actuate(kpa: &[f64], brakes: &[usize]) -> CommandBody {
     let mut pressures = ArrayVec::new();
-    pressures.push(Pressure::from_kpa(150.0).unwrap());
-    pressures.push(Pressure::from_kpa(90.0).unwrap());
+    for c in 0..8 {
+        let p = kpa.get(c).copied().unwrap_or(0.0);
+        pressures.push(Pressure::from_kpa(p).unwrap());
+    }
     CommandBody::Actuate(Actuate {
-        brakes: ChannelMask::from_channels([0, 1]).unwrap(),
+        brakes: ChannelMask::from_channels(brakes.iter().copied()).unwrap(),
         pressures,
     })
+}
+
+fn actuate_150_kpa_brakes_0_1() -> CommandBody {
+    actuate(&[150.0, 90.0], &[0, 1])
 }
 
 fn last_ack(out: &[Frame]) -> AckResult {
