@@ -22,9 +22,9 @@ impl<P: SetDutyCycle, const N: usize> DutyValves<P, N> {
         DutyValves { pwm, full_scale }
     }
 
-    /// The PWM channels (to inspect them in tests).
-    pub fn pwm(&self) -> &[P; N] {
-        &self.pwm
+    /// Gives the PWM channels back.
+    pub fn release(self) -> [P; N] {
+        self.pwm
     }
 }
 
@@ -61,9 +61,9 @@ impl<P: OutputPin, const N: usize> PinBrakes<P, N> {
         PinBrakes { pins }
     }
 
-    /// The pins (to inspect them in tests).
-    pub fn pins(&self) -> &[P; N] {
-        &self.pins
+    /// Gives the pins back.
+    pub fn release(self) -> [P; N] {
+        self.pins
     }
 }
 
