@@ -25,6 +25,10 @@ pub const SIM_FIRMWARE: FirmwareVersion = FirmwareVersion {
 /// Highest sample rate the simulator accepts, Hz.
 pub const SIM_MAX_RATE_HZ: u32 = 20_000;
 
+/// Most samples [`SimDevice::handle`] emits to catch up before a command
+/// (later ones are skipped and flagged `OVERRUN`, as in [`SimDevice::poll`]).
+pub const MAX_CATCH_UP: usize = 256;
+
 /// The simulated glove: firmware core plus simulated hardware.
 #[derive(Debug, Clone)]
 pub struct SimDevice {
@@ -150,7 +154,16 @@ impl SimDevice {
     }
 
     /// Handles one frame from the host at device time `now_us`; replies go to `out`.
+    ///
+    /// Samples due before `now_us` that the caller has not polled yet are
+    /// read and emitted first (at most [`MAX_CATCH_UP`]), so that a command
+    /// never changes a sample of an earlier device time: the stream depends
+    /// on when commands arrive in device time, not on how late the caller
+    /// polls.
     pub fn handle(&mut self, frame: &Frame, now_us: u64, out: &mut Vec<Frame>) {
+        if matches!(frame, Frame::Command(_)) && now_us > 0 {
+            self.poll(now_us - 1, out, MAX_CATCH_UP);
+        }
         self.firmware
             .handle(frame, now_us, &mut self.hw, &mut |f| out.push(f));
     }
@@ -165,9 +178,10 @@ impl SimDevice {
                 self.trips.push(trip);
             }
         }
-        self.hw.step_pressures(now_us);
+        // Each sample steps the pressures to its own time; then on to now.
         self.firmware
             .stream(now_us, &mut self.hw, &mut |f| out.push(f), max_burst);
+        self.hw.step_pressures(now_us);
     }
 
     /// Device time of the next sample due.

@@ -223,7 +223,9 @@ impl VirtualHand {
     /// The true flexion of joint `i` at `t_us`, without tremor.
     fn target_theta(&self, i: usize, t_us: u64) -> Angle {
         let j = &self.joints[i];
-        if let Some((block, since, from)) = &self.placed {
+        // A placement acts from its device time on: a sample for an earlier
+        // time (read late, in a burst) sees the script, as it would have then.
+        if let Some((block, since, from)) = self.placed.as_ref().filter(|p| t_us >= p.1) {
             let goal = Self::nominal_of(j.kind, *block) + j.placement;
             let u = (t_us.saturating_sub(*since) as f64 / MOVE_TIME_US as f64).min(1.0);
             let s = 0.5 - 0.5 * (core::f64::consts::PI * u).cos();

@@ -48,8 +48,12 @@ impl SimHardware {
         }
     }
 
-    /// Moves the muscles' pressures towards their set-points up to `now_us`.
+    /// Moves the muscles' pressures towards their set-points up to `now_us`
+    /// (never backwards: an earlier time changes nothing).
     pub(crate) fn step_pressures(&mut self, now_us: u64) {
+        if now_us <= self.last_step_us {
+            return;
+        }
         let dt = now_us.saturating_sub(self.last_step_us) as f64;
         let k = 1.0 - (-dt / PRESSURE_TAU_US).exp();
         for (p, s) in self.pressures_kpa.iter_mut().zip(&self.setpoints_kpa) {
@@ -90,6 +94,8 @@ impl Brakes for SimHardware {
 
 impl AngleSensors for SimHardware {
     fn begin_sample(&mut self, t_us: u64) {
+        // The physics at the sample's time, also when it is read late.
+        self.step_pressures(t_us);
         self.hand.sample_counts(t_us, &mut self.counts);
         self.force.sync_brakes(self.brakes, &self.hand, t_us);
         self.force.apply_stops(&self.hand, t_us, &mut self.counts);
