@@ -63,7 +63,11 @@ impl<E: fmt::Debug> fmt::Display for As5600Error<E> {
             As5600Error::MagnetOutOfRange { status } => write!(
                 f,
                 "AS5600 magnet too {} (status 0x{status:02x})",
-                if status & STATUS_MH != 0 { "strong" } else { "weak" }
+                if status & STATUS_MH != 0 {
+                    "strong"
+                } else {
+                    "weak"
+                }
             ),
             As5600Error::NotTwelveBits { raw } => {
                 write!(f, "AS5600 angle register 0x{raw:04x} has more than 12 bits")

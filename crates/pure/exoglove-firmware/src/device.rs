@@ -4,8 +4,8 @@
 
 use exoglove_protocol::{Decoder, DecoderStats, Frame, MAX_ENCODED_LEN, encode_to_slice};
 
-use crate::state::{Config, Firmware};
 use crate::hal::{Clock, Hardware, Transport};
+use crate::state::{Config, Firmware};
 
 /// Most received bytes handled in one tick (the rest wait in the
 /// transport's buffer): bounds a tick's work whatever the line does.

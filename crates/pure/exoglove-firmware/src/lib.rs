@@ -77,10 +77,10 @@
 
 pub mod adc;
 pub mod as5600;
-mod state;
 mod device;
 pub mod hal;
 pub mod outputs;
+mod state;
 
 pub use crate::state::{
     Config, DEFAULT_SAMPLE_RATE_HZ, DEFAULT_WATCHDOG_MS, Firmware, WatchdogTrip,

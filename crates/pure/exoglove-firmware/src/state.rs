@@ -430,9 +430,12 @@ impl Firmware {
             self.status |= StatusFlags::OVERPRESSURE;
             self.fault(hw);
         }
-        self.status.set(StatusFlags::ANGLE_SENSOR_FAULT, !angle_faults.is_empty());
-        self.status.set(StatusFlags::FORCE_SENSOR_FAULT, force_fault);
-        self.status.set(StatusFlags::PRESSURE_SENSOR_FAULT, pressure_fault);
+        self.status
+            .set(StatusFlags::ANGLE_SENSOR_FAULT, !angle_faults.is_empty());
+        self.status
+            .set(StatusFlags::FORCE_SENSOR_FAULT, force_fault);
+        self.status
+            .set(StatusFlags::PRESSURE_SENSOR_FAULT, pressure_fault);
         let mut status = self.status;
         status.set(StatusFlags::STREAMING, self.streaming);
         Sample {

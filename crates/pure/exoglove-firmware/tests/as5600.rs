@@ -32,7 +32,11 @@ fn reads_the_twelve_bit_raw_angle_high_byte_first() {
 
 #[test]
 fn reads_the_scaled_angle_register_too() {
-    let mut bus = Mock::new(&[Transaction::write_read(A, vec![REG_ANGLE], vec![0x03, 0x21])]);
+    let mut bus = Mock::new(&[Transaction::write_read(
+        A,
+        vec![REG_ANGLE],
+        vec![0x03, 0x21],
+    )]);
     let mut s = As5600::new(bus.clone());
     assert_eq!(s.angle(), Ok(0x321));
     bus.done();
@@ -102,7 +106,11 @@ fn bits_above_the_twelve_are_refused() {
 
 #[test]
 fn another_address_is_used_when_given() {
-    let mut bus = Mock::new(&[Transaction::write_read(0x40, vec![REG_RAW_ANGLE], vec![0, 7])]);
+    let mut bus = Mock::new(&[Transaction::write_read(
+        0x40,
+        vec![REG_RAW_ANGLE],
+        vec![0, 7],
+    )]);
     let mut s = As5600::with_address(bus.clone(), 0x40);
     assert_eq!(s.raw_angle(), Ok(7));
     bus.done();

@@ -11,9 +11,7 @@ use std::rc::Rc;
 
 use common::{Board, Line, Out, TestClock, cmd, config};
 use exoglove_firmware::Device;
-use exoglove_protocol::{
-    Actuate, ArrayVec, ChannelMask, CommandBody, Decoder, Pressure, encode,
-};
+use exoglove_protocol::{Actuate, ArrayVec, ChannelMask, CommandBody, Decoder, Pressure, encode};
 use proptest::prelude::*;
 
 fn body() -> impl Strategy<Value = CommandBody> {
@@ -52,7 +50,11 @@ fn body() -> impl Strategy<Value = CommandBody> {
 /// One piece of the line: a frame (maybe corrupted) or raw garbage.
 #[derive(Debug, Clone)]
 enum Piece {
-    Frame { seq: u32, body: CommandBody, flip: Option<(usize, u8)> },
+    Frame {
+        seq: u32,
+        body: CommandBody,
+        flip: Option<(usize, u8)>,
+    },
     Garbage(Vec<u8>),
 }
 
@@ -94,13 +96,19 @@ fn run(pieces: &[Piece], chunk: usize, steps_us: &[u64]) -> Vec<Out> {
     let mut dec = Decoder::new();
     for (i, p) in pieces.iter().enumerate() {
         dev.line_mut().rx.extend(bytes_of(p));
-        let step = steps_us.get(i % steps_us.len().max(1)).copied().unwrap_or(1000);
+        let step = steps_us
+            .get(i % steps_us.len().max(1))
+            .copied()
+            .unwrap_or(1000);
         now.set(now.get() + step);
         dev.tick();
         // The glove's own frames always decode.
         let before = dec.stats().frames_corrupt + dec.stats().frames_rejected;
         let _ = dev.line_mut().take(&mut dec);
-        assert_eq!(dec.stats().frames_corrupt + dec.stats().frames_rejected, before);
+        assert_eq!(
+            dec.stats().frames_corrupt + dec.stats().frames_rejected,
+            before
+        );
     }
     for o in &dev.hardware().log {
         match o {
@@ -160,9 +168,10 @@ fn a_flood_of_maximal_actuates_never_reaches_a_valve() {
         .collect();
     let log = run(&pieces, 64, &[1000]);
     assert!(
-        log.iter()
-            .all(|o| matches!(o, Out::Valve { p, .. } if *p == Pressure::ZERO)
-                || matches!(o, Out::Brakes { mask, .. } if mask.is_empty())),
+        log.iter().all(
+            |o| matches!(o, Out::Valve { p, .. } if *p == Pressure::ZERO)
+                || matches!(o, Out::Brakes { mask, .. } if mask.is_empty())
+        ),
         "only the boot vent reached the outputs: {log:?}"
     );
 }

@@ -98,9 +98,19 @@ fn boot_actuate_and_stop_write_exactly_these_duties_and_pin_levels() {
     let mut fw = Firmware::boot(config(), &mut Both(&mut o));
     let mut replies = Vec::new();
     let mut emit = |f| replies.push(f);
-    fw.handle(&cmd(1, actuate_100_kpa_on_0_brake_0()), 0, &mut Both(&mut o), &mut emit);
+    fw.handle(
+        &cmd(1, actuate_100_kpa_on_0_brake_0()),
+        0,
+        &mut Both(&mut o),
+        &mut emit,
+    );
     assert!(!fw.status().contains(StatusFlags::VENTED));
-    fw.handle(&cmd(2, CommandBody::Stop), 5_000, &mut Both(&mut o), &mut emit);
+    fw.handle(
+        &cmd(2, CommandBody::Stop),
+        5_000,
+        &mut Both(&mut o),
+        &mut emit,
+    );
     assert!(
         fw.status()
             .contains(StatusFlags::VENTED | StatusFlags::STOP_LATCHED)
@@ -121,14 +131,27 @@ fn watchdog_expiry_vents_both_valves_and_releases_both_brakes_once() {
     let mut emit = |_f| {};
     let timeout = NonZeroU16::new(20).unwrap();
     fw.handle(
-        &cmd(1, CommandBody::SetWatchdog { timeout_ms: timeout }),
+        &cmd(
+            1,
+            CommandBody::SetWatchdog {
+                timeout_ms: timeout,
+            },
+        ),
         0,
         &mut Both(&mut o),
         &mut emit,
     );
-    fw.handle(&cmd(2, actuate_100_kpa_on_0_brake_0()), 1_000, &mut Both(&mut o), &mut emit);
+    fw.handle(
+        &cmd(2, actuate_100_kpa_on_0_brake_0()),
+        1_000,
+        &mut Both(&mut o),
+        &mut emit,
+    );
     for t in (2_000..=21_000).step_by(1000) {
-        assert!(!fw.watchdog(t, &mut Both(&mut o)), "tripped early at {t} us");
+        assert!(
+            !fw.watchdog(t, &mut Both(&mut o)),
+            "tripped early at {t} us"
+        );
     }
     assert!(fw.watchdog(22_000, &mut Both(&mut o)));
     // Already vented: later polls write nothing more (the mocks would fail).
@@ -149,7 +172,10 @@ fn a_failing_valve_vents_everything_and_latches() {
     let err = MockError::Io(std::io::ErrorKind::NotConnected);
     let v0 = [
         vent_pwm(),
-        vec![Pwm::max_duty_cycle(1000), Pwm::set_duty_cycle(250).with_error(err)],
+        vec![
+            Pwm::max_duty_cycle(1000),
+            Pwm::set_duty_cycle(250).with_error(err),
+        ],
         vent_pwm(),
     ]
     .concat();
@@ -160,7 +186,12 @@ fn a_failing_valve_vents_everything_and_latches() {
     let mut fw = Firmware::boot(config(), &mut Both(&mut o));
     let mut replies = Vec::new();
     let mut emit = |f| replies.push(f);
-    fw.handle(&cmd(1, actuate_100_kpa_on_0_brake_0()), 0, &mut Both(&mut o), &mut emit);
+    fw.handle(
+        &cmd(1, actuate_100_kpa_on_0_brake_0()),
+        0,
+        &mut Both(&mut o),
+        &mut emit,
+    );
     assert!(matches!(&replies[..], [Frame::Ack(a)] if a.result == AckResult::Refused));
     assert!(
         fw.status()

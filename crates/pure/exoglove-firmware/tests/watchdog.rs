@@ -30,7 +30,12 @@ fn vent_time_after_silence(timeout_ms: u16, tick_us: u64) -> (u64, u64) {
         chunk: 64,
         ..Line::default()
     };
-    let mut dev = Device::new(config(), Board::new(now.clone()), TestClock(now.clone()), line);
+    let mut dev = Device::new(
+        config(),
+        Board::new(now.clone()),
+        TestClock(now.clone()),
+        line,
+    );
     let mut seq = 0;
     let mut send = |dev: &mut Device<Board, TestClock, Line>, body| {
         seq += 1;

@@ -55,3 +55,42 @@ fn command_sequencer_skips_zero() {
         .collect();
     assert_eq!(seqs, vec![u32::MAX, 1, 2]);
 }
+
+/// `Pressure::from_kpa` rounds without `std` exactly as `f64::round` does.
+#[test]
+fn the_core_rounding_matches_f64_round() {
+    let specials = [
+        0.0,
+        -0.0,
+        0.5,
+        -0.5,
+        1.5,
+        2.5,
+        -2.5,
+        0.499_999_999_999_999_94,
+        4_503_599_627_370_495.5,
+        4.5e15,
+        1e300,
+        -1e300,
+        65_535.4,
+        65_535.5,
+    ];
+    let mut x = 0.001_f64;
+    let grid = std::iter::from_fn(|| {
+        x *= 1.37;
+        (x < 1e18).then_some(x)
+    });
+    for v in specials
+        .into_iter()
+        .chain(grid.flat_map(|v| [v, -v, v + 0.5, v - 0.5]))
+    {
+        let (got, want) = (crate::types::round_half_away(v), v.round());
+        // Bit-exact, except that the sign of a zero does not matter.
+        assert!(
+            got.to_bits() == want.to_bits()
+                || (got.abs() < f64::MIN_POSITIVE && want.abs() < f64::MIN_POSITIVE),
+            "{v}: {got} vs {want}"
+        );
+    }
+    assert!(crate::types::round_half_away(f64::NAN).is_nan());
+}

@@ -70,7 +70,7 @@ impl Pressure {
 
 /// `x` rounded to the nearest integer, halves away from zero, as
 /// `f64::round` does (which `core` lacks); non-finite values pass through.
-fn round_half_away(x: f64) -> f64 {
+pub(crate) fn round_half_away(x: f64) -> f64 {
     if !x.is_finite() || x.abs() >= 4_503_599_627_370_496.0 {
         // Beyond 2^52 every f64 is already an integer.
         return x;

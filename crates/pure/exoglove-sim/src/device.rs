@@ -173,10 +173,10 @@ impl SimDevice {
     /// At most `max_burst` samples are emitted; later ones are skipped and
     /// flagged `OVERRUN` (so a stalled caller shows up as a gap, as on a real glove).
     pub fn poll(&mut self, now_us: u64, out: &mut Vec<Frame>, max_burst: usize) {
-        if self.firmware.watchdog(now_us, &mut self.hw) {
-            if let Some(trip) = self.firmware.last_trip() {
-                self.trips.push(trip);
-            }
+        if self.firmware.watchdog(now_us, &mut self.hw)
+            && let Some(trip) = self.firmware.last_trip()
+        {
+            self.trips.push(trip);
         }
         // Each sample steps the pressures to its own time; then on to now.
         self.firmware

@@ -34,11 +34,11 @@
 //! closed loop must remove the difference.
 
 use crate::hand::VirtualHand;
+use crate::noise;
 use exoglove_core::{Angle, JointModel};
 use exoglove_force::{ForceError, Pam};
 use exoglove_glove::{AngleSensor, ForceSensor, GloveDescription, MuscleSpec};
 use exoglove_protocol::{ArrayVec, ChannelMask, MAX_FORCE_CHANNELS};
-use crate::noise;
 
 /// Parameters of the simulated force path: how the built glove differs
 /// from its description, and its transmission and sensors.

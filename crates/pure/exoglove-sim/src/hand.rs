@@ -5,10 +5,10 @@
 //! number) and the channel, so a seed gives the same session whatever the
 //! host's timing.
 
+use crate::noise;
 use exoglove_core::hand::dip_from_pip;
 use exoglove_core::{Angle, Geometry, JointModel};
 use exoglove_glove::{AngleSensor, GloveDescription, GloveError, JointKind};
-use crate::noise;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

@@ -146,7 +146,11 @@ fn an_actuate_with_another_muscle_count_is_rejected_and_outputs_are_kept() {
         let a = acks(&out);
         assert_eq!(a.len(), 1, "{n} muscles");
         assert_eq!(a[0].result, AckResult::ChannelCount, "{n} muscles");
-        assert!(dev.setpoints_kpa().iter().all(|p| (*p - 100.0).abs() < 1e-9));
+        assert!(
+            dev.setpoints_kpa()
+                .iter()
+                .all(|p| (*p - 100.0).abs() < 1e-9)
+        );
         assert_eq!(dev.brakes().bits(), 0b11);
     }
 }

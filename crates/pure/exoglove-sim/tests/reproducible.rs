@@ -7,6 +7,9 @@ use exoglove_glove::GloveDescription;
 use exoglove_protocol::{Actuate, ArrayVec, ChannelMask, Command, CommandBody, Frame, Pressure};
 use exoglove_sim::{NoiseModel, Script, SimDevice, VirtualHand};
 
+/// What a sample carries: seq, device time, angle, force and pressure counts.
+type Row = (u32, u64, Vec<u16>, Vec<i32>, Vec<u16>);
+
 fn device(seed: u64) -> SimDevice {
     let d = GloveDescription::default_glove();
     let hand = VirtualHand::new(
@@ -36,7 +39,11 @@ fn the_same_seed_gives_the_same_stream_whatever_the_hosts_read_chunking() {
     let a = session_chunked(42, 1);
     let b = session_chunked(42, 7);
     assert_eq!(a.len(), b.len());
-    assert!(a == b, "the streams differ first at sample {:?}", a.iter().zip(&b).position(|(x, y)| x != y));
+    assert!(
+        a == b,
+        "the streams differ first at sample {:?}",
+        a.iter().zip(&b).position(|(x, y)| x != y)
+    );
     assert!(a.len() > 1900, "{}", a.len());
     let other = session_chunked(43, 1);
     assert_ne!(a, other, "another seed, another stream");
@@ -44,7 +51,7 @@ fn the_same_seed_gives_the_same_stream_whatever_the_hosts_read_chunking() {
 
 /// Like [`session`], with the host reading every `k` ms; commands still
 /// arrive every 10 ms of device time and placements at fixed times.
-fn session_chunked(seed: u64, k: u64) -> Vec<(u32, u64, Vec<u16>, Vec<i32>, Vec<u16>)> {
+fn session_chunked(seed: u64, k: u64) -> Vec<Row> {
     let mut dev = device(seed);
     let mut out = Vec::new();
     dev.handle(&cmd(1, CommandBody::StartStreaming), 0, &mut out);
@@ -69,7 +76,8 @@ fn session_chunked(seed: u64, k: u64) -> Vec<(u32, u64, Vec<u16>, Vec<i32>, Vec<
         // late, so in a chunked run fewer samples were drawn before it.
         for (i, at) in [500u64, 1200].into_iter().enumerate() {
             if !placed[i] && ms >= at {
-                dev.hand_mut().place(Angle::from_deg(30.0 * (i + 1) as f64), at * 1000);
+                dev.hand_mut()
+                    .place(Angle::from_deg(30.0 * (i + 1) as f64), at * 1000);
                 placed[i] = true;
             }
         }

@@ -11,8 +11,8 @@ use exoglove_firmware::{
     AngleSensors, Brakes, Clock, Config, Fault, ForceSensors, PressureSensors, Transport, Valves,
 };
 use exoglove_protocol::{
-    ArrayString, ChannelCounts, ChannelMask, Command, CommandBody, Decoder, FirmwareVersion,
-    Frame, Pressure, encode,
+    ArrayString, ChannelCounts, ChannelMask, Command, CommandBody, Decoder, FirmwareVersion, Frame,
+    Pressure, encode,
 };
 
 /// The test glove: 3 angle, 4 muscles, 4 brakes, 2 force, 4 pressure channels, 300 kPa.
