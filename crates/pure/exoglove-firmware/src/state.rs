@@ -285,7 +285,9 @@ impl Firmware {
             CommandBody::Actuate(a) => match self.check_actuate(a) {
                 AckResult::Accepted => {
                     if self.apply(a, hw).is_ok() {
-                        self.status -= StatusFlags::VENTED | StatusFlags::WATCHDOG_TRIPPED;
+                        self.status -= StatusFlags::VENTED
+                            | StatusFlags::WATCHDOG_TRIPPED
+                            | StatusFlags::OVERPRESSURE;
                         AckResult::Accepted
                     } else {
                         self.fault(hw);

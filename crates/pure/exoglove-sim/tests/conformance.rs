@@ -190,6 +190,9 @@ fn a_pressure_above_max_pressure_is_refused_whole() {
     assert_eq!(acks(&out)[0].result, AckResult::OutOfRange);
     assert!(dev.status().contains(StatusFlags::OVERPRESSURE));
     assert!(dev.setpoints_kpa().iter().all(|p| *p == 0.0));
+    // Cleared by the next accepted Actuate.
+    dev.handle(&cmd(3, actuate(info.max_pressure.kpa(), 0)), 0, &mut out);
+    assert!(!dev.status().contains(StatusFlags::OVERPRESSURE));
 }
 
 /// "for every rejected command of any kind" an Ack, and
