@@ -181,7 +181,7 @@ fn a_pressure_above_max_pressure_is_refused_whole() {
     let mut dev = device();
     let mut out = Vec::new();
     dev.handle(&cmd(1, CommandBody::Identify), 0, &mut out);
-    let Some(Frame::DeviceInfo(info)) = out.first() else {
+    let Some(Frame::DeviceInfo(info)) = out.first().cloned() else {
         panic!()
     };
     let over = info.max_pressure.kpa() + 0.1;
