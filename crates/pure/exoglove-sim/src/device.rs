@@ -162,7 +162,11 @@ impl SimDevice {
     /// polls.
     pub fn handle(&mut self, frame: &Frame, now_us: u64, out: &mut Vec<Frame>) {
         if matches!(frame, Frame::Command(_)) && now_us > 0 {
-            self.poll(now_us - 1, out, MAX_CATCH_UP);
+            // Samples only: the watchdog runs in `poll`, where callers
+            // watch for its trips.
+            self.firmware
+                .stream(now_us - 1, &mut self.hw, &mut |f| out.push(f), MAX_CATCH_UP);
+            self.hw.step_pressures(now_us - 1);
         }
         self.firmware
             .handle(frame, now_us, &mut self.hw, &mut |f| out.push(f));
