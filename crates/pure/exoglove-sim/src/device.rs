@@ -25,7 +25,7 @@ pub const SIM_FIRMWARE: FirmwareVersion = FirmwareVersion {
 /// Highest sample rate the simulator accepts, Hz.
 pub const SIM_MAX_RATE_HZ: u32 = 20_000;
 
-/// Most samples [`SimDevice::handle`] emits to catch up before a command
+/// Most samples [`SimDevice::catch_up`] emits before a command
 /// (later ones are skipped and flagged `OVERRUN`, as in [`SimDevice::poll`]).
 pub const MAX_CATCH_UP: usize = 256;
 
@@ -153,21 +153,24 @@ impl SimDevice {
         self.firmware.streaming()
     }
 
-    /// Handles one frame from the host at device time `now_us`; replies go to `out`.
-    ///
-    /// Samples due before `now_us` that the caller has not polled yet are
-    /// read and emitted first (at most [`MAX_CATCH_UP`]), so that a command
-    /// never changes a sample of an earlier device time: the stream depends
-    /// on when commands arrive in device time, not on how late the caller
-    /// polls.
-    pub fn handle(&mut self, frame: &Frame, now_us: u64, out: &mut Vec<Frame>) {
-        if matches!(frame, Frame::Command(_)) && now_us > 0 {
-            // Samples only: the watchdog runs in `poll`, where callers
-            // watch for its trips.
-            self.firmware
-                .stream(now_us - 1, &mut self.hw, &mut |f| out.push(f), MAX_CATCH_UP);
-            self.hw.step_pressures(now_us - 1);
+    /// Emits the samples due before `now_us` that have not been polled yet
+    /// (at most [`MAX_CATCH_UP`]; later ones are skipped and flagged
+    /// `OVERRUN`), read at their own device times. Call it before
+    /// [`SimDevice::handle`] for commands received at `now_us`, so that a
+    /// command never changes a sample of an earlier device time: the stream
+    /// then depends on when commands arrive in device time, not on how late
+    /// the caller polls. (The watchdog runs only in [`SimDevice::poll`].)
+    pub fn catch_up(&mut self, now_us: u64, out: &mut Vec<Frame>) {
+        if now_us == 0 {
+            return;
         }
+        self.firmware
+            .stream(now_us - 1, &mut self.hw, &mut |f| out.push(f), MAX_CATCH_UP);
+        self.hw.step_pressures(now_us - 1);
+    }
+
+    /// Handles one frame from the host at device time `now_us`; replies go to `out`.
+    pub fn handle(&mut self, frame: &Frame, now_us: u64, out: &mut Vec<Frame>) {
         self.firmware
             .handle(frame, now_us, &mut self.hw, &mut |f| out.push(f));
     }

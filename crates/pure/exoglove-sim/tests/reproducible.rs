@@ -69,6 +69,8 @@ fn session_chunked(seed: u64, k: u64) -> Vec<Row> {
     for ms in 0..=2000u64 {
         let t = ms * 1000;
         if ms >= 800 && ms % 10 == 0 {
+            // What a runner does with each batch of received commands.
+            dev.catch_up(t, &mut out);
             dev.handle(&cmd(seq, act.clone()), t, &mut out);
             seq += 1;
         }
