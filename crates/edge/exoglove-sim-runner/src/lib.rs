@@ -387,6 +387,12 @@ fn run_loop(
         frames.clear();
         {
             let mut d = lock(device);
+            // Samples due before these commands go out first, read at their
+            // own device times: a command never changes an earlier sample,
+            // so the stream does not depend on how late this thread runs.
+            if n > 0 {
+                d.catch_up(now, &mut frames);
+            }
             // Damaged command frames are skipped; the decoder counts them.
             for f in decoder.push(&buf[..n]).flatten() {
                 let before = frames.len();

@@ -12,7 +12,7 @@ pub mod profiles;
 pub mod replay;
 pub mod run;
 pub mod run_hands;
-pub mod run_streams;
 pub mod run_haptics;
+pub mod run_streams;
 pub mod sim;
 pub mod stop;
