@@ -182,7 +182,7 @@ impl Client {
     fn new(addr: &str, token: &str) -> Client {
         let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
         sock.connect(addr).unwrap();
-        sock.set_read_timeout(Some(Duration::from_secs(10)))
+        sock.set_read_timeout(Some(Duration::from_secs(30)))
             .unwrap();
         Client {
             sock,
@@ -233,12 +233,7 @@ fn f(v: &Value) -> f64 {
     v.as_f64().unwrap()
 }
 
-// todo: on a loaded 2-core machine the host loses its pty link ("device
-// gone: Operation timed out") within about a second of commanding 3 N and
-// latches its own Stop, so no 700 ms steady window is ever seen; find why
-// (the hostile test, same path, passes) and remove this ignore.
 #[test]
-#[ignore = "todo: the host loses its link and latches a Stop within a second of commanding force on a loaded machine"]
 fn a_commanded_3_n_reaches_the_force_sensor_and_the_lease_ends_it_in_time() {
     // A host that lost its link on an overloaded machine latches a Stop of
     // its own (no force until a user re-arms): then the run starts afresh.
@@ -253,7 +248,18 @@ fn a_commanded_3_n_reaches_the_force_sensor_and_the_lease_ends_it_in_time() {
 
 fn commanded_force_once() -> Result<(), String> {
     let stream = Stream::new();
-    let (_run, addr, token, err) = start_run("sim", &stream, &["--script", "hold"]);
+    // An empty scene: once the client's lease ends nothing else commands
+    // the joint, so it must come back to zero force and a released brake.
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("empty.toml");
+    std::fs::write(
+        &scene,
+        "# no objects: only the application commands force\n",
+    )
+    .unwrap();
+    let scene = scene.to_str().unwrap();
+    let (_run, addr, token, err) =
+        start_run("sim", &stream, &["--script", "hold", "--scene", scene]);
     let first = stream.wait(Duration::from_secs(60), "force state", |s| {
         s["force"].is_object()
     });
@@ -346,9 +352,13 @@ fn commanded_force_once() -> Result<(), String> {
     assert_eq!(s["force"]["joint_mode"][pip], "client", "{s}");
     assert_eq!(s["force"]["mode"], "active", "{s}");
     assert!(s["force"]["holder"].as_str().unwrap().contains("e2e"));
-    // The lease runs out: zero force within ttl + 20 ms of device time.
+    // The lease runs out: within ttl + 20 ms of device time the joint's
+    // set-point, its commanded pressure and its brake are zero; the tendon
+    // force then falls as the muscle vents (the simulated muscle's pressure
+    // lag is 30 ms), below 0.25 N three time constants later.
+    let tau_us = exoglove_sim::hardware::PRESSURE_TAU_US;
     stream.wait(Duration::from_secs(30), "samples after the lease", |s| {
-        f(&s["device_time_us"]) > expires_us + 100_000.0
+        f(&s["device_time_us"]) > expires_us + 20_000.0 + 4.0 * tau_us
     });
     let after: Vec<Value> = stream
         .snapshot()
@@ -358,14 +368,17 @@ fn commanded_force_once() -> Result<(), String> {
     assert!(!after.is_empty());
     for s in &after {
         let t = f(&s["device_time_us"]);
-        let measured = f(&s["forces_n"][pip]);
-        assert!(
-            measured.abs() < 0.25,
-            "at device time {t} (lease ended {expires_us}) index.pip still reads {measured} N"
-        );
         assert_eq!(f(&s["force"]["setpoint_n"][pip]), 0.0, "{s}");
+        assert_eq!(f(&s["force"]["pressure_kpa"][pip]), 0.0, "{s}");
         assert_eq!(s["force"]["braked"][pip], false, "{s}");
         assert_ne!(s["force"]["joint_mode"][pip], "client");
+        let measured = f(&s["forces_n"][pip]);
+        if t >= expires_us + 20_000.0 + 3.0 * tau_us {
+            assert!(
+                measured.abs() < 0.25,
+                "at device time {t} (lease ended {expires_us}) index.pip still reads {measured} N"
+            );
+        }
     }
     assert!(app.send(json!({"op":"release"}))["ok"] == true);
     let b = other.send(json!({"op":"claim","client":"next"}));

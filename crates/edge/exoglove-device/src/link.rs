@@ -80,6 +80,10 @@ pub trait Link: Send {
     fn describe(&self) -> String;
 }
 
+/// How long [`SerialLink`]'s send keeps writing to a glove that reads late
+/// before it calls the link lost.
+pub const SEND_DEADLINE: Duration = Duration::from_millis(1000);
+
 /// A serial port (or the slave side of a pseudo-terminal).
 pub struct SerialLink {
     port: serialport::TTYPort,
@@ -129,7 +133,30 @@ impl Link for SerialLink {
     }
 
     fn send(&mut self, bytes: &[u8]) -> io::Result<()> {
-        self.port.write_all(bytes)?;
+        // The port's timeout (tens of ms, for reads) also bounds each
+        // write. A glove that reads late for a moment (a busy machine, a
+        // USB hiccup) fills the line's buffer and a write times out: that is
+        // not a lost link, so the write goes on until SEND_DEADLINE. A
+        // glove gone for longer than that is gone.
+        let deadline = std::time::Instant::now() + SEND_DEADLINE;
+        let mut rest = bytes;
+        while !rest.is_empty() {
+            match self.port.write(rest) {
+                Ok(0) => {
+                    return Err(io::Error::new(
+                        io::ErrorKind::WriteZero,
+                        "serial line accepts no bytes",
+                    ));
+                }
+                Ok(n) => rest = &rest[n..],
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        io::ErrorKind::TimedOut | io::ErrorKind::Interrupted
+                    ) && std::time::Instant::now() < deadline => {}
+                Err(e) => return Err(e),
+            }
+        }
         self.port.flush()
     }
 
