@@ -339,7 +339,16 @@ fn commanded_force_once() -> Result<(), String> {
                 .filter(|s| f(&s["device_time_us"]) > sent_us - 300_000.0)
                 .map(|s| f(&s["forces_n"][pip]))
                 .collect();
-            break (expires_us, steady, samples);
+            // Steady state: the force has stopped changing over the last
+            // 300 ms of device time (on a loaded machine the loop may take
+            // longer to settle; that is not what this test measures).
+            let half = steady.len() / 2;
+            let mean_of = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+            if steady.len() > 100
+                && (mean_of(&steady[..half]) - mean_of(&steady[half..])).abs() < 0.005
+            {
+                break (expires_us, steady, samples);
+            }
         }
     };
     assert!(steady.len() > 100, "{} steady samples", steady.len());
@@ -475,6 +484,16 @@ fn a_hostile_client_never_passes_the_limits_nor_stalls_the_stream() {
     stream.wait(Duration::from_secs(30), "samples after the flood", |s| {
         f(&s["device_time_us"]) > end_us + 300_000.0
     });
+    // The flood's answers filled this client's receive buffer: drain it,
+    // or the next answer would find it full and be dropped by the kernel.
+    c.sock
+        .set_read_timeout(Some(Duration::from_millis(200)))
+        .unwrap();
+    let mut buf = vec![0u8; 65_536];
+    while c.sock.recv(&mut buf).is_ok() {}
+    c.sock
+        .set_read_timeout(Some(Duration::from_secs(30)))
+        .unwrap();
     assert_eq!(
         c.send(json!({"op":"claim","client":"hostile","ttl_ms":1000}))["ok"],
         true
