@@ -10,8 +10,8 @@ use pyo3::types::PyList;
 
 /// Reads the recording at `path`. Returns `(columns, hello_json,
 /// skipped_partial_bytes)`: `columns` is a list of `(name, array)` in the
-/// file's column order (`seq`, `device_time_us`, `capture_ns`, `publish_ns`
-/// as uint64; per joint `theta_rad`, `alpha_rad` as float64 and `ok` as
+/// file's column order (`seq`, `device_time_us`, `capture_ns`, `publish_ns`,
+/// `session` as uint64, `session` 0 for a file from before that column; per joint `theta_rad`, `alpha_rad` as float64 and `ok` as
 /// bool; `force<i>_n` as float64), `hello_json` the sidecar's `hello` as
 /// JSON or `None`. Every error is a `ValueError` with `exoglove replay`'s message.
 #[pyfunction]
@@ -33,6 +33,7 @@ pub fn read_recording_columns<'py>(
     ))?;
     cols.append(("capture_ns", u64s(|m| m.capture_ns).into_pyarray(py)))?;
     cols.append(("publish_ns", u64s(|m| m.publish_ns).into_pyarray(py)))?;
+    cols.append(("session", u64s(|m| u64::from(m.session)).into_pyarray(py)))?;
     for name in &rec.joints {
         let get = |m: &exoglove_publish::SampleMsg| m.joints.get(name).copied();
         let theta: Vec<f64> = s

@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 /// Options of `exoglove run` for two gloves.
 #[derive(Debug, Args, Clone, Default)]
 pub struct HandsArgs {
-    /// Two gloves in one run: a TOML file with one [[hand]] table per glove,
+    /// Two gloves in one run: a TOML file with one `[[hand]]` table per glove,
     /// each with `hand` ("left" or "right": the glove's handedness, the
     /// streams' prefix, the profile's key), `device` and optionally `glove`
     /// (its description). Replaces --device and --glove.

@@ -30,7 +30,8 @@ def read_recording(path: Union[str, "os.PathLike[str]"]) -> Recording:
 
     Returns a :class:`Recording` that unpacks as ``(data, hello)``: ``data``
     is a pandas DataFrame with the CSV's columns, units in the names
-    (``seq``, ``device_time_us``, ``capture_ns``, ``publish_ns``, then per
+    (``seq``, ``device_time_us``, ``capture_ns``, ``publish_ns``, ``session``
+    (0 in files from before that column; one more per reconnect), then per
     joint ``<joint>.theta_rad``, ``<joint>.alpha_rad``, ``<joint>.ok``, then
     ``force<i>_n``); ``hello`` is the sidecar ``FILE.hello.json`` (the
     calibration, device and phalanx lengths) as a dict, or ``None``.
