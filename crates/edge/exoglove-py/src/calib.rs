@@ -3,8 +3,8 @@
 //! (`exoglove_calib::file`).
 
 use crate::value_error;
-use exoglove_calib::file::{CalibrationFile, parse_calibration_file};
-use exoglove_calib::finger::{self, Phalanges};
+use exoglove_calib::file::parse_calibration_file;
+use exoglove_calib::finger::Phalanges;
 use exoglove_calib::{
     GaOptions, JointCalibration, MapOptions, Method, Objective, Options, calibrate_joint,
 };
@@ -131,7 +131,9 @@ fn run(text: &str, source: &str, s: &Settings) -> Result<String, String> {
         let cal = calibrate_joint(&problem, &method, &options).map_err(|e| e.to_string())?;
         calibrated.push(cal);
     }
-    let fingers = complete_fingers(&parsed, &calibrated).map_err(|e| e.to_string())?;
+    let fingers = parsed
+        .complete_fingers(&calibrated)
+        .map_err(|e| e.to_string())?;
     let mut joints: Vec<Value> = calibrated.iter().map(joint_json).collect();
     for (j, fj) in joints.iter_mut().zip(&parsed.joints) {
         let Some(hand) = fj.hand else { continue };
@@ -164,30 +166,6 @@ fn run(text: &str, source: &str, s: &Settings) -> Result<String, String> {
         "warnings": warnings,
     });
     Ok(out.to_string())
-}
-
-/// Fingers with every joint present (thumb: PIP and DIP; others: MP, PIP,
-/// DIP), in the order the file first names them: as `exoglove calibrate`.
-fn complete_fingers(
-    file: &CalibrationFile,
-    calibrated: &[JointCalibration],
-) -> Result<Vec<(Finger, Phalanges)>, exoglove_calib::CalibError> {
-    let hand: Vec<_> = file
-        .joints
-        .iter()
-        .zip(calibrated)
-        .filter_map(|(j, c)| Some((j.hand?, c)))
-        .collect();
-    let mut by_finger = finger::hand_phalanges(hand.iter().copied(), &file.phalanx)?;
-    let mut out = Vec::new();
-    for (name, _) in &hand {
-        if let Some(ph) = by_finger.remove(&name.finger)
-            && (name.finger == Finger::Thumb || ph.mp.is_some())
-        {
-            out.push((name.finger, ph));
-        }
-    }
-    Ok(out)
 }
 
 fn joint_json(c: &JointCalibration) -> Value {

@@ -73,6 +73,34 @@ pub struct CalibrationFile {
     pub phalanx: PhalanxRule,
 }
 
+impl CalibrationFile {
+    /// The phalanx lengths of the fingers whose joints are all in the file
+    /// (thumb: PIP and DIP; others: MP, PIP, DIP), from `calibrated` (one
+    /// calibration per file joint, in file order), in the order the file
+    /// first names each finger.
+    pub fn complete_fingers(
+        &self,
+        calibrated: &[JointCalibration],
+    ) -> Result<Vec<(Finger, crate::finger::Phalanges)>, CalibError> {
+        let hand: Vec<_> = self
+            .joints
+            .iter()
+            .zip(calibrated)
+            .filter_map(|(j, c)| Some((j.hand?, c)))
+            .collect();
+        let mut by_finger = crate::finger::hand_phalanges(hand.iter().copied(), &self.phalanx)?;
+        let mut out = Vec::new();
+        for (name, _) in &hand {
+            if let Some(ph) = by_finger.remove(&name.finger)
+                && (name.finger == Finger::Thumb || ph.mp.is_some())
+            {
+                out.push((name.finger, ph));
+            }
+        }
+        Ok(out)
+    }
+}
+
 /// One `[[joint]]` table, ready for the engine.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FileJoint {

@@ -8,8 +8,8 @@
 
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
-use exoglove_calib::file::{CalibrationFile, parse_calibration_file};
-use exoglove_calib::finger::{self, Phalanges};
+use exoglove_calib::file::parse_calibration_file;
+use exoglove_calib::finger::Phalanges;
 use exoglove_calib::{
     GaOptions, JointCalibration, MapOptions, Method, Objective, Options, calibrate_joint,
 };
@@ -303,7 +303,7 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
         problems.push(problem);
     }
 
-    let fingers = complete_fingers(&parsed, &calibrated)?;
+    let fingers = parsed.complete_fingers(&calibrated)?;
     let mut joints: Vec<JointOut> = calibrated
         .iter()
         .zip(&solve_us)
@@ -391,30 +391,6 @@ fn noise(args: &CalibrateArgs) -> MapOptions {
         sensor_sd: Angle::from_deg(args.sensor_sd_deg),
         ruler_sd_mm: args.ruler_sd_mm,
     }
-}
-
-/// Fingers with every joint present: thumb (PIP, DIP), others (MP, PIP,
-/// DIP), in the order the file first names them.
-fn complete_fingers(
-    file: &CalibrationFile,
-    calibrated: &[JointCalibration],
-) -> Result<Vec<(Finger, Phalanges)>> {
-    let hand: Vec<_> = file
-        .joints
-        .iter()
-        .zip(calibrated)
-        .filter_map(|(j, c)| Some((j.hand?, c)))
-        .collect();
-    let mut by_finger = finger::hand_phalanges(hand.iter().copied(), &file.phalanx)?;
-    let mut out = Vec::new();
-    for (name, _) in &hand {
-        if let Some(ph) = by_finger.remove(&name.finger)
-            && (name.finger == Finger::Thumb || ph.mp.is_some())
-        {
-            out.push((name.finger, ph));
-        }
-    }
-    Ok(out)
 }
 
 fn joint_out(c: &JointCalibration, us: u64) -> JointOut {
