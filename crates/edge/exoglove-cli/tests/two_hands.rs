@@ -216,3 +216,32 @@ fn both_profiles_of_one_user_are_saved_by_hand_and_each_hand_loads_its_own() {
         }
     }
 }
+
+#[test]
+fn haptics_commands_with_two_gloves_are_refused_naming_the_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let hands = dir.path().join("hands.toml");
+    std::fs::write(
+        &hands,
+        "[[hand]]\nhand = \"left\"\ndevice = \"sim\"\n\n[[hand]]\nhand = \"right\"\ndevice = \"sim\"\n",
+    )
+    .unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_exoglove"))
+        .args([
+            "run",
+            "--no-web",
+            "--force-feedback",
+            "--haptics-in",
+            "127.0.0.1:0",
+            "--hands",
+        ])
+        .arg(&hands)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--haptics-in") && err.contains("--hands"),
+        "{err}"
+    );
+}

@@ -125,6 +125,12 @@ pub fn dispatch(args: &RunArgs) -> Option<Result<()>> {
 }
 
 fn run_both(args: &RunArgs, hands: &[HandEntry]) -> Result<()> {
+    // todo: route application commands to either hand (`left.index.pip`).
+    // Until then both hands would bind the one command port: refused here,
+    // naming the flag, rather than half-started.
+    if args.haptics.haptics_in.is_some() || args.haptics.osc_in.is_some() {
+        bail!("--haptics-in and --osc-in take one glove; with --hands they are not supported yet");
+    }
     let subs: Vec<RunArgs> = hands
         .iter()
         .enumerate()
