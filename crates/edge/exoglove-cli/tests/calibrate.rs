@@ -677,3 +677,65 @@ fn a_thousand_joints() {
         );
     }
 }
+
+/// Joints are calibrated on several threads (`--threads`, one per core by
+/// default), a chained joint once its source is done: the output is the same
+/// for any number of threads, and so is the error, the first in file order.
+#[test]
+fn threads_change_nothing_but_the_times() {
+    let finger = std::fs::read_to_string(examples().join("index_finger.toml")).unwrap();
+    // The whole finger (PIP, then MP and DIP chained from it), then plain
+    // joints under other names.
+    let mut text = finger.clone();
+    for k in 0..6 {
+        text.push_str(&BASE.replace("index.pip", &format!("j{k}.pip")));
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("many.toml");
+    std::fs::write(&file, &text).unwrap();
+    let file = file.to_str().unwrap();
+    let one = strip_time(json(&["calibrate", file, "--json", "--threads", "1"]));
+    assert_eq!(one["joints"].as_array().unwrap().len(), 9);
+    for threads in ["2", "5", "64"] {
+        let many = strip_time(json(&["calibrate", file, "--json", "--threads", threads]));
+        assert_eq!(one, many, "--threads {threads}");
+    }
+    assert_eq!(
+        strip_time(json(&["calibrate", file, "--json"])),
+        one,
+        "the default"
+    );
+
+    // Two bad joints: the first in the file is reported, whatever finishes first.
+    let bad = |name: &str| {
+        BASE.replace("index.pip", name)
+            .replace("alpha_deg = [58.34]", "alpha_deg = [300.0]")
+    };
+    let text = format!(
+        "{finger}{}{}{}",
+        BASE.replace("index.pip", "ok.pip"),
+        bad("first.pip"),
+        bad("second.pip")
+    );
+    std::fs::write(dir.path().join("bad.toml"), &text).unwrap();
+    let bad_file = dir.path().join("bad.toml");
+    for threads in ["1", "2", "8"] {
+        let o = exoglove(&[
+            "calibrate",
+            bad_file.to_str().unwrap(),
+            "--json",
+            "--threads",
+            threads,
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "--threads {threads}: {err}");
+        assert!(o.stdout.is_empty());
+        assert!(
+            err.contains("first.pip") && !err.contains("second.pip"),
+            "--threads {threads}: {err}"
+        );
+    }
+    let o = exoglove(&["calibrate", file, "--threads", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--threads"));
+}

@@ -138,9 +138,20 @@ impl FileJoint {
         &self,
         earlier: &[JointCalibration],
     ) -> Result<JointProblem, CalibError> {
+        self.chained_problem_from(|i| earlier.get(i))
+    }
+
+    /// [`FileJoint::chained_problem`] with the earlier calibrations looked
+    /// up by file index (`None` where one is not available), so that joints
+    /// can be calibrated as soon as the joints they chain from are, not only
+    /// in file order. The indices asked are those of [`FileJoint::chain`].
+    pub fn chained_problem_from<'a>(
+        &self,
+        earlier: impl Fn(usize) -> Option<&'a JointCalibration>,
+    ) -> Result<JointProblem, CalibError> {
         let mut problem = self.problem.clone();
         for (k, c) in self.chain.iter().enumerate() {
-            let Some(from) = earlier.get(c.from_index) else {
+            let Some(from) = earlier(c.from_index) else {
                 return Err(CalibError::BadChain {
                     joint: problem.name.clone(),
                     index: k,

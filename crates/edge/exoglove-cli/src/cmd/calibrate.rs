@@ -10,15 +10,13 @@ use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use exoglove_calib::file::parse_calibration_file;
 use exoglove_calib::finger::Phalanges;
-use exoglove_calib::{
-    GaOptions, JointCalibration, MapOptions, Method, Objective, Options, calibrate_joint,
-};
+use exoglove_calib::{GaOptions, JointCalibration, MapOptions, Method, Objective, Options};
 use exoglove_core::{Angle, Finger};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
-use std::time::Instant;
 
+use crate::cmd::calibrate_all::calibrate_all;
 use crate::out;
 
 /// Calibration method.
@@ -125,6 +123,10 @@ pub struct CalibrateArgs {
     /// Machine-readable output (unit-suffixed keys).
     #[arg(long)]
     pub json: bool,
+    /// Joints calibrated at once (default: one per core); the results are
+    /// the same for any number, only the per-joint times change.
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
 }
 
 #[derive(Debug, Serialize)]
@@ -290,17 +292,20 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
         MethodArg::Map => Method::Map(noise(args)),
     };
 
-    let mut calibrated: Vec<JointCalibration> = Vec::with_capacity(parsed.joints.len());
-    let mut solve_us: Vec<u64> = Vec::with_capacity(parsed.joints.len());
+    let threads = match args.threads {
+        Some(0) => anyhow::bail!("--threads must be at least 1, got 0"),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, usize::from),
+    };
+    let solved = calibrate_all(&parsed.joints, &method, &options, threads)?;
+    let mut calibrated: Vec<JointCalibration> = Vec::with_capacity(solved.len());
+    let mut solve_us: Vec<u64> = Vec::with_capacity(solved.len());
     // The problems as solved (chained bounds included), for --expected-error.
-    let mut problems = Vec::with_capacity(parsed.joints.len());
-    for joint in &parsed.joints {
-        let problem = joint.chained_problem(&calibrated)?;
-        let start = Instant::now();
-        let cal = calibrate_joint(&problem, &method, &options)?;
-        solve_us.push(u64::try_from(start.elapsed().as_micros()).unwrap_or(u64::MAX));
-        calibrated.push(cal);
-        problems.push(problem);
+    let mut problems = Vec::with_capacity(solved.len());
+    for s in solved {
+        calibrated.push(s.calibration);
+        solve_us.push(s.solve_us);
+        problems.push(s.problem);
     }
 
     let fingers = parsed.complete_fingers(&calibrated)?;
