@@ -2,15 +2,21 @@
 // Run with scripts/browser-tests (it installs Chromium and builds the server).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
 import { EXTERNAL_CMD, ensureCli, exogloveModel, launchBrowser, linkageGolden, newPage, screenshot, screenshotPath, startServer } from './harness.mjs';
 
 let browser;
 before(async () => { browser = await launchBrowser(); });
 after(async () => { if (browser) await browser.close(); });
 
-/** Runs `body(page, server)` with a fresh server and page; always screenshots and cleans up. */
-async function withDashboard(name, body) {
-  const server = await startServer();
+/**
+ * Runs `body(page, server)` with a fresh server (`cmd`: a shell command
+ * starting another one on $PORT) and page; always screenshots and cleans up.
+ */
+async function withDashboard(name, body, cmd) {
+  const server = await startServer(undefined, cmd);
   const { context, page, errors } = await newPage(browser);
   try {
     await page.goto(server.url, { waitUntil: 'load' });
@@ -803,4 +809,82 @@ test('the skeleton view draws both hands from above and from the side', async ()
     for (const k of ['left-top', 'left-side', 'right-top', 'right-side']) assert.ok(seen[k] > 0, `${k}: no ink (${JSON.stringify(seen)})`);
     assert.ok(seen['right-thumb-x'] < seen.mid && seen['left-thumb-x'] > seen.mid, JSON.stringify(seen));
   });
+});
+
+// Two simulated gloves in one `exoglove run --hands` (with the skeleton and
+// force feedback): one dashboard, one stream, both hands. Run once, in the
+// synthetic server's pass (it starts the CLI itself).
+test('two gloves: the dashboard shows both hands\' joints, force state and skeletons, and acts on the hand it names', { skip: !!EXTERNAL_CMD && 'runs in the synthetic pass' }, async () => {
+  const cli = ensureCli();
+  const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'exoglove-hands-'));
+  const file = path.join(dir, 'hands.toml');
+  fs.writeFileSync(file, '[[hand]]\nhand = "left"\ndevice = "sim"\n\n[[hand]]\nhand = "right"\ndevice = "sim"\n');
+  const cmd = `exec '${cli}' run --hands '${file}' --skeleton openxr --force-feedback --profile-dir '${dir}' --port $PORT`;
+  try {
+    await withDashboard('13-two-hands', async (page, server) => {
+      // Both hands calibrate themselves first (a debug build, a loaded machine).
+      await page.waitForFunction(() => {
+        const by = window.exogloveHands.hands.by;
+        return ['left', 'right'].every((h) => by[h] && by[h].hello && by[h].samples > 5);
+      }, null, { timeout: 180000 });
+      assert.equal(await page.locator('#hands-card').isVisible(), true);
+      assert.deepEqual(await page.locator('#hands .hand-col').evaluateAll((els) => els.map((e) => e.dataset.hand)), ['left', 'right']);
+      // Every joint of each hand, under its prefixed name, as the stream names them.
+      for (const h of ['left', 'right']) {
+        const rows = await page.locator(`#hands .hand-col[data-hand="${h}"] tbody tr`).evaluateAll((els) => els.map((e) => e.dataset.joint));
+        assert.ok(rows.length >= 8 && rows.every((n) => n.startsWith(h + '.')), `${h}: ${rows}`);
+        assert.ok(rows.includes(`${h}.index.pip`), `${h}: ${rows}`);
+      }
+      // Both update: each hand's device time advances and its index PIP
+      // shows different values (a generous deadline, no count of ticks).
+      const t0 = await page.evaluate(() => Object.fromEntries(['left', 'right'].map((h) => [h, window.exogloveHands.hands.by[h].latest.device_time_us])));
+      await page.waitForFunction((t0) => ['left', 'right'].every((h) => window.exogloveHands.hands.by[h].latest.device_time_us > t0[h]), t0, { timeout: 60000 });
+      for (const h of ['left', 'right']) {
+        const seen = new Set();
+        const sel = `#hands .hand-col[data-hand="${h}"] tr[data-joint="${h}.index.pip"] .theta`;
+        for (let i = 0; i < 240 && seen.size < 3; i++) {
+          const text = await page.locator(sel).textContent();
+          if (/^-?\d+\.\d °$/.test(text)) seen.add(text);
+          await page.waitForTimeout(250);
+        }
+        assert.ok(seen.size >= 3, `${h}.index.pip showed only ${[...seen]}`);
+      }
+      // Each hand's force state (force feedback runs on both).
+      for (const h of ['left', 'right']) {
+        await page.waitForFunction((h) => {
+          const e = document.querySelector(`#hands .hand-col[data-hand="${h}"] .hand-force-mode`);
+          return e && e.dataset.mode && e.dataset.mode !== 'off';
+        }, h, { timeout: 60000 });
+        const cell = await page.locator(`#hands .hand-col[data-hand="${h}"] tr[data-joint="${h}.index.pip"] .hand-force`).textContent();
+        assert.match(cell, /set .* N · meas .* N/, `${h}: ${cell}`);
+      }
+      // The skeleton view draws both hands.
+      await page.waitForFunction(() => {
+        const { skel } = window.exogloveSkeleton;
+        return skel.hands.left && skel.hands.right && skel.lastDraw && skel.lastDraw.chains === 20;
+      }, null, { timeout: 60000 });
+      assert.equal(await page.locator('#skeleton-card').isVisible(), true);
+      // The single-hand views show the picked hand under plain names; pick the left one.
+      await page.locator('#hands-pick button[data-hand="left"]').click();
+      await page.waitForFunction(() => window.exogloveHands.hands.selected === 'left' && window.exoglove.state.hello
+        && window.exoglove.state.hello.joints.every((j) => !j.name.includes('left.')) && window.exoglove.state.samples > 0);
+      await page.waitForFunction(() => /°$/.test((document.querySelector('#angles tr[data-joint="index.pip"] .theta') || {}).textContent || ''), null, { timeout: 60000 });
+      // The page's requests name the picked hand (with the token); from
+      // outside the page, one naming no hand is refused naming the hands,
+      // and one without the token is refused.
+      assert.equal(await page.evaluate(() => postJson('/api/sim/release', {}).then(() => 'ok', (e) => e.message)), 'ok');
+      const token = await page.evaluate(() => TOKEN);
+      const post = async (p, withToken) => {
+        const r = await fetch(server.url + p.slice(1), { method: 'POST', headers: Object.assign({ 'Content-Type': 'application/json' }, withToken ? { 'X-Exoglove-Token': token } : {}), body: '{}' });
+        return [r.status, await r.text()];
+      };
+      const none = await post('/api/sim/release', true);
+      assert.equal(none[0], 400, none[1]);
+      assert.match(none[1], /hand=left.*hand=right/);
+      assert.equal((await post('/api/sim/release?hand=left', false))[0], 403);
+      assert.equal((await post('/api/sim/release?hand=right', true))[0], 200);
+    }, cmd);
+  } finally {
+    fs.rmSync(dir, { recursive: true, force: true });
+  }
 });

@@ -43,12 +43,16 @@ export async function freePort() {
   });
 }
 
-/** Starts a dashboard server on 127.0.0.1:port; resolves when it prints its URL. */
-export async function startServer(port) {
+/**
+ * Starts a dashboard server on 127.0.0.1:port; resolves when it prints its URL.
+ * `cmd`, when given, is the shell command to start instead (as EXOGLOVE_SERVER_CMD).
+ */
+export async function startServer(port, cmd) {
   const p = port || (await freePort());
-  const proc = EXTERNAL_CMD
+  const external = cmd || EXTERNAL_CMD;
+  const proc = external
     // Run from the repository's root, so the command may name target/debug/exoglove.
-    ? spawn('sh', ['-c', EXTERNAL_CMD], { cwd: ROOT, env: { ...process.env, PORT: String(p) }, stdio: ['pipe', 'pipe', 'pipe'], detached: true })
+    ? spawn('sh', ['-c', external], { cwd: ROOT, env: { ...process.env, PORT: String(p) }, stdio: ['pipe', 'pipe', 'pipe'], detached: true })
     : spawn(SYNTHETIC_BIN, ['--bind', '127.0.0.1:' + p], { stdio: ['pipe', 'pipe', 'pipe'], detached: true });
   let log = '';
   const url = await new Promise((resolve, reject) => {

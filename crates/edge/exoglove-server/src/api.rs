@@ -12,6 +12,11 @@
 //! | `POST /api/stop` | | `{"ok": true, "detail": "..."}` |
 //! | `POST /api/rearm` | `{}` | `{"ok": true, "detail": "..."}` |
 //!
+//! In a two-glove run ([`crate::serve_hands`]) every `POST` that acts on a
+//! glove names its hand in the query, `?hand=left` or `?hand=right`, and is
+//! refused (400) without one, naming the hands; `POST /api/stop` without a
+//! hand stops both. [`Info::hands`] lists the hands.
+//!
 //! Errors answer `400` (the request is malformed, checked here), `413` (a
 //! body over [`crate::request::MAX_BODY_BYTES`]), `422` (a list over its
 //! cap, or the pipeline refused it: [`Control`]'s message), `429` (a
@@ -146,6 +151,16 @@ pub trait Control: Send + Sync + 'static {
     }
 }
 
+/// The haptics commands of a two-glove run: one router for the process,
+/// which sends each command to the hand its joint names
+/// (`left.index.pip`). [`Control::haptics`] of a one-glove run.
+pub trait Commands: Send + Sync + 'static {
+    /// As [`Control::haptics`].
+    fn haptics(&self, client: &str, message: &str) -> String;
+    /// As [`Control::haptics_closed`].
+    fn haptics_closed(&self, client: &str);
+}
+
 /// One posture of one joint: the flexion the block imposes and the link
 /// angles captured while the finger rested on it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -244,6 +259,10 @@ pub struct Info {
     pub clients: usize,
     /// [`Control::stillness`]: the wizard's thresholds of "held still".
     pub stillness: StillnessMsg,
+    /// The hands of a two-glove run (`["left", "right"]`), which every
+    /// request acting on a glove names (`?hand=left`); absent for one glove.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub hands: Vec<String>,
 }
 
 /// Checks a calibration request before it reaches [`Control`]: at least

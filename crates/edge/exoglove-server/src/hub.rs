@@ -9,6 +9,7 @@
 use axum::extract::ws::Utf8Bytes;
 use exoglove_publish::message::{hello_json, status_json};
 use exoglove_publish::{HelloMsg, PublishError, Publisher, SampleMsg, StatusMsg};
+use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, RwLock};
 use tokio::sync::broadcast;
@@ -28,8 +29,9 @@ pub(crate) enum Outgoing {
 #[derive(Debug)]
 struct Inner {
     tx: broadcast::Sender<Outgoing>,
-    hello: RwLock<Option<Utf8Bytes>>,
-    status: RwLock<Option<Utf8Bytes>>,
+    /// The latest `hello` and `status` by hand (`""`: the one glove).
+    hello: RwLock<BTreeMap<String, Utf8Bytes>>,
+    status: RwLock<BTreeMap<String, Utf8Bytes>>,
     lagged: AtomicU64,
     samples: AtomicU64,
 }
@@ -39,6 +41,8 @@ struct Inner {
 #[derive(Debug, Clone)]
 pub struct Hub {
     inner: Arc<Inner>,
+    /// The hand of a view ([`Hub::for_hand`]); `None`: the one glove.
+    hand: Option<Arc<str>>,
 }
 
 impl Default for Hub {
@@ -59,11 +63,49 @@ impl Hub {
         Hub {
             inner: Arc::new(Inner {
                 tx,
-                hello: RwLock::new(None),
-                status: RwLock::new(None),
+                hello: RwLock::new(BTreeMap::new()),
+                status: RwLock::new(BTreeMap::new()),
                 lagged: AtomicU64::new(0),
                 samples: AtomicU64::new(0),
             }),
+            hand: None,
+        }
+    }
+
+    /// The view of this hub for one glove of two (`hand`: `left` or
+    /// `right`): its messages go to the same clients, each with `"hand"`,
+    /// and its `hello`'s joints are named `HAND.finger.joint`. The samples
+    /// handed to a view must already name their joints so (the run's
+    /// prefix stage does).
+    pub fn for_hand(&self, hand: &str) -> Hub {
+        Hub {
+            inner: Arc::clone(&self.inner),
+            hand: Some(Arc::from(hand)),
+        }
+    }
+
+    /// The hand of this view ([`Hub::for_hand`]).
+    pub fn hand(&self) -> Option<&str> {
+        self.hand.as_deref()
+    }
+
+    fn key(&self) -> String {
+        self.hand.as_deref().unwrap_or_default().to_owned()
+    }
+
+    /// `json` (a JSON object) with `"hand"` first, for a view.
+    fn tagged(&self, json: &str) -> Utf8Bytes {
+        match (&self.hand, json.strip_prefix('{')) {
+            (Some(h), Some(rest)) => {
+                let h = serde_json::to_string(&**h).unwrap_or_default();
+                let sep = if rest.trim_start().starts_with('}') {
+                    ""
+                } else {
+                    ","
+                };
+                Utf8Bytes::from(format!("{{\"hand\":{h}{sep}{rest}"))
+            }
+            _ => Utf8Bytes::from(json),
         }
     }
 
@@ -81,21 +123,30 @@ impl Hub {
             return;
         }
         // No receivers is the only error, and it means nobody is listening.
-        let _ = self.inner.tx.send(Outgoing::Sample(Utf8Bytes::from(json)));
+        let _ = self.inner.tx.send(Outgoing::Sample(self.tagged(json)));
     }
 
     /// Sets the `hello` every client gets on connect, and sends it to the
     /// clients already connected (the calibration changed).
     pub fn set_hello(&self, hello: HelloMsg) {
-        let json = Utf8Bytes::from(hello_json(&hello));
-        store(&self.inner.hello, json.clone());
+        let json = match &self.hand {
+            None => Utf8Bytes::from(hello_json(&hello)),
+            Some(h) => {
+                let mut named = hello;
+                for j in &mut named.joints {
+                    j.name = format!("{h}.{}", j.name);
+                }
+                self.tagged(&hello_json(&named))
+            }
+        };
+        store(&self.inner.hello, self.key(), json.clone());
         let _ = self.inner.tx.send(Outgoing::Hello(json));
     }
 
     /// Sets the latest `status` (sent on connect too) and sends it.
     pub fn set_status(&self, status: StatusMsg) {
-        let json = Utf8Bytes::from(status_json(&status));
-        store(&self.inner.status, json.clone());
+        let json = self.tagged(&status_json(&status));
+        store(&self.inner.status, self.key(), json.clone());
         let _ = self.inner.tx.send(Outgoing::Status(json));
     }
 
@@ -123,12 +174,12 @@ impl Hub {
         self.inner.tx.subscribe()
     }
 
-    pub(crate) fn hello(&self) -> Option<Utf8Bytes> {
-        load(&self.inner.hello)
-    }
-
-    pub(crate) fn status(&self) -> Option<Utf8Bytes> {
-        load(&self.inner.status)
+    /// Every hand's `hello`, then every hand's `status`: what a client
+    /// gets on connect (and again when it lagged).
+    pub(crate) fn greeting(&self) -> Vec<Utf8Bytes> {
+        let mut v = load(&self.inner.hello);
+        v.extend(load(&self.inner.status));
+        v
     }
 
     pub(crate) fn count_lagged(&self, n: u64) {
@@ -136,18 +187,20 @@ impl Hub {
     }
 }
 
-fn store(slot: &RwLock<Option<Utf8Bytes>>, value: Utf8Bytes) {
-    // A poisoned lock only means a writer panicked mid-assignment of an
-    // `Option`; the value is still a whole one, so carry on with it.
-    *slot
-        .write()
-        .unwrap_or_else(std::sync::PoisonError::into_inner) = Some(value);
+fn store(slot: &RwLock<BTreeMap<String, Utf8Bytes>>, key: String, value: Utf8Bytes) {
+    // A poisoned lock only means a writer panicked mid-insertion; the map
+    // still holds whole values, so carry on with it.
+    slot.write()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+        .insert(key, value);
 }
 
-fn load(slot: &RwLock<Option<Utf8Bytes>>) -> Option<Utf8Bytes> {
+fn load(slot: &RwLock<BTreeMap<String, Utf8Bytes>>) -> Vec<Utf8Bytes> {
     slot.read()
         .unwrap_or_else(std::sync::PoisonError::into_inner)
-        .clone()
+        .values()
+        .cloned()
+        .collect()
 }
 
 /// The WebSocket publisher: forwards samples, `hello` and `status` into a

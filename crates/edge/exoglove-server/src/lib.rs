@@ -61,8 +61,8 @@ pub mod security;
 mod worker;
 
 pub use api::{
-    CalibrateRequest, CalibrateResponse, Cancel, Control, ForcePauseRequest, Info, JointFit,
-    PostureSamples, SaveProfileRequest, SaveProfileResponse, SimPlaceRequest,
+    CalibrateRequest, CalibrateResponse, Cancel, Commands, Control, ForcePauseRequest, Info,
+    JointFit, PostureSamples, SaveProfileRequest, SaveProfileResponse, SimPlaceRequest,
 };
 pub use hub::{Hub, HubPublisher};
 pub use request::RequestError;
@@ -248,6 +248,34 @@ pub fn serve(
     hub: Hub,
     control: Arc<dyn Control>,
 ) -> Result<ServerHandle, ServerError> {
+    serve_controls(config, hub, routes::Controls::One(control))
+}
+
+/// As [`serve`], for two gloves in one run: one server, one token, one
+/// WebSocket stream carrying both hands (fed through [`Hub::for_hand`]
+/// views of `hub`); `hands` are each hand's name (`left`, `right`) and
+/// control, which every `/api/` request acting on a glove names
+/// (`?hand=left`, see [`api`]); `commands` takes the WebSocket's haptics
+/// commands for both hands.
+///
+/// # Panics
+///
+/// If `hands` is empty (a caller's error: there is nothing to serve).
+pub fn serve_hands(
+    config: ServeConfig,
+    hub: Hub,
+    hands: Vec<(String, Arc<dyn Control>)>,
+    commands: Arc<dyn Commands>,
+) -> Result<ServerHandle, ServerError> {
+    assert!(!hands.is_empty(), "serve_hands: no hands to serve");
+    serve_controls(config, hub, routes::Controls::Hands { hands, commands })
+}
+
+fn serve_controls(
+    config: ServeConfig,
+    hub: Hub,
+    controls: routes::Controls,
+) -> Result<ServerHandle, ServerError> {
     let bind = config.bind;
     let listener = std::net::TcpListener::bind(bind).map_err(|source| {
         if source.kind() == std::io::ErrorKind::AddrInUse {
@@ -276,7 +304,7 @@ pub fn serve(
     let clients = TaskTracker::new();
     let app = routes::router(routes::AppState {
         hub,
-        control,
+        controls: Arc::new(controls),
         stop: stop_rx.clone(),
         clients: clients.clone(),
         policy: Arc::new(HostPolicy::for_bound(addr)),

@@ -1,6 +1,6 @@
 //! The HTTP routes: embedded assets, the WebSocket, the wizard's API.
 
-use crate::api::{Control, Info, SaveProfileResponse};
+use crate::api::{Commands, Control, Info, SaveProfileResponse};
 use crate::hub::{Hub, Outgoing};
 use crate::request::{self, MAX_BODY_BYTES, MAX_WS_CLIENTS, MAX_WS_MESSAGE_BYTES, RequestError};
 use crate::security::{HostPolicy, TOKEN_HEADER, Token};
@@ -30,7 +30,7 @@ const CLOSE_REPLY_WAIT: Duration = Duration::from_millis(250);
 #[derive(Clone)]
 pub(crate) struct AppState {
     pub hub: Hub,
-    pub control: Arc<dyn Control>,
+    pub controls: Arc<Controls>,
     pub stop: watch::Receiver<bool>,
     /// The WebSocket client tasks, which shutdown waits for.
     pub clients: TaskTracker,
@@ -41,6 +41,92 @@ pub(crate) struct AppState {
     pub ws_slots: Arc<Semaphore>,
     /// One calibration at a time.
     pub calibration: Arc<Semaphore>,
+}
+
+/// Who answers the API: the one glove's control, or one per hand of a
+/// two-glove run (named by `?hand=` on every request that acts on a hand)
+/// with the run's one haptics command router.
+pub(crate) enum Controls {
+    One(Arc<dyn Control>),
+    Hands {
+        hands: Vec<(String, Arc<dyn Control>)>,
+        commands: Arc<dyn Commands>,
+    },
+}
+
+/// `?hand=left` on an `/api/` request.
+#[derive(Debug, Deserialize)]
+pub(crate) struct HandQuery {
+    hand: Option<String>,
+}
+
+impl Controls {
+    /// The control a request acts on: the one glove's (its `hand` ignored,
+    /// as before two gloves), or the hand the request names.
+    fn pick(&self, route: &str, q: &HandQuery) -> Result<Arc<dyn Control>, Response> {
+        match self {
+            Controls::One(c) => Ok(Arc::clone(c)),
+            Controls::Hands { hands, .. } => {
+                let names = || {
+                    hands
+                        .iter()
+                        .map(|(n, _)| format!("?hand={n}"))
+                        .collect::<Vec<_>>()
+                        .join(" or ")
+                };
+                match q.hand.as_deref() {
+                    None => Err(error(
+                        StatusCode::BAD_REQUEST,
+                        format!("{route}: this run has two hands: name one with {}", names()),
+                    )),
+                    Some(h) => hands
+                        .iter()
+                        .find(|(n, _)| n == h)
+                        .map(|(_, c)| Arc::clone(c))
+                        .ok_or_else(|| {
+                            error(
+                                StatusCode::BAD_REQUEST,
+                                format!(
+                                    "{route}: no hand {:?} in this run: name one with {}",
+                                    h.chars().take(16).collect::<String>(),
+                                    names()
+                                ),
+                            )
+                        }),
+                }
+            }
+        }
+    }
+
+    /// The first hand's control (the one glove's): what the wizard's
+    /// settings (`stillness`, `simulated`) come from.
+    fn first(&self) -> &Arc<dyn Control> {
+        match self {
+            Controls::One(c) => c,
+            Controls::Hands { hands, .. } => &hands[0].1,
+        }
+    }
+
+    fn hands(&self) -> Vec<String> {
+        match self {
+            Controls::One(_) => Vec::new(),
+            Controls::Hands { hands, .. } => hands.iter().map(|(n, _)| n.clone()).collect(),
+        }
+    }
+
+    fn haptics(&self, client: &str, message: &str) -> String {
+        match self {
+            Controls::One(c) => c.haptics(client, message),
+            Controls::Hands { commands, .. } => commands.haptics(client, message),
+        }
+    }
+
+    fn haptics_closed(&self, client: &str) {
+        match self {
+            Controls::One(c) => c.haptics_closed(client),
+            Controls::Hands { commands, .. } => commands.haptics_closed(client),
+        }
+    }
 }
 
 /// The meta tag of `index.html` that carries the token, as embedded.
@@ -87,6 +173,11 @@ const ASSETS: &[(&str, &str, &str)] = &[
         "/js/wizard.js",
         "text/javascript; charset=utf-8",
         include_str!("../assets/js/wizard.js"),
+    ),
+    (
+        "/js/hands.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../assets/js/hands.js"),
     ),
     (
         "/js/main.js",
@@ -288,17 +379,23 @@ async fn blocking<T: Send + 'static>(
 async fn info(State(app): State<AppState>) -> Json<Info> {
     Json(Info {
         software_version: env!("CARGO_PKG_VERSION").to_owned(),
-        simulated: app.control.simulated(),
+        simulated: app.controls.first().simulated(),
         clients: app.hub.clients(),
-        stillness: app.control.stillness(),
+        stillness: app.controls.first().stillness(),
+        hands: app.controls.hands(),
     })
 }
 
 async fn calibrate(
     State(app): State<AppState>,
+    Query(hand): Query<HandQuery>,
     headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
 ) -> Response {
+    let control = match app.controls.pick("calibrate", &hand) {
+        Ok(c) => c,
+        Err(r) => return r,
+    };
     let req = match decoded("calibrate", &headers, body, request::decode_calibrate) {
         Ok(r) => r,
         Err(r) => return r,
@@ -309,7 +406,7 @@ async fn calibrate(
             "calibrate: another calibration is running; try again when it has finished".into(),
         );
     };
-    match crate::worker::calibrate(app.control.clone(), req, permit).await {
+    match crate::worker::calibrate(control, req, permit).await {
         Ok(resp) => Json(resp).into_response(),
         Err(crate::worker::Failed::Refused(message)) => {
             error(StatusCode::UNPROCESSABLE_ENTITY, message)
@@ -322,14 +419,18 @@ async fn calibrate(
 
 async fn save_profile(
     State(app): State<AppState>,
+    Query(hand): Query<HandQuery>,
     headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
 ) -> Response {
+    let control = match app.controls.pick("profile", &hand) {
+        Ok(c) => c,
+        Err(r) => return r,
+    };
     let req = match decoded("profile", &headers, body, request::decode_save_profile) {
         Ok(r) => r,
         Err(r) => return r,
     };
-    let control = app.control.clone();
     match blocking(move || control.save_profile(&req.user)).await {
         Ok(path) => Json(SaveProfileResponse { path }).into_response(),
         Err(r) => r,
@@ -338,22 +439,29 @@ async fn save_profile(
 
 async fn sim_place(
     State(app): State<AppState>,
+    Query(hand): Query<HandQuery>,
     headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
 ) -> Response {
+    let control = match app.controls.pick("sim/place", &hand) {
+        Ok(c) => c,
+        Err(r) => return r,
+    };
     let req = match decoded("sim/place", &headers, body, request::decode_sim_place) {
         Ok(r) => r,
         Err(r) => return r,
     };
-    let control = app.control.clone();
     match blocking(move || control.sim_place(req.block_deg)).await {
         Ok(()) => Json(json!({ "ok": true })).into_response(),
         Err(r) => r,
     }
 }
 
-async fn sim_release(State(app): State<AppState>) -> Response {
-    let control = app.control.clone();
+async fn sim_release(State(app): State<AppState>, Query(hand): Query<HandQuery>) -> Response {
+    let control = match app.controls.pick("sim/release", &hand) {
+        Ok(c) => c,
+        Err(r) => return r,
+    };
     match blocking(move || control.sim_release()).await {
         Ok(()) => Json(json!({ "ok": true })).into_response(),
         Err(r) => r,
@@ -362,23 +470,59 @@ async fn sim_release(State(app): State<AppState>) -> Response {
 
 async fn force_pause(
     State(app): State<AppState>,
+    Query(hand): Query<HandQuery>,
     headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
 ) -> Response {
+    let control = match app.controls.pick("force/pause", &hand) {
+        Ok(c) => c,
+        Err(r) => return r,
+    };
     let req = match decoded("force/pause", &headers, body, request::decode_force_pause) {
         Ok(r) => r,
         Err(r) => return r,
     };
-    let control = app.control.clone();
     match blocking(move || control.pause_force_feedback(req.for_s)).await {
         Ok(()) => Json(json!({ "ok": true })).into_response(),
         Err(r) => r,
     }
 }
 
-async fn stop(State(app): State<AppState>) -> Response {
-    let control = app.control.clone();
-    match blocking(move || control.stop()).await {
+/// A Stop is never refused: one that names no hand in a two-glove run
+/// stops both (and fails if either did not confirm); an unknown hand is
+/// refused only because it names no glove.
+async fn stop(State(app): State<AppState>, Query(hand): Query<HandQuery>) -> Response {
+    let all: Vec<(String, Arc<dyn Control>)> = match (&*app.controls, &hand.hand) {
+        (Controls::Hands { hands, .. }, None) => hands.clone(),
+        _ => match app.controls.pick("stop", &hand) {
+            Ok(c) => vec![(String::new(), c)],
+            Err(r) => return r,
+        },
+    };
+    let stopped = blocking(move || {
+        let mut ok = Vec::new();
+        let mut failed = Vec::new();
+        for (name, c) in &all {
+            let label = |s: String| {
+                if name.is_empty() {
+                    s
+                } else {
+                    format!("{name}: {s}")
+                }
+            };
+            match c.stop() {
+                Ok(d) => ok.push(label(d)),
+                Err(e) => failed.push(label(e)),
+            }
+        }
+        if failed.is_empty() {
+            Ok(ok.join("; "))
+        } else {
+            failed.extend(ok);
+            Err(failed.join("; "))
+        }
+    });
+    match stopped.await {
         Ok(detail) => Json(json!({ "ok": true, "detail": detail })).into_response(),
         Err(r) => r,
     }
@@ -389,9 +533,13 @@ async fn stop(State(app): State<AppState>) -> Response {
 /// it must never be refused.
 async fn rearm(
     State(app): State<AppState>,
+    Query(hand): Query<HandQuery>,
     Json(_): Json<serde_json::Map<String, serde_json::Value>>,
 ) -> Response {
-    let control = app.control.clone();
+    let control = match app.controls.pick("rearm", &hand) {
+        Ok(c) => c,
+        Err(r) => return r,
+    };
     match blocking(move || control.rearm()).await {
         Ok(detail) => Json(json!({ "ok": true, "detail": detail })).into_response(),
         Err(r) => r,
@@ -458,10 +606,10 @@ async fn ws(
                 "ws #{}",
                 NEXT_CLIENT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
             );
-            let control = Arc::clone(&app.control);
+            let controls = Arc::clone(&app.controls);
             client(socket, app, min_interval, &key).await;
             // However the client ended, its haptics claim ends with it.
-            control.haptics_closed(&key);
+            controls.haptics_closed(&key);
             drop(slot);
             drop(tracked);
         })
@@ -476,7 +624,7 @@ async fn client(socket: WebSocket, app: AppState, min_interval: Option<Duration>
     let mut rx = app.hub.subscribe();
     let mut stop = app.stop.clone();
     let (mut sink, mut incoming) = socket.split();
-    for text in [app.hub.hello(), app.hub.status()].into_iter().flatten() {
+    for text in app.hub.greeting() {
         if sink.send(Message::Text(text)).await.is_err() {
             return;
         }
@@ -508,7 +656,7 @@ async fn client(socket: WebSocket, app: AppState, min_interval: Option<Duration>
                         // Too slow: skipped n messages. Resend the state it may have missed.
                         app.hub.count_lagged(n);
                         let mut failed = false;
-                        for text in [app.hub.hello(), app.hub.status()].into_iter().flatten() {
+                        for text in app.hub.greeting() {
                             failed |= sink.send(Message::Text(text)).await.is_err();
                         }
                         if failed {
@@ -529,7 +677,7 @@ async fn client(socket: WebSocket, app: AppState, min_interval: Option<Duration>
                 // is capped (MAX_WS_MESSAGE_BYTES). Anything else is ignored.
                 Some(Ok(Message::Close(_)) | Err(_)) | None => return,
                 Some(Ok(Message::Text(text))) => {
-                    let ack = app.control.haptics(key, text.as_str());
+                    let ack = app.controls.haptics(key, text.as_str());
                     if sink.send(Message::Text(ack.into())).await.is_err() {
                         return;
                     }

@@ -24,8 +24,7 @@ pub struct DemoArgs {
     /// Seed of the simulated glove.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Simulated gloves: 1 (a right hand) or 2 (both hands; the dashboard
-    /// shows the right one).
+    /// Simulated gloves: 1 (a right hand) or 2 (both hands, on one dashboard).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
     pub hands: u8,
 }

@@ -354,7 +354,11 @@ fn build(args: &RunArgs, c: Checked) -> Result<Session> {
         need_angle_channels: c.desc.angle_channels(),
         ..SessionConfig::default()
     };
-    let hub = (!args.no_web).then(Hub::new);
+    let shared = args.hands.shared.as_ref();
+    let hub = match shared {
+        Some(s) => Some(s.hub.clone()),
+        None => (!args.no_web).then(Hub::new),
+    };
     let announcer = super::run_streams::announcer(args.osc.as_deref(), args.udp_out.as_deref())?;
     let state = Arc::new(live_state(c.desc, hub.as_ref(), &announcer)?);
     let force_pause = args.force_feedback.then(PauseLease::default);
@@ -374,7 +378,19 @@ fn build(args: &RunArgs, c: Checked) -> Result<Session> {
         Some(h) => format!("serial:{}", h.address()),
         None => args.device.clone(),
     };
-    let server = serve_dashboard(args, hub.as_ref(), control, device)?;
+    let (server, token) = match shared {
+        // A hand of a two-glove run: the run serves the dashboard.
+        Some(s) => {
+            s.hub.set_hello(control.state.hello());
+            s.slot.fill(Arc::new(control));
+            (None, Some(s.token.clone()))
+        }
+        None => {
+            let server = serve_dashboard(args, hub.as_ref(), control, device)?;
+            let token = server.as_ref().map(|s| s.token().clone());
+            (server, token)
+        }
+    };
     match (&c.profile, &sim) {
         (Some((path, p)), sim) => {
             install_profile(args, &state, path, p, &mut connect, &session_cfg)?;
@@ -402,7 +418,7 @@ fn build(args: &RunArgs, c: Checked) -> Result<Session> {
         force,
         &haptics_hub,
         &hand_now,
-        server.as_ref().map(ServerHandle::token),
+        token.as_ref(),
         args.quiet,
     )?;
     let cfg = pipeline_config(args, c.smoothing, c.duration, session_cfg);

@@ -4,18 +4,28 @@
 //! every joint with the hand first (`left.index.pip`), its recording is
 //! `FILE.<hand>.csv`, and its profiles are keyed by user and hand.
 //!
-//! todo: the dashboard serves the first hand only (the second runs with
-//! `--no-web`); `exoglove calibrate --device` has no hand yet (a two-glove
-//! user's profiles are saved from the dashboard's wizard of the first hand,
-//! or placed in `profiles/USER/hands/HAND/`).
+//! Both hands share one dashboard: one server, one token, one WebSocket
+//! stream whose messages carry their `hand` (through a [`Hub::for_hand`]
+//! view each), and every `/api/` request that acts on a glove names its
+//! hand (`?hand=left`); each hand's [`Control`] is handed to the server
+//! once that hand has built it ([`HandSlot`]).
+//!
+//! todo: `exoglove calibrate --device` has no hand yet (a two-glove
+//! user's profiles are saved from the dashboard's wizard, which names the
+//! hand, or placed in `profiles/USER/hands/HAND/`).
 
 use super::run::RunArgs;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use exoglove_glove::{GloveDescription, Handedness};
 use exoglove_live::ProfileStore;
+use exoglove_publish::StillnessMsg;
+use exoglove_server::api::{CalibrateRequest, CalibrateResponse, Cancel, Commands, Control};
+use exoglove_server::{Hub, ServeConfig, ServerHandle, Token};
 use serde::Deserialize;
+use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, OnceLock};
 
 /// Options of `exoglove run` for two gloves.
 #[derive(Debug, Args, Clone, Default)]
@@ -32,6 +42,102 @@ pub struct HandsArgs {
     /// Set on each hand's own run: which hand it is.
     #[arg(skip)]
     pub this_hand: Option<Handedness>,
+    /// Set on each hand's own run: the dashboard both hands share.
+    #[arg(skip)]
+    pub shared: Option<Arc<SharedDashboard>>,
+}
+
+/// What a hand of a two-glove run gets of the dashboard the run serves:
+/// its view of the one hub, the run's token, and the slot its control goes in.
+#[derive(Clone)]
+pub struct SharedDashboard {
+    /// This hand's view of the hub ([`Hub::for_hand`]).
+    pub hub: Hub,
+    /// The run's token.
+    pub token: Token,
+    /// Where this hand puts its control.
+    pub slot: Arc<HandSlot>,
+}
+
+impl std::fmt::Debug for SharedDashboard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SharedDashboard")
+            .field("hand", &self.hub.hand())
+            .finish_non_exhaustive()
+    }
+}
+
+/// One hand's control on the shared dashboard: empty (every request
+/// refused, saying the hand is starting) until the hand's run has built
+/// its control.
+pub struct HandSlot {
+    hand: &'static str,
+    control: OnceLock<Arc<dyn Control>>,
+}
+
+impl HandSlot {
+    fn new(hand: &'static str) -> HandSlot {
+        HandSlot {
+            hand,
+            control: OnceLock::new(),
+        }
+    }
+
+    /// Puts the hand's control in (once; a second is ignored).
+    pub fn fill(&self, control: Arc<dyn Control>) {
+        let _ = self.control.set(control);
+    }
+
+    fn get(&self) -> Result<&Arc<dyn Control>, String> {
+        self.control.get().ok_or_else(|| {
+            format!(
+                "the {} hand is still starting; try again in a moment",
+                self.hand
+            )
+        })
+    }
+}
+
+impl Control for HandSlot {
+    fn calibrate(&self, request: CalibrateRequest) -> Result<CalibrateResponse, String> {
+        self.get()?.calibrate(request)
+    }
+    fn calibrate_cancellable(
+        &self,
+        request: CalibrateRequest,
+        cancel: &Cancel,
+    ) -> Result<CalibrateResponse, String> {
+        self.get()?.calibrate_cancellable(request, cancel)
+    }
+    fn save_profile(&self, user: &str) -> Result<String, String> {
+        self.get()?.save_profile(user)
+    }
+    fn sim_place(&self, block_deg: f64) -> Result<(), String> {
+        self.get()?.sim_place(block_deg)
+    }
+    fn sim_release(&self) -> Result<(), String> {
+        self.get()?.sim_release()
+    }
+    fn stillness(&self) -> StillnessMsg {
+        match self.get() {
+            Ok(c) => c.stillness(),
+            Err(_) => exoglove_live::guided::GuidedConfig::default()
+                .stillness
+                .to_msg(),
+        }
+    }
+    fn simulated(&self) -> bool {
+        self.get().is_ok_and(|c| c.simulated())
+    }
+    fn pause_force_feedback(&self, for_s: f64) -> Result<(), String> {
+        self.get()?.pause_force_feedback(for_s)
+    }
+    fn stop(&self) -> Result<String, String> {
+        self.get()?.stop()
+    }
+    fn rearm(&self) -> Result<String, String> {
+        self.get()?.rearm()
+    }
 }
 
 /// One glove of a two-glove run.
@@ -124,6 +230,57 @@ pub fn dispatch(args: &RunArgs) -> Option<Result<()>> {
     Some(run_both(args, &hands))
 }
 
+/// The dashboard of a two-glove run, unless `--no-web`: the server (on
+/// `--port`, before either hand starts, so a port in use fails at once)
+/// and what each hand gets of it.
+fn shared_dashboard(
+    args: &RunArgs,
+    hands: &[HandEntry],
+    commands: Arc<dyn Commands>,
+) -> Result<Option<(ServerHandle, Vec<SharedDashboard>)>> {
+    if args.no_web {
+        return Ok(None);
+    }
+    let hub = Hub::new();
+    let token = Token::generate()?;
+    let slots: Vec<Arc<HandSlot>> = hands
+        .iter()
+        .map(|h| Arc::new(HandSlot::new(hand_name(h.hand))))
+        .collect();
+    let controls = slots
+        .iter()
+        .map(|s| (s.hand.to_owned(), Arc::clone(s) as Arc<dyn Control>))
+        .collect();
+    // The run file names every device (`exoglove stop --device D` finds
+    // the run by any of them).
+    let devices = hands
+        .iter()
+        .map(|h| h.device.as_str())
+        .collect::<Vec<_>>()
+        .join(" ");
+    let addr = SocketAddr::new(args.bind, args.port);
+    let config = ServeConfig::new(addr, token.clone(), devices);
+    let server = exoglove_server::serve_hands(config, hub.clone(), controls, commands)
+        .with_context(|| {
+            format!(
+                "cannot serve the dashboard on {addr} (use --port to pick another, or --no-web)"
+            )
+        })?;
+    if !args.quiet {
+        eprintln!("dashboard: {} (both hands)", server.url());
+    }
+    eprintln!("{}", server.banner());
+    let shared = slots
+        .into_iter()
+        .map(|slot| SharedDashboard {
+            hub: hub.for_hand(slot.hand),
+            token: token.clone(),
+            slot,
+        })
+        .collect();
+    Ok(Some((server, shared)))
+}
+
 fn run_both(args: &RunArgs, hands: &[HandEntry]) -> Result<()> {
     // todo: route application commands to either hand (`left.index.pip`).
     // Until then both hands would bind the one command port: refused here,
@@ -131,6 +288,12 @@ fn run_both(args: &RunArgs, hands: &[HandEntry]) -> Result<()> {
     if args.haptics.haptics_in.is_some() || args.haptics.osc_in.is_some() {
         bail!("--haptics-in and --osc-in take one glove; with --hands they are not supported yet");
     }
+    let dashboard = shared_dashboard(args, hands, Arc::new(NoCommands))?;
+    let mut shared = dashboard
+        .as_ref()
+        .map(|(_, s)| s.clone())
+        .unwrap_or_default()
+        .into_iter();
     let subs: Vec<RunArgs> = hands
         .iter()
         .enumerate()
@@ -141,12 +304,13 @@ fn run_both(args: &RunArgs, hands: &[HandEntry]) -> Result<()> {
             a.glove = h.glove.clone();
             a.hands = HandsArgs {
                 this_hand: Some(h.hand),
+                shared: shared.next().map(Arc::new),
                 ..HandsArgs::default()
             };
             a.record = args.record.as_deref().map(|p| per_hand(p, name));
             a.seed = args.seed.wrapping_add(i as u64);
-            // todo: both hands on one dashboard.
-            a.no_web = args.no_web || i > 0;
+            // The run serves the dashboard; a hand serves none of its own.
+            a.no_web = true;
             a
         })
         .collect();
@@ -165,6 +329,7 @@ fn run_both(args: &RunArgs, hands: &[HandEntry]) -> Result<()> {
             })
             .collect()
     });
+    drop(dashboard);
     let mut first_err = None;
     for (h, r) in results {
         if let Err(e) = r {
@@ -173,6 +338,16 @@ fn run_both(args: &RunArgs, hands: &[HandEntry]) -> Result<()> {
         }
     }
     first_err.map_or(Ok(()), Err)
+}
+
+/// Haptics commands of a two-glove run over the WebSocket: refused.
+struct NoCommands;
+
+impl Commands for NoCommands {
+    fn haptics(&self, _client: &str, _message: &str) -> String {
+        r#"{"ack":null,"ok":false,"code":"inhibited","reason":"a two-glove run takes no haptics commands yet"}"#.into()
+    }
+    fn haptics_closed(&self, _client: &str) {}
 }
 
 /// The glove description of this run, with the hand of a two-glove run.

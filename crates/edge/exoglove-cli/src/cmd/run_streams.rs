@@ -48,10 +48,9 @@ pub fn announcer(osc: Option<&str>, udp_out: Option<&str>) -> Result<Announcer> 
 
 /// `publishers` as the pipeline gets them: as they are, or behind the
 /// skeleton stage with `--skeleton`; in a two-glove run, the datagram
-/// streams behind the stage that prefixes joint names with `prefix` (each
-/// hand records its own file, whose sidecar names the hand).
-// todo: the dashboard's page reads `finger.joint` names only, so its stream
-// is left unprefixed.
+/// streams and the dashboard's (one stream for both hands) behind the stage
+/// that prefixes joint names with `prefix` (each hand records its own file,
+/// whose sidecar names the hand, with the names as they are).
 pub fn arrange(
     args: &StreamArgs,
     prefix: Option<&str>,
@@ -61,9 +60,8 @@ pub fn arrange(
     let publishers = match prefix {
         None => publishers,
         Some(p) => {
-            let (web, rest): (Vec<_>, Vec<_>) = publishers
-                .into_iter()
-                .partition(|x| matches!(x.name(), "websocket" | "csv"));
+            let (web, rest): (Vec<_>, Vec<_>) =
+                publishers.into_iter().partition(|x| x.name() == "csv");
             let mut v: Vec<Box<dyn Publisher>> = vec![Box::new(PrefixStage::new(p, rest))];
             v.extend(web);
             v

@@ -40,6 +40,7 @@ pub fn find_live_run(device: &str) -> Option<RunInfo> {
         .find(|r| {
             r.schema_version == RUN_FILE_SCHEMA_VERSION
                 && alive(r.pid)
-                && same_device(&r.device, device)
+                // A two-glove run names both devices, space-separated.
+                && r.device.split_whitespace().any(|d| same_device(d, device))
         })
 }

@@ -35,7 +35,9 @@ function connect() {
   ws.onmessage = (ev) => {
     let msg;
     try { msg = JSON.parse(ev.data); } catch (e) { return; }
-    if (msg.type === 'sample') onSample(msg);
+    // A two-glove run's messages name their hand (js/hands.js).
+    if (msg.hand !== undefined) handsOnMessage(msg);
+    else if (msg.type === 'sample') onSample(msg);
     else if (msg.type === 'status') onStatus(msg);
     else if (msg.type === 'hello') onHello(msg);
   };

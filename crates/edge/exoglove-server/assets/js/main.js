@@ -10,7 +10,7 @@ function frame() {
   drawPlot();
   requestAnimationFrame(frame);
 }
-setInterval(() => { updateTable(); updateStatusLive(); updateMeter(); drawDesign(); renderForce(); dirty = true; }, 100);
+setInterval(() => { updateTable(); updateStatusLive(); updateMeter(); drawDesign(); renderForce(); renderHands(); dirty = true; }, 100);
 $('#design-joint').addEventListener('change', (ev) => { design.joint = ev.target.value; designCompute(); });
 
 // For tests and the console.

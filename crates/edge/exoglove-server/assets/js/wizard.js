@@ -423,7 +423,8 @@ function cancelWizard() {
 async function postJson(url, body) {
   const headers = { 'Content-Type': 'application/json' };
   headers[TOKEN_HEADER] = TOKEN;
-  const r = await fetch(url, { method: 'POST', headers, body: JSON.stringify(body) });
+  // In a two-glove run the request names the hand the page shows (js/hands.js).
+  const r = await fetch(withHand(url), { method: 'POST', headers, body: JSON.stringify(body) });
   let data = null;
   try { data = await r.json(); } catch (e) { /* not JSON */ }
   if (!r.ok) throw new Error((data && data.error) || ('HTTP ' + r.status));
