@@ -217,8 +217,56 @@ fn both_profiles_of_one_user_are_saved_by_hand_and_each_hand_loads_its_own() {
     }
 }
 
+/// A haptics client on its own UDP socket.
+struct Client {
+    sock: UdpSocket,
+    id: u64,
+}
+
+impl Client {
+    fn new(addr: &str) -> Client {
+        let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+        sock.connect(addr).unwrap();
+        sock.set_read_timeout(Some(Duration::from_secs(30)))
+            .unwrap();
+        Client { sock, id: 0 }
+    }
+
+    /// Sends `msg` with a new id; its answer.
+    fn send(&mut self, mut msg: serde_json::Value) -> serde_json::Value {
+        self.id += 1;
+        msg["id"] = serde_json::json!(self.id);
+        self.sock.send(msg.to_string().as_bytes()).unwrap();
+        self.answer(self.id)
+    }
+
+    fn answer(&self, id: u64) -> serde_json::Value {
+        let mut buf = vec![0u8; 65_536];
+        loop {
+            let n = self.sock.recv(&mut buf).expect("an answer");
+            for line in buf[..n].split(|&b| b == b'\n') {
+                if let Ok(v) = serde_json::from_slice::<serde_json::Value>(line)
+                    && (v["ack"] == serde_json::json!(id) || v["ack"].is_null())
+                {
+                    return v;
+                }
+            }
+        }
+    }
+}
+
+/// Which joints of which hand a client commands, from the stream's force
+/// state (`joint_mode`), and the device time of each hand's latest sample.
+#[derive(Default)]
+struct Seen {
+    client_joints: BTreeSet<String>,
+    samples: Vec<(String, u64)>,
+}
+
 #[test]
-fn haptics_commands_with_two_gloves_are_refused_naming_the_flag() {
+fn haptics_commands_reach_the_hand_their_joint_names_and_no_other() {
+    use std::io::BufRead;
+    use std::sync::{Arc, Mutex};
     let dir = tempfile::tempdir().unwrap();
     let hands = dir.path().join("hands.toml");
     std::fs::write(
@@ -226,22 +274,201 @@ fn haptics_commands_with_two_gloves_are_refused_naming_the_flag() {
         "[[hand]]\nhand = \"left\"\ndevice = \"sim\"\n\n[[hand]]\nhand = \"right\"\ndevice = \"sim\"\n",
     )
     .unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_exoglove"))
-        .args([
-            "run",
-            "--no-web",
-            "--force-feedback",
-            "--haptics-in",
-            "127.0.0.1:0",
-            "--hands",
-        ])
-        .arg(&hands)
-        .output()
+    let rx = UdpSocket::bind("127.0.0.1:0").unwrap();
+    rx.set_read_timeout(Some(Duration::from_millis(100)))
         .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
+    let stream = rx.local_addr().unwrap().to_string();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_exoglove"))
+        .args(["run", "--no-web", "-q", "--force-feedback"])
+        .args(["--haptics-in", "127.0.0.1:0", "--duration", "300"])
+        .args(["--udp-out", &stream, "--hands"])
+        .arg(&hands)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    struct Kill(std::process::Child);
+    impl Drop for Kill {
+        fn drop(&mut self) {
+            let _ = self.0.kill();
+            let _ = self.0.wait();
+        }
+    }
+    let err = child.stderr.take().unwrap();
+    let _child = Kill(child);
+    let lines = Arc::new(Mutex::new(Vec::<String>::new()));
+    let sink = Arc::clone(&lines);
+    std::thread::spawn(move || {
+        for l in std::io::BufReader::new(err).lines().map_while(Result::ok) {
+            sink.lock().unwrap().push(l);
+        }
+    });
+    // One listener for the run: its address and token from its line.
+    let t = Instant::now();
+    let line = loop {
+        let found = lines
+            .lock()
+            .unwrap()
+            .iter()
+            .find(|l| l.starts_with("haptics:"))
+            .cloned();
+        if let Some(l) = found {
+            break l;
+        }
+        assert!(
+            t.elapsed() < Duration::from_secs(90),
+            "no haptics line:\n{}",
+            lines.lock().unwrap().join("\n")
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert!(line.contains("left.index.pip"), "{line}");
+    let addr = line
+        .split("JSON lines on udp ")
+        .nth(1)
+        .and_then(|r| r.split([',', ';']).next())
+        .unwrap()
+        .trim()
+        .to_owned();
+    let token = line.rsplit("token ").next().unwrap().trim().to_owned();
+    // The stream, read by a thread: which hand's joints a client commands.
+    let seen = Arc::new(Mutex::new(Seen::default()));
+    let into = Arc::clone(&seen);
+    std::thread::spawn(move || {
+        let mut buf = vec![0u8; 65_536];
+        while Arc::strong_count(&into) > 1 {
+            let Ok(n) = rx.recv(&mut buf) else { continue };
+            let Ok(v) = serde_json::from_slice::<serde_json::Value>(&buf[..n]) else {
+                continue;
+            };
+            if v["type"] != "sample" {
+                continue;
+            }
+            let Some(hand) = v["joints"]
+                .as_object()
+                .and_then(|j| j.keys().next())
+                .and_then(|k| k.split('.').next())
+                .map(str::to_owned)
+            else {
+                continue;
+            };
+            let mut s = into.lock().unwrap();
+            let modes = v["force"]["joint_mode"]
+                .as_array()
+                .cloned()
+                .unwrap_or_default();
+            let names = v["force"]["joints"].as_array().cloned().unwrap_or_default();
+            for (m, j) in modes.iter().zip(&names) {
+                if m == "client" {
+                    s.client_joints
+                        .insert(format!("{hand}.{}", j.as_str().unwrap_or_default()));
+                }
+            }
+            s.samples
+                .push((hand, v["device_time_us"].as_u64().unwrap_or_default()));
+        }
+    });
+    let mut app = Client::new(&addr);
+    let claim = serde_json::json!({"op": "claim", "client": "two-hands", "token": token});
+    // The glove may be inhibited for a while (calibrating, a stale stream on
+    // a loaded machine): retry within a generous deadline.
+    let t = Instant::now();
+    let mut accepted = None;
+    while t.elapsed() < Duration::from_secs(180) {
+        let a = app.send(claim.clone());
+        if a["ok"] != true {
+            std::thread::sleep(Duration::from_millis(100));
+            continue;
+        }
+        let a = app.send(serde_json::json!({"op": "force", "joint": "left.index.pip",
+            "force_n": 2.0, "ttl_ms": 1000, "token": token}));
+        if a["ok"] == true {
+            accepted = Some(a);
+            break;
+        }
+        assert_eq!(a["code"], "inhibited", "{a}");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let accepted = accepted.expect("a force on left.index.pip accepted within 180 s");
+    assert!(accepted["expires_us"].as_u64().is_some(), "{accepted}");
+    // Renewed until the stream shows the left joint commanded by the client.
+    let t = Instant::now();
+    while !seen
+        .lock()
+        .unwrap()
+        .client_joints
+        .contains("left.index.pip")
+    {
+        assert!(
+            t.elapsed() < Duration::from_secs(60),
+            "left.index.pip never commanded by the client in the stream"
+        );
+        let _ = app.send(serde_json::json!({"op": "force", "joint": "left.index.pip",
+            "force_n": 2.0, "ttl_ms": 1000, "token": token}));
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // An unprefixed joint is refused, naming it and the hands.
+    let a = app.send(
+        serde_json::json!({"op": "force", "joint": "index.pip", "force_n": 2.0, "token": token}),
+    );
+    assert_eq!(a["ok"], false, "{a}");
+    assert_eq!(a["code"], "unknown_joint", "{a}");
+    let why = a["reason"].as_str().unwrap();
     assert!(
-        err.contains("--haptics-in") && err.contains("--hands"),
-        "{err}"
+        why.contains("index.pip")
+            && why.contains("left.index.pip")
+            && why.contains("right.index.pip"),
+        "{why}"
+    );
+    // Hostile input changes nothing: a wrong token, no token, another
+    // client while this one holds both hands, garbage, an oversized datagram.
+    let right = |extra: serde_json::Value| {
+        let mut m = serde_json::json!({"op": "force", "joint": "right.index.pip", "force_n": 5.0});
+        for (k, v) in extra.as_object().unwrap() {
+            m[k] = v.clone();
+        }
+        m
+    };
+    let a = app.send(right(serde_json::json!({"token": "00"})));
+    assert_eq!(a["code"], "bad_token", "{a}");
+    let a = app.send(right(serde_json::json!({})));
+    assert_eq!(a["code"], "bad_token", "{a}");
+    let mut other = Client::new(&addr);
+    let a = other.send(right(serde_json::json!({"token": token})));
+    assert_eq!(a["code"], "held", "{a}");
+    let a = other.send(serde_json::json!({"op": "claim", "client": "intruder", "token": token}));
+    assert_eq!(a["code"], "held", "{a}");
+    other.sock.send(b"\xff\xfe not json").unwrap();
+    assert_eq!(other.answer(0)["code"], "bad_json");
+    let big = right(serde_json::json!({"token": token, "pad": "x".repeat(5000), "id": 99}));
+    other.sock.send(big.to_string().as_bytes()).unwrap();
+    assert_eq!(other.answer(99)["code"], "too_large");
+    // The right hand went on streaming (device time advanced) and no client
+    // ever commanded one of its joints.
+    let last_right = |s: &Seen| {
+        s.samples
+            .iter()
+            .rev()
+            .find(|(h, _)| h == "right")
+            .map(|x| x.1)
+    };
+    let before = last_right(&seen.lock().unwrap()).expect("right samples");
+    let t = Instant::now();
+    while last_right(&seen.lock().unwrap()) <= Some(before + 200_000) {
+        assert!(
+            t.elapsed() < Duration::from_secs(60),
+            "the right hand stopped streaming"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let s = seen.lock().unwrap();
+    assert!(
+        s.client_joints.iter().all(|j| j.starts_with("left.")),
+        "{:?}",
+        s.client_joints
+    );
+    assert_eq!(
+        app.send(serde_json::json!({"op": "release", "token": token}))["ok"],
+        true
     );
 }

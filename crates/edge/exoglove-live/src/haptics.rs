@@ -15,6 +15,7 @@
 //! every client (its leases dropped, its commands refused saying why); the
 //! glove's own watchdog vents whatever the host does.
 
+use crate::haptics_hands::HandsRouter;
 use crate::haptics_osc::decode_osc;
 use exoglove_force::{ForceLoop, JointOverride, Scene, SceneObject};
 use exoglove_glove::HandModel;
@@ -213,9 +214,66 @@ pub enum Wire {
     Osc,
 }
 
+/// Where a listener's messages go: one glove's hub, or the router of a
+/// two-glove run ([`HandsRouter`]).
+#[derive(Clone)]
+pub enum CommandSink {
+    /// One glove.
+    Hub(HapticsHub),
+    /// Two gloves: names start with the hand (`left.index.pip`).
+    Hands(HandsRouter),
+}
+
+impl From<HapticsHub> for CommandSink {
+    fn from(h: HapticsHub) -> CommandSink {
+        CommandSink::Hub(h)
+    }
+}
+
+impl From<HandsRouter> for CommandSink {
+    fn from(r: HandsRouter) -> CommandSink {
+        CommandSink::Hands(r)
+    }
+}
+
+impl CommandSink {
+    /// One JSON message from client `key`; its answer.
+    pub fn handle(&self, key: &str, bytes: &[u8]) -> Ack {
+        match self {
+            CommandSink::Hub(h) => h.handle(key, bytes),
+            CommandSink::Hands(r) => r.handle(key, bytes),
+        }
+    }
+
+    /// One OSC packet from client `key`; an answer per message.
+    pub fn handle_osc(&self, key: &str, bytes: &[u8]) -> Vec<Ack> {
+        match self {
+            CommandSink::Hub(h) => decode_osc(bytes)
+                .into_iter()
+                .map(|m| h.apply(key, m))
+                .collect(),
+            CommandSink::Hands(r) => r.handle_osc(key, bytes),
+        }
+    }
+
+    /// Client `key` is gone: its claim ends.
+    pub fn disconnect(&self, key: &str) {
+        match self {
+            CommandSink::Hub(h) => h.disconnect(key),
+            CommandSink::Hands(r) => r.disconnect(key),
+        }
+    }
+}
+
 impl HapticsListener {
-    /// Binds `addr` (loopback only) and serves `hub` until dropped.
-    pub fn bind(addr: SocketAddr, wire: Wire, hub: HapticsHub) -> std::io::Result<HapticsListener> {
+    /// Binds `addr` (loopback only) and serves `hub` (a [`HapticsHub`] or
+    /// a [`HandsRouter`]) until dropped.
+    pub fn bind(
+        addr: SocketAddr,
+        wire: Wire,
+        hub: impl Into<CommandSink>,
+    ) -> std::io::Result<HapticsListener> {
+        let hub = hub.into();
         if !addr.ip().is_loopback() {
             return Err(std::io::Error::new(
                 std::io::ErrorKind::InvalidInput,
@@ -254,7 +312,7 @@ impl Drop for HapticsListener {
     }
 }
 
-fn serve(sock: &UdpSocket, wire: Wire, hub: &HapticsHub, stop: &AtomicBool) {
+fn serve(sock: &UdpSocket, wire: Wire, hub: &CommandSink, stop: &AtomicBool) {
     // One byte more than the largest message: a datagram that fills it is too large.
     let mut buf = vec![0u8; MAX_MESSAGE_BYTES * MAX_LINES_PER_DATAGRAM + 1];
     let mut reply = String::with_capacity(256);
@@ -297,8 +355,8 @@ fn serve(sock: &UdpSocket, wire: Wire, hub: &HapticsHub, stop: &AtomicBool) {
                 }
             }
             Wire::Osc => {
-                for m in decode_osc(&buf[..n]) {
-                    answer(hub.apply(&key, m), &mut reply);
+                for a in hub.handle_osc(&key, &buf[..n]) {
+                    answer(a, &mut reply);
                 }
             }
         }

@@ -33,8 +33,30 @@ pub const MAX_BUNDLE_MESSAGES: usize = 64;
 /// Decodes one OSC packet into its messages (each decoded or refused), at
 /// most [`MAX_BUNDLE_MESSAGES`] answers. Never panics.
 pub fn decode_osc(bytes: &[u8]) -> Vec<Result<Message, Refusal>> {
+    each_message(bytes, message, Err)
+}
+
+/// What one OSC message says, before it is decoded: a message object as
+/// JSON has it (`/exoglove/haptics/<op>/...`), or the JSON text of
+/// `/exoglove/haptics/json`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum OscCommand {
+    /// The message as a JSON object (joint names `finger.joint`).
+    Object(Map<String, Value>),
+    /// The string argument of `/exoglove/haptics/json`.
+    Json(String),
+}
+
+/// `f` of every message of one OSC packet (at most [`MAX_BUNDLE_MESSAGES`]
+/// answers; `refuse` makes the answer of a packet that is too large or not
+/// OSC). Never panics.
+pub fn each_message<R>(
+    bytes: &[u8],
+    mut f: impl FnMut(&OscMessage) -> R,
+    refuse: impl Fn(Refusal) -> R,
+) -> Vec<R> {
     if bytes.len() > MAX_MESSAGE_BYTES {
-        return vec![Err(Refusal::new(
+        return vec![refuse(Refusal::new(
             Code::TooLarge,
             format!(
                 "OSC packet of {} bytes; at most {MAX_MESSAGE_BYTES}",
@@ -45,7 +67,7 @@ pub fn decode_osc(bytes: &[u8]) -> Vec<Result<Message, Refusal>> {
     let packet = match rosc::decoder::decode_udp(bytes) {
         Ok((_, p)) => p,
         Err(e) => {
-            return vec![Err(Refusal::new(
+            return vec![refuse(Refusal::new(
                 Code::BadJson,
                 format!("not an OSC packet: {e}"),
             ))];
@@ -55,14 +77,14 @@ pub fn decode_osc(bytes: &[u8]) -> Vec<Result<Message, Refusal>> {
     let mut stack = vec![packet];
     while let Some(p) = stack.pop() {
         if out.len() >= MAX_BUNDLE_MESSAGES {
-            out.push(Err(Refusal::new(
+            out.push(refuse(Refusal::new(
                 Code::TooLarge,
                 format!("more than {MAX_BUNDLE_MESSAGES} messages in one packet"),
             )));
             break;
         }
         match p {
-            OscPacket::Message(m) => out.push(message(&m)),
+            OscPacket::Message(m) => out.push(f(&m)),
             OscPacket::Bundle(b) => stack.extend(b.content.into_iter().rev()),
         }
     }
@@ -92,6 +114,15 @@ fn bad(addr: &str, what: &str) -> Refusal {
 
 /// One OSC message as a [`Message`].
 pub fn message(m: &OscMessage) -> Result<Message, Refusal> {
+    match command(m)? {
+        OscCommand::Object(obj) => decode_object(&obj),
+        OscCommand::Json(s) => decode(s.as_bytes()),
+    }
+}
+
+/// One OSC message as the JSON object it stands for (or the JSON text of
+/// `/exoglove/haptics/json`), not yet decoded.
+pub fn command(m: &OscMessage) -> Result<OscCommand, Refusal> {
     let addr = m.addr.as_str();
     let Some(rest) = addr.strip_prefix(OSC_PREFIX) else {
         return Err(Refusal::new(
@@ -106,7 +137,7 @@ pub fn message(m: &OscMessage) -> Result<Message, Refusal> {
             .first()
             .and_then(arg_str)
             .ok_or_else(|| bad(addr, "needs one string argument, a JSON message"))?;
-        return decode(s.as_bytes());
+        return Ok(OscCommand::Json(s.to_owned()));
     }
     let mut args = m.args.iter();
     let token = args.next().and_then(arg_str).ok_or_else(|| {
@@ -222,5 +253,5 @@ pub fn message(m: &OscMessage) -> Result<Message, Refusal> {
     if args.next().is_some() {
         return Err(bad(addr, "too many arguments"));
     }
-    decode_object(&obj)
+    Ok(OscCommand::Object(obj))
 }

@@ -19,7 +19,8 @@
 //!   OpenXR skeleton stage (`--skeleton openxr`).
 //! * [`haptics`]: force feedback commanded by applications at runtime
 //!   (UDP JSON lines, OSC, the dashboard's WebSocket), leased, owned by one
-//!   client at a time, through the same limits as the scene.
+//!   client at a time, through the same limits as the scene;
+//!   [`haptics_hands`]: the one router of a two-glove run (`left.index.pip`).
 //! * [`safety`]: the host's side of the glove's Stop latch: a Stop it did
 //!   not send stops it commanding; only a user's Rearm lifts it.
 //!
@@ -29,6 +30,7 @@
 pub mod force;
 pub mod guided;
 pub mod haptics;
+pub mod haptics_hands;
 pub mod haptics_osc;
 pub mod pipeline;
 pub mod profile;

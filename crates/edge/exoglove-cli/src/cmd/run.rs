@@ -356,14 +356,15 @@ fn build(args: &RunArgs, c: Checked) -> Result<Session> {
     };
     let shared = args.hands.shared.as_ref();
     let hub = match shared {
-        Some(s) => Some(s.hub.clone()),
+        Some(s) => s.dashboard.as_ref().map(|(hub, _)| hub.clone()),
         None => (!args.no_web).then(Hub::new),
     };
     let announcer = super::run_streams::announcer(args.osc.as_deref(), args.udp_out.as_deref())?;
     let state = Arc::new(live_state(c.desc, hub.as_ref(), &announcer)?);
     let force_pause = args.force_feedback.then(PauseLease::default);
     let (safety, inbox) = safety_channel();
-    let haptics_hub = exoglove_live::haptics::HapticsHub::default();
+    // A hand of a two-glove run: its hub is behind the run's router.
+    let haptics_hub = shared.map(|s| s.haptics.clone()).unwrap_or_default();
     let control = LiveControl {
         state: Arc::clone(&state),
         sim: sim.clone(),
@@ -378,18 +379,16 @@ fn build(args: &RunArgs, c: Checked) -> Result<Session> {
         Some(h) => format!("serial:{}", h.address()),
         None => args.device.clone(),
     };
-    let (server, token) = match shared {
+    let server = match shared {
         // A hand of a two-glove run: the run serves the dashboard.
         Some(s) => {
-            s.hub.set_hello(control.state.hello());
-            s.slot.fill(Arc::new(control));
-            (None, Some(s.token.clone()))
+            if let Some((hub, slot)) = &s.dashboard {
+                hub.set_hello(control.state.hello());
+                slot.fill(Arc::new(control));
+            }
+            None
         }
-        None => {
-            let server = serve_dashboard(args, hub.as_ref(), control, device)?;
-            let token = server.as_ref().map(|s| s.token().clone());
-            (server, token)
-        }
+        None => serve_dashboard(args, hub.as_ref(), control, device)?,
     };
     match (&c.profile, &sim) {
         (Some((path, p)), sim) => {
@@ -413,14 +412,23 @@ fn build(args: &RunArgs, c: Checked) -> Result<Session> {
         .hand()
         .read()
         .map_or_else(|e| e.into_inner().clone(), |h| h.clone());
-    let (force, haptics) = super::run_haptics::attach(
-        &args.haptics,
-        force,
-        &haptics_hub,
-        &hand_now,
-        token.as_ref(),
-        args.quiet,
-    )?;
+    let (force, haptics) = match shared {
+        // The run's router takes the commands, with the run's token.
+        Some(s) => (
+            force.map(|ff| {
+                ff.with_haptics(&haptics_hub, &hand_now, Some(s.token.as_hex().to_owned()))
+            }),
+            super::run_haptics::Listeners::default(),
+        ),
+        None => super::run_haptics::attach(
+            &args.haptics,
+            force,
+            &haptics_hub,
+            &hand_now,
+            server.as_ref().map(ServerHandle::token),
+            args.quiet,
+        )?,
+    };
     let cfg = pipeline_config(args, c.smoothing, c.duration, session_cfg);
     let observer = StatusLine {
         quiet: args.quiet,

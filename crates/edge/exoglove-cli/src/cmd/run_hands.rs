@@ -19,6 +19,8 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use exoglove_glove::{GloveDescription, Handedness};
 use exoglove_live::ProfileStore;
+use exoglove_live::haptics::{HapticsHub, HapticsListener, Wire};
+use exoglove_live::haptics_hands::HandsRouter;
 use exoglove_publish::StillnessMsg;
 use exoglove_server::api::{CalibrateRequest, CalibrateResponse, Cancel, Commands, Control};
 use exoglove_server::{Hub, ServeConfig, ServerHandle, Token};
@@ -42,27 +44,29 @@ pub struct HandsArgs {
     /// Set on each hand's own run: which hand it is.
     #[arg(skip)]
     pub this_hand: Option<Handedness>,
-    /// Set on each hand's own run: the dashboard both hands share.
+    /// Set on each hand's own run: what it shares with the other hand.
     #[arg(skip)]
-    pub shared: Option<Arc<SharedDashboard>>,
+    pub shared: Option<Arc<HandRun>>,
 }
 
-/// What a hand of a two-glove run gets of the dashboard the run serves:
-/// its view of the one hub, the run's token, and the slot its control goes in.
+/// What a hand of a two-glove run shares with the run: the dashboard (its
+/// view of the one hub, and the slot its control goes in), the run's one
+/// token, and its haptics hub behind the run's one command router.
 #[derive(Clone)]
-pub struct SharedDashboard {
-    /// This hand's view of the hub ([`Hub::for_hand`]).
-    pub hub: Hub,
-    /// The run's token.
+pub struct HandRun {
+    /// This hand's view of the hub ([`Hub::for_hand`]) and its control's
+    /// slot; `None` with `--no-web`.
+    pub dashboard: Option<HandView>,
+    /// The run's token (the dashboard's, or one made for the run).
     pub token: Token,
-    /// Where this hand puts its control.
-    pub slot: Arc<HandSlot>,
+    /// This hand's haptics state, which the run's router feeds.
+    pub haptics: HapticsHub,
 }
 
-impl std::fmt::Debug for SharedDashboard {
+impl std::fmt::Debug for HandRun {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("SharedDashboard")
-            .field("hand", &self.hub.hand())
+        f.debug_struct("HandRun")
+            .field("web", &self.dashboard.is_some())
             .finish_non_exhaustive()
     }
 }
@@ -230,19 +234,22 @@ pub fn dispatch(args: &RunArgs) -> Option<Result<()>> {
     Some(run_both(args, &hands))
 }
 
+/// A hand's view of the shared hub, and its control's slot.
+type HandView = (Hub, Arc<HandSlot>);
+
 /// The dashboard of a two-glove run, unless `--no-web`: the server (on
 /// `--port`, before either hand starts, so a port in use fails at once)
-/// and what each hand gets of it.
+/// and each hand's view of its hub and its control's slot.
 fn shared_dashboard(
     args: &RunArgs,
     hands: &[HandEntry],
+    token: &Token,
     commands: Arc<dyn Commands>,
-) -> Result<Option<(ServerHandle, Vec<SharedDashboard>)>> {
+) -> Result<Option<(ServerHandle, Vec<HandView>)>> {
     if args.no_web {
         return Ok(None);
     }
     let hub = Hub::new();
-    let token = Token::generate()?;
     let slots: Vec<Arc<HandSlot>> = hands
         .iter()
         .map(|h| Arc::new(HandSlot::new(hand_name(h.hand))))
@@ -270,28 +277,84 @@ fn shared_dashboard(
         eprintln!("dashboard: {} (both hands)", server.url());
     }
     eprintln!("{}", server.banner());
-    let shared = slots
+    let views = slots
         .into_iter()
-        .map(|slot| SharedDashboard {
-            hub: hub.for_hand(slot.hand),
-            token: token.clone(),
-            slot,
-        })
+        .map(|slot| (hub.for_hand(slot.hand), slot))
         .collect();
-    Ok(Some((server, shared)))
+    Ok(Some((server, views)))
+}
+
+/// The listeners of the run's one haptics command router (`--haptics-in`,
+/// `--osc-in`), and, with force feedback, the line saying where commands go.
+fn command_listeners(
+    args: &RunArgs,
+    router: &HandsRouter,
+    token: &Token,
+) -> Result<Vec<HapticsListener>> {
+    let mut listeners = Vec::new();
+    if !args.force_feedback {
+        return Ok(listeners);
+    }
+    let mut on = Vec::new();
+    if let Some(addr) = args.haptics.haptics_in {
+        let l = HapticsListener::bind(addr, Wire::JsonLines, router.clone())
+            .with_context(|| format!("--haptics-in {addr}: cannot listen"))?;
+        on.push(format!("JSON lines on udp {}", l.local_addr()));
+        listeners.push(l);
+    }
+    if let Some(port) = args.haptics.osc_in {
+        let addr = SocketAddr::from((std::net::Ipv4Addr::LOCALHOST, port));
+        let l = HapticsListener::bind(addr, Wire::Osc, router.clone())
+            .with_context(|| format!("--osc-in {port}: cannot listen on {addr}"))?;
+        on.push(format!("OSC on udp {}", l.local_addr()));
+        listeners.push(l);
+    }
+    if !args.no_web {
+        on.push("the dashboard's WebSocket".into());
+    }
+    if on.is_empty() {
+        if !args.quiet {
+            eprintln!("haptics: no command channel (--haptics-in, --osc-in or the dashboard)");
+        }
+        return Ok(listeners);
+    }
+    let token_note = if args.no_web {
+        format!("token {}", token.as_hex())
+    } else {
+        "the dashboard token (also in the run file)".to_owned()
+    };
+    // Printed even when quiet: a client needs the token.
+    eprintln!(
+        "haptics: commands from applications on {}, joints named with their hand ({}); every message carries {token_note}",
+        on.join(", "),
+        router
+            .names()
+            .iter()
+            .map(|h| format!("{h}.index.pip"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    Ok(listeners)
 }
 
 fn run_both(args: &RunArgs, hands: &[HandEntry]) -> Result<()> {
-    // todo: route application commands to either hand (`left.index.pip`).
-    // Until then both hands would bind the one command port: refused here,
-    // naming the flag, rather than half-started.
-    if args.haptics.haptics_in.is_some() || args.haptics.osc_in.is_some() {
-        bail!("--haptics-in and --osc-in take one glove; with --hands they are not supported yet");
-    }
-    let dashboard = shared_dashboard(args, hands, Arc::new(NoCommands))?;
-    let mut shared = dashboard
+    let token = Token::generate()?;
+    let router = HandsRouter::new(
+        hands
+            .iter()
+            .map(|h| (hand_name(h.hand).to_owned(), HapticsHub::default()))
+            .collect(),
+    );
+    let dashboard = shared_dashboard(
+        args,
+        hands,
+        &token,
+        Arc::new(RouterCommands(router.clone())),
+    )?;
+    let listeners = command_listeners(args, &router, &token)?;
+    let mut views = dashboard
         .as_ref()
-        .map(|(_, s)| s.clone())
+        .map(|(_, v)| v.clone())
         .unwrap_or_default()
         .into_iter();
     let subs: Vec<RunArgs> = hands
@@ -304,9 +367,15 @@ fn run_both(args: &RunArgs, hands: &[HandEntry]) -> Result<()> {
             a.glove = h.glove.clone();
             a.hands = HandsArgs {
                 this_hand: Some(h.hand),
-                shared: shared.next().map(Arc::new),
+                shared: Some(Arc::new(HandRun {
+                    dashboard: views.next(),
+                    token: token.clone(),
+                    haptics: router.hub(name).cloned().unwrap_or_default(),
+                })),
                 ..HandsArgs::default()
             };
+            // The run listens for commands (one router for both hands).
+            a.haptics = super::run_haptics::HapticsArgs::default();
             a.record = args.record.as_deref().map(|p| per_hand(p, name));
             a.seed = args.seed.wrapping_add(i as u64);
             // The run serves the dashboard; a hand serves none of its own.
@@ -329,6 +398,7 @@ fn run_both(args: &RunArgs, hands: &[HandEntry]) -> Result<()> {
             })
             .collect()
     });
+    drop(listeners);
     drop(dashboard);
     let mut first_err = None;
     for (h, r) in results {
@@ -340,14 +410,16 @@ fn run_both(args: &RunArgs, hands: &[HandEntry]) -> Result<()> {
     first_err.map_or(Ok(()), Err)
 }
 
-/// Haptics commands of a two-glove run over the WebSocket: refused.
-struct NoCommands;
+/// The dashboard's WebSocket commands of a two-glove run: the run's router.
+struct RouterCommands(HandsRouter);
 
-impl Commands for NoCommands {
-    fn haptics(&self, _client: &str, _message: &str) -> String {
-        r#"{"ack":null,"ok":false,"code":"inhibited","reason":"a two-glove run takes no haptics commands yet"}"#.into()
+impl Commands for RouterCommands {
+    fn haptics(&self, client: &str, message: &str) -> String {
+        self.0.handle(client, message.as_bytes()).to_json()
     }
-    fn haptics_closed(&self, _client: &str) {}
+    fn haptics_closed(&self, client: &str) {
+        self.0.disconnect(client);
+    }
 }
 
 /// The glove description of this run, with the hand of a two-glove run.
