@@ -113,7 +113,8 @@ fn both_profiles_of_one_user_are_saved_by_hand_and_each_hand_loads_its_own() {
     use exoglove_live::{Profile, ProfileStore};
     let dir = tempfile::tempdir().unwrap();
     let store_dir = dir.path().join("store");
-    // Two wearings of one user (two simulated calibrations, other seeds).
+    // Two wearings of one user, one per glove (`calibrate --hand`; two
+    // simulated gloves of other seeds).
     let mut saved = Vec::new();
     for (hand, seed) in [("left", "3"), ("right", "4")] {
         let o = Command::new(env!("CARGO_BIN_EXE_exoglove"))
@@ -123,6 +124,8 @@ fn both_profiles_of_one_user_are_saved_by_hand_and_each_hand_loads_its_own() {
                 "sim",
                 "--user",
                 "ada",
+                "--hand",
+                hand,
                 "--seed",
                 seed,
                 "--profile-dir",
@@ -131,23 +134,87 @@ fn both_profiles_of_one_user_are_saved_by_hand_and_each_hand_loads_its_own() {
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let (_, p) = ProfileStore::new(Some(store_dir.clone()))
-            .latest("ada")
-            .unwrap();
-        let path = ProfileStore::new(Some(store_dir.clone()))
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            out.contains(&format!("hands/{hand}/")),
+            "saved in the hand's place: {out}"
+        );
+        let (path, p) = ProfileStore::new(Some(store_dir.clone()))
             .with_hand(hand)
             .unwrap()
-            .save(&p)
+            .latest("ada")
             .unwrap();
         saved.push((hand, p, path));
     }
-    // Saving the right hand's did not touch the left hand's.
+    // Saving the right hand's did not touch the left hand's, and no
+    // one-glove profile was written.
     let left_store = ProfileStore::new(Some(store_dir.clone()))
         .with_hand("left")
         .unwrap();
     let (_, back): (_, Profile) = left_store.latest("ada").unwrap();
     assert_eq!(back.joints, saved[0].1.joints);
+    assert_eq!(left_store.history("ada").unwrap().len(), 1);
     assert_ne!(saved[0].1.joints, saved[1].1.joints, "two wearings differ");
+    assert!(
+        ProfileStore::new(Some(store_dir.clone()))
+            .latest("ada")
+            .is_err()
+    );
+    // `exoglove profiles` lists both hands; `--hand` shows one.
+    let o = Command::new(env!("CARGO_BIN_EXE_exoglove"))
+        .args(["profiles", "--json", "--profile-dir"])
+        .arg(&store_dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let listed: Vec<(String, String, u64)> = rows
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            (
+                r["user"].as_str().unwrap().to_owned(),
+                r["hand"].as_str().unwrap_or("-").to_owned(),
+                r["wearings"].as_u64().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        listed,
+        [
+            ("ada".to_owned(), "left".to_owned(), 1),
+            ("ada".to_owned(), "right".to_owned(), 1)
+        ]
+    );
+    let o = Command::new(env!("CARGO_BIN_EXE_exoglove"))
+        .args(["profiles", "--profile-dir"])
+        .arg(&store_dir)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("ada (left)") && text.contains("ada (right)"),
+        "{text}"
+    );
+    let o = Command::new(env!("CARGO_BIN_EXE_exoglove"))
+        .args([
+            "profiles",
+            "--user",
+            "ada",
+            "--hand",
+            "right",
+            "--profile-dir",
+        ])
+        .arg(&store_dir)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.starts_with("ada (right): 1 wearing(s)")
+            && text.contains(&saved[1].2.display().to_string()),
+        "{text}"
+    );
 
     let hands = dir.path().join("hands.toml");
     std::fs::write(

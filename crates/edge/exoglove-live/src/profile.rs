@@ -422,11 +422,41 @@ impl ProfileStore {
     /// This store for one of two gloves of a user (`left`, `right` or a
     /// device's name): its profiles live in `profiles/USER/hands/HAND/`, so
     /// two gloves of one user never overwrite each other's profile.
-    // todo: `exoglove profiles` lists only the one-glove profiles.
+    /// [`ProfileStore::hands`] lists a user's hands.
     pub fn with_hand(mut self, hand: &str) -> Result<ProfileStore, ProfileError> {
         valid_user(hand)?;
         self.hand = Some(hand.to_owned());
         Ok(self)
+    }
+
+    /// The hand of this store ([`ProfileStore::with_hand`]).
+    pub fn hand(&self) -> Option<&str> {
+        self.hand.as_deref()
+    }
+
+    /// The hands with profiles of `user` (`profiles/USER/hands/HAND/`),
+    /// sorted; none when the user has only one-glove profiles.
+    pub fn hands(&self, user: &str) -> Result<Vec<String>, ProfileError> {
+        valid_user(user)?;
+        let dir = self.root.join("profiles").join(user).join("hands");
+        let entries = match std::fs::read_dir(&dir) {
+            Ok(e) => e,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+            Err(source) => return Err(ProfileError::Io { path: dir, source }),
+        };
+        let mut hands = Vec::new();
+        for e in entries {
+            let e = e.map_err(|source| ProfileError::Io {
+                path: dir.clone(),
+                source,
+            })?;
+            let name = e.file_name().to_string_lossy().into_owned();
+            if e.path().is_dir() && valid_user(&name).is_ok() {
+                hands.push(name);
+            }
+        }
+        hands.sort();
+        Ok(hands)
     }
 
     /// The root directory.

@@ -54,4 +54,11 @@ fn two_gloves_of_one_user_never_overwrite_each_others_profile() {
     // The one-glove store of the same user is untouched.
     assert!(store().latest("ada").is_err());
     assert!(store().with_hand("../x").is_err());
+    // The user's hands are listed; a user with one-glove profiles only has none.
+    assert_eq!(store().hands("ada").unwrap(), ["left", "right"]);
+    assert_eq!(store().users().unwrap(), ["ada"]);
+    store().save(&profile("bob", "00000000000000cc")).unwrap();
+    assert!(store().hands("bob").unwrap().is_empty());
+    assert!(store().hands("nobody").unwrap().is_empty());
+    assert!(store().hands("../x").is_err());
 }

@@ -60,6 +60,12 @@ pub struct CalibrateArgs {
     /// With --device: whose profile to save.
     #[arg(long, value_name = "NAME")]
     pub user: Option<String>,
+    /// With --device: which of the user's two gloves this is (`left` or
+    /// `right`); the profile is saved in the hand's own place
+    /// (`profiles/NAME/hands/HAND/`, where `exoglove run --hands` loads it),
+    /// so the two gloves of one user never overwrite each other's.
+    #[arg(long, value_name = "HAND", value_parser = ["left", "right"], requires = "device")]
+    pub hand: Option<String>,
     /// With --device: where profiles live (default: $EXOGLOVE_DATA_DIR or the platform data directory).
     #[arg(long, value_name = "DIR")]
     pub profile_dir: Option<PathBuf>,
@@ -246,6 +252,7 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
         return crate::cmd::calibrate_live::run(&crate::cmd::calibrate_live::LiveCalibration {
             device: device.clone(),
             user: user.clone(),
+            hand: args.hand.clone(),
             profile_dir: args.profile_dir.clone(),
             glove: args.glove.clone(),
             seed: args.seed,

@@ -23,6 +23,8 @@ pub struct LiveCalibration {
     pub device: String,
     /// Whose profile.
     pub user: String,
+    /// Which of the user's two gloves (`left`, `right`), if one of two.
+    pub hand: Option<String>,
     /// Where profiles live.
     pub profile_dir: Option<PathBuf>,
     /// Glove description.
@@ -38,8 +40,17 @@ pub struct LiveCalibration {
 /// Runs guided calibration and saves the profile.
 pub fn run(c: &LiveCalibration) -> Result<()> {
     let spec: DeviceSpec = c.device.parse()?;
-    let desc = live::load_glove(c.glove.as_deref())?;
-    let store = ProfileStore::new(c.profile_dir.clone());
+    let mut desc = live::load_glove(c.glove.as_deref())?;
+    let mut store = ProfileStore::new(c.profile_dir.clone());
+    if let Some(h) = &c.hand {
+        // One of two gloves: its hand's profile, and the glove of that hand
+        // (as `exoglove run --hands` runs it).
+        store = store.with_hand(h)?;
+        desc.handedness = match h.as_str() {
+            "left" => exoglove_glove::Handedness::Left,
+            _ => exoglove_glove::Handedness::Right,
+        };
+    }
     // Check the user name and that the profile can be saved before asking
     // anyone to hold still.
     exoglove_live::profile::valid_user(&c.user)?;

@@ -1,6 +1,8 @@
 //! `exoglove profiles`: the calibration profiles on this machine. Without a
-//! user: one line per user with the latest wearing. With `--user`: that
-//! user's wearings, oldest first, and the latest one joint by joint.
+//! user: one line per user with the latest wearing, and one per hand of a
+//! user with two gloves (`ada (left)`). With `--user`: that user's wearings,
+//! oldest first, and the latest one joint by joint (with `--hand`: that
+//! hand's).
 
 use crate::out;
 use anyhow::Result;
@@ -15,6 +17,9 @@ pub struct ProfilesArgs {
     /// Show this user's wearings and latest profile.
     #[arg(long, value_name = "NAME")]
     pub user: Option<String>,
+    /// With --user: the profiles of this hand of the user's two gloves.
+    #[arg(long, value_name = "HAND", requires = "user")]
+    pub hand: Option<String>,
     /// Where profiles live (default: $EXOGLOVE_DATA_DIR or the platform data directory).
     #[arg(long, value_name = "DIR")]
     pub profile_dir: Option<PathBuf>,
@@ -26,6 +31,9 @@ pub struct ProfilesArgs {
 #[derive(Serialize)]
 struct UserOut {
     user: String,
+    /// The hand, for one of two gloves (absent for a one-glove profile).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    hand: Option<String>,
     wearings: usize,
     latest: Option<LatestOut>,
     /// Why the latest profile could not be read, if it could not.
@@ -54,6 +62,9 @@ struct WearingOut {
 #[derive(Serialize)]
 struct UserDetailOut {
     user: String,
+    /// The hand, for one of two gloves (absent for a one-glove profile).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    hand: Option<String>,
     root: String,
     wearings: Vec<WearingOut>,
     latest: Profile,
@@ -66,40 +77,60 @@ fn worst(p: &Profile) -> f64 {
 /// Runs `exoglove profiles`.
 pub fn run(args: &ProfilesArgs) -> Result<()> {
     let store = ProfileStore::new(args.profile_dir.clone());
-    match &args.user {
-        None => list(&store, args.json),
-        Some(user) => show(&store, user, args.json),
+    match (&args.user, &args.hand) {
+        (None, _) => list(&store, args.json),
+        (Some(user), None) => show(&store, user, args.json),
+        (Some(user), Some(hand)) => show(&store.with_hand(hand)?, user, args.json),
     }
 }
 
 fn list(store: &ProfileStore, json: bool) -> Result<()> {
     let mut users = Vec::new();
     for user in store.users()? {
-        let wearings = store.history(&user)?.len();
-        let (latest, error) = match store.latest(&user) {
-            Ok((path, p)) => (
-                Some(LatestOut {
-                    path: path.display().to_string(),
-                    worst_e_max_deg: worst(&p),
-                    created: p.created,
-                    device_id: p.device_id,
-                    glove: p.glove,
-                    joints: p.joints.len(),
-                }),
-                None,
-            ),
-            Err(e) => (None, Some(e.to_string())),
-        };
-        users.push(UserOut {
-            user,
-            wearings,
-            latest,
-            error,
-        });
+        let hands = store.hands(&user)?;
+        // A user with two gloves' profiles only has no one-glove row.
+        let hands_only = !hands.is_empty() && store.history(&user).is_ok_and(|h| h.is_empty());
+        if !hands_only {
+            users.push(row(store, &user, None)?);
+        }
+        for h in hands {
+            users.push(row(&store.clone().with_hand(&h)?, &user, Some(h))?);
+        }
     }
     if json {
         return out::json(&users);
     }
+    render_list(store, &users)
+}
+
+/// One row of the list: `user`'s profiles in `store` (`hand`: its hand).
+fn row(store: &ProfileStore, user: &str, hand: Option<String>) -> Result<UserOut> {
+    let user = user.to_owned();
+    let wearings = store.history(&user)?.len();
+    let (latest, error) = match store.latest(&user) {
+        Ok((path, p)) => (
+            Some(LatestOut {
+                path: path.display().to_string(),
+                worst_e_max_deg: worst(&p),
+                created: p.created,
+                device_id: p.device_id,
+                glove: p.glove,
+                joints: p.joints.len(),
+            }),
+            None,
+        ),
+        Err(e) => (None, Some(e.to_string())),
+    };
+    Ok(UserOut {
+        user,
+        hand,
+        wearings,
+        latest,
+        error,
+    })
+}
+
+fn render_list(store: &ProfileStore, users: &[UserOut]) -> Result<()> {
     if users.is_empty() {
         return out::line(&format!(
             "no profiles in {} (make one: exoglove calibrate --device DEVICE --user NAME)",
@@ -116,18 +147,22 @@ fn list(store: &ProfileStore, json: bool) -> Result<()> {
         "joints",
         "worst E_max"
     );
-    for u in &users {
+    for u in users {
+        let name = match &u.hand {
+            Some(h) => format!("{} ({h})", u.user),
+            None => u.user.clone(),
+        };
         match &u.latest {
             Some(l) => {
                 t += &format!(
                     "\n{:<20} {:>8}  {:<20} {:<16} {:>6} {:>12.3} deg",
-                    u.user, u.wearings, l.created, l.device_id, l.joints, l.worst_e_max_deg
+                    name, u.wearings, l.created, l.device_id, l.joints, l.worst_e_max_deg
                 );
             }
             None => {
                 t += &format!(
                     "\n{:<20} {:>8}  unreadable: {}",
-                    u.user,
+                    name,
                     u.wearings,
                     u.error.as_deref().unwrap_or("?")
                 );
@@ -160,13 +195,18 @@ fn show(store: &ProfileStore, user: &str, json: bool) -> Result<()> {
     if json {
         return out::json(&UserDetailOut {
             user: user.to_owned(),
+            hand: store.hand().map(str::to_owned),
             root: store.root().display().to_string(),
             wearings,
             latest,
         });
     }
+    let who = match store.hand() {
+        Some(h) => format!("{user} ({h})"),
+        None => user.to_owned(),
+    };
     let mut t = format!(
-        "{user}: {} wearing(s); latest {} ({}), device {}, glove {}",
+        "{who}: {} wearing(s); latest {} ({}), device {}, glove {}",
         wearings.len(),
         latest.created,
         path.display(),

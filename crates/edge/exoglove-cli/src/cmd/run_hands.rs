@@ -9,10 +9,9 @@
 //! view each), and every `/api/` request that acts on a glove names its
 //! hand (`?hand=left`); each hand's [`Control`] is handed to the server
 //! once that hand has built it ([`HandSlot`]).
-//!
-//! todo: `exoglove calibrate --device` has no hand yet (a two-glove
-//! user's profiles are saved from the dashboard's wizard, which names the
-//! hand, or placed in `profiles/USER/hands/HAND/`).
+//! A two-glove user's profiles are saved by `exoglove calibrate --device D
+//! --user NAME --hand left` or from the dashboard's wizard, which names the
+//! hand.
 
 use super::run::RunArgs;
 use anyhow::{Context, Result, bail};
