@@ -18,7 +18,17 @@ address                              type tags  value
 ``/exoglove/<finger>/<joint>/alpha`` ``f``      link angle alpha, radians
 ``/exoglove/<finger>/<joint>/ok``    ``T``/``F`` whether theta is valid this sample
 ``/exoglove/force/<channel>``        ``f``      force-sensor reading, newtons
+``/exoglove/skeleton/<joint>``       ``f``x8 T  with ``--skeleton openxr``: the OpenXR
+                                                joint's position x y z (m), orientation
+                                                x y z w, radius (m), measured
 ===================================  =========  =====================================
+
+With ``--skeleton openxr`` each sample's line ends with the fingertips'
+positions (``tips index (x y z) ... mm``, OpenXR hand space: +Y up, -Z
+forward; ``fingertips_m`` with ``--json``). Two gloves in one run
+(``exoglove run --hands``) name the hand first: ``/exoglove/left/index/pip``
+and ``/exoglove/left/skeleton/index_tip``; the joints are then named
+``left.index.pip`` and the sample's ``hand`` is ``left``.
 
 An invalid joint sends no theta that sample (a client that maps the address
 to a value keeps its last good one) and ``ok F``. OSC floats are 32-bit, so
@@ -184,7 +194,19 @@ class OscSample:
     ``ok`` and ``alpha_rad`` hold every joint. Joint names are exoglove's
     (``index.pip`` for ``/exoglove/index/pip``)."""
 
-    __slots__ = ("seq", "device_time_us", "capture_ns", "timetag_ns", "theta_rad", "alpha_rad", "ok", "forces_n")
+    __slots__ = (
+        "seq",
+        "device_time_us",
+        "capture_ns",
+        "timetag_ns",
+        "theta_rad",
+        "alpha_rad",
+        "ok",
+        "forces_n",
+        "hand",
+        "skeleton_m",
+        "fingertips_m",
+    )
 
     def __init__(self, seq, device_time_us, capture_ns, timetag_ns):
         self.seq = seq
@@ -193,6 +215,24 @@ class OscSample:
         self.timetag_ns = timetag_ns
         self.theta_rad, self.alpha_rad, self.ok = {}, {}, {}
         self.forces_n = []
+        #: The hand of a two-glove run's sample (``left``, ``right``), else None.
+        self.hand = None
+        #: With ``--skeleton openxr``: every OpenXR joint's position (m), by name.
+        self.skeleton_m = {}
+        #: ... and each fingertip's (``index`` for ``index_tip``), by finger.
+        self.fingertips_m = {}
+
+
+_FINGERS = ("thumb", "index", "middle", "ring", "little")
+_HANDS = ("left", "right")
+
+
+def _skeleton_joint(args):
+    """The position (m) of a ``/exoglove/skeleton/<joint>`` message, or None."""
+    nums = [a for a in args[:8] if isinstance(a, (int, float)) and not isinstance(a, bool)]
+    if len(args) == 9 and len(nums) == 8 and isinstance(args[8], bool):
+        return [float(v) for v in args[:3]]
+    return None
 
 
 def _number(args):
@@ -281,12 +321,26 @@ class ExogloveOscReceiver:
             if len(parts) == 4 and parts[2] == "force" and parts[3].isdigit() and _number(args) is not None:
                 forces[int(parts[3])] = _number(args)
                 continue
-            joint = f"{parts[2]}.{parts[3]}"
-            if len(parts) == 4 and _number(args) is not None:
+            rest, prefix = parts[2:], ""
+            if rest[0] in _HANDS and len(rest) >= 3:
+                # Two gloves in one run: /exoglove/<hand>/...
+                s.hand, prefix, rest = rest[0], rest[0] + ".", rest[1:]
+            if len(rest) == 2 and rest[0] == "skeleton":
+                position = _skeleton_joint(args)
+                if position is None:
+                    self._ignore(addr)
+                    continue
+                s.skeleton_m[rest[1]] = position
+                finger, _, part = rest[1].partition("_")
+                if part == "tip" and finger in _FINGERS:
+                    s.fingertips_m[finger] = position
+                continue
+            joint = f"{prefix}{rest[0]}.{rest[1]}"
+            if len(rest) == 2 and _number(args) is not None:
                 s.theta_rad[joint] = _number(args)
-            elif len(parts) == 5 and parts[4] == "alpha" and _number(args) is not None:
+            elif len(rest) == 3 and rest[2] == "alpha" and _number(args) is not None:
                 s.alpha_rad[joint] = _number(args)
-            elif len(parts) == 5 and parts[4] == "ok" and len(args) == 1 and isinstance(args[0], bool):
+            elif len(rest) == 3 and rest[2] == "ok" and len(args) == 1 and isinstance(args[0], bool):
                 s.ok[joint] = args[0]
             else:
                 self._ignore(addr)
@@ -322,11 +376,15 @@ def _sample_line(s):
     line = "  ".join(parts) + "  [deg]"
     if s.forces_n:
         line += "  forces " + " ".join(f"{f:.2f}" for f in s.forces_n) + " N"
+    if s.fingertips_m:
+        line += "  tips " + " ".join(
+            f"{f} ({' '.join(f'{v * 1e3:.1f}' for v in p)})" for f, p in s.fingertips_m.items()
+        ) + " mm"
     return line
 
 
 def _sample_json(s):
-    return {
+    out = {
         "type": "sample",
         "seq": s.seq,
         "device_time_us": s.device_time_us,
@@ -337,6 +395,11 @@ def _sample_json(s):
         "ok": s.ok,
         "forces_n": s.forces_n,
     }
+    if s.hand is not None:
+        out["hand"] = s.hand
+    if s.fingertips_m:
+        out["fingertips_m"] = s.fingertips_m
+    return out
 
 
 def main(argv=None):

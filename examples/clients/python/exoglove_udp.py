@@ -14,6 +14,11 @@ first when the recording has a ``FILE.hello.json`` sidecar) and ``status``
 exoglove does not break this client. Angles are radians on the wire; this
 script converts to degrees only when printing for a person.
 
+With ``exoglove run --skeleton openxr`` every sample carries the OpenXR hand
+skeleton: each sample's line then ends with the fingertips' positions
+(``tips index (x y z) ... mm``, OpenXR hand space: +Y up, -Z forward;
+``fingertips_m`` in metres with ``--json``).
+
 As a library::
 
     from exoglove_udp import ExogloveUdpReceiver

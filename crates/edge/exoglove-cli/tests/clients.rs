@@ -760,3 +760,127 @@ fn unity_receiver_compiles_and_follows_a_replay() {
         assert!((got - want).abs() < 1e-5, "{bone} vs {want:?}");
     }
 }
+
+/// `exoglove run --device sim --skeleton openxr` streaming to `udp_port`
+/// and `osc_port` while `wait` collects what the clients print; then
+/// stopped as a user's Ctrl-C stops it.
+fn skeleton_run<T>(udp_port: u16, osc_port: u16, wait: impl FnOnce() -> T) -> T {
+    let mut run = Kill(
+        exoglove()
+            .args(["run", "--device", "sim", "--no-web", "-q"])
+            .args(["--skeleton", "openxr"])
+            .args(["--udp-out", &format!("127.0.0.1:{udp_port}")])
+            .args(["--osc", &format!("127.0.0.1:{osc_port}")])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let got = wait();
+    let _ = Command::new("kill")
+        .args(["-INT", &run.0.id().to_string()])
+        .status();
+    let t = Instant::now();
+    while run.0.try_wait().unwrap().is_none() {
+        assert!(
+            t.elapsed() < DEADLINE,
+            "exoglove run did not stop on SIGINT"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    got
+}
+
+/// A Python client as [`start_python`], printing for a person (no `--json`).
+fn start_python_text(script: &str, count: usize) -> Client {
+    let mut cmd = python3();
+    cmd.arg(clients_dir().join("python").join(script)).args([
+        "--port",
+        "0",
+        "--timeout",
+        "30",
+        "--count",
+        &count.to_string(),
+    ]);
+    start_client(cmd)
+}
+
+#[test]
+fn python_clients_print_the_fingertips_of_the_skeleton() {
+    const COUNT: usize = 200;
+    const FINGERS: [&str; 5] = ["thumb", "index", "middle", "ring", "little"];
+    // --json: every sample's five fingertips, the same over UDP (float64)
+    // and OSC (float32), in hand space (within 0.3 m of the wrist).
+    let udp = start_python("exoglove_udp.py", COUNT);
+    let osc = start_python("exoglove_osc.py", COUNT);
+    let (udp_port, osc_port) = (udp.port, osc.port);
+    let ((udp, _, _), (osc, _, _)) = skeleton_run(udp_port, osc_port, || (udp.json(), osc.json()));
+    assert_eq!(udp.len(), COUNT);
+    assert_eq!(osc.len(), COUNT);
+    let tip = |s: &Value, f: &str| -> [f64; 3] {
+        let p = s["fingertips_m"][f]
+            .as_array()
+            .unwrap_or_else(|| panic!("no {f} tip in {s}"));
+        [0, 1, 2].map(|i| p[i].as_f64().unwrap())
+    };
+    let mut both = 0;
+    let mut index_tips = Vec::new();
+    for (seq, u) in &udp {
+        for f in FINGERS {
+            let p = tip(u, f);
+            assert!(
+                p.iter().all(|v| v.is_finite()) && p.iter().map(|v| v * v).sum::<f64>() < 0.09,
+                "seq {seq} {f}: {p:?}"
+            );
+        }
+        index_tips.push(tip(u, "index"));
+        if let Some(o) = osc.get(seq) {
+            both += 1;
+            for f in FINGERS {
+                let (a, b) = (tip(u, f), tip(o, f));
+                for i in 0..3 {
+                    assert_eq!(
+                        b[i],
+                        f32_of(a[i]),
+                        "seq {seq} {f}[{i}]: udp {a:?} osc {b:?}"
+                    );
+                }
+            }
+        }
+    }
+    assert!(both > COUNT / 2, "only {both} samples reached both clients");
+    // The open-close script moves the fingers: the index tip moves.
+    let (lo, hi) = index_tips.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
+        (lo.min(p[1]), hi.max(p[1]))
+    });
+    assert!(hi > lo, "the index tip never moved: {index_tips:?}");
+    // For a person: each sample's line ends with the five tips in mm.
+    let udp = start_python_text("exoglove_udp.py", COUNT);
+    let osc = start_python_text("exoglove_osc.py", COUNT);
+    let (udp_port, osc_port) = (udp.port, osc.port);
+    let (udp, osc) = skeleton_run(udp_port, osc_port, || (udp.finish(), osc.finish()));
+    for (name, (status, lines, stderr)) in [("udp", udp), ("osc", osc)] {
+        assert!(status.success(), "{name}: {stderr}");
+        let samples: Vec<&String> = lines.iter().filter(|l| l.starts_with("seq ")).collect();
+        assert_eq!(samples.len(), COUNT, "{name}: {lines:?}");
+        for l in samples {
+            let tips = l
+                .split("  tips ")
+                .nth(1)
+                .unwrap_or_else(|| panic!("{name}: no tips in {l}"));
+            assert!(tips.ends_with(" mm"), "{name}: {l}");
+            for f in FINGERS {
+                let xyz = tips
+                    .split(&format!("{f} ("))
+                    .nth(1)
+                    .and_then(|r| r.split(')').next())
+                    .unwrap_or_else(|| panic!("{name}: no {f} tip in {l}"));
+                let v: Vec<f64> = xyz.split(' ').map(|x| x.parse().unwrap()).collect();
+                assert!(
+                    v.len() == 3 && v.iter().all(|x| x.abs() < 300.0),
+                    "{name} {f}: {xyz} in {l}"
+                );
+            }
+        }
+    }
+}
