@@ -840,8 +840,8 @@ fn python_clients_print_the_fingertips_of_the_skeleton() {
                 let (a, b) = (tip(u, f), tip(o, f));
                 for i in 0..3 {
                     assert_eq!(
-                        b[i],
-                        f32_of(a[i]),
+                        b[i].to_bits(),
+                        f32_of(a[i]).to_bits(),
                         "seq {seq} {f}[{i}]: udp {a:?} osc {b:?}"
                     );
                 }

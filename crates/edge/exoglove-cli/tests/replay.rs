@@ -472,3 +472,129 @@ fn a_corrupt_or_foreign_sidecar_is_refused_naming_the_file() {
         assert!(r.udp.is_empty(), "nothing is replayed");
     }
 }
+
+/// A hello of the recording's one joint (`index.pip`) with h1 = `h1_mm`.
+fn index_hello(h1_mm: f64) -> HelloMsg {
+    HelloMsg {
+        schema_version: SCHEMA_VERSION,
+        software_version: "0.1.0".into(),
+        device_id: Some("00000000000000aa".into()),
+        firmware: Some("1.0.0".into()),
+        joints: vec![JointInfo {
+            name: "index.pip".into(),
+            l1_mm: 30.0,
+            h_mm: [h1_mm, 7.0, 25.0, 10.5],
+            calibrated: true,
+            e_max_deg: Some(0.2),
+        }],
+        phalanx_mm: BTreeMap::new(),
+        handedness: None,
+    }
+}
+
+#[test]
+fn a_recalibrated_recording_replays_each_hello_at_its_row() {
+    use exoglove_publish::sidecar::HelloHistory;
+    const ROWS: u32 = 50;
+    const CHANGE: u64 = 40;
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("recal.csv");
+    // 50 rows 300 ms apart (a 15 s replay), recalibrated before row 40.
+    let (before, after) = (index_hello(22.0), index_hello(21.25));
+    let mut rec = CsvRecorder::create(&csv).unwrap();
+    rec.record_hello(&before).unwrap();
+    let mut history = HelloHistory::starting(0, before.clone());
+    for seq in 0..ROWS {
+        if u64::from(seq) == CHANGE {
+            history.record(&csv, CHANGE, &after).unwrap();
+            write_hello_sidecar(&csv, &after).unwrap();
+        }
+        let s = SampleMsg {
+            seq,
+            session: 1,
+            device_time_us: 300_000 * u64::from(seq),
+            capture_ns: 1_765_000_000_000_000_000 + 300_000_000 * u64::from(seq),
+            publish_ns: 1_765_000_000_000_000_000 + 300_000_000 * u64::from(seq) + 500,
+            joints: BTreeMap::from([(
+                "index.pip".to_owned(),
+                JointValue {
+                    theta_rad: 0.5,
+                    alpha_rad: 1.25,
+                    ok: true,
+                },
+            )]),
+            forces_n: vec![],
+            force: None,
+        };
+        rec.publish(&s, &sample_json(&s)).unwrap();
+    }
+    rec.flush().unwrap();
+    drop(rec);
+    let r = exoglove_publish::read_recording(&csv).unwrap();
+    assert_eq!(r.hellos.len(), 2);
+    assert_eq!(r.hello.as_ref(), Some(&after));
+
+    let mut child = Kill(
+        exoglove()
+            .arg("replay")
+            .arg(&csv)
+            .args(["--speed", "1", "--bind", "127.0.0.1", "--port", "0"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let mut stderr = BufReader::new(child.0.stderr.take().unwrap());
+    let mut line = String::new();
+    let url = loop {
+        line.clear();
+        assert!(
+            stderr.read_line(&mut line).unwrap() > 0,
+            "no dashboard line"
+        );
+        if let Some(u) = line.trim().strip_prefix("dashboard: http://") {
+            break u.to_owned();
+        }
+    };
+    let (mut ws, _) = tungstenite::connect(format!("ws://{url}ws")).unwrap();
+    if let tungstenite::stream::MaybeTlsStream::Plain(s) = ws.get_mut() {
+        s.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
+    }
+    // The hellos and the samples in the order the dashboard got them.
+    let mut got: Vec<Value> = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(90);
+    while Instant::now() < deadline {
+        let Ok(tungstenite::Message::Text(t)) = ws.read() else {
+            break;
+        };
+        let v: Value = serde_json::from_str(t.as_str()).unwrap();
+        let last_sample = v["type"] == "sample" && v["seq"] == ROWS - 1;
+        if v["type"] != "status" {
+            got.push(v);
+        }
+        if last_sample {
+            break;
+        }
+    }
+    let hellos: Vec<(usize, HelloMsg)> = got
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v["type"] == "hello")
+        .map(|(i, v)| (i, hello_of(v)))
+        .collect();
+    assert_eq!(hellos.len(), 2, "{got:?}");
+    // Connected before the change (it is 12 s into the replay): the first
+    // hello is the one of the rows before it, the second comes just before
+    // the row of the change.
+    assert_eq!(hellos[0], (0, before));
+    let (at, h) = &hellos[1];
+    assert_eq!(h, &after);
+    let seq = |v: &Value| v["seq"].as_u64().unwrap();
+    assert!(
+        got[..*at]
+            .iter()
+            .filter(|v| v["type"] == "sample")
+            .all(|v| seq(v) < CHANGE)
+    );
+    assert_eq!(seq(&got[at + 1]), CHANGE, "{:?}", &got[at + 1]);
+}

@@ -14,10 +14,11 @@ use exoglove_core::HandPhalanges;
 use exoglove_core::PhalanxRule;
 use exoglove_glove::{GloveDescription, GloveError, HandModel};
 use exoglove_publish::message::hand_phalanges;
-use exoglove_publish::sidecar::write_hello_sidecar;
+use exoglove_publish::sidecar::{HelloHistory, write_hello_sidecar};
 use exoglove_publish::{HelloMsg, JointInfo, SidecarError, phalanx_mm_json};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError, RwLock};
 
 /// What the session's `hello` is sent to besides the recording's sidecar
@@ -59,6 +60,9 @@ pub struct LiveState {
     device: Mutex<DeviceIdentity>,
     /// The CSV recording in progress, whose sidecar follows every change.
     recording: Mutex<Option<PathBuf>>,
+    /// The recording's row count (its next row), and the last `hello` in
+    /// its history: every new one is appended with its first row.
+    recording_rows: Mutex<Option<(Arc<AtomicU64>, HelloHistory)>>,
     sink: Option<HelloSink>,
 }
 
@@ -77,6 +81,7 @@ impl LiveState {
             calibrations: Mutex::new(BTreeMap::new()),
             device: Mutex::new(DeviceIdentity::default()),
             recording: Mutex::new(None),
+            recording_rows: Mutex::new(None),
             sink: None,
         })
     }
@@ -112,7 +117,24 @@ impl LiveState {
 
     /// The recording whose sidecar follows the `hello` (`None`: not recording).
     pub fn set_recording(&self, recording: Option<PathBuf>) {
-        *lock(&self.recording) = recording;
+        // The order of `announce`: the recording, then its rows.
+        let mut r = lock(&self.recording);
+        if recording.is_none() {
+            *lock(&self.recording_rows) = None;
+        }
+        *r = recording;
+    }
+
+    /// The recording's row count ([`exoglove_publish::CsvRecorder::row_counter`]),
+    /// whose recorder recorded the current `hello`: once it changes, every
+    /// `hello` goes to the recording's history
+    /// ([`exoglove_publish::sidecar::HelloHistory`]) with the row the
+    /// recording has reached, so a replay re-sends each at its place.
+    pub fn set_recording_rows(&self, rows: Arc<AtomicU64>) {
+        let hello = self.hello();
+        let _recording = lock(&self.recording);
+        let at = rows.load(Ordering::Relaxed);
+        *lock(&self.recording_rows) = Some((rows, HelloHistory::starting(at, hello)));
     }
 
     /// The joints as `hello` describes them: the calibrated h1..h4 where a
@@ -188,7 +210,14 @@ impl LiveState {
     pub fn announce(&self) -> Result<(), SidecarError> {
         let hello = self.hello();
         let written = match lock(&self.recording).as_ref() {
-            Some(path) => write_hello_sidecar(path, &hello).map(drop),
+            Some(path) => write_hello_sidecar(path, &hello).map(drop).and_then(|()| {
+                match lock(&self.recording_rows).as_mut() {
+                    Some((rows, history)) => {
+                        history.record(path, rows.load(Ordering::Relaxed), &hello)
+                    }
+                    None => Ok(()),
+                }
+            }),
             None => Ok(()),
         };
         if let Some(sink) = &self.sink {

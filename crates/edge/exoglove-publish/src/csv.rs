@@ -63,6 +63,8 @@ use std::fmt::Write as _;
 use std::fs::File;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 const NAME: &str = "csv";
 /// A batch is written once it holds this many bytes (or at the next flush).
@@ -92,6 +94,11 @@ pub struct CsvRecorder {
     hello: Option<HelloMsg>,
     /// Whether the header has the skeleton's columns (fixed by the first sample).
     with_skeleton: bool,
+    /// `rows`, for whoever records a `hello` from another thread
+    /// ([`CsvRecorder::row_counter`]).
+    shared_rows: Arc<AtomicU64>,
+    /// The hellos recorded here, for the history of a changed `hello`.
+    history: sidecar::HelloHistory,
 }
 
 impl CsvRecorder {
@@ -117,8 +124,11 @@ impl CsvRecorder {
             stopped: false,
             hello: None,
             with_skeleton: false,
+            shared_rows: Arc::new(AtomicU64::new(0)),
+            history: sidecar::HelloHistory::default(),
         };
         sidecar::remove_hello_sidecar(&rec.path).map_err(|e| rec.sidecar_error(&e))?;
+        sidecar::remove_hello_history(&rec.path).map_err(|e| rec.sidecar_error(&e))?;
         Ok(rec)
     }
 
@@ -135,8 +145,20 @@ impl CsvRecorder {
             return Ok(());
         }
         sidecar::write_hello_sidecar(&self.path, hello).map_err(|e| self.sidecar_error(&e))?;
+        let mut history = std::mem::take(&mut self.history);
+        let kept = history.record(&self.path, self.rows, hello);
+        self.history = history;
+        kept.map_err(|e| self.sidecar_error(&e))?;
         self.hello = Some(hello.clone());
         Ok(())
+    }
+
+    /// The count of rows accepted so far, shared: the index of the next row,
+    /// for a `hello` recorded from elsewhere
+    /// ([`sidecar::HelloHistory`], which `exoglove run`'s live state keeps
+    /// for a recalibration).
+    pub fn row_counter(&self) -> Arc<AtomicU64> {
+        Arc::clone(&self.shared_rows)
     }
 
     /// The recording's sidecar file (written once a `hello` is recorded).
@@ -316,6 +338,7 @@ impl CsvRecorder {
         }
         b.push('\n');
         self.rows += 1;
+        self.shared_rows.store(self.rows, Ordering::Relaxed);
         self.batch_rows += 1;
         if self.batch.len() >= BATCH_BYTES {
             self.write_batch()?;
@@ -432,6 +455,13 @@ pub fn read_recording(path: impl AsRef<Path>) -> Result<Recording, RecordingErro
         }
         rec.hello = Some(hello);
     }
+    let history = sidecar::read_hello_history(path)?;
+    if !rec.joints.is_empty() {
+        for h in &history {
+            sidecar::check_joints(&h.hello, &sidecar::history_path(path), &rec.joints)?;
+        }
+    }
+    rec.hellos = history;
     Ok(rec)
 }
 
@@ -454,6 +484,7 @@ pub fn parse_recording(bytes: &[u8]) -> Result<Recording, RecordingError> {
             samples: Vec::new(),
             skipped_partial_bytes,
             hello: None,
+            hellos: Vec::new(),
         });
     }
     let (joints, force_channels, has_session) = parse_header(&headers)?;
@@ -544,6 +575,7 @@ pub fn parse_recording(bytes: &[u8]) -> Result<Recording, RecordingError> {
         samples,
         skipped_partial_bytes,
         hello: None,
+        hellos: Vec::new(),
     })
 }
 

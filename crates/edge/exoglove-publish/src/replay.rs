@@ -38,6 +38,10 @@ pub struct Recording {
     /// recording's sidecar `FILE.hello.json` ([`crate::sidecar`]); `None`
     /// for a recording without one.
     pub hello: Option<HelloMsg>,
+    /// Every `hello` of the recording with the first row it applies to,
+    /// from its history `FILE.hellos.jsonl` ([`crate::sidecar`]), in row
+    /// order; empty for a recording without one.
+    pub hellos: Vec<crate::sidecar::RecordedHello>,
 }
 
 /// The slowest replay speed accepted: 1/100 of the recorded pace.

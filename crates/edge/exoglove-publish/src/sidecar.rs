@@ -47,6 +47,29 @@
 //! sidecar: it holds the **latest** `hello` of the recording. Rows recorded
 //! before a recalibration were measured with the earlier one.
 //!
+//! ## Every hello, at its row
+//!
+//! Once the `hello` changes during a recording, `FILE.hellos.jsonl` beside
+//! it keeps **every** `hello` of the recording with the first row it
+//! applies to (0-based, the rows that follow the header), one JSON line
+//! each, in the order they came ([`HelloHistory`]; a recording whose `hello`
+//! never changed has none, and its files are what they always were):
+//!
+//! ```json
+//! {"first_row":0,"hello":{"type":"hello","schema_version":1,...}}
+//! {"first_row":5210,"hello":{"type":"hello","schema_version":1,...}}
+//! ```
+//!
+//! so that a replay re-sends each at its place ([`read_hello_history`],
+//! `Recording::hellos`). "The first row it applies to" is the first row
+//! recorded after the `hello` was announced: the pipeline measures on
+//! while a calibration is installed, so the row of the change is exact to
+//! a sample or two. Each line is appended with one write and synced; a
+//! kill can cut short only the last line, which a reader skips (as it
+//! skips a row cut short). The recorder removes it, as the sidecar, when
+//! it truncates a recording. A recording without one (made before it
+//! existed) replays with its one sidecar `hello`.
+//!
 //! ## Reading
 //!
 //! [`parse_hello_sidecar`] accepts only a `hello` of this
@@ -55,9 +78,6 @@
 //! are valid; [`read_recording`](crate::read_recording) also requires its
 //! joints to be the recording's columns. Anything else is a
 //! [`SidecarError`] naming the file and what is wrong.
-
-// todo: keep every hello with the first row it applies to, so that a replay
-// can re-send each at its place (today the sidecar holds the latest only).
 
 use crate::message::{HelloMsg, Message, SCHEMA_VERSION};
 use exoglove_core::{Geometry, JointModel, ModelError};
@@ -75,6 +95,26 @@ pub fn sidecar_path(recording: &Path) -> PathBuf {
     let mut name = OsString::from(recording.as_os_str());
     name.push(SIDECAR_SUFFIX);
     PathBuf::from(name)
+}
+
+/// What is appended to the recording's file name for its `hello` history.
+pub const HISTORY_SUFFIX: &str = ".hellos.jsonl";
+
+/// The `hello` history of the recording at `recording` (`s.csv` ->
+/// `s.csv.hellos.jsonl`).
+pub fn history_path(recording: &Path) -> PathBuf {
+    let mut name = OsString::from(recording.as_os_str());
+    name.push(HISTORY_SUFFIX);
+    PathBuf::from(name)
+}
+
+/// One `hello` of a recording and the first row it applies to.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedHello {
+    /// The first row (0-based, after the header) measured with it.
+    pub first_row: u64,
+    /// The `hello`.
+    pub hello: HelloMsg,
 }
 
 /// A sidecar that cannot be written, read or trusted. Every variant names
@@ -221,6 +261,155 @@ pub fn remove_hello_sidecar(recording: &Path) -> Result<(), SidecarError> {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
         Err(source) => Err(SidecarError::Io { path, source }),
     }
+}
+
+/// Where a recording's `hello` history stands, for whoever records its
+/// hellos: the last `hello` and its first row, and whether the history
+/// file was begun (it is, with the first `hello` and the new one, at the
+/// first change).
+#[derive(Debug, Clone, Default)]
+pub struct HelloHistory {
+    last: Option<(u64, HelloMsg)>,
+    begun: bool,
+}
+
+impl HelloHistory {
+    /// A history whose recording has `hello` from row `first_row` on, not
+    /// yet written.
+    pub fn starting(first_row: u64, hello: HelloMsg) -> HelloHistory {
+        HelloHistory {
+            last: Some((first_row, hello)),
+            begun: false,
+        }
+    }
+
+    /// The recording at `recording` has `hello` from row `row` on: nothing
+    /// when it is the last one; at the first change, the last one and this
+    /// one are appended to the history file, at later changes this one. A
+    /// `hello` that no row was measured with is replaced, not kept (before
+    /// the file is begun; after, the reader keeps the last of a row's).
+    pub fn record(
+        &mut self,
+        recording: &Path,
+        row: u64,
+        hello: &HelloMsg,
+    ) -> Result<(), SidecarError> {
+        match &self.last {
+            Some((_, last)) if last == hello => return Ok(()),
+            // No row was measured with the last one (the device connected
+            // before the first sample): it never applied; this one replaces it.
+            Some((first_row, _)) if !self.begun && *first_row == row => {}
+            Some((first_row, last)) if !self.begun => {
+                append_hello_history(recording, *first_row, last)?;
+                self.begun = true;
+                append_hello_history(recording, row, hello)?;
+            }
+            Some(_) => append_hello_history(recording, row, hello)?,
+            None => {}
+        }
+        self.last = Some((row, hello.clone()));
+        Ok(())
+    }
+}
+
+/// Appends `hello`, applying from row `first_row` on, to the `hello`
+/// history of the recording at `recording` (one line, one write, synced;
+/// see the [module docs](self#every-hello-at-its-row)). A `hello` the
+/// reader would refuse is an error and nothing is written.
+pub fn append_hello_history(
+    recording: &Path,
+    first_row: u64,
+    hello: &HelloMsg,
+) -> Result<(), SidecarError> {
+    let path = history_path(recording);
+    let compact = crate::message::hello_json(hello);
+    parse_hello_sidecar(compact.as_bytes(), &path)?;
+    let line = format!("{{\"first_row\":{first_row},\"hello\":{compact}}}\n");
+    let io = |source| SidecarError::Io {
+        path: path.clone(),
+        source,
+    };
+    let mut f = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&path)
+        .map_err(io)?;
+    f.write_all(line.as_bytes()).map_err(io)?;
+    f.sync_data().map_err(io)?;
+    Ok(())
+}
+
+/// Removes the `hello` history of the recording at `recording`, if any.
+pub fn remove_hello_history(recording: &Path) -> Result<(), SidecarError> {
+    let path = history_path(recording);
+    match std::fs::remove_file(&path) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(source) => Err(SidecarError::Io { path, source }),
+    }
+}
+
+/// Reads the `hello` history of the recording at `recording`: empty when
+/// there is none; every whole line checked as a sidecar is
+/// ([`parse_hello_sidecar`]), its rows in order (of lines with the same
+/// row, the last: the others applied to no row); a last line cut short is
+/// skipped. Anything else is an error naming the file and the line.
+pub fn read_hello_history(recording: &Path) -> Result<Vec<RecordedHello>, SidecarError> {
+    let path = history_path(recording);
+    let bytes = match std::fs::read(&path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(source) => return Err(SidecarError::Io { path, source }),
+    };
+    parse_hello_history(&bytes, &path)
+}
+
+/// Parses a `hello` history's bytes (see [`read_hello_history`]); `path`
+/// names it in errors.
+pub fn parse_hello_history(bytes: &[u8], path: &Path) -> Result<Vec<RecordedHello>, SidecarError> {
+    #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Line {
+        first_row: u64,
+        hello: serde_json::Value,
+    }
+    let whole = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let mut out: Vec<RecordedHello> = Vec::new();
+    for (i, line) in bytes[..whole].split(|&b| b == b'\n').enumerate() {
+        if line.iter().all(u8::is_ascii_whitespace) {
+            continue;
+        }
+        let at = |e: serde_json::Error| SidecarError::Json {
+            path: path.to_owned(),
+            line: i + 1,
+            column: e.column(),
+            message: format!("line {}: {e}", i + 1),
+        };
+        let l: Line = serde_json::from_slice(line).map_err(at)?;
+        let hello = parse_hello_sidecar(l.hello.to_string().as_bytes(), path)?;
+        if let Some(prev) = out.last_mut()
+            && l.first_row == prev.first_row
+        {
+            // The earlier one applied to no row.
+            prev.hello = hello;
+            continue;
+        }
+        if let Some(prev) = out.last()
+            && l.first_row < prev.first_row
+        {
+            return Err(SidecarError::Invalid {
+                path: path.to_owned(),
+                quantity: format!("line {} first_row", i + 1),
+                value: l.first_row as f64,
+                requirement: "at least the row of the line before",
+            });
+        }
+        out.push(RecordedHello {
+            first_row: l.first_row,
+            hello,
+        });
+    }
+    Ok(out)
 }
 
 /// Reads the sidecar of the recording at `recording`: `Ok(None)` when there

@@ -28,6 +28,7 @@ fn recording(capture_ns: &[u64]) -> Recording {
         samples,
         skipped_partial_bytes: 0,
         hello: None,
+        hellos: Vec::new(),
     }
 }
 

@@ -8,6 +8,13 @@
 //! a client reads the same stream from a replay as from the glove; the
 //! sidecar itself is that `hello` message, for a client that wants it.
 //!
+//! A recording whose calibration changed while it ran (a recalibration
+//! from the dashboard, a reconnection) has every `hello` in its history
+//! (`FILE.hellos.jsonl`, with the first row each applies to): the
+//! dashboard then gets the first one at the start and each later one as
+//! the replay reaches its row, so it draws each part of the recording with
+//! the calibration it was measured with.
+//!
 //! A recording without a sidecar (made before sidecars existed) replays
 //! exactly as before, with a one-line note: the dashboard draws the glove
 //! description's nominal geometry. A sidecar that cannot be read or does not
@@ -79,6 +86,19 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         Err(e) => return Err(e.into()),
     };
     note_damage(&rec, &args.file);
+    let mut rec = rec;
+    if let (Some(last), Some(h)) = (rec.hellos.last(), &rec.hello)
+        && &last.hello != h
+    {
+        // The sidecar is the recording's latest hello: a history that does
+        // not end with it belongs to another state of the files.
+        eprintln!(
+            "note: {} does not end with the hello of {}: replaying with the latter only",
+            exoglove_publish::sidecar::history_path(&args.file).display(),
+            sidecar_path(&args.file).display()
+        );
+        rec.hellos.clear();
+    }
     if rec.samples.is_empty() {
         bail!("recording {} holds no samples", args.file.display());
     }
@@ -92,6 +112,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
             t,
         )?));
     }
+    let mut hellos_to: Option<exoglove_server::Hub> = None;
     let _server = match args.port {
         Some(port) => {
             let desc = live::load_glove(args.glove.as_deref())?;
@@ -100,7 +121,15 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
             let state = Arc::new(
                 LiveState::new(desc)?.with_hello_sink(Box::new(move |h| sink.set_hello(h))),
             );
-            hub.set_hello(rec.hello.clone().unwrap_or_else(|| state.hello()));
+            // The first recorded hello (the latest one, the sidecar's,
+            // without a history); later ones as the replay reaches them.
+            let first = rec.hellos.first().map(|h| h.hello.clone());
+            hub.set_hello(
+                first
+                    .or_else(|| rec.hello.clone())
+                    .unwrap_or_else(|| state.hello()),
+            );
+            hellos_to = Some(hub.clone());
             publishers.push(Box::new(hub.publisher()));
             let addr = SocketAddr::new(args.bind, port);
             let control = LiveControl {
@@ -145,9 +174,16 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     );
     let stop = live::ctrl_c_flag();
     let mut n = 0u64;
+    // The recorded hellos after the first, each sent as its first row comes.
+    let mut later = rec.hellos.iter().skip(1).peekable();
     for s in clock {
         if stop.load(Ordering::Relaxed) {
             break;
+        }
+        while let Some(h) = later.next_if(|h| h.first_row <= n) {
+            if let Some(hub) = &hellos_to {
+                hub.set_hello(h.hello.clone());
+            }
         }
         let mut s = s.clone();
         s.publish_ns = unix_ns();

@@ -668,6 +668,8 @@ fn publishers(
         // (`FILE.hello.json`), so a replay shows it.
         rec.record_hello(&state.hello())?;
         state.set_recording(Some(p.clone()));
+        // Every later hello goes to the recording's history at its row.
+        state.set_recording_rows(rec.row_counter());
         publishers.push(Box::new(rec));
     }
     if let Some(h) = hub {
