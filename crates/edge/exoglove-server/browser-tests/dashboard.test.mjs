@@ -869,6 +869,10 @@ test('two gloves: the dashboard shows both hands\' joints, force state and skele
       await page.waitForFunction(() => window.exogloveHands.hands.selected === 'left' && window.exoglove.state.hello
         && window.exoglove.state.hello.joints.every((j) => !j.name.includes('left.')) && window.exoglove.state.samples > 0);
       await page.waitForFunction(() => /°$/.test((document.querySelector('#angles tr[data-joint="index.pip"] .theta') || {}).textContent || ''), null, { timeout: 60000 });
+      // Each single-hand card names the hand it shows and acts on.
+      for (const id of ['hand-card', 'wizard-card', 'force-card']) {
+        assert.equal(await page.locator(`#${id} h2 .hand-badge`).textContent(), 'left hand', id);
+      }
       // The page's requests name the picked hand (with the token); from
       // outside the page, one naming no hand is refused naming the hands,
       // and one without the token is refused.

@@ -78,8 +78,22 @@ function buildHandsPick() {
   root.innerHTML = 'The views below show the ' + hands.names.map((h) =>
     '<button type="button" class="hand-pick" data-hand="' + esc(h) + '" aria-pressed="' + (h === hands.selected) + '">' + esc(h) + ' hand</button>').join(' ');
   for (const b of root.querySelectorAll('button')) b.addEventListener('click', () => pickHand(b.dataset.hand));
-  $('#hand-card h2 small').textContent = 'the ' + hands.selected + ' hand · side view · exoskeleton four-bar O₁–A–B–C on every joint';
+  // Every single-hand card names the hand it shows (and the wizard and the
+  // force controls act on).
+  for (const id of SINGLE_HAND_CARDS) {
+    const h2 = document.querySelector('#' + id + ' h2');
+    if (!h2) continue;
+    let badge = h2.querySelector('.hand-badge');
+    if (!badge) {
+      badge = document.createElement('span');
+      badge.className = 'hand-badge';
+      h2.insertBefore(badge, h2.firstChild);
+    }
+    badge.textContent = hands.selected + ' hand';
+  }
 }
+
+const SINGLE_HAND_CARDS = ['hand-card', 'angles-card', 'plot-card', 'status-card', 'wizard-card', 'force-card', 'design-card'];
 
 /** Shows hand `h` in the single-hand views (not while the wizard runs on the other). */
 function pickHand(h) {
