@@ -354,12 +354,17 @@ fn build(args: &RunArgs, c: Checked) -> Result<Session> {
         need_angle_channels: c.desc.angle_channels(),
         ..SessionConfig::default()
     };
-    let hub = (!args.no_web).then(Hub::new);
+    let shared = args.hands.shared.as_ref();
+    let hub = match shared {
+        Some(s) => s.dashboard.as_ref().map(|(hub, _)| hub.clone()),
+        None => (!args.no_web).then(Hub::new),
+    };
     let announcer = super::run_streams::announcer(args.osc.as_deref(), args.udp_out.as_deref())?;
     let state = Arc::new(live_state(c.desc, hub.as_ref(), &announcer)?);
     let force_pause = args.force_feedback.then(PauseLease::default);
     let (safety, inbox) = safety_channel();
-    let haptics_hub = exoglove_live::haptics::HapticsHub::default();
+    // A hand of a two-glove run: its hub is behind the run's router.
+    let haptics_hub = shared.map(|s| s.haptics.clone()).unwrap_or_default();
     let control = LiveControl {
         state: Arc::clone(&state),
         sim: sim.clone(),
@@ -374,7 +379,17 @@ fn build(args: &RunArgs, c: Checked) -> Result<Session> {
         Some(h) => format!("serial:{}", h.address()),
         None => args.device.clone(),
     };
-    let server = serve_dashboard(args, hub.as_ref(), control, device)?;
+    let server = match shared {
+        // A hand of a two-glove run: the run serves the dashboard.
+        Some(s) => {
+            if let Some((hub, slot)) = &s.dashboard {
+                hub.set_hello(control.state.hello());
+                slot.fill(Arc::new(control));
+            }
+            None
+        }
+        None => serve_dashboard(args, hub.as_ref(), control, device)?,
+    };
     match (&c.profile, &sim) {
         (Some((path, p)), sim) => {
             install_profile(args, &state, path, p, &mut connect, &session_cfg)?;
@@ -397,14 +412,23 @@ fn build(args: &RunArgs, c: Checked) -> Result<Session> {
         .hand()
         .read()
         .map_or_else(|e| e.into_inner().clone(), |h| h.clone());
-    let (force, haptics) = super::run_haptics::attach(
-        &args.haptics,
-        force,
-        &haptics_hub,
-        &hand_now,
-        server.as_ref().map(ServerHandle::token),
-        args.quiet,
-    )?;
+    let (force, haptics) = match shared {
+        // The run's router takes the commands, with the run's token.
+        Some(s) => (
+            force.map(|ff| {
+                ff.with_haptics(&haptics_hub, &hand_now, Some(s.token.as_hex().to_owned()))
+            }),
+            super::run_haptics::Listeners::default(),
+        ),
+        None => super::run_haptics::attach(
+            &args.haptics,
+            force,
+            &haptics_hub,
+            &hand_now,
+            server.as_ref().map(ServerHandle::token),
+            args.quiet,
+        )?,
+    };
     let cfg = pipeline_config(args, c.smoothing, c.duration, session_cfg);
     let observer = StatusLine {
         quiet: args.quiet,
@@ -644,6 +668,8 @@ fn publishers(
         // (`FILE.hello.json`), so a replay shows it.
         rec.record_hello(&state.hello())?;
         state.set_recording(Some(p.clone()));
+        // Every later hello goes to the recording's history at its row.
+        state.set_recording_rows(rec.row_counter());
         publishers.push(Box::new(rec));
     }
     if let Some(h) = hub {

@@ -4,18 +4,29 @@
 //! every joint with the hand first (`left.index.pip`), its recording is
 //! `FILE.<hand>.csv`, and its profiles are keyed by user and hand.
 //!
-//! todo: the dashboard serves the first hand only (the second runs with
-//! `--no-web`); `exoglove calibrate --device` has no hand yet (a two-glove
-//! user's profiles are saved from the dashboard's wizard of the first hand,
-//! or placed in `profiles/USER/hands/HAND/`).
+//! Both hands share one dashboard: one server, one token, one WebSocket
+//! stream whose messages carry their `hand` (through a [`Hub::for_hand`]
+//! view each), and every `/api/` request that acts on a glove names its
+//! hand (`?hand=left`); each hand's [`Control`] is handed to the server
+//! once that hand has built it ([`HandSlot`]).
+//! A two-glove user's profiles are saved by `exoglove calibrate --device D
+//! --user NAME --hand left` or from the dashboard's wizard, which names the
+//! hand.
 
 use super::run::RunArgs;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use exoglove_glove::{GloveDescription, Handedness};
 use exoglove_live::ProfileStore;
+use exoglove_live::haptics::{HapticsHub, HapticsListener, Wire};
+use exoglove_live::haptics_hands::HandsRouter;
+use exoglove_publish::StillnessMsg;
+use exoglove_server::api::{CalibrateRequest, CalibrateResponse, Cancel, Commands, Control};
+use exoglove_server::{Hub, ServeConfig, ServerHandle, Token};
 use serde::Deserialize;
+use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, OnceLock};
 
 /// Options of `exoglove run` for two gloves.
 #[derive(Debug, Args, Clone, Default)]
@@ -32,6 +43,104 @@ pub struct HandsArgs {
     /// Set on each hand's own run: which hand it is.
     #[arg(skip)]
     pub this_hand: Option<Handedness>,
+    /// Set on each hand's own run: what it shares with the other hand.
+    #[arg(skip)]
+    pub shared: Option<Arc<HandRun>>,
+}
+
+/// What a hand of a two-glove run shares with the run: the dashboard (its
+/// view of the one hub, and the slot its control goes in), the run's one
+/// token, and its haptics hub behind the run's one command router.
+#[derive(Clone)]
+pub struct HandRun {
+    /// This hand's view of the hub ([`Hub::for_hand`]) and its control's
+    /// slot; `None` with `--no-web`.
+    pub dashboard: Option<HandView>,
+    /// The run's token (the dashboard's, or one made for the run).
+    pub token: Token,
+    /// This hand's haptics state, which the run's router feeds.
+    pub haptics: HapticsHub,
+}
+
+impl std::fmt::Debug for HandRun {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("HandRun")
+            .field("web", &self.dashboard.is_some())
+            .finish_non_exhaustive()
+    }
+}
+
+/// One hand's control on the shared dashboard: empty (every request
+/// refused, saying the hand is starting) until the hand's run has built
+/// its control.
+pub struct HandSlot {
+    hand: &'static str,
+    control: OnceLock<Arc<dyn Control>>,
+}
+
+impl HandSlot {
+    fn new(hand: &'static str) -> HandSlot {
+        HandSlot {
+            hand,
+            control: OnceLock::new(),
+        }
+    }
+
+    /// Puts the hand's control in (once; a second is ignored).
+    pub fn fill(&self, control: Arc<dyn Control>) {
+        let _ = self.control.set(control);
+    }
+
+    fn get(&self) -> Result<&Arc<dyn Control>, String> {
+        self.control.get().ok_or_else(|| {
+            format!(
+                "the {} hand is still starting; try again in a moment",
+                self.hand
+            )
+        })
+    }
+}
+
+impl Control for HandSlot {
+    fn calibrate(&self, request: CalibrateRequest) -> Result<CalibrateResponse, String> {
+        self.get()?.calibrate(request)
+    }
+    fn calibrate_cancellable(
+        &self,
+        request: CalibrateRequest,
+        cancel: &Cancel,
+    ) -> Result<CalibrateResponse, String> {
+        self.get()?.calibrate_cancellable(request, cancel)
+    }
+    fn save_profile(&self, user: &str) -> Result<String, String> {
+        self.get()?.save_profile(user)
+    }
+    fn sim_place(&self, block_deg: f64) -> Result<(), String> {
+        self.get()?.sim_place(block_deg)
+    }
+    fn sim_release(&self) -> Result<(), String> {
+        self.get()?.sim_release()
+    }
+    fn stillness(&self) -> StillnessMsg {
+        match self.get() {
+            Ok(c) => c.stillness(),
+            Err(_) => exoglove_live::guided::GuidedConfig::default()
+                .stillness
+                .to_msg(),
+        }
+    }
+    fn simulated(&self) -> bool {
+        self.get().is_ok_and(|c| c.simulated())
+    }
+    fn pause_force_feedback(&self, for_s: f64) -> Result<(), String> {
+        self.get()?.pause_force_feedback(for_s)
+    }
+    fn stop(&self) -> Result<String, String> {
+        self.get()?.stop()
+    }
+    fn rearm(&self) -> Result<String, String> {
+        self.get()?.rearm()
+    }
 }
 
 /// One glove of a two-glove run.
@@ -124,13 +233,129 @@ pub fn dispatch(args: &RunArgs) -> Option<Result<()>> {
     Some(run_both(args, &hands))
 }
 
-fn run_both(args: &RunArgs, hands: &[HandEntry]) -> Result<()> {
-    // todo: route application commands to either hand (`left.index.pip`).
-    // Until then both hands would bind the one command port: refused here,
-    // naming the flag, rather than half-started.
-    if args.haptics.haptics_in.is_some() || args.haptics.osc_in.is_some() {
-        bail!("--haptics-in and --osc-in take one glove; with --hands they are not supported yet");
+/// A hand's view of the shared hub, and its control's slot.
+type HandView = (Hub, Arc<HandSlot>);
+
+/// The dashboard of a two-glove run, unless `--no-web`: the server (on
+/// `--port`, before either hand starts, so a port in use fails at once)
+/// and each hand's view of its hub and its control's slot.
+fn shared_dashboard(
+    args: &RunArgs,
+    hands: &[HandEntry],
+    token: &Token,
+    commands: Arc<dyn Commands>,
+) -> Result<Option<(ServerHandle, Vec<HandView>)>> {
+    if args.no_web {
+        return Ok(None);
     }
+    let hub = Hub::new();
+    let slots: Vec<Arc<HandSlot>> = hands
+        .iter()
+        .map(|h| Arc::new(HandSlot::new(hand_name(h.hand))))
+        .collect();
+    let controls = slots
+        .iter()
+        .map(|s| (s.hand.to_owned(), Arc::clone(s) as Arc<dyn Control>))
+        .collect();
+    // The run file names every device (`exoglove stop --device D` finds
+    // the run by any of them).
+    let devices = hands
+        .iter()
+        .map(|h| h.device.as_str())
+        .collect::<Vec<_>>()
+        .join(" ");
+    let addr = SocketAddr::new(args.bind, args.port);
+    let config = ServeConfig::new(addr, token.clone(), devices);
+    let server = exoglove_server::serve_hands(config, hub.clone(), controls, commands)
+        .with_context(|| {
+            format!(
+                "cannot serve the dashboard on {addr} (use --port to pick another, or --no-web)"
+            )
+        })?;
+    if !args.quiet {
+        eprintln!("dashboard: {} (both hands)", server.url());
+    }
+    eprintln!("{}", server.banner());
+    let views = slots
+        .into_iter()
+        .map(|slot| (hub.for_hand(slot.hand), slot))
+        .collect();
+    Ok(Some((server, views)))
+}
+
+/// The listeners of the run's one haptics command router (`--haptics-in`,
+/// `--osc-in`), and, with force feedback, the line saying where commands go.
+fn command_listeners(
+    args: &RunArgs,
+    router: &HandsRouter,
+    token: &Token,
+) -> Result<Vec<HapticsListener>> {
+    let mut listeners = Vec::new();
+    if !args.force_feedback {
+        return Ok(listeners);
+    }
+    let mut on = Vec::new();
+    if let Some(addr) = args.haptics.haptics_in {
+        let l = HapticsListener::bind(addr, Wire::JsonLines, router.clone())
+            .with_context(|| format!("--haptics-in {addr}: cannot listen"))?;
+        on.push(format!("JSON lines on udp {}", l.local_addr()));
+        listeners.push(l);
+    }
+    if let Some(port) = args.haptics.osc_in {
+        let addr = SocketAddr::from((std::net::Ipv4Addr::LOCALHOST, port));
+        let l = HapticsListener::bind(addr, Wire::Osc, router.clone())
+            .with_context(|| format!("--osc-in {port}: cannot listen on {addr}"))?;
+        on.push(format!("OSC on udp {}", l.local_addr()));
+        listeners.push(l);
+    }
+    if !args.no_web {
+        on.push("the dashboard's WebSocket".into());
+    }
+    if on.is_empty() {
+        if !args.quiet {
+            eprintln!("haptics: no command channel (--haptics-in, --osc-in or the dashboard)");
+        }
+        return Ok(listeners);
+    }
+    let token_note = if args.no_web {
+        format!("token {}", token.as_hex())
+    } else {
+        "the dashboard token (also in the run file)".to_owned()
+    };
+    // Printed even when quiet: a client needs the token.
+    eprintln!(
+        "haptics: commands from applications on {}, joints named with their hand ({}); every message carries {token_note}",
+        on.join(", "),
+        router
+            .names()
+            .iter()
+            .map(|h| format!("{h}.index.pip"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    Ok(listeners)
+}
+
+fn run_both(args: &RunArgs, hands: &[HandEntry]) -> Result<()> {
+    let token = Token::generate()?;
+    let router = HandsRouter::new(
+        hands
+            .iter()
+            .map(|h| (hand_name(h.hand).to_owned(), HapticsHub::default()))
+            .collect(),
+    );
+    let dashboard = shared_dashboard(
+        args,
+        hands,
+        &token,
+        Arc::new(RouterCommands(router.clone())),
+    )?;
+    let listeners = command_listeners(args, &router, &token)?;
+    let mut views = dashboard
+        .as_ref()
+        .map(|(_, v)| v.clone())
+        .unwrap_or_default()
+        .into_iter();
     let subs: Vec<RunArgs> = hands
         .iter()
         .enumerate()
@@ -141,12 +366,19 @@ fn run_both(args: &RunArgs, hands: &[HandEntry]) -> Result<()> {
             a.glove = h.glove.clone();
             a.hands = HandsArgs {
                 this_hand: Some(h.hand),
+                shared: Some(Arc::new(HandRun {
+                    dashboard: views.next(),
+                    token: token.clone(),
+                    haptics: router.hub(name).cloned().unwrap_or_default(),
+                })),
                 ..HandsArgs::default()
             };
+            // The run listens for commands (one router for both hands).
+            a.haptics = super::run_haptics::HapticsArgs::default();
             a.record = args.record.as_deref().map(|p| per_hand(p, name));
             a.seed = args.seed.wrapping_add(i as u64);
-            // todo: both hands on one dashboard.
-            a.no_web = args.no_web || i > 0;
+            // The run serves the dashboard; a hand serves none of its own.
+            a.no_web = true;
             a
         })
         .collect();
@@ -165,6 +397,8 @@ fn run_both(args: &RunArgs, hands: &[HandEntry]) -> Result<()> {
             })
             .collect()
     });
+    drop(listeners);
+    drop(dashboard);
     let mut first_err = None;
     for (h, r) in results {
         if let Err(e) = r {
@@ -173,6 +407,18 @@ fn run_both(args: &RunArgs, hands: &[HandEntry]) -> Result<()> {
         }
     }
     first_err.map_or(Ok(()), Err)
+}
+
+/// The dashboard's WebSocket commands of a two-glove run: the run's router.
+struct RouterCommands(HandsRouter);
+
+impl Commands for RouterCommands {
+    fn haptics(&self, client: &str, message: &str) -> String {
+        self.0.handle(client, message.as_bytes()).to_json()
+    }
+    fn haptics_closed(&self, client: &str) {
+        self.0.disconnect(client);
+    }
 }
 
 /// The glove description of this run, with the hand of a two-glove run.
