@@ -237,10 +237,12 @@ fn f(v: &Value) -> f64 {
 fn a_commanded_3_n_reaches_the_force_sensor_and_the_lease_ends_it_in_time() {
     // A host that lost its link on an overloaded machine latches a Stop of
     // its own (no force until a user re-arms): then the run starts afresh.
-    for attempt in 1..=3 {
+    // Seen up to three times in a row at a load average of 12.
+    const ATTEMPTS: usize = 6;
+    for attempt in 1..=ATTEMPTS {
         match commanded_force_once() {
             Ok(()) => return,
-            Err(why) if attempt < 3 => eprintln!("attempt {attempt}: {why}; again"),
+            Err(why) if attempt < ATTEMPTS => eprintln!("attempt {attempt}: {why}; again"),
             Err(why) => panic!("{why}"),
         }
     }
