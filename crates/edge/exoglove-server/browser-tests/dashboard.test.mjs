@@ -306,7 +306,10 @@ test('the page reconnects with back-off when the server restarts', async () => {
     await connected(page);
     await first.stop();
     await page.waitForFunction(() => /Lost the connection/.test(document.querySelector('#banner').textContent));
-    assert.equal(await page.locator('#pill-server').textContent(), 'server: offline');
+    // Between attempts the pill says offline (during one, connecting…; a
+    // loaded machine may be in one by the time this reads it).
+    await page.waitForFunction(() => document.querySelector('#pill-server').textContent === 'server: offline');
+    assert.match(await page.locator('#banner').textContent(), /Lost the connection/);
     await page.waitForTimeout(1200); // a failed attempt or two, backing off
     await screenshot(page, '06-server-gone');
     second = await startServer(first.port);
