@@ -2,7 +2,7 @@
 //! optimum: the distribution of [`exoglove_calib::testing::random_joints`].
 //!
 //! ```text
-//! cargo bench -p exoglove-calib --bench random_joints -- [--seed 1] [--n 1000] [--lsq] [--write FILE] [--only NAME] [--probe NAME]
+//! cargo bench -p exoglove-calib --bench random_joints -- [--seed 1] [--n 1000] [--lsq] [--write FILE] [--only NAME] [--probe NAME] [--repeat K]
 //! ```
 //!
 //! Draws the joints, writes them as calibration-file text and reads them
@@ -91,11 +91,16 @@ fn main() {
         return;
     }
     let only = value("--only");
+    // `--repeat K` calibrates each joint K times (for a profiler), timing the last.
+    let repeat: usize = value("--repeat").map_or(1, |s| s.parse().expect("--repeat: an integer"));
     let mut rows = Vec::with_capacity(n);
     let all = Instant::now();
     for j in &file.joints {
         if only.as_ref().is_some_and(|o| *o != j.problem.name) {
             continue;
+        }
+        for _ in 1..repeat {
+            let _ = calibrate_joint(&j.problem, &Method::Optimal, &opts);
         }
         let (t0, c0) = (Instant::now(), cpu_ns());
         let cal = calibrate_joint(&j.problem, &Method::Optimal, &opts);

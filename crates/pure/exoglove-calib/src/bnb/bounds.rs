@@ -115,6 +115,19 @@ struct CentredRow {
     share: (f64, f64),
 }
 
+/// Enclosures of `dg/ds` and `dg/dq` over the box `(s, q)` (`|q|` in `qa`),
+/// from the monotone factors of [`gradients`].
+fn g_gradients(s: Interval, q: Interval, qa: Interval, d: f64) -> (Interval, Interval) {
+    let f1 = Interval::new(d - qa.hi * qa.hi, d - qa.lo * qa.lo);
+    let f2 = Interval::new(s.hi / den_sq(s.hi, qa.lo), s.lo / den_sq(s.lo, qa.hi));
+    let f3 = Interval::new(s.lo * s.lo - d, s.hi * s.hi - d);
+    let f4 = Interval::new(
+        q.lo / den_sq(if q.lo >= 0.0 { s.hi } else { s.lo }, q.lo),
+        q.hi / den_sq(if q.hi >= 0.0 { s.lo } else { s.hi }, q.hi),
+    );
+    ((f1 * f2).scale(4.0), (f3 * f4).scale(4.0))
+}
+
 /// Enclosures over the box of the first derivatives of `g` and `a = acos g - ...`.
 struct Gradients {
     /// `1 / sqrt(1 - g^2)`.
@@ -257,7 +270,20 @@ impl Solver<'_> {
         let (r1, r2) = self.r_ranges(s, q)?;
         self.a_ranges(s, q, r1, r2)?;
         let (b2, b3) = self.beta_hulls(r1, r2)?;
-        let phi = self.grid_phi(r1, r2, b2, b3)?;
+        let mut phi = self.grid_phi(r1, r2, b2, b3)?;
+        let lin = self.phi_bounds_linear(s, q, r1, r2);
+        // The affine bounds enclose the ends over the whole box as well.
+        let (hs, hq) = (s.half_width(), q.half_width());
+        let spread = |l: &Linear| l.ds.abs() * hs + l.dq.abs() * hq + l.rem;
+        if let Some(l) = lin.0 {
+            phi.lo = phi.lo.max(down(l.value - spread(&l)));
+        }
+        if let Some(l) = lin.1 {
+            phi.hi = phi.hi.min(up(l.value + spread(&l)));
+        }
+        if phi.lo > phi.hi {
+            return None;
+        }
         let lb = self.relaxed_min(phi.lo, phi.hi);
         let (ws, wq) = (s.width(), q.width());
         let Some(c) = self.centred(s, q) else {
@@ -275,7 +301,6 @@ impl Solver<'_> {
         } else {
             c.share.0 >= c.share.1
         };
-        let lin = self.phi_bounds_linear(s, q, r1, r2);
         let lb = match self.obj {
             Objective::LeastSquares => lb.max(self.centred_lsq(&c, phi.lo, phi.hi, lin)),
             Objective::Minimax => lb.max(self.centred_minimax(&c, phi.lo, phi.hi, lin)),
@@ -361,7 +386,11 @@ impl Solver<'_> {
             centre: (s.mid(), q.mid()),
         };
         for i in 0..n {
-            let row = self.centred_row(i, s, q, qa, out.centre, out.half)?;
+            let row = match self.centred_row(i, s, q, qa, out.centre, out.half) {
+                Some(row) => row,
+                // Near the reach limit: the chord form of acos.
+                None => self.chord_row(i, s, q, qa, out.centre, out.half)?,
+            };
             let (lo, hi) = (row.e.lo, row.e.hi);
             // e in [lo, hi]: centre the row on it (the sum rounds by an ulp of a_c).
             out.w[i] = 0.5 * (hi - lo) * (1.0 + 1e-9) + 2.0 * f64::EPSILON * (row.a_c.abs() + 1.0);
@@ -421,6 +450,83 @@ impl Solver<'_> {
             d_q,
             e,
             share,
+        })
+    }
+
+    /// The row of posture `i` where `|g_i|` comes so close to 1 on the box
+    /// that the gradient of `a_i` is unbounded (the posture at its reach
+    /// limit). `acos` is convex on `[-1, 0]` and concave on `[0, 1]`, so on
+    /// the range `G` of `g` over the box (within one of them) it lies between
+    /// its chord over `G` and the tangent of the chord's slope `k`:
+    /// `acos g` in `k g + [c_lo, c_hi]`. With the centred form of `g` itself
+    /// (smooth while `s > |q|`), `g = g(c) + grad g(c) . delta + e_g` with the
+    /// mean-value remainder `|e_g| <= |[grad g] - grad g(c)| . |delta|`, that
+    /// is an affine form of `a_i` with a remainder of the chord's gap plus
+    /// `|k| |e_g|`. Points with `g` outside `[-1, 1]` are out of reach, so the
+    /// form needs to hold on `G` only. `None` where `G` straddles 0 or is empty.
+    fn chord_row(
+        &self,
+        i: usize,
+        s: Interval,
+        q: Interval,
+        qa: Interval,
+        (cs, cq): (f64, f64),
+        (hs, hq): (f64, f64),
+    ) -> Option<CentredRow> {
+        let (d, t) = (self.p.d[i], self.p.t[i]);
+        let gr = self.g_rng[i];
+        if !(gr.hi - gr.lo).is_finite() {
+            return None;
+        }
+        // Widened past the rounding of the corner values (outside its
+        // interval the chord of a convex function is below it).
+        let glo = (gr.lo - 1e-12 * (1.0 + gr.lo.abs())).max(-1.0);
+        let ghi = (gr.hi + 1e-12 * (1.0 + gr.hi.abs())).min(1.0);
+        let (convex, concave) = (ghi <= 0.0, glo >= 0.0);
+        if !(glo < ghi && (convex || concave)) {
+            return None;
+        }
+        let (flo, fhi) = (glo.acos(), ghi.acos());
+        let k = (fhi - flo) / (ghi - glo);
+        if !(k < 0.0 && k.is_finite()) {
+            return None;
+        }
+        // The tangent point: acos'(g*) = -1 / sqrt(1 - g*^2) = k. A rounding
+        // error in g* moves the tangent's offset by second order only.
+        let root = (1.0 - 1.0 / (k * k)).max(0.0).sqrt();
+        let gstar = if convex { -root } else { root }.clamp(glo, ghi);
+        let tangent = gstar.acos() - k * gstar;
+        let chord = flo - k * glo;
+        let (c_lo, c_hi) = if convex {
+            (tangent, chord)
+        } else {
+            (chord, tangent)
+        };
+        let (gs_rng, gq_rng) = g_gradients(s, q, qa, d);
+        let gc = g_sq(cs, cq, d);
+        let den = den_sq(cs, cq);
+        let gs_c = 4.0 * cs * (d - cq * cq) / den;
+        let gq_c = 4.0 * cq * (cs * cs - d) / den;
+        if !(gs_c.is_finite() && gq_c.is_finite() && gc.is_finite()) {
+            return None;
+        }
+        let dev = |r: Interval, c: f64| (r.hi - c).max(c - r.lo).max(0.0);
+        let (es, eq) = (dev(gs_rng, gs_c) * hs, dev(gq_rng, gq_c) * hq);
+        let eg = (es + eq) * (1.0 + 1e-9) + 1e-15 + 4.0 * f64::EPSILON * gc.abs();
+        let allow = 1e-13 * (1.0 + k.abs());
+        let ka = k.abs();
+        let e = Interval::new(c_lo - ka * eg - allow, c_hi + ka * eg + allow);
+        // The split: the chord's gap in the proportion of the g range's
+        // extent along s and q, and each side's part of e_g.
+        let (ps, pq) = (gs_c.abs() * hs, gq_c.abs() * hq);
+        let fs = if ps + pq > 0.0 { ps / (ps + pq) } else { 0.5 };
+        let gap = c_hi - c_lo;
+        Some(CentredRow {
+            a_c: k * gc - PI - t,
+            d_s: k * gs_c,
+            d_q: k * gq_c,
+            e,
+            share: (gap * fs + ka * es, gap * (1.0 - fs) + ka * eq),
         })
     }
 

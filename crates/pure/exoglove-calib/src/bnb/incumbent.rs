@@ -43,7 +43,19 @@ impl Solver<'_> {
         let [c2, c3] = self.betas();
         // Shrunk by the strict margin, so that the clipped phi passes the exact test.
         let m = 1.01 * STRICT_MARGIN_MM;
-        let range = beta_interval(r1, c2.shrunk(m)) + beta_interval(r2, c3.shrunk(m));
+        let mut range = beta_interval(r1, c2.shrunk(m)) + beta_interval(r2, c3.shrunk(m));
+        // Where a bound and a relation meet, the end in closed form (tightened
+        // by the margin too): where it is attained the clipped phi passes the
+        // exact test at once, with no search.
+        for v in &self.vertices {
+            if let Some(e) = v.at([r1, r2], m) {
+                if v.upper {
+                    range.hi = range.hi.min(e);
+                } else {
+                    range.lo = range.lo.max(e);
+                }
+            }
+        }
         if range.is_empty() {
             return None;
         }

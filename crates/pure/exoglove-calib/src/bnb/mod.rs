@@ -89,6 +89,7 @@ mod minimax_dual;
 mod phi;
 mod qp;
 mod search;
+mod vertex;
 
 #[cfg(test)]
 mod golden;
@@ -176,6 +177,8 @@ struct Solver<'a> {
     hint: Option<[f64; 3]>,
     /// The cells of the search in [`Solver::phi_end`] (kept for their allocation).
     cells: core::cell::RefCell<std::collections::BinaryHeap<Keyed>>,
+    /// The bounds on the ends of `phi` where a bound and a relation meet.
+    vertices: Vec<vertex::Vertex>,
 }
 
 impl<'a> Solver<'a> {
@@ -199,6 +202,7 @@ impl<'a> Solver<'a> {
             guess: None,
             hint: None,
             cells: Default::default(),
+            vertices: vertex::vertices(p),
         }
     }
 

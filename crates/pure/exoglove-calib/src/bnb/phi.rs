@@ -260,10 +260,22 @@ impl Solver<'_> {
                 rem: x.2 + y.2,
             })
         };
-        (
-            combine(pick(true, c2, k1, r1), pick(true, c3, k2, r2)),
-            combine(pick(false, c2, k1, r1), pick(false, c3, k2, r2)),
-        )
+        let mut lo = combine(pick(true, c2, k1, r1), pick(true, c3, k2, r2));
+        let mut hi = combine(pick(false, c2, k1, r1), pick(false, c3, k2, r2));
+        // Each vertex bound holds everywhere too: keep the tightest at the centre.
+        for v in &self.vertices {
+            let Some(l) = v.linear([k1, k2], [r1, r2]) else {
+                continue;
+            };
+            if v.upper {
+                if hi.is_none_or(|h| l.value < h.value) {
+                    hi = Some(l);
+                }
+            } else if lo.is_none_or(|h| l.value > h.value) {
+                lo = Some(l);
+            }
+        }
+        (lo, hi)
     }
 
     /// An enclosure `[lo, hi]` of `phi = beta2 + beta3` over the members that
@@ -414,7 +426,7 @@ impl Solver<'_> {
 /// (`asin = true`) or `acos(x/r)`:
 /// `f(r) - f(c) - f'(c) (r - c) = (f'(xi) - f'(c)) (r - c)` with `xi` in
 /// `hull(ri, c)`. `None` where the branch is singular on that hull.
-fn branch(asin: bool, x: f64, c: f64, ri: Interval) -> Option<(f64, f64, f64)> {
+pub(super) fn branch(asin: bool, x: f64, c: f64, ri: Interval) -> Option<(f64, f64, f64)> {
     let j = ri.hull_with(c);
     if !(j.lo > x * (1.0 + 1e-9) && x > 0.0) {
         return None;
