@@ -270,18 +270,23 @@ impl Solver<'_> {
         let (r1, r2) = self.r_ranges(s, q)?;
         self.a_ranges(s, q, r1, r2)?;
         let (b2, b3) = self.beta_hulls(r1, r2)?;
-        let mut phi = self.grid_phi(r1, r2, b2, b3)?;
         let lin = self.phi_bounds_linear(s, q, r1, r2);
         // The affine bounds enclose the ends over the whole box as well.
         let (hs, hq) = (s.half_width(), q.half_width());
         let spread = |l: &Linear| l.ds.abs() * hs + l.dq.abs() * hq + l.rem;
-        if let Some(l) = lin.0 {
-            phi.lo = phi.lo.max(down(l.value - spread(&l)));
+        let cap = Interval::new(
+            lin.0
+                .map_or(f64::NEG_INFINITY, |l| down(l.value - spread(&l))),
+            lin.1.map_or(f64::INFINITY, |l| up(l.value + spread(&l))),
+        );
+        // A local solve needs the model only: the hulls are enough there.
+        let phi = if self.polishing {
+            b2 + b3
+        } else {
+            self.grid_phi(r1, r2, b2, b3)?
         }
-        if let Some(l) = lin.1 {
-            phi.hi = phi.hi.min(up(l.value + spread(&l)));
-        }
-        if phi.lo > phi.hi {
+        .intersect(cap);
+        if phi.is_empty() {
             return None;
         }
         let lb = self.relaxed_min(phi.lo, phi.hi);

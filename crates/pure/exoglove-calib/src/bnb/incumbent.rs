@@ -1,6 +1,7 @@
 //! Incumbents: a candidate `(r1, r2)` with its best feasible `phi`, checked
 //! with the exact feasible set of the family.
 
+use super::interval::Interval;
 use super::phi::beta_interval;
 use super::{Incumbent, Solver};
 use crate::family;
@@ -16,7 +17,50 @@ const POINTS: usize = 9;
 /// Bisection steps from the best scanned `phi` towards the unconstrained best.
 const REFINE_STEPS: usize = 30;
 
+/// Trust-region steps of one [`Solver::polish`].
+const POLISH_STEPS: usize = 24;
+
+/// [`Solver::polish`] stops when the trust region is narrower than this along `s`, mm.
+const POLISH_END_MM: f64 = 1e-8;
+
 impl Solver<'_> {
+    /// A local solve from the incumbent: trust-region steps (half-sides
+    /// `(hs, hq)` in `(s, q)` at first, mm) on the affine model of a small box around it (the model the bounds build, with the
+    /// linearised ends of `phi`, so its minimiser respects an active bound and
+    /// relation), each minimiser tried as an incumbent; the region moves to
+    /// an improvement and shrinks otherwise. The optimum is then found from the
+    /// first few boxes instead of from boxes shrunk around it, and the search
+    /// can drop the boxes whose bound is within the tolerance of it sooner.
+    /// Nothing here is part of the certificate: every point is checked with
+    /// the exact feasible set as any incumbent.
+    pub(super) fn polish(&mut self, (mut hs, mut hq): (f64, f64)) {
+        let Some(mut b) = self.best else {
+            return;
+        };
+        self.polishing = true;
+        for _ in 0..POLISH_STEPS {
+            if hs < POLISH_END_MM {
+                break;
+            }
+            let (cs, cq) = (b.r1 + b.r2, b.r1 - b.r2);
+            let s = Interval::new(cs - hs, cs + hs);
+            let q = Interval::new(cq - hq, cq + hq);
+            let guess = self.lower_bound(s, q, None).and_then(|bd| bd.guess);
+            let improved = guess.is_some_and(|(x, y)| {
+                self.in_root(x, y)
+                    && self.try_point(x, y).is_some()
+                    && self.best.is_some_and(|n| n.value < b.value)
+            });
+            if improved {
+                b = self.best.unwrap_or(b);
+            } else {
+                hs *= 0.25;
+                hq *= 0.25;
+            }
+        }
+        self.polishing = false;
+    }
+
     /// Tries `(r1, r2)` as an incumbent; returns its objective when feasible
     /// (and makes it the incumbent when it is the best so far).
     pub(super) fn try_point(&mut self, r1: f64, r2: f64) -> Option<f64> {

@@ -161,6 +161,57 @@ fn meeting_point(
     })
 }
 
+/// The minimiser over the box `|delta| <= half` of the maximum of the
+/// pieces, among the candidate vertices that the pieces largest at the
+/// centre make: the corners, the points of the edges where two of them meet
+/// and the points inside where three meet (the minimum of a maximum of
+/// affine functions over a rectangle is at one of these). The maximum is
+/// taken over every piece. A heuristic (a piece left out may meet the others
+/// elsewhere), for the local solves of [`Solver::polish`].
+fn model_minimiser(f: &[Piece], half: (f64, f64)) -> Option<(f64, f64)> {
+    let (h1, h2) = half;
+    let (top, nt) = top_pieces(f);
+    let idx = &top[..nt];
+    let value = |x: f64, y: f64| {
+        f.iter()
+            .fold(f64::NEG_INFINITY, |m, p| m.max(p.c + p.gs * x + p.gq * y))
+    };
+    let mut best: Option<(f64, (f64, f64))> = None;
+    let mut consider = |x: f64, y: f64| {
+        if x.is_finite() && y.is_finite() && x.abs() <= h1 && y.abs() <= h2 {
+            let v = value(x, y);
+            if best.is_none_or(|(b, _)| v < b) {
+                best = Some((v, (x, y)));
+            }
+        }
+    };
+    for (x, y) in [(-h1, -h2), (-h1, h2), (h1, -h2), (h1, h2)] {
+        consider(x, y);
+    }
+    for (ai, &k) in idx.iter().enumerate() {
+        for (bi, &l) in idx.iter().enumerate().skip(ai + 1) {
+            let (dc, ds, dq) = (f[k].c - f[l].c, f[k].gs - f[l].gs, f[k].gq - f[l].gq);
+            // Where the two meet on each edge.
+            for e in [-h1, h1] {
+                if dq != 0.0 {
+                    consider(e, -(dc + ds * e) / dq);
+                }
+            }
+            for e in [-h2, h2] {
+                if ds != 0.0 {
+                    consider(-(dc + dq * e) / ds, e);
+                }
+            }
+            for &m in idx.iter().skip(bi + 1) {
+                if let Some((x, y)) = meeting_point(f, (k, l, m), (f64::INFINITY, f64::INFINITY)) {
+                    consider(x, y);
+                }
+            }
+        }
+    }
+    best.map(|(_, p)| p)
+}
+
 impl Solver<'_> {
     /// A second-order lower bound of `E_max` on a box. For every `r` the best
     /// `phi` in `[Plo(r), Phi(r)]` gives `max((max a - min a)/2, max a + Plo, -min a - Phi)`;
@@ -185,7 +236,11 @@ impl Solver<'_> {
         fill_pieces(&mut f, c, plo, phi_hi, lin);
         let (top, nt) = top_pieces(&f);
         let (best, vertex) = best_dual(&f, &top[..nt], c.half);
-        self.guess = vertex.and_then(|v| meeting_point(&f, v, c.half));
+        self.guess = if self.polishing {
+            model_minimiser(&f, c.half)
+        } else {
+            vertex.and_then(|v| meeting_point(&f, v, c.half))
+        };
         self.pieces = f;
         // The pieces are sums of a few terms below 2 pi: a few ulps each.
         (best.max(0.0) * (1.0 - 1e-9) - 1e-14).max(0.0)

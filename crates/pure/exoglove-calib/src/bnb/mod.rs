@@ -179,6 +179,11 @@ struct Solver<'a> {
     cells: core::cell::RefCell<std::collections::BinaryHeap<Keyed>>,
     /// The bounds on the ends of `phi` where a bound and a relation meet.
     vertices: Vec<vertex::Vertex>,
+    /// Local solves done from new incumbents.
+    polishes: usize,
+    /// In a local solve: the guess of a box is the minimiser of its whole
+    /// affine model (else where the pieces of the best dual meet).
+    polishing: bool,
 }
 
 impl<'a> Solver<'a> {
@@ -203,6 +208,8 @@ impl<'a> Solver<'a> {
             hint: None,
             cells: Default::default(),
             vertices: vertex::vertices(p),
+            polishes: 0,
+            polishing: false,
         }
     }
 

@@ -9,6 +9,13 @@ use crate::problem::Objective;
 use core::cmp::Ordering;
 use std::collections::BinaryHeap;
 
+/// The first trust region of the local solve from the start points,
+/// half-sides in `(s, q)`, mm (the residuals change fast along `s`, slowly along `q`).
+const FIRST_POLISH_MM: (f64, f64) = (0.05, 0.5);
+
+/// Local solves ([`Solver::polish`]) per search, from new incumbents.
+const MAX_POLISHES: usize = 6;
+
 /// Boxes narrower than this (mm, on both sides) are not split further.
 const MIN_WIDTH_MM: f64 = 1e-12;
 
@@ -97,6 +104,7 @@ impl Solver<'_> {
             }
         }
         let mut queue = self.root_queue();
+        self.polish(FIRST_POLISH_MM);
         while let Some(cell) = queue.heap.pop() {
             let floor = cell.lb.min(queue.dropped_floor);
             if self.closes(floor, tol) {
@@ -153,6 +161,7 @@ impl Solver<'_> {
         let Some(bd) = self.lower_bound(s, q, hint) else {
             return;
         };
+        let before = self.best.map(|b| b.value);
         if self.best.is_none_or(|b| bd.lb < b.value) {
             // The model's minimiser first; the centre if there is none or
             // it is not feasible (each try may search phi along a relation).
@@ -162,6 +171,12 @@ impl Solver<'_> {
             if !tried {
                 self.try_centre(s, q);
             }
+        }
+        let after = self.best.map(|b| b.value);
+        if after != before && self.polishes < MAX_POLISHES {
+            // A new incumbent: solve locally from it.
+            self.polishes += 1;
+            self.polish((s.half_width(), q.half_width()));
         }
         if self.closes(bd.lb, tol) {
             queue.dropped_floor = queue.dropped_floor.min(bd.lb);
