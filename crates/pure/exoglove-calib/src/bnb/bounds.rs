@@ -333,7 +333,13 @@ impl Solver<'_> {
     /// its range is at the corners, as long as `s > |q|` on the whole box.
     /// The range from the `(r1, r2)` box is intersected with it: both enclose
     /// `g` over the points of the box inside the root box.
-    fn a_ranges(&mut self, s: Interval, q: Interval, r1: Interval, r2: Interval) -> Option<()> {
+    pub(super) fn a_ranges(
+        &mut self,
+        s: Interval,
+        q: Interval,
+        r1: Interval,
+        r2: Interval,
+    ) -> Option<()> {
         let p = self.p;
         self.lo_a.clear();
         self.hi_a.clear();

@@ -20,6 +20,19 @@ fn noisy(
     above: [f64; 4],
     noise_deg: [f64; 4],
 ) -> Option<Prepared> {
+    noisy_problem(l1, h, below, above, noise_deg)?
+        .prepare(&Options::default())
+        .ok()
+}
+
+/// The problem of [`noisy`], before it is prepared.
+fn noisy_problem(
+    l1: f64,
+    h: [f64; 4],
+    below: [f64; 4],
+    above: [f64; 4],
+    noise_deg: [f64; 4],
+) -> Option<JointProblem> {
     let g = Geometry::new(l1, h);
     let m = JointModel::new("t", &g).ok()?;
     if !g.constraints().all_hold() || g.constraints().eq9_margin_mm < 1e-3 {
@@ -46,16 +59,14 @@ fn noisy(
             alpha_samples: vec![a + Angle::from_deg(n)],
         });
     }
-    JointProblem {
+    Some(JointProblem {
         name: "t.pip".into(),
         l1_mm: l1,
         postures,
         bounds,
         relations,
         nominal_mm: None,
-    }
-    .prepare(&Options::default())
-    .ok()
+    })
 }
 
 /// The starts `optimal()` gives the branch and bound for minimax.
@@ -174,6 +185,201 @@ proptest! {
                     }
                 }
             }
+        }
+    }
+}
+
+/// The largest feasible `phi` at `(r1, r2)` above the feasible `start` by
+/// the exact test: a fine scan of `phi`, then bisection from the largest
+/// feasible sample towards the next.
+fn max_feasible_phi(p: &Prepared, r1: f64, r2: f64, start: f64) -> Option<f64> {
+    let (lo, hi) = (start, core::f64::consts::PI);
+    let n = 2000;
+    let phis = (0..=n).map(|k| lo + (hi - lo) * f64::from(k) / f64::from(n));
+    let best = phis
+        .filter(|ph| family::is_feasible(p, r1, r2, *ph))
+        .last()?;
+    let (mut good, mut bad) = (best, best + (hi - lo) / f64::from(n));
+    for _ in 0..50 {
+        let m = 0.5 * (good + bad);
+        if family::is_feasible(p, r1, r2, m) {
+            good = m;
+        } else {
+            bad = m;
+        }
+    }
+    Some(good)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    /// The vertex bounds hold at every feasible point (sampled along phi at
+    /// points around the truth), and where a bound and a relation pin the
+    /// upper end the closed form is that end: it agrees with the bisection
+    /// on the exact test whenever it is itself feasible (less the margin).
+    #[test]
+    fn vertex_bounds_hold_and_match_the_bisection(
+        l1 in 25.0..35.0f64,
+        h in [15.0..30.0f64, 4.0..25.0, 15.0..30.0, 4.0..20.0],
+        below in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+        above in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+        dr in proptest::collection::vec((-1.0..1.0f64, -1.0..1.0f64), 8),
+    ) {
+        let p = noisy(l1, h, below, above, [0.0; 4]);
+        prop_assume!(p.is_some(), "no valid problem");
+        let p = p.unwrap();
+        let s = Solver::new(&p, Objective::Minimax);
+        let (t1, t2) = (h[0].hypot(h[1]), h[2].hypot(h[3]));
+        for (d1, d2) in dr {
+            let (r1, r2) = (t1 + d1, t2 + d2);
+            let ends: Vec<(bool, f64)> = s
+                .vertices
+                .iter()
+                .filter_map(|v| v.at([r1, r2], 0.0).map(|e| (v.upper, e)))
+                .collect();
+            for k in 0..=400 {
+                let ph = core::f64::consts::PI * f64::from(k) / 400.0;
+                if family::is_feasible(&p, r1, r2, ph) {
+                    for &(upper, e) in &ends {
+                        prop_assert!(if upper { ph <= e + 1e-12 } else { ph >= e - 1e-12 },
+                            "phi {ph} beyond the vertex bound {e} (upper {upper}) at ({r1}, {r2})");
+                    }
+                }
+            }
+        }
+        // Points all over the root box, where the ends are pinned somewhere.
+        let (ra, rb) = s.root;
+        let m = 1.01 * crate::problem::STRICT_MARGIN_MM;
+        for (i, k) in (0..12).flat_map(|i| (0..12).map(move |k| (i, k))) {
+            let r1 = ra.lo + ra.width() * (f64::from(i) + 0.5) / 12.0;
+            let r2 = rb.lo + rb.width() * (f64::from(k) + 0.5) / 12.0;
+            for v in s.vertices.iter().filter(|v| v.upper) {
+                let (Some(tight), Some(bound)) = (v.at([r1, r2], m), v.at([r1, r2], 0.0)) else {
+                    continue;
+                };
+                if family::is_feasible(&p, r1, r2, tight) {
+                    // Feasible and a bound up to the margin: it is the end.
+                    let end = max_feasible_phi(&p, r1, r2, tight).unwrap();
+                    prop_assert!(end >= tight - 1e-12 && end <= bound + 1e-12 && bound - tight < 1e-6,
+                        "closed form {tight}..{bound}, bisection {end} at ({r1}, {r2})");
+                }
+            }
+        }
+    }
+
+    /// The affine form of each vertex bound on a box, with its remainder,
+    /// bounds the vertex bound at points of the box (above for the upper
+    /// end, below for the lower).
+    #[test]
+    fn vertex_linear_forms_enclose_the_bounds(
+        l1 in 25.0..35.0f64,
+        h in [15.0..30.0f64, 4.0..25.0, 15.0..30.0, 4.0..20.0],
+        below in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+        above in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+        e in (-0.7..4.0f64, -0.7..4.0f64),
+        f in (0.0..1.0f64, 0.0..1.0f64),
+        pts in proptest::collection::vec((0.0..=1.0f64, 0.0..=1.0f64), 16),
+    ) {
+        let p = noisy(l1, h, below, above, [0.0; 4]);
+        prop_assume!(p.is_some(), "no valid problem");
+        let p = p.unwrap();
+        let s = Solver::new(&p, Objective::Minimax);
+        let (t1, t2) = (h[0].hypot(h[1]), h[2].hypot(h[3]));
+        let (bs, bq) = box_around(t1 + t2, t1 - t2, e, f);
+        let Some((r1, r2)) = s.r_ranges(bs, bq) else { return Ok(()) };
+        let (cs, cq) = (bs.mid(), bq.mid());
+        let k = [0.5 * (cs + cq), 0.5 * (cs - cq)];
+        for v in &s.vertices {
+            let Some(l) = v.linear(k, [r1, r2]) else { continue };
+            for (u, w) in pts.iter().copied().chain([(0.0, 0.0), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0)]) {
+                let (x, y) = (bs.lo + u * bs.width(), bq.lo + w * bq.width());
+                let (a, b) = (0.5 * (x + y), 0.5 * (x - y));
+                if !(r1.contains(a) && r2.contains(b)) {
+                    continue;
+                }
+                let Some(at) = v.at([a, b], 0.0) else { continue };
+                let lin = l.value + l.ds * (x - cs) + l.dq * (y - cq);
+                if v.upper {
+                    prop_assert!(at <= lin + l.rem + 1e-13, "{v:?}: {at} above {lin} + {}", l.rem);
+                } else {
+                    prop_assert!(at >= lin - l.rem - 1e-13, "{v:?}: {at} below {lin} - {}", l.rem);
+                }
+            }
+        }
+    }
+
+    /// Near the reach limit of a posture (`r1 + r2` at `AC_i`, `g_i = -1`, or
+    /// `|r1 - r2|` at it, `g_i = 1`), where the chord form replaces the
+    /// centred one, the rows still enclose every `a_i` at reachable points of the box.
+    #[test]
+    fn rows_enclose_the_residuals_at_the_reach_limit(
+        l1 in 25.0..35.0f64,
+        h in [15.0..30.0f64, 4.0..25.0, 15.0..30.0, 4.0..20.0],
+        below in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+        above in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+        noise in [-0.5..0.5f64, -0.5..0.5, -0.5..0.5, -0.5..0.5],
+        posture in 0usize..4,
+        reach in 1e-4..0.5f64,
+        offset in -1e-2..1e-2f64,
+        e in (0.5..6.0f64, -0.5..4.0f64),
+        f in (0.0..1.0f64, 0.0..1.0f64),
+        pts in proptest::collection::vec((0.0..=1.0f64, 0.0..=1.0f64), 24),
+    ) {
+        let (t1, t2) = (h[0].hypot(h[1]), h[2].hypot(h[3]));
+        let j = noisy_problem(l1, h, below, above, noise);
+        prop_assume!(j.is_some(), "no valid problem");
+        let mut j = j.unwrap();
+        // One posture moved to `AC = r1 + r2 - reach` of the truth: nearly straight.
+        let ac = t1 + t2 - reach;
+        prop_assume!(ac < 2.0 * l1, "out of reach of the sensor");
+        j.postures[posture].alpha_samples = vec![Angle::from_rad(2.0 * (ac / (2.0 * l1)).asin())];
+        let p = j.prepare(&Options::default());
+        prop_assume!(p.is_ok(), "not a valid problem");
+        let p = p.unwrap();
+        let mut s = Solver::new(&p, Objective::Minimax);
+        let (bs, bq) = box_around(p.d[posture].sqrt() + offset, t1 - t2, e, f);
+        let Some((r1, r2)) = s.r_ranges(bs, bq) else { return Ok(()) };
+        if s.a_ranges(bs, bq, r1, r2).is_none() {
+            return Ok(());
+        }
+        let Some(c) = s.centred(bs, bq) else { return Ok(()) };
+        let (cs, cq) = (bs.mid(), bq.mid());
+        let mut a = Vec::new();
+        for (u, v) in pts.iter().copied().chain([(0.0, 0.0), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0)]) {
+            let (x, y) = (bs.lo + u * bs.width(), bq.lo + v * bq.width());
+            if !residual::a_values(&p, 0.5 * (x + y), 0.5 * (x - y), &mut a) {
+                continue;
+            }
+            for (i, (ai, (r, w))) in a.iter().zip(c.rows.iter().zip(&c.w)).enumerate() {
+                let lin = r[0] + r[1] * (x - cs) + r[2] * (y - cq);
+                prop_assert!((ai - lin).abs() <= w + 1e-13,
+                    "posture {i}: a = {ai} vs {lin} +- {w} on s {bs:?} q {bq:?} at ({x}, {y})");
+            }
+        }
+    }
+
+    /// The incumbent of a search, local solves included, is feasible by the
+    /// exact test and has the objective reported.
+    #[test]
+    fn the_incumbent_is_feasible(
+        l1 in 25.0..35.0f64,
+        h in [15.0..30.0f64, 4.0..25.0, 15.0..30.0, 4.0..20.0],
+        below in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+        above in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+        noise in [-0.5..0.5f64, -0.5..0.5, -0.5..0.5, -0.5..0.5],
+        lsq in any::<bool>(),
+    ) {
+        let p = noisy(l1, h, below, above, noise);
+        prop_assume!(p.is_some(), "no valid problem");
+        let p = p.unwrap();
+        let obj = if lsq { Objective::LeastSquares } else { Objective::Minimax };
+        if let BnbOutcome::Found(r) = solve(&p, obj, TOL, 2_000, &starts(&p)) {
+            prop_assert!(family::is_feasible(&p, r.r1, r.r2, r.phi));
+            let mut a = Vec::new();
+            prop_assert!(residual::a_values(&p, r.r1, r.r2, &mut a));
+            prop_assert_eq!(residual::objective(&a, r.phi, obj), r.value);
+            prop_assert!(r.lower <= r.value);
         }
     }
 }
