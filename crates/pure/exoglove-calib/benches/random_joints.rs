@@ -2,7 +2,7 @@
 //! optimum: the distribution of [`exoglove_calib::testing::random_joints`].
 //!
 //! ```text
-//! cargo bench -p exoglove-calib --bench random_joints -- [--seed 1] [--n 1000] [--lsq] [--write FILE] [--only NAME] [--probe NAME] [--repeat K]
+//! cargo bench -p exoglove-calib --bench random_joints -- [--seed 1] [--n 1000] [--lsq] [--write FILE] [--only NAME] [--probe NAME] [--repeat K] [--paper]
 //! ```
 //!
 //! Draws the joints, writes them as calibration-file text and reads them
@@ -17,8 +17,10 @@
 
 use exoglove_calib::testing::{calibration_file_text, random_joints};
 use exoglove_calib::{
-    CertificateKind, Method, Objective, Options, calibrate_joint, parse_calibration_file,
+    Bounds, CertificateKind, HParam, JointProblem, Method, Objective, Options, Posture, Relation,
+    calibrate_joint, parse_calibration_file,
 };
+use exoglove_core::Angle;
 use std::time::Instant;
 
 /// CPU time of this thread, ns (`CLOCK_THREAD_CPUTIME_ID`; wall time on a
@@ -59,6 +61,10 @@ fn main() {
         },
         ..Options::default()
     };
+    if args.iter().any(|a| a == "--paper") {
+        paper(&opts);
+        return;
+    }
     if let Some(name) = value("--probe") {
         let j = file
             .joints
@@ -165,5 +171,63 @@ fn main() {
             ),
             None => println!("  {name}: {us:.0} us, error"),
         }
+    }
+}
+
+/// `--paper`: the paper's index PIP and MP joints (as in the `calibrate`
+/// bench), each calibrated 200 times, with the median CPU time per call.
+fn paper(opts: &Options) {
+    let joint =
+        |name: &str, l1: f64, p: &[(f64, f64)], bounds: Bounds, rels: &[(HParam, HParam)]| {
+            JointProblem {
+                name: name.into(),
+                l1_mm: l1,
+                postures: p
+                    .iter()
+                    .map(|&(t, a)| Posture {
+                        theta: Angle::from_deg(t),
+                        alpha_samples: vec![Angle::from_deg(a)],
+                    })
+                    .collect(),
+                bounds,
+                relations: rels
+                    .iter()
+                    .map(|&(lhs, rhs)| Relation { lhs, rhs })
+                    .collect(),
+                nominal_mm: None,
+            }
+        };
+    let pip = joint(
+        "index.pip",
+        30.0,
+        &[(0.0, 34.43), (30.0, 58.34), (60.0, 81.04), (90.0, 100.01)],
+        Bounds::PAPER_INDEX_PIP,
+        &[(HParam::H1, HParam::H3), (HParam::H2, HParam::H4)],
+    );
+    let mp = joint(
+        "index.mp",
+        35.0,
+        &[(0.0, 60.08), (30.0, 85.41), (60.0, 109.3), (90.0, 128.4)],
+        Bounds::PAPER_INDEX_MP,
+        &[(HParam::H1, HParam::H3), (HParam::H4, HParam::H2)],
+    );
+    for j in [&pip, &mp] {
+        let mut t: Vec<f64> = (0..200)
+            .map(|_| {
+                let c0 = cpu_ns();
+                let _ = calibrate_joint(j, &Method::Optimal, opts);
+                (cpu_ns() - c0) as f64 * 1e-3
+            })
+            .collect();
+        t.sort_by(f64::total_cmp);
+        let c = calibrate_joint(j, &Method::Optimal, opts).expect("the paper joint calibrates");
+        let boxes = c.certificate.map_or(0, |c| c.boxes);
+        println!(
+            "{}: median {:.1} us CPU, {boxes} boxes, E_max {:.9} deg, E_rms {:.9} deg",
+            j.name,
+            pct(&t, 50),
+            c.e_max.deg(),
+            c.e_rms.deg()
+        );
     }
 }

@@ -33,11 +33,12 @@ impl Solver<'_> {
     /// can drop the boxes whose bound is within the tolerance of it sooner.
     /// Nothing here is part of the certificate: every point is checked with
     /// the exact feasible set as any incumbent.
-    pub(super) fn polish(&mut self, (mut hs, mut hq): (f64, f64)) {
+    pub(super) fn polish(&mut self, (mut hs, mut hq): (f64, f64), tol: f64) {
         let Some(mut b) = self.best else {
             return;
         };
         self.polishing = true;
+        let mut shrunk = false;
         for _ in 0..POLISH_STEPS {
             if hs < POLISH_END_MM {
                 break;
@@ -45,18 +46,34 @@ impl Solver<'_> {
             let (cs, cq) = (b.r1 + b.r2, b.r1 - b.r2);
             let s = Interval::new(cs - hs, cs + hs);
             let q = Interval::new(cq - hq, cq + hq);
-            let guess = self.lower_bound(s, q, None).and_then(|bd| bd.guess);
-            let improved = guess.is_some_and(|(x, y)| {
+            let Some(bd) = self.lower_bound(s, q, None) else {
+                hs *= 0.25;
+                hq *= 0.25;
+                continue;
+            };
+            if self.closes(bd.lb, tol) {
+                // Nothing in the region beats the incumbent by the tolerance.
+                break;
+            }
+            // An improvement by a tenth of the tolerance moves the region;
+            // a smaller one is kept but shrinks it.
+            let improved = bd.guess.is_some_and(|(x, y)| {
                 self.in_root(x, y)
                     && self.try_point(x, y).is_some()
-                    && self.best.is_some_and(|n| n.value < b.value)
+                    && self
+                        .best
+                        .is_some_and(|n| self.gap(b.value, n.value) > 0.1 * tol)
             });
-            if improved {
-                b = self.best.unwrap_or(b);
-            } else {
+            if improved && !shrunk {
+                // Walk faster until the model first fails.
+                hs *= 2.0;
+                hq *= 2.0;
+            } else if !improved {
+                shrunk = true;
                 hs *= 0.25;
                 hq *= 0.25;
             }
+            b = self.best.unwrap_or(b);
         }
         self.polishing = false;
     }
@@ -127,6 +144,10 @@ impl Solver<'_> {
         let p = self.p;
         if family::quick_feasible(p, r1, r2, phi0, 1) || family::is_feasible(p, r1, r2, phi0) {
             return Some(phi0);
+        }
+        if self.polishing {
+            // A local solve tries many points: only the closed-form phi.
+            return None;
         }
         // A relation or Eq 7-10 cuts phi0: scan, then refine towards phi0, with
         // the cheap sufficient test, else the exact one (where the family is

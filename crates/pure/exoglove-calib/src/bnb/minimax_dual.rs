@@ -172,8 +172,18 @@ fn model_minimiser(f: &[Piece], half: (f64, f64)) -> Option<(f64, f64)> {
     let (h1, h2) = half;
     let (top, nt) = top_pieces(f);
     let idx = &top[..nt];
+    // The minimum is at least the largest minimum of a piece over the box:
+    // a piece whose maximum over the box is below that never decides it.
+    let floor = f.iter().fold(f64::NEG_INFINITY, |m, p| {
+        m.max(p.c - p.gs.abs() * h1 - p.gq.abs() * h2)
+    });
+    let live: Vec<Piece> = f
+        .iter()
+        .filter(|p| p.c + p.gs.abs() * h1 + p.gq.abs() * h2 >= floor)
+        .copied()
+        .collect();
     let value = |x: f64, y: f64| {
-        f.iter()
+        live.iter()
             .fold(f64::NEG_INFINITY, |m, p| m.max(p.c + p.gs * x + p.gq * y))
     };
     let mut best: Option<(f64, (f64, f64))> = None;

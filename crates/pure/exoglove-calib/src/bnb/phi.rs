@@ -264,6 +264,20 @@ impl Solver<'_> {
         let mut hi = combine(pick(false, c2, k1, r1), pick(false, c3, k2, r2));
         // Each vertex bound holds everywhere too: keep the tightest at the centre.
         for v in &self.vertices {
+            // Only a bound tighter at the centre is linearised.
+            let Some(at) = v.at([k1, k2], 0.0) else {
+                continue;
+            };
+            let cur = if v.upper { hi } else { lo };
+            if cur.is_some_and(|h| {
+                if v.upper {
+                    at >= h.value
+                } else {
+                    at <= h.value
+                }
+            }) {
+                continue;
+            }
             let Some(l) = v.linear([k1, k2], [r1, r2]) else {
                 continue;
             };

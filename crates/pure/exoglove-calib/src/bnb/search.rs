@@ -84,7 +84,7 @@ struct Queue {
 impl Solver<'_> {
     /// The gap between an upper value `u` and a lower bound `l`, in the
     /// metric of the tolerance (E_max, or the RMS error).
-    fn gap(&self, u: f64, l: f64) -> f64 {
+    pub(super) fn gap(&self, u: f64, l: f64) -> f64 {
         match self.obj {
             Objective::Minimax => u - l,
             Objective::LeastSquares => (u / self.n).sqrt() - (l.max(0.0) / self.n).sqrt(),
@@ -92,7 +92,7 @@ impl Solver<'_> {
     }
 
     /// Whether the incumbent is within `tol` of the bound `lb`.
-    fn closes(&self, lb: f64, tol: f64) -> bool {
+    pub(super) fn closes(&self, lb: f64, tol: f64) -> bool {
         self.best.is_some_and(|b| self.gap(b.value, lb) <= tol)
     }
 
@@ -104,7 +104,7 @@ impl Solver<'_> {
             }
         }
         let mut queue = self.root_queue();
-        self.polish(FIRST_POLISH_MM);
+        self.polish(FIRST_POLISH_MM, tol);
         while let Some(cell) = queue.heap.pop() {
             let floor = cell.lb.min(queue.dropped_floor);
             if self.closes(floor, tol) {
@@ -176,7 +176,7 @@ impl Solver<'_> {
         if after != before && self.polishes < MAX_POLISHES {
             // A new incumbent: solve locally from it.
             self.polishes += 1;
-            self.polish((s.half_width(), q.half_width()));
+            self.polish((s.half_width(), q.half_width()), tol);
         }
         if self.closes(bd.lb, tol) {
             queue.dropped_floor = queue.dropped_floor.min(bd.lb);
