@@ -11,12 +11,13 @@
 //!   the boxes on these joints. An interval bound on slices of the box along
 //!   `s` took MP minimax from 71 to 57 boxes at 32 slices, for 30% more
 //!   instructions, so it was not kept.
-//! * Random noisy joints (the generator of the property tests): a median of
-//!   about 100 boxes; where a bound and a relation pin the family together,
-//!   up to about 3 000 boxes for least squares and 1 500 for minimax, at
-//!   about 40 us per box (mostly the incumbent's `phi` search with the exact
-//!   feasibility test). One such joint in 1 000 still runs to the 50 000-box
-//!   budget (gap 1.2e-5 deg, 2 s).
+//! * Random noisy joints (`random_joints` bench, seeds 1-3): a median of
+//!   about 120 boxes and at most about 400 per joint that branch and bound
+//!   closes, every one of them proven. Before the chord form at the reach
+//!   limit, the vertex bounds and the local solve, joints whose 90 deg
+//!   posture is nearly straight at the optimum took 1 000-9 000 boxes
+//!   (first-order bounds), and one joint in 1 000 ran to the 50 000-box budget.
+//!   `random_joints -- --paper` times the joints of this bench by CPU time.
 //! * The Lagrange remainder of the centred form is about four times
 //!   narrower than the mean-value one.
 //! * The solver before the `(s, q)` boxes needed about 14 us per

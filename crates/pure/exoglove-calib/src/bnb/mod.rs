@@ -23,24 +23,46 @@
 //!   intersected), so an interval for every `a_i`. The range of `phi` comes
 //!   from the ends of `I2`, `I3` (exact, from their monotone pieces), narrowed
 //!   by a search over `(beta2, beta3)` cells on which relations and Eqs 7, 8,
-//!   10 are checked in interval arithmetic ([`phi`]). The minimum over `phi`
+//!   10 are checked in interval arithmetic ([`phi`]), and intersected with the
+//!   affine end bounds below taken over the box. The minimum over `phi`
 //!   of the relaxed objective is exact, a valid but first-order bound. The
 //!   second-order bound uses the centred form
 //!   `a_i = a_i(c) + grad a_i(c) . delta + e_i`, `|e_i| <= w_i`, with the
-//!   bound-limited ends of `phi` linearised the same way: for minimax by LP
+//!   ends of `phi` linearised the same way: for minimax by LP
 //!   duality on the affine pieces ([`minimax_dual`]), for least squares by
 //!   Lagrangian duality on the per-residual relaxation
 //!   `sum dist(0, [L_i - w_i, L_i + w_i])^2` ([`lsq_dual`]; valid for any
 //!   multipliers, which come from a small active-set solve).
+//! * **Postures at their reach limit.** Where `|g_i|` comes close to 1 on a
+//!   box the gradient of `a_i = acos g_i - ...` is unbounded and the centred
+//!   form fails; there the row of that posture is the chord form of `acos`
+//!   (between its chord over the range of `g_i` and the parallel tangent,
+//!   `acos` being convex on `[-1, 0]` and concave on `[0, 1]`) composed with
+//!   the centred form of `g_i`, so the other postures keep their
+//!   second-order rows. Random joints whose 90 deg posture is nearly
+//!   straight at the optimum needed thousands of first-order boxes before.
+//! * **Ends of `phi`.** The bound-limited ends (`asin(h1_hi / r1) + ...`)
+//!   and, where a bound and a relation between the sides meet, the vertex
+//!   bounds of [`vertex`] (`asin(h1_hi / r1) + asin(h1_hi / r2)` for `h1` at
+//!   its upper bound with `h3 < h1`, and the like): each holds at every
+//!   feasible point, so the tightest at the box centre is linearised with a
+//!   mean-value remainder, and the relation-limited end is second order too.
 //! * **Pruning.** A box is dropped when a posture is out of reach everywhere in
-//!   it, when no `(beta2, beta3)` cell can be feasible, or when its bound is
-//!   within the tolerance of the incumbent.
+//!   it, when no `(beta2, beta3)` cell can be feasible or the affine end
+//!   bounds cross, or when its bound is within the tolerance of the incumbent.
 //! * **Incumbent** ([`incumbent`]). At the minimiser of the box's affine model
-//!   (else at the box centre), the best `phi` for the bounds is taken and
+//!   (else at the box centre), the best `phi` for the bounds, clipped to the
+//!   vertex bounds at the point (tightened by the margin), is taken and
 //!   checked with the exact feasible set of the family ([`crate::family`]);
-//!   if a relation or Eq 7-10 cuts it, the nearest feasible `phi` is
-//!   searched, with the exact test where the sampled one fails (near a pinned
-//!   family it misses the few feasible members, and the gap could not close).
+//!   where a bound and a relation pin the end that clipped `phi` is feasible
+//!   at once. Otherwise (Eq 7-10 or a relation within a side cut it) the
+//!   nearest feasible `phi` is searched, with the exact test where the
+//!   sampled one fails (near a pinned family it misses the few feasible members).
+//! * **Local solve** ([`Solver::polish`]). From the start points and from
+//!   each new incumbent (a few times per search), trust-region steps on the
+//!   affine model of a small box around the incumbent (the model's minimiser
+//!   over the box, linearised ends of `phi` included) find the optimum
+//!   within the first boxes; the search then only has to prove it.
 //!
 //! Boxes are processed best bound first ([`search`]); the certified gap is
 //! the incumbent minus the smallest bound left (or dropped within tolerance).
@@ -49,37 +71,32 @@
 //! enclosure: ranges of monotone functions at the ends of their monotone
 //! pieces, interval arithmetic ([`interval`]) for products and sums, and
 //! remainders of the centred forms from enclosures of the first and second
-//! derivatives over the whole box; each is widened by an allowance larger
-//! than its rounding error. The dual bounds hold for any multipliers, so the
+//! derivatives over the whole box (the chord form from the convexity of
+//! `acos` on the widened range of `g_i`); each is widened by an allowance
+//! larger than its rounding error. The vertex bounds drop constraints, so
+//! they are relaxations. The dual bounds hold for any multipliers, so the
 //! approximate solves that choose them cannot make them invalid. A box is
 //! only called infeasible when a posture or a constraint provably fails on
-//! all of it. The incumbent is checked with the exact feasible set, so the
-//! reported value is attained.
+//! all of it. The incumbent (local solves included) is checked with the
+//! exact feasible set, so the reported value is attained.
 //!
-//! todo: where a relation (`h1 < h3`, ...) is active at the optimum, the `phi`
-//! enclosure from the cell search is first order, so those joints need many
-//! more boxes than bound-only ones (random noisy joints where a bound and a
-//! relation pin the family together). Linearising the relation-limited end
-//! of `phi` like the bound-limited ends ([`Solver::phi_bounds_linear`]) would
-//! make it second order too; it needs the active vertex of the
-//! `(beta2, beta3)` region with an upper bound valid over the whole box (a
-//! Lagrangian one is not, the region being non-convex). Those endgames also
-//! cost much more per box, mostly in the incumbent's `phi` search with the
-//! exact feasibility test, and a rare such joint still runs to the box budget.
-//! On the `random_joints` bench the slowest joints are of two kinds: a few
-//! hundred boxes at 30-80 us each, nearly all of it the incumbent's exact
-//! feasibility tests along a relation (the feasible `phi` set at a point
-//! has a closed-form boundary, `max over b of b + U(b)` with `U` the
-//! relation-limited end of `beta3`, which would replace the bisection), and
-//! 1 000-2 000 boxes where the incumbent stays far from the optimum for the
-//! first few hundred boxes (1.8 deg against 0.906 on one) while wide boxes
-//! have zero bounds: a local solve on the active set (the binding bound and
-//! relation as equalities, two unknowns left) would give the optimum early.
+//! todo: the `(beta2, beta3)` cell search is now the largest cost per box
+//! (about half of it on the `random_joints` bench), and it still decides
+//! the bound where Eq 8 or a relation within a side limits `phi`: those
+//! ends converge at first order only (three joints of seed 5 of the
+//! `random_joints` bench stay open at the 50 000-box budget, as before; on
+//! one, Eq 8, `r1^2 + r2^2 + 2 r1 r2 sin phi < 4 l1^2`, limits `phi` from
+//! below at the incumbent). A closed-form end for Eq 8 (`phi >= pi - asin(u)`
+//! with `u = (4 l1^2 - r1^2 - r2^2) / (2 r1 r2)` where `phi > 90 deg`),
+//! linearised like the vertex bounds, would be the next thing to try, and
+//! would let the cell search stop early where the affine ends are tight.
 //! todo: wide boxes in `s` get a zero bound (the remainders exceed the
 //! residuals). An interval bound on slices of the box along `s` is tighter
 //! there but cost more than it saved; a relaxation exact in the data term (the
 //! LP of [`crate::lp`] in `(A, B, C)` with the box as constraints) would be
-//! the next thing to try.
+//! the next thing to try. On the paper's MP joint this is about a third of
+//! the boxes, and with the extra work per box (vertex bounds, local solve)
+//! the joint takes slightly longer than before although it needs fewer boxes.
 
 mod bounds;
 mod incumbent;

@@ -195,10 +195,8 @@ proptest! {
 fn max_feasible_phi(p: &Prepared, r1: f64, r2: f64, start: f64) -> Option<f64> {
     let (lo, hi) = (start, core::f64::consts::PI);
     let n = 2000;
-    let phis = (0..=n).map(|k| lo + (hi - lo) * f64::from(k) / f64::from(n));
-    let best = phis
-        .filter(|ph| family::is_feasible(p, r1, r2, *ph))
-        .last()?;
+    let mut phis = (0..=n).map(|k| lo + (hi - lo) * f64::from(k) / f64::from(n));
+    let best = phis.rfind(|ph| family::is_feasible(p, r1, r2, *ph))?;
     let (mut good, mut bad) = (best, best + (hi - lo) / f64::from(n));
     for _ in 0..50 {
         let m = 0.5 * (good + bad);
@@ -378,7 +376,7 @@ proptest! {
             prop_assert!(family::is_feasible(&p, r.r1, r.r2, r.phi));
             let mut a = Vec::new();
             prop_assert!(residual::a_values(&p, r.r1, r.r2, &mut a));
-            prop_assert_eq!(residual::objective(&a, r.phi, obj), r.value);
+            prop_assert!((residual::objective(&a, r.phi, obj) - r.value).abs() <= 1e-15 * (1.0 + r.value));
             prop_assert!(r.lower <= r.value);
         }
     }

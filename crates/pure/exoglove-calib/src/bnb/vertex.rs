@@ -170,7 +170,7 @@ fn cross_term(
     let w = |r: f64| (r * r - c * c).sqrt();
     // u increases in rx and decreases in ry.
     let (ulo, uhi) = (w(jx.lo) / jy.hi, w(jx.hi) / jy.lo);
-    if !(uhi < 1.0 - 1e-9) {
+    if uhi.is_nan() || uhi >= 1.0 - 1e-9 {
         return None;
     }
     // 1 / sqrt(1 - u^2), increasing in u.
