@@ -168,7 +168,7 @@ fn meeting_point(
 /// affine functions over a rectangle is at one of these). The maximum is
 /// taken over every piece. A heuristic (a piece left out may meet the others
 /// elsewhere), for the local solves of [`Solver::polish`].
-fn model_minimiser(f: &[Piece], half: (f64, f64)) -> Option<(f64, f64)> {
+fn model_minimiser(f: &[Piece], half: (f64, f64)) -> Option<((f64, f64), f64)> {
     let (h1, h2) = half;
     let (top, nt) = top_pieces(f);
     let idx = &top[..nt];
@@ -219,7 +219,7 @@ fn model_minimiser(f: &[Piece], half: (f64, f64)) -> Option<(f64, f64)> {
             }
         }
     }
-    best.map(|(_, p)| p)
+    best.map(|(v, p)| (p, v))
 }
 
 impl Solver<'_> {
@@ -244,13 +244,18 @@ impl Solver<'_> {
     ) -> f64 {
         let mut f = core::mem::take(&mut self.pieces);
         fill_pieces(&mut f, c, plo, phi_hi, lin);
+        if self.polishing {
+            // A local solve needs the minimiser; its value (the model's
+            // minimum, up to the pieces left out) only tells it when to stop,
+            // and is no bound of the certificate.
+            let m = model_minimiser(&f, c.half);
+            self.guess = m.map(|(p, _)| p);
+            self.pieces = f;
+            return m.map_or(0.0, |(_, v)| v);
+        }
         let (top, nt) = top_pieces(&f);
         let (best, vertex) = best_dual(&f, &top[..nt], c.half);
-        self.guess = if self.polishing {
-            model_minimiser(&f, c.half)
-        } else {
-            vertex.and_then(|v| meeting_point(&f, v, c.half))
-        };
+        self.guess = vertex.and_then(|v| meeting_point(&f, v, c.half));
         self.pieces = f;
         // The pieces are sums of a few terms below 2 pi: a few ulps each.
         (best.max(0.0) * (1.0 - 1e-9) - 1e-14).max(0.0)
