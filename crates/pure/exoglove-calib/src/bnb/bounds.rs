@@ -4,9 +4,10 @@
 //! and [`super::lsq_dual`] rest on.
 
 use super::interval::{Interval, down, up};
+use super::vertex;
 use super::{MAX_CENTRED, Solver};
 use crate::problem::Objective;
-use core::f64::consts::PI;
+use core::f64::consts::{FRAC_PI_2, PI};
 
 /// Largest ratio of the sides of a box before the longer one is split whatever the bound says.
 const MAX_ASPECT: f64 = 32.0;
@@ -270,22 +271,42 @@ impl Solver<'_> {
         let (r1, r2) = self.r_ranges(s, q)?;
         self.a_ranges(s, q, r1, r2)?;
         let (b2, b3) = self.beta_hulls(r1, r2)?;
-        let lin = self.phi_bounds_linear(s, q, r1, r2);
+        let mut lin = self.phi_bounds_linear(s, q, r1, r2);
         // The affine bounds enclose the ends over the whole box as well.
         let (hs, hq) = (s.half_width(), q.half_width());
         let spread = |l: &Linear| l.ds.abs() * hs + l.dq.abs() * hq + l.rem;
-        let cap = Interval::new(
-            lin.0
-                .map_or(f64::NEG_INFINITY, |l| down(l.value - spread(&l))),
-            lin.1.map_or(f64::INFINITY, |l| up(l.value + spread(&l))),
-        );
+        let cap = |lin: &(Option<Linear>, Option<Linear>)| {
+            Interval::new(
+                lin.0
+                    .map_or(f64::NEG_INFINITY, |l| down(l.value - spread(&l))),
+                lin.1.map_or(f64::INFINITY, |l| up(l.value + spread(&l))),
+            )
+        };
         // A local solve needs the model only: the hulls are enough there.
-        let phi = if self.polishing {
+        let mut phi = if self.polishing {
             b2 + b3
         } else {
             self.grid_phi(r1, r2, b2, b3)?
         }
-        .intersect(cap);
+        .intersect(cap(&lin));
+        // Eq 8 bounds phi from below where it lies above 90 deg on the box
+        // (from above where below): one more affine end, if tighter.
+        let (cs, cq) = (s.mid(), q.mid());
+        let k = [0.5 * (cs + cq), 0.5 * (cs - cq)];
+        let l1 = self.p.l1_mm;
+        if phi.lo >= FRAC_PI_2 {
+            if let Some(l) = vertex::eq8_linear(l1, k, [r1, r2], true)
+                && lin.0.is_none_or(|o| l.value > o.value)
+            {
+                lin.0 = Some(l);
+            }
+        } else if phi.hi <= FRAC_PI_2
+            && let Some(l) = vertex::eq8_linear(l1, k, [r1, r2], false)
+            && lin.1.is_none_or(|o| l.value < o.value)
+        {
+            lin.1 = Some(l);
+        }
+        phi = phi.intersect(cap(&lin));
         if phi.is_empty() {
             return None;
         }

@@ -3,6 +3,7 @@
 
 use super::interval::Interval;
 use super::phi::beta_interval;
+use super::vertex;
 use super::{Incumbent, Solver};
 use crate::family;
 use crate::problem::STRICT_MARGIN_MM;
@@ -116,6 +117,17 @@ impl Solver<'_> {
                     range.lo = range.lo.max(e);
                 }
             }
+        }
+        // Eq 8 (sin phi below u), where the range lies on one side of 90 deg.
+        let (half_pi, l1) = (core::f64::consts::FRAC_PI_2, self.p.l1_mm);
+        if range.lo >= half_pi {
+            if let Some(e) = vertex::eq8_at(l1, r1, r2, true, m) {
+                range.lo = range.lo.max(e);
+            }
+        } else if range.hi <= half_pi
+            && let Some(e) = vertex::eq8_at(l1, r1, r2, false, m)
+        {
+            range.hi = range.hi.min(e);
         }
         if range.is_empty() {
             return None;

@@ -80,16 +80,21 @@
 //! all of it. The incumbent (local solves included) is checked with the
 //! exact feasible set, so the reported value is attained.
 //!
+//! * **Eq 8.** `r1^2 + r2^2 + 2 r1 r2 sin phi < 4 l1^2` is `sin phi < u(r1, r2)`:
+//!   on a box whose `phi` lies above 90 deg it bounds `phi` below by
+//!   `pi - asin u`, below 90 deg above by `asin u`, linearised the same way
+//!   ([`vertex::eq8_linear`]) and used by the incumbent in closed form. Three
+//!   joints of seed 5 of the `random_joints` bench (Eq 8 limiting `phi`)
+//!   ran to the box budget with gaps up to 0.16 deg before.
+//!
 //! todo: the `(beta2, beta3)` cell search is now the largest cost per box
-//! (about half of it on the `random_joints` bench), and it still decides
-//! the bound where Eq 8 or a relation within a side limits `phi`: those
-//! ends converge at first order only (three joints of seed 5 of the
-//! `random_joints` bench stay open at the 50 000-box budget, as before; on
-//! one, Eq 8, `r1^2 + r2^2 + 2 r1 r2 sin phi < 4 l1^2`, limits `phi` from
-//! below at the incumbent). A closed-form end for Eq 8 (`phi >= pi - asin(u)`
-//! with `u = (4 l1^2 - r1^2 - r2^2) / (2 r1 r2)` where `phi > 90 deg`),
-//! linearised like the vertex bounds, would be the next thing to try, and
-//! would let the cell search stop early where the affine ends are tight.
+//! (about half of it on the `random_joints` bench); it still decides the
+//! bound where a relation within a side or Eq 7 or 10 limits `phi`, and it
+//! detects infeasible boxes. Stopping it early where the affine ends are
+//! already tight lost the proof on a joint whose end the cell search alone
+//! bounds well, so it runs in full; an early stop that can tell the two
+//! apart (or a search warm-started from the parent box's cells) would make
+//! each box about twice as cheap.
 //! todo: wide boxes in `s` get a zero bound (the remainders exceed the
 //! residuals). An interval bound on slices of the box along `s` is tighter
 //! there but cost more than it saved; a relaxation exact in the data term (the

@@ -4,6 +4,7 @@
 //! results in [`super::golden`].)
 
 use super::interval::Interval;
+use super::vertex;
 use super::*;
 use crate::family;
 use crate::problem::{Bounds, HParam, JointProblem, Options, Posture, Relation};
@@ -378,6 +379,61 @@ proptest! {
             prop_assert!(residual::a_values(&p, r.r1, r.r2, &mut a));
             prop_assert!((residual::objective(&a, r.phi, obj) - r.value).abs() <= 1e-15 * (1.0 + r.value));
             prop_assert!(r.lower <= r.value);
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    /// The Eq 8 ends hold wherever Eq 8 does (`phi` above 90 deg above the
+    /// lower end, below 90 deg below the upper), and their affine forms with
+    /// the remainder enclose them at points of a box.
+    #[test]
+    fn eq8_ends_hold_and_their_affine_forms_enclose_them(
+        l1 in 25.0..35.0f64,
+        h in [15.0..30.0f64, 4.0..25.0, 15.0..30.0, 4.0..20.0],
+        below in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+        above in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+        grow in 1.0..1.6f64,
+        e in (-0.7..4.0f64, -0.7..4.0f64),
+        f in (0.0..1.0f64, 0.0..1.0f64),
+        pts in proptest::collection::vec((0.0..=1.0f64, 0.0..=1.0f64), 16),
+    ) {
+        prop_assume!(noisy(l1, h, below, above, [0.0; 4]).is_some(), "no valid problem");
+        // Longer links bring Eq 8 closer to binding.
+        let (t1, t2) = (grow * h[0].hypot(h[1]), grow * h[2].hypot(h[3]));
+        let (bs, bq) = box_around(t1 + t2, t1 - t2, e, f);
+        let (cs, cq) = (bs.mid(), bq.mid());
+        let k = [0.5 * (cs + cq), 0.5 * (cs - cq)];
+        let ri = [
+            Interval::new(0.5 * (bs.lo + bq.lo), 0.5 * (bs.hi + bq.hi)),
+            Interval::new(0.5 * (bs.lo - bq.hi), 0.5 * (bs.hi - bq.lo)),
+        ];
+        for (u, w) in pts.iter().copied().chain([(0.0, 0.0), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0)]) {
+            let (x, y) = (bs.lo + u * bs.width(), bq.lo + w * bq.width());
+            let (a, b) = (0.5 * (x + y), 0.5 * (x - y));
+            if !(a > 0.0 && b > 0.0) {
+                continue;
+            }
+            for lower in [true, false] {
+                let Some(end) = vertex::eq8_at(l1, a, b, lower, 0.0) else { continue };
+                for kk in 0..=64 {
+                    let ph = core::f64::consts::PI * f64::from(kk) / 64.0;
+                    // Every feasible point passes Eqs 8 and 9.
+                    if family::eq8_eq9_hold(l1, a, b, ph, 0.0) && (ph >= core::f64::consts::FRAC_PI_2) == lower {
+                        prop_assert!(if lower { ph >= end } else { ph <= end }, "phi {ph} beyond the Eq 8 end {end}");
+                    }
+                }
+                if let Some(l) = vertex::eq8_linear(l1, k, ri, lower) {
+                    let lin = l.value + l.ds * (x - cs) + l.dq * (y - cq);
+                    if lower {
+                        prop_assert!(end >= lin - l.rem - 1e-13, "{end} below {lin} - {}", l.rem);
+                    } else {
+                        prop_assert!(end <= lin + l.rem + 1e-13, "{end} above {lin} + {}", l.rem);
+                    }
+                }
+            }
         }
     }
 }

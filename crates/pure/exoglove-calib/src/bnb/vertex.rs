@@ -199,3 +199,76 @@ fn cross_term(
         (uc.acos(), -gx, gy, rem)
     })
 }
+
+/// `u = (4 l1^2 - r1^2 - r2^2) / (2 r1 r2)`: Eq 8 (`AC` at 90 deg below
+/// `2 l1`) is `sin phi < u`, so where `phi` lies above 90 deg on a box it
+/// is bounded below by `pi - asin(u)`, where it lies below, above by `asin(u)`.
+fn eq8_u(k: f64, r1: f64, r2: f64) -> f64 {
+    (k - r1 * r1 - r2 * r2) / (2.0 * r1 * r2)
+}
+
+/// The bound of Eq 8 on `phi` at `(r1, r2)` (`lower`: `pi - asin(u)`, for
+/// `phi` above 90 deg; else `asin(u)`), with `AC` at 90 deg kept `m` below
+/// `2 l1`; `None` where `u` is outside `(0, 1)` (no bound, or no feasible
+/// `phi` at all, which the exact test finds).
+pub(super) fn eq8_at(l1: f64, r1: f64, r2: f64, lower: bool, m: f64) -> Option<f64> {
+    let two_l1 = 2.0 * l1 - m;
+    let u = eq8_u(two_l1 * two_l1, r1, r2);
+    (u > 0.0 && u < 1.0).then(|| {
+        if lower {
+            core::f64::consts::PI - u.asin()
+        } else {
+            u.asin()
+        }
+    })
+}
+
+/// The Eq 8 bound of [`eq8_at`] (with no margin) on a box, as an affine
+/// function of `delta = (s, q) - centre` with a mean-value remainder (see
+/// [`Vertex::linear`]); `k` the centre in `(r1, r2)`, `ri` the ranges. The
+/// gradient is `d(pi - asin u)/dr1 = (4 l1^2 + r1^2 - r2^2) / (2 r1^2 r2 sqrt(1 - u^2))`
+/// (and likewise for `r2`), each factor monotone on the box while both `r`
+/// stay below `2 l1` (then `u` decreases in both). `None` where `u` leaves
+/// `(0, 1)` or an `r` reaches `2 l1` on the hull of the box and the centre.
+pub(super) fn eq8_linear(l1: f64, k: [f64; 2], ri: [Interval; 2], lower: bool) -> Option<Linear> {
+    let kk = 4.0 * l1 * l1;
+    let (j1, j2) = (ri[0].hull_with(k[0]), ri[1].hull_with(k[1]));
+    if !(j1.lo > 0.0 && j2.lo > 0.0 && j1.hi < 2.0 * l1 && j2.hi < 2.0 * l1) {
+        return None;
+    }
+    let (ulo, uhi) = (eq8_u(kk, j1.hi, j2.hi), eq8_u(kk, j1.lo, j2.lo));
+    if !(ulo > 0.0 && uhi < 1.0 - 1e-9) {
+        return None;
+    }
+    let inv = |u: f64| 1.0 / (1.0 - u * u).sqrt();
+    // |gradient| components: (K + ra^2 - rb^2) / (2 ra^2 rb) / sqrt(1 - u^2), all positive.
+    let comp = |ja: Interval, jb: Interval| {
+        Interval::new(
+            (kk + ja.lo * ja.lo - jb.hi * jb.hi) / (2.0 * ja.hi * ja.hi * jb.hi) * inv(ulo),
+            (kk + ja.hi * ja.hi - jb.lo * jb.lo) / (2.0 * ja.lo * ja.lo * jb.lo) * inv(uhi),
+        )
+    };
+    let (g1r, g2r) = (comp(j1, j2), comp(j2, j1));
+    let uc = eq8_u(kk, k[0], k[1]);
+    let ic = inv(uc);
+    let g1 = (kk + k[0] * k[0] - k[1] * k[1]) / (2.0 * k[0] * k[0] * k[1]) * ic;
+    let g2 = (kk + k[1] * k[1] - k[0] * k[0]) / (2.0 * k[1] * k[1] * k[0]) * ic;
+    let ext = |r: Interval, c: f64| (r.hi - c).max(c - r.lo).max(0.0);
+    let dev = |g: Interval, c: f64| (g.hi - c).max(c - g.lo).max(0.0);
+    let (e1, e2) = (ext(ri[0], k[0]), ext(ri[1], k[1]));
+    let rem = (dev(g1r, g1) * e1 + dev(g2r, g2) * e2) * (1.0 + 1e-9)
+        + 1e-12 * (g1r.hi * e1 + g2r.hi * e2)
+        + 1e-15;
+    // Lower end pi - asin(u) (gradient +g); upper end asin(u) (gradient -g).
+    let (value, d1, d2) = if lower {
+        (core::f64::consts::PI - uc.asin(), g1, g2)
+    } else {
+        (uc.asin(), -g1, -g2)
+    };
+    Some(Linear {
+        value,
+        ds: 0.5 * (d1 + d2),
+        dq: 0.5 * (d1 - d2),
+        rem,
+    })
+}
