@@ -23,24 +23,46 @@
 //!   intersected), so an interval for every `a_i`. The range of `phi` comes
 //!   from the ends of `I2`, `I3` (exact, from their monotone pieces), narrowed
 //!   by a search over `(beta2, beta3)` cells on which relations and Eqs 7, 8,
-//!   10 are checked in interval arithmetic ([`phi`]). The minimum over `phi`
+//!   10 are checked in interval arithmetic ([`phi`]), and intersected with the
+//!   affine end bounds below taken over the box. The minimum over `phi`
 //!   of the relaxed objective is exact, a valid but first-order bound. The
 //!   second-order bound uses the centred form
 //!   `a_i = a_i(c) + grad a_i(c) . delta + e_i`, `|e_i| <= w_i`, with the
-//!   bound-limited ends of `phi` linearised the same way: for minimax by LP
+//!   ends of `phi` linearised the same way: for minimax by LP
 //!   duality on the affine pieces ([`minimax_dual`]), for least squares by
 //!   Lagrangian duality on the per-residual relaxation
 //!   `sum dist(0, [L_i - w_i, L_i + w_i])^2` ([`lsq_dual`]; valid for any
 //!   multipliers, which come from a small active-set solve).
+//! * **Postures at their reach limit.** Where `|g_i|` comes close to 1 on a
+//!   box the gradient of `a_i = acos g_i - ...` is unbounded and the centred
+//!   form fails; there the row of that posture is the chord form of `acos`
+//!   (between its chord over the range of `g_i` and the parallel tangent,
+//!   `acos` being convex on `[-1, 0]` and concave on `[0, 1]`) composed with
+//!   the centred form of `g_i`, so the other postures keep their
+//!   second-order rows. Random joints whose 90 deg posture is nearly
+//!   straight at the optimum needed thousands of first-order boxes before.
+//! * **Ends of `phi`.** The bound-limited ends (`asin(h1_hi / r1) + ...`)
+//!   and, where a bound and a relation between the sides meet, the vertex
+//!   bounds of [`vertex`] (`asin(h1_hi / r1) + asin(h1_hi / r2)` for `h1` at
+//!   its upper bound with `h3 < h1`, and the like): each holds at every
+//!   feasible point, so the tightest at the box centre is linearised with a
+//!   mean-value remainder, and the relation-limited end is second order too.
 //! * **Pruning.** A box is dropped when a posture is out of reach everywhere in
-//!   it, when no `(beta2, beta3)` cell can be feasible, or when its bound is
-//!   within the tolerance of the incumbent.
+//!   it, when no `(beta2, beta3)` cell can be feasible or the affine end
+//!   bounds cross, or when its bound is within the tolerance of the incumbent.
 //! * **Incumbent** ([`incumbent`]). At the minimiser of the box's affine model
-//!   (else at the box centre), the best `phi` for the bounds is taken and
+//!   (else at the box centre), the best `phi` for the bounds, clipped to the
+//!   vertex bounds at the point (tightened by the margin), is taken and
 //!   checked with the exact feasible set of the family ([`crate::family`]);
-//!   if a relation or Eq 7-10 cuts it, the nearest feasible `phi` is
-//!   searched, with the exact test where the sampled one fails (near a pinned
-//!   family it misses the few feasible members, and the gap could not close).
+//!   where a bound and a relation pin the end that clipped `phi` is feasible
+//!   at once. Otherwise (Eq 7-10 or a relation within a side cut it) the
+//!   nearest feasible `phi` is searched, with the exact test where the
+//!   sampled one fails (near a pinned family it misses the few feasible members).
+//! * **Local solve** ([`Solver::polish`]). From the start points and from
+//!   each new incumbent (a few times per search), trust-region steps on the
+//!   affine model of a small box around the incumbent (the model's minimiser
+//!   over the box, linearised ends of `phi` included) find the optimum
+//!   within the first boxes; the search then only has to prove it.
 //!
 //! Boxes are processed best bound first ([`search`]); the certified gap is
 //! the incumbent minus the smallest bound left (or dropped within tolerance).
@@ -49,37 +71,37 @@
 //! enclosure: ranges of monotone functions at the ends of their monotone
 //! pieces, interval arithmetic ([`interval`]) for products and sums, and
 //! remainders of the centred forms from enclosures of the first and second
-//! derivatives over the whole box; each is widened by an allowance larger
-//! than its rounding error. The dual bounds hold for any multipliers, so the
+//! derivatives over the whole box (the chord form from the convexity of
+//! `acos` on the widened range of `g_i`); each is widened by an allowance
+//! larger than its rounding error. The vertex bounds drop constraints, so
+//! they are relaxations. The dual bounds hold for any multipliers, so the
 //! approximate solves that choose them cannot make them invalid. A box is
 //! only called infeasible when a posture or a constraint provably fails on
-//! all of it. The incumbent is checked with the exact feasible set, so the
-//! reported value is attained.
+//! all of it. The incumbent (local solves included) is checked with the
+//! exact feasible set, so the reported value is attained.
 //!
-//! todo: where a relation (`h1 < h3`, ...) is active at the optimum, the `phi`
-//! enclosure from the cell search is first order, so those joints need many
-//! more boxes than bound-only ones (random noisy joints where a bound and a
-//! relation pin the family together). Linearising the relation-limited end
-//! of `phi` like the bound-limited ends ([`Solver::phi_bounds_linear`]) would
-//! make it second order too; it needs the active vertex of the
-//! `(beta2, beta3)` region with an upper bound valid over the whole box (a
-//! Lagrangian one is not, the region being non-convex). Those endgames also
-//! cost much more per box, mostly in the incumbent's `phi` search with the
-//! exact feasibility test, and a rare such joint still runs to the box budget.
-//! On the `random_joints` bench the slowest joints are of two kinds: a few
-//! hundred boxes at 30-80 us each, nearly all of it the incumbent's exact
-//! feasibility tests along a relation (the feasible `phi` set at a point
-//! has a closed-form boundary, `max over b of b + U(b)` with `U` the
-//! relation-limited end of `beta3`, which would replace the bisection), and
-//! 1 000-2 000 boxes where the incumbent stays far from the optimum for the
-//! first few hundred boxes (1.8 deg against 0.906 on one) while wide boxes
-//! have zero bounds: a local solve on the active set (the binding bound and
-//! relation as equalities, two unknowns left) would give the optimum early.
+//! * **Eq 8.** `r1^2 + r2^2 + 2 r1 r2 sin phi < 4 l1^2` is `sin phi < u(r1, r2)`:
+//!   on a box whose `phi` lies above 90 deg it bounds `phi` below by
+//!   `pi - asin u`, below 90 deg above by `asin u`, linearised the same way
+//!   ([`vertex::eq8_linear`]) and used by the incumbent in closed form. Three
+//!   joints of seed 5 of the `random_joints` bench (Eq 8 limiting `phi`)
+//!   ran to the box budget with gaps up to 0.16 deg before.
+//!
+//! todo: the `(beta2, beta3)` cell search is now the largest cost per box
+//! (about half of it on the `random_joints` bench); it still decides the
+//! bound where a relation within a side or Eq 7 or 10 limits `phi`, and it
+//! detects infeasible boxes. Stopping it early where the affine ends are
+//! already tight lost the proof on a joint whose end the cell search alone
+//! bounds well, so it runs in full; an early stop that can tell the two
+//! apart (or a search warm-started from the parent box's cells) would make
+//! each box about twice as cheap.
 //! todo: wide boxes in `s` get a zero bound (the remainders exceed the
 //! residuals). An interval bound on slices of the box along `s` is tighter
 //! there but cost more than it saved; a relaxation exact in the data term (the
 //! LP of [`crate::lp`] in `(A, B, C)` with the box as constraints) would be
-//! the next thing to try.
+//! the next thing to try. On the paper's MP joint this is about a third of
+//! the boxes, and with the extra work per box (vertex bounds, local solve)
+//! the joint takes slightly longer than before although it needs fewer boxes.
 
 mod bounds;
 mod incumbent;
@@ -89,6 +111,7 @@ mod minimax_dual;
 mod phi;
 mod qp;
 mod search;
+mod vertex;
 
 #[cfg(test)]
 mod golden;
@@ -176,6 +199,13 @@ struct Solver<'a> {
     hint: Option<[f64; 3]>,
     /// The cells of the search in [`Solver::phi_end`] (kept for their allocation).
     cells: core::cell::RefCell<std::collections::BinaryHeap<Keyed>>,
+    /// The bounds on the ends of `phi` where a bound and a relation meet.
+    vertices: Vec<vertex::Vertex>,
+    /// Local solves done from new incumbents.
+    polishes: usize,
+    /// In a local solve: the guess of a box is the minimiser of its whole
+    /// affine model (else where the pieces of the best dual meet).
+    polishing: bool,
 }
 
 impl<'a> Solver<'a> {
@@ -199,6 +229,9 @@ impl<'a> Solver<'a> {
             guess: None,
             hint: None,
             cells: Default::default(),
+            vertices: vertex::vertices(p),
+            polishes: 0,
+            polishing: false,
         }
     }
 

@@ -9,6 +9,13 @@ use crate::problem::Objective;
 use core::cmp::Ordering;
 use std::collections::BinaryHeap;
 
+/// The first trust region of the local solve from the start points,
+/// half-sides in `(s, q)`, mm (the residuals change fast along `s`, slowly along `q`).
+const FIRST_POLISH_MM: (f64, f64) = (0.05, 0.5);
+
+/// Local solves ([`Solver::polish`]) per search, from new incumbents.
+const MAX_POLISHES: usize = 6;
+
 /// Boxes narrower than this (mm, on both sides) are not split further.
 const MIN_WIDTH_MM: f64 = 1e-12;
 
@@ -77,7 +84,7 @@ struct Queue {
 impl Solver<'_> {
     /// The gap between an upper value `u` and a lower bound `l`, in the
     /// metric of the tolerance (E_max, or the RMS error).
-    fn gap(&self, u: f64, l: f64) -> f64 {
+    pub(super) fn gap(&self, u: f64, l: f64) -> f64 {
         match self.obj {
             Objective::Minimax => u - l,
             Objective::LeastSquares => (u / self.n).sqrt() - (l.max(0.0) / self.n).sqrt(),
@@ -85,7 +92,7 @@ impl Solver<'_> {
     }
 
     /// Whether the incumbent is within `tol` of the bound `lb`.
-    fn closes(&self, lb: f64, tol: f64) -> bool {
+    pub(super) fn closes(&self, lb: f64, tol: f64) -> bool {
         self.best.is_some_and(|b| self.gap(b.value, lb) <= tol)
     }
 
@@ -97,6 +104,7 @@ impl Solver<'_> {
             }
         }
         let mut queue = self.root_queue();
+        self.polish(FIRST_POLISH_MM, tol);
         while let Some(cell) = queue.heap.pop() {
             let floor = cell.lb.min(queue.dropped_floor);
             if self.closes(floor, tol) {
@@ -153,6 +161,7 @@ impl Solver<'_> {
         let Some(bd) = self.lower_bound(s, q, hint) else {
             return;
         };
+        let before = self.best.map(|b| b.value);
         if self.best.is_none_or(|b| bd.lb < b.value) {
             // The model's minimiser first; the centre if there is none or
             // it is not feasible (each try may search phi along a relation).
@@ -162,6 +171,12 @@ impl Solver<'_> {
             if !tried {
                 self.try_centre(s, q);
             }
+        }
+        let after = self.best.map(|b| b.value);
+        if after != before && self.polishes < MAX_POLISHES {
+            // A new incumbent: solve locally from it.
+            self.polishes += 1;
+            self.polish((s.half_width(), q.half_width()), tol);
         }
         if self.closes(bd.lb, tol) {
             queue.dropped_floor = queue.dropped_floor.min(bd.lb);
