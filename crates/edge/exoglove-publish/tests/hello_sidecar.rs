@@ -308,12 +308,13 @@ fn a_rewrite_is_atomic_a_reader_sees_the_old_hello_or_the_new_never_part() {
     assert!(reads >= 10, "the reader hardly ran: {reads} reads");
     assert!(seen_a > 0 && seen_b > 0, "saw a {seen_a}, b {seen_b} times");
     assert!(std::fs::metadata(&side).unwrap().len() > 300_000);
-    // Only the recording, its sidecar and its history of hellos (the hello
-    // changed): every temporary file was renamed.
+    // Only the recording and its sidecar: every temporary file was renamed,
+    // and no history of hellos was begun (no row was recorded with any of
+    // them but the last).
     let mut names: Vec<String> = std::fs::read_dir(dir.path())
         .unwrap()
         .map(|e| e.unwrap().file_name().into_string().unwrap())
         .collect();
     names.sort();
-    assert_eq!(names, ["r.csv", "r.csv.hello.json", "r.csv.hellos.jsonl"]);
+    assert_eq!(names, ["r.csv", "r.csv.hello.json"]);
 }
