@@ -78,6 +78,15 @@ impl Stream {
             .cloned()
     }
 
+    /// `f` of the samples so far, without copying them (a loop that looks
+    /// at the stream often would otherwise spend its time cloning it).
+    fn with<R>(&self, f: impl FnOnce(&[Value]) -> R) -> R {
+        f(&self
+            .samples
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner))
+    }
+
     fn snapshot(&self) -> Vec<Value> {
         self.samples
             .lock()
@@ -318,39 +327,56 @@ fn commanded_force_once() -> Result<(), String> {
                 .as_str()
                 .is_some_and(|r| r.contains("Stop is latched"))
             {
-                return Err(format!("the host latched a Stop: {a}"));
+                let log = err
+                    .lock()
+                    .unwrap_or_else(std::sync::PoisonError::into_inner)
+                    .iter()
+                    .rev()
+                    .take(12)
+                    .rev()
+                    .cloned()
+                    .collect::<Vec<_>>()
+                    .join("\n");
+                return Err(format!(
+                    "the host latched a Stop: {a}\nthe run's last lines:\n{log}"
+                ));
             }
             continue;
         }
         let expires_us = f(&a["expires_us"]);
         let sent_us = expires_us - ttl_us;
-        let samples = stream.snapshot();
-        let run: Vec<&Value> = samples
-            .iter()
-            .filter(|s| {
-                let t = f(&s["device_time_us"]);
-                t > sent_us - 700_000.0 && t <= sent_us
-            })
-            .collect();
-        let client = run
-            .iter()
-            .all(|s| s["force"]["joint_mode"][pip] == "client");
-        if run.len() > 300 && client {
-            let steady: Vec<f64> = run
+        // The last 700 ms of device time before this command, read from the
+        // end of the stream in place.
+        let found = stream.with(|samples| {
+            let run: Vec<&Value> = samples
+                .iter()
+                .rev()
+                .take_while(|s| f(&s["device_time_us"]) > sent_us - 700_000.0)
+                .filter(|s| f(&s["device_time_us"]) <= sent_us)
+                .collect();
+            let client = run
+                .iter()
+                .all(|s| s["force"]["joint_mode"][pip] == "client");
+            if run.len() <= 300 || !client {
+                return None;
+            }
+            let mut steady: Vec<f64> = run
                 .iter()
                 .filter(|s| f(&s["device_time_us"]) > sent_us - 300_000.0)
                 .map(|s| f(&s["forces_n"][pip]))
                 .collect();
+            steady.reverse();
             // Steady state: the force has stopped changing over the last
             // 300 ms of device time (on a loaded machine the loop may take
             // longer to settle; that is not what this test measures).
             let half = steady.len() / 2;
             let mean_of = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-            if steady.len() > 100
-                && (mean_of(&steady[..half]) - mean_of(&steady[half..])).abs() < 0.005
-            {
-                break (expires_us, steady, samples);
-            }
+            (steady.len() > 100
+                && (mean_of(&steady[..half]) - mean_of(&steady[half..])).abs() < 0.005)
+                .then_some(steady)
+        });
+        if let Some(steady) = found {
+            break (expires_us, steady, stream.latest().unwrap());
         }
     };
     assert!(steady.len() > 100, "{} steady samples", steady.len());
@@ -359,7 +385,7 @@ fn commanded_force_once() -> Result<(), String> {
         (mean - 3.0).abs() <= 0.03,
         "index.pip's force sensor reads {mean:.4} N in steady state, commanded 3 N"
     );
-    let s = samples.last().unwrap();
+    let s = &samples;
     assert_eq!(s["force"]["joint_mode"][pip], "client", "{s}");
     assert_eq!(s["force"]["mode"], "active", "{s}");
     assert!(s["force"]["holder"].as_str().unwrap().contains("e2e"));
