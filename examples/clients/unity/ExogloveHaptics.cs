@@ -9,7 +9,8 @@
 // command is a lease (ttlMs, default 100 ms): stop calling and the force ends by itself; the
 // component releases the glove when it is disabled or the application quits.
 //
-// NOT COMPILED IN CI, NOT TESTED INSIDE UNITY (CI has neither Unity nor a C# compiler).
+// Compiled by Mono against stand-in UnityEngine types (test-stubs/) and run against a live simulated
+// glove by the test command (crates/edge/exoglove-cli/tests/unity_haptics.rs); not tested inside Unity.
 //
 // Threading: sends go out from the caller's thread (UdpClient.Send does not block on a local
 // socket); a background thread reads the answers and keeps the latest one and counters under a lock.

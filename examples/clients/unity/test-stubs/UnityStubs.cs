@@ -77,6 +77,7 @@ namespace UnityEngine
     {
         public const float Rad2Deg = 57.29578f;
         public const float Deg2Rad = 0.01745329f;
+        public static int Clamp(int value, int min, int max) { return value < min ? min : value > max ? max : value; }
     }
 
     public static class Debug
