@@ -7,9 +7,9 @@
 // Transform to its exoglove joint name (index.mp, index.pip, index.dip, middle.*, thumb.pip,
 // thumb.dip) and the local axis it flexes about, and press Play.
 //
-// NOT COMPILED IN CI, NOT TESTED INSIDE UNITY. CI has neither Unity nor a C# compiler. With Mono's
-// compiler installed (`apt-get install mono-mcs`), `cargo test -p exoglove-cli --test clients --
-// --ignored` compiles this file against the stand-in UnityEngine types of
+// NOT TESTED INSIDE UNITY. The test command installs Mono's compiler (`apt-get install mono-mcs`)
+// and runs `cargo test -p exoglove-cli --test clients --test unity_skeleton -- --ignored`, which
+// compiles this file against the stand-in UnityEngine types of
 // test-stubs/UnityStubs.cs and runs its parser, its receive thread and its bone rotation against a
 // real `exoglove replay`. Unity's own behaviour (the Inspector, the player loop, IL2CPP) is not
 // exercised by that.
