@@ -96,7 +96,7 @@ impl HapticsHub {
     }
 
     /// Runs `f` on the state (the force loop's side).
-    pub(crate) fn with<R>(&self, f: impl FnOnce(&mut Haptics) -> R) -> Option<R> {
+    pub fn with<R>(&self, f: impl FnOnce(&mut Haptics) -> R) -> Option<R> {
         self.lock().as_mut().map(f)
     }
 }
