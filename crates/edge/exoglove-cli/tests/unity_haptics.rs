@@ -93,7 +93,7 @@ fn unity_haptics_component_claims_sends_force_and_torque_and_releases() {
     let (mut addr, mut token, mut connected) = (String::new(), String::new(), false);
     let t0 = Instant::now();
     let mut line = String::new();
-    while !(connected && !token.is_empty()) {
+    while !connected || token.is_empty() {
         assert!(t0.elapsed() < Duration::from_secs(300), "no haptics line");
         line.clear();
         if err.read_line(&mut line).unwrap() == 0 {
