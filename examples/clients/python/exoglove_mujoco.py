@@ -38,7 +38,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from exoglove_wall import Haptics  # noqa: E402
+from exoglove_wall import Haptics, last_sample  # noqa: E402
 
 JOINTS = ("mp", "pip", "dip")
 # Capsule radii of the phalanges, mm (an adult index finger).
@@ -217,14 +217,7 @@ def main(argv=None):
             except socket.timeout:
                 h.poll()
                 continue
-            sample = None
-            for line in data.decode("utf-8", "replace").splitlines():
-                try:
-                    m = json.loads(line)
-                except ValueError:
-                    continue
-                if m.get("type") == "sample":
-                    sample = m
+            sample = last_sample(data)
             for a in h.poll():
                 if a.get("ack") == claim_id:
                     claimed = bool(a.get("ok"))

@@ -52,6 +52,19 @@ def wall_force_n(theta_deg, wall_deg, k_n_per_deg, max_n):
     return min(k_n_per_deg * pen, max_n)
 
 
+def last_sample(data):
+    """The last ``sample`` message of one stream datagram (JSON lines), or None."""
+    sample = None
+    for line in data.decode("utf-8", "replace").splitlines():
+        try:
+            m = json.loads(line)
+        except ValueError:
+            continue
+        if m.get("type") == "sample":
+            sample = m
+    return sample
+
+
 class Haptics:
     def __init__(self, addr, token):
         host, port = addr.rsplit(":", 1)
@@ -140,14 +153,7 @@ def main(argv=None):
             except socket.timeout:
                 h.poll()
                 continue
-            sample = None
-            for line in data.decode("utf-8", "replace").splitlines():
-                try:
-                    m = json.loads(line)
-                except ValueError:
-                    continue
-                if m.get("type") == "sample":
-                    sample = m
+            sample = last_sample(data)
             for a in h.poll():
                 if a.get("ack") == claim_id:
                     claimed = bool(a.get("ok"))
