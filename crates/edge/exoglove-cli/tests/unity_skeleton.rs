@@ -31,6 +31,8 @@ static class Harness
         while (DateTime.UtcNow < deadline && !(rx.TryGetLatest(out s) && s.Skeleton.Count == 26))
             Thread.Sleep(5);
         if (s == null || s.Skeleton.Count != 26) { Console.WriteLine("NONE"); return 1; }
+        // Stopped first, so no newer sample arrives between ApplyPose and the read below.
+        rx.StopReceiver();
         rx.ApplyPose();
         // ApplyPose read the newest sample; print that one's pose and the rig's.
         rx.TryGetLatest(out s);
@@ -38,7 +40,6 @@ static class Harness
         Console.WriteLine("XR {0} {1} {2} {3} {4} {5} {6} {7}", R(p.X), R(p.Y), R(p.Z), R(p.Qx), R(p.Qy), R(p.Qz), R(p.Qw), s.SkeletonHandedness);
         Console.WriteLine("RIG {0} {1} {2} {3} {4} {5} {6}", R(tip.localPosition.x), R(tip.localPosition.y), R(tip.localPosition.z),
             R(tip.localRotation.x), R(tip.localRotation.y), R(tip.localRotation.z), R(tip.localRotation.w));
-        rx.StopReceiver();
         return 0;
     }
 }
