@@ -16,9 +16,15 @@ path, exoglove = sys.argv[1], sys.argv[2]
 n = int(sys.argv[3]) if len(sys.argv) > 3 else 10
 joints = tomllib.load(open(path, "rb"))["joint"]
 
-t0 = time.perf_counter()
-out = subprocess.run([exoglove, "calibrate", path, "--json"], capture_output=True, check=True).stdout
-ours_s = time.perf_counter() - t0
+# exoglove on the whole file, timed 7 times (the median is used: one run is a
+# tenth of a second, which this kind of shared machine stretches at random).
+walls = []
+for _ in range(7):
+    t0 = time.perf_counter()
+    out = subprocess.run([exoglove, "calibrate", path, "--json"], capture_output=True, check=True).stdout
+    walls.append(time.perf_counter() - t0)
+walls.sort()
+ours_s = walls[len(walls) // 2]
 ours = {j["name"]: j for j in json.loads(out)["joints"]}
 per_joint_ours = ours_s / len(joints)
 
@@ -39,7 +45,8 @@ for j in joints[:n]:
     worst = max(worst, mine - e)
     print(f"{j['name']}: scipy E_max {e:.6f} deg (violation {violation(r.x, l1, rel):.1e}, "
           f"{r.nfev} evaluations, {dt:.2f} s); exoglove {mine:.6f} deg")
-print(f"exoglove calibrate: {len(joints)} joints in {ours_s:.3f} s wall, {per_joint_ours * 1e6:.0f} us per joint")
+print(f"exoglove calibrate: {len(joints)} joints in {ours_s:.3f} s wall (median of 7, "
+      f"{walls[0]:.3f}-{walls[-1]:.3f} s), {per_joint_ours * 1e6:.0f} us per joint")
 print(f"scipy differential_evolution: {n} joints, {de_s / n:.2f} s per joint")
 print(f"ratio: {de_s / n / per_joint_ours:.0f} times the time per joint; "
       f"exoglove above scipy by at most {max(worst, 0.0):.2e} deg")

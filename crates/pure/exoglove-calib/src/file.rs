@@ -183,6 +183,19 @@ struct FileDto {
     joint: Vec<toml::Value>,
 }
 
+/// The whole file decoded in one pass: the fast path, taken when the file is
+/// valid (decoding through [`FileDto`] costs about twice as much on a file of
+/// a thousand joints). Any error is reported through [`FileDto`], so that it
+/// names the joint.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TypedFileDto {
+    #[serde(default)]
+    phalanx: Option<PhalanxDto>,
+    #[serde(default)]
+    joint: Vec<JointDto>,
+}
+
 /// `[phalanx]`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -262,15 +275,99 @@ fn claims_a_finger(name: &str) -> bool {
 /// Decodes and checks the text of a calibration file (see the module
 /// documentation for the format and what is checked).
 pub fn parse_calibration_file(text: &str) -> Result<CalibrationFile, CalibError> {
+    let fast = decode_table_by_table(text).or_else(|| {
+        toml::from_str::<TypedFileDto>(text)
+            .ok()
+            .map(|f| (f.phalanx, f.joint))
+    });
+    let (phalanx, dtos) = match fast {
+        Some(decoded) => decoded,
+        None => decode_joint_by_joint(text)?,
+    };
+    let phalanx = phalanx_rule(phalanx)?;
+    if dtos.is_empty() {
+        return Err(CalibError::NoJoints);
+    }
+    let mut joints: Vec<FileJoint> = Vec::with_capacity(dtos.len());
+    let mut names = std::collections::HashSet::with_capacity(dtos.len());
+    for (index, dto) in dtos.into_iter().enumerate() {
+        let hand = JointName::parse(&dto.name);
+        if hand.is_none() && claims_a_finger(&dto.name) {
+            return Err(CalibError::BadJointName {
+                index,
+                name: dto.name,
+            });
+        }
+        if !names.insert(dto.name.clone()) {
+            return Err(CalibError::DuplicateJoint {
+                index,
+                name: dto.name,
+            });
+        }
+        let joint = convert(dto, hand, &joints)?;
+        joints.push(joint);
+    }
+    Ok(CalibrationFile { joints, phalanx })
+}
+
+/// What comes before the first `[[joint]]` line: `joint` must not be
+/// there at all (a `joint = [...]` array there makes the whole file invalid).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct HeadDto {
+    #[serde(default)]
+    phalanx: Option<PhalanxDto>,
+    joint: Option<serde::de::IgnoredAny>,
+}
+
+/// The fast path of [`parse_calibration_file`]: the text cut before every
+/// line that is exactly `[[joint]]`, each piece decoded on its own. A valid
+/// file decodes to the same joints as in one piece, and several times faster:
+/// the one-piece decoder holds the tokens of the whole file at once, and the
+/// fresh memory that takes cost more than the decoding. `None` when a piece
+/// does not decode, or the pieces are not a valid file together (the caller
+/// then decodes the whole text, which also reports the error): a cut inside
+/// a multi-line string leaves an unterminated string, and `[phalanx]` given
+/// twice is a duplicate.
+fn decode_table_by_table(text: &str) -> Option<(Option<PhalanxDto>, Vec<JointDto>)> {
+    let mut cuts = Vec::new();
+    let mut at = 0;
+    for line in text.split_inclusive('\n') {
+        if line.trim_end() == "[[joint]]" {
+            cuts.push(at);
+        }
+        at += line.len();
+    }
+    let first = *cuts.first()?;
+    cuts.push(text.len());
+    let head: HeadDto = toml::from_str(&text[..first]).ok()?;
+    if head.joint.is_some() {
+        return None;
+    }
+    let mut phalanx = head.phalanx;
+    let mut joints = Vec::with_capacity(cuts.len() - 1);
+    for piece in cuts.windows(2) {
+        let part: TypedFileDto = toml::from_str(&text[piece[0]..piece[1]]).ok()?;
+        if let Some(p) = part.phalanx {
+            if phalanx.is_some() {
+                return None;
+            }
+            phalanx = Some(p);
+        }
+        joints.extend(part.joint);
+    }
+    Some((phalanx, joints))
+}
+
+/// The slow path of [`parse_calibration_file`]: the file as TOML values,
+/// then each joint table on its own, so that an error names the joint (its
+/// index, and its name where it has one).
+fn decode_joint_by_joint(text: &str) -> Result<(Option<PhalanxDto>, Vec<JointDto>), CalibError> {
     let file: FileDto = toml::from_str(text).map_err(|e| CalibError::FileSyntax {
         line: e.span().map(|s| line_of(text, s.start)),
         message: one_line(e.message()),
     })?;
-    let phalanx = phalanx_rule(file.phalanx)?;
-    if file.joint.is_empty() {
-        return Err(CalibError::NoJoints);
-    }
-    let mut joints: Vec<FileJoint> = Vec::with_capacity(file.joint.len());
+    let mut dtos = Vec::with_capacity(file.joint.len());
     for (index, value) in file.joint.into_iter().enumerate() {
         let name = value
             .get("name")
@@ -284,23 +381,9 @@ pub fn parse_calibration_file(text: &str) -> Result<CalibrationFile, CalibError>
                     name,
                     message: one_line(e.message()),
                 })?;
-        let hand = JointName::parse(&dto.name);
-        if hand.is_none() && claims_a_finger(&dto.name) {
-            return Err(CalibError::BadJointName {
-                index,
-                name: dto.name,
-            });
-        }
-        if joints.iter().any(|j| j.problem.name == dto.name) {
-            return Err(CalibError::DuplicateJoint {
-                index,
-                name: dto.name,
-            });
-        }
-        let joint = convert(dto, hand, &joints)?;
-        joints.push(joint);
+        dtos.push(dto);
     }
-    Ok(CalibrationFile { joints, phalanx })
+    Ok((file.phalanx, dtos))
 }
 
 fn phalanx_rule(dto: Option<PhalanxDto>) -> Result<PhalanxRule, CalibError> {
@@ -453,6 +536,117 @@ posture = [ { theta_deg = 0.0, alpha_deg = [34.43] }, { theta_deg = 30.0, alpha_
             matches!(&e, CalibError::BadJointTable { index: 0, name: Some(n), .. } if n == "index.pip"),
             "{e:?}"
         );
+    }
+
+    #[test]
+    fn the_one_pass_decoding_equals_the_joint_by_joint_one() {
+        let text = format!(
+            "[phalanx]\nbase_mm = 1.5\n\n{}",
+            crate::testing::calibration_file_text(&crate::testing::random_joints(3, 40))
+        );
+        let one: TypedFileDto = toml::from_str(&text).unwrap();
+        let (phalanx, joints) = decode_joint_by_joint(&text).unwrap();
+        assert_eq!(format!("{:?}", one.phalanx), format!("{phalanx:?}"));
+        assert_eq!(one.joint.len(), 40);
+        assert_eq!(format!("{:?}", one.joint), format!("{joints:?}"));
+        let (phalanx, joints) = decode_table_by_table(&text).unwrap();
+        assert_eq!(format!("{:?}", one.phalanx), format!("{phalanx:?}"));
+        assert_eq!(format!("{:?}", one.joint), format!("{joints:?}"));
+        // [phalanx] after the joints belongs to the file, as in one piece.
+        let (head, tail) = text.split_at(text.find("[[joint]]").unwrap());
+        let moved = format!("{tail}\n{head}");
+        let (phalanx, _) = decode_table_by_table(&moved).unwrap();
+        assert_eq!(format!("{:?}", one.phalanx), format!("{phalanx:?}"));
+        // A file the one pass refuses is reported joint by joint.
+        let bad = text.replace("name = \"j7.pip\"", "name = \"j7.pip\"\nfoo = 1");
+        assert!(toml::from_str::<TypedFileDto>(&bad).is_err());
+        assert!(matches!(
+            parse_calibration_file(&bad),
+            Err(CalibError::BadJointTable { index: 7, name: Some(n), .. }) if n == "j7.pip"
+        ));
+    }
+
+    /// Lines that can change how a file splits into `[[joint]]` pieces.
+    const AWKWARD: &[&str] = &[
+        "[[joint]]",
+        "[[joint]]  ",
+        "  [[joint]]",
+        "[phalanx]",
+        "base_mm = 1.5",
+        "dip_to_pip_ratio = 0.9",
+        "joint = []",
+        "name = \"\"\"",
+        "\"\"\"",
+        "'''",
+        "x = '''",
+        "[joint.extra]",
+        "[[joint.chain]]",
+        "# [[joint]]",
+        "",
+    ];
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 256, ..Default::default() })]
+        /// Whatever lines are inserted into a valid file, the pieces decode
+        /// only where the whole text does, and to the same joints.
+        #[test]
+        fn pieces_decode_as_the_whole_text_does(
+            inserts in proptest::collection::vec((0usize..200, 0usize..AWKWARD.len()), 0..6)
+        ) {
+            let base = crate::testing::calibration_file_text(&crate::testing::random_joints(5, 4));
+            let mut lines: Vec<&str> = base.lines().collect();
+            for (at, k) in inserts {
+                let at = at % (lines.len() + 1);
+                lines.insert(at, AWKWARD[k]);
+            }
+            let text = lines.join("\n");
+            if let Some((phalanx, joints)) = decode_table_by_table(&text) {
+                let whole = toml::from_str::<TypedFileDto>(&text);
+                proptest::prop_assert!(whole.is_ok(), "the pieces decode, the whole does not:\n{}", text);
+                let whole = whole.unwrap();
+                proptest::prop_assert_eq!(format!("{:?}", whole.phalanx), format!("{phalanx:?}"));
+                proptest::prop_assert_eq!(format!("{:?}", whole.joint), format!("{joints:?}"));
+            }
+        }
+    }
+
+    #[test]
+    fn files_the_pieces_would_misread_are_decoded_in_one_piece() {
+        // A `[[joint]]` line inside a multi-line string is text, not a table.
+        let text = PIP.replace(
+            "l1_mm = 30.0",
+            "l1_mm = 30.0\nnote = \"\"\"\n[[joint]]\n\"\"\"",
+        );
+        assert!(decode_table_by_table(&text).is_none());
+        let e = parse_calibration_file(&text).unwrap_err();
+        assert!(
+            matches!(&e, CalibError::BadJointTable { index: 0, .. }),
+            "{e:?}"
+        );
+        // `[phalanx]` twice, in different pieces, is a duplicate.
+        let twice = format!("[phalanx]\nbase_mm = 1.0\n{PIP}\n[phalanx]\nbase_mm = 2.0\n{PIP}");
+        assert!(decode_table_by_table(&twice).is_none());
+        assert!(matches!(
+            parse_calibration_file(&twice),
+            Err(CalibError::FileSyntax { .. })
+        ));
+        // A `joint` array before the tables makes the file invalid.
+        let array = format!("joint = []\n{PIP}");
+        assert!(decode_table_by_table(&array).is_none());
+        assert!(matches!(
+            parse_calibration_file(&array),
+            Err(CalibError::FileSyntax { .. })
+        ));
+        // Line ends and trailing spaces do not matter; indented headers stay in
+        // the piece before, which then holds two joints.
+        let crlf = format!(
+            "{PIP}\n  [[joint]]  \n{}",
+            &PIP.replace("index.pip", "middle.pip")[11..]
+        )
+        .replace('\n', "\r\n");
+        let f = parse_calibration_file(&crlf).unwrap();
+        assert_eq!(f.joints.len(), 2);
+        assert_eq!(decode_table_by_table(&crlf).unwrap().1.len(), 2);
     }
 
     #[test]

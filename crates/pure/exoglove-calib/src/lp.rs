@@ -58,13 +58,22 @@ enum Region {
     Low,
 }
 
-struct Rows {
+/// The buffers of [`rows`] and [`feasible_point`], reused by the ~40 steps
+/// of one bisection (allocating them per step cost a sixth of the fit).
+#[derive(Default)]
+struct Scratch {
+    lower: Vec<(f64, f64, f64)>,
+    upper: Vec<(f64, f64, f64)>,
+    /// The half-planes `a x + b y <= c` in `(B, C)`.
     cons: Vec<(f64, f64, f64)>,
-    /// Rows with both a valid lower and upper constraint (else A is free on a side).
-    paired: bool,
+    poly: Vec<(f64, f64)>,
+    next: Vec<(f64, f64)>,
+    side: Vec<f64>,
 }
 
-fn rows(p: &Prepared, eps: f64, region: Region, tmin: f64, tmax: f64) -> Rows {
+/// Fills `w.cons` with the rows of `region` at `eps`; returns whether every
+/// row had both a valid lower and upper constraint (else A is free on a side).
+fn rows(p: &Prepared, eps: f64, region: Region, tmin: f64, tmax: f64, w: &mut Scratch) -> bool {
     let (pa, pb) = match region {
         Region::Window => (tmax + eps, tmin - eps + PI),
         Region::High => (tmax - eps, tmax + eps),
@@ -73,8 +82,9 @@ fn rows(p: &Prepared, eps: f64, region: Region, tmin: f64, tmax: f64) -> Rows {
     // Lower row i (A <= d_i - B cos(t_i - eps) - C sin(t_i - eps)) is valid when
     // theta_i - eps >= phi - pi for every phi in the region, upper row j
     // (A >= d_j - B cos(t_j + eps) - C sin(t_j + eps)) when theta_j + eps <= phi.
-    let mut lower: Vec<(f64, f64, f64)> = Vec::with_capacity(p.t.len() + 1);
-    let mut upper: Vec<(f64, f64, f64)> = Vec::with_capacity(p.t.len() + 1);
+    let (lower, upper) = (&mut w.lower, &mut w.upper);
+    lower.clear();
+    upper.clear();
     for (t, d) in p.t.iter().zip(&p.d) {
         if t - eps >= pb - PI - 1e-15 {
             let (s, c) = (t - eps).sin_cos();
@@ -102,9 +112,10 @@ fn rows(p: &Prepared, eps: f64, region: Region, tmin: f64, tmax: f64) -> Rows {
             }
         }
     }
-    let mut cons = Vec::with_capacity(lower.len() * upper.len() + 6);
-    for &(cl, sl, di) in &lower {
-        for &(cu, su, dj) in &upper {
+    let cons = &mut w.cons;
+    cons.clear();
+    for &(cl, sl, di) in lower.iter() {
+        for &(cu, su, dj) in upper.iter() {
             cons.push((cl - cu, sl - su, di - dj));
         }
     }
@@ -116,24 +127,34 @@ fn rows(p: &Prepared, eps: f64, region: Region, tmin: f64, tmax: f64) -> Rows {
     cons.push((-1.0, 0.0, BC_BOX_MM2));
     cons.push((0.0, 1.0, BC_BOX_MM2));
     cons.push((0.0, -1.0, BC_BOX_MM2));
-    Rows { cons, paired }
+    paired
 }
 
-/// A point of `{a x + b y <= c}` (bounded by the box), or `None` if empty:
-/// the box is clipped by each half-plane in turn (a convex polygon stays
-/// convex), and the average of the remaining vertices is returned.
-fn feasible_point(cons: &[(f64, f64, f64)]) -> Option<(f64, f64)> {
+/// A point of `{a x + b y <= c}` for the half-planes in `w.cons` (bounded
+/// by the box), or `None` if empty: the box is clipped by each half-plane in
+/// turn (a convex polygon stays convex), and the average of the remaining
+/// vertices is returned.
+fn feasible_point(w: &mut Scratch) -> Option<(f64, f64)> {
     let m = BC_BOX_MM2;
-    let mut poly: Vec<(f64, f64)> = vec![(-m, -m), (m, -m), (m, m), (-m, m)];
-    let mut next: Vec<(f64, f64)> = Vec::with_capacity(16);
-    for &(a, b, c) in cons {
+    let Scratch {
+        cons,
+        poly,
+        next,
+        side: sides,
+        ..
+    } = w;
+    poly.clear();
+    poly.extend([(-m, -m), (m, -m), (m, m), (-m, m)]);
+    for &(a, b, c) in cons.iter() {
         let tol = 1e-12 * (a.abs() + b.abs()) * m.min(1e4) + 1e-12 * c.abs();
-        let side = |p: (f64, f64)| a * p.0 + b * p.1 - c - tol;
+        sides.clear();
+        sides.extend(poly.iter().map(|p| a * p.0 + b * p.1 - c - tol));
         next.clear();
         let n = poly.len();
         for k in 0..n {
-            let (p, q) = (poly[k], poly[(k + 1) % n]);
-            let (sp, sq) = (side(p), side(q));
+            let k1 = if k + 1 == n { 0 } else { k + 1 };
+            let (p, q) = (poly[k], poly[k1]);
+            let (sp, sq) = (sides[k], sides[k1]);
             if sp <= 0.0 {
                 next.push(p);
             }
@@ -142,7 +163,7 @@ fn feasible_point(cons: &[(f64, f64, f64)]) -> Option<(f64, f64)> {
                 next.push((p.0 + f * (q.0 - p.0), p.1 + f * (q.1 - p.1)));
             }
         }
-        core::mem::swap(&mut poly, &mut next);
+        core::mem::swap(poly, next);
         if poly.is_empty() {
             return None;
         }
@@ -164,15 +185,16 @@ pub(crate) fn unconstrained_minimax(p: &Prepared) -> Option<LpResult> {
     if cap <= 0.0 {
         return None;
     }
-    let feas = |eps: f64| {
-        let r = rows(p, eps, Region::Window, tmin, tmax);
-        feasible_point(&r.cons)
+    let mut w = Scratch::default();
+    let feas = |eps: f64, w: &mut Scratch| {
+        rows(p, eps, Region::Window, tmin, tmax, w);
+        feasible_point(w)
     };
     // Invariant: W(lo) infeasible (or lo = 0), W(hi) feasible.
     let mut lo = 0.0;
     let mut hi = 1e-3_f64.min(cap);
     let mut best = loop {
-        if let Some(v) = feas(hi) {
+        if let Some(v) = feas(hi, &mut w) {
             break v;
         }
         if hi >= cap {
@@ -183,7 +205,7 @@ pub(crate) fn unconstrained_minimax(p: &Prepared) -> Option<LpResult> {
     };
     while hi - lo > 1e-11 {
         let mid = 0.5 * (lo + hi);
-        match feas(mid) {
+        match feas(mid, &mut w) {
             Some(v) => {
                 hi = mid;
                 best = v;
@@ -221,13 +243,11 @@ pub(crate) fn unconstrained_minimax(p: &Prepared) -> Option<LpResult> {
     let lower = if lo <= 0.0 {
         0.0
     } else {
-        let high = rows(p, lo, Region::High, tmin, tmax);
-        let low = rows(p, lo, Region::Low, tmin, tmax);
-        let proven = feas(lo).is_none()
-            && high.paired
-            && low.paired
-            && feasible_point(&high.cons).is_none()
-            && feasible_point(&low.cons).is_none();
+        let proven = feas(lo, &mut w).is_none()
+            && rows(p, lo, Region::High, tmin, tmax, &mut w)
+            && feasible_point(&mut w).is_none()
+            && rows(p, lo, Region::Low, tmin, tmax, &mut w)
+            && feasible_point(&mut w).is_none();
         if proven { lo } else { 0.0 }
     };
     Some(LpResult {

@@ -120,7 +120,7 @@ mod tests;
 
 use crate::problem::{Objective, Prepared};
 use interval::Interval;
-use phi::Keyed;
+use phi::CellQueue;
 
 /// Result of the branch and bound.
 #[derive(Debug, Clone, Copy)]
@@ -198,7 +198,7 @@ struct Solver<'a> {
     /// next box (the parent's minimiser, `(s, q, phi)`); set to this box's.
     hint: Option<[f64; 3]>,
     /// The cells of the search in [`Solver::phi_end`] (kept for their allocation).
-    cells: core::cell::RefCell<std::collections::BinaryHeap<Keyed>>,
+    cells: core::cell::RefCell<CellQueue>,
     /// The bounds on the ends of `phi` where a bound and a relation meet.
     vertices: Vec<vertex::Vertex>,
     /// Local solves done from new incumbents.

@@ -164,14 +164,14 @@ impl BetaCell {
     }
 }
 
-/// A cell with its key, ordered by the key (the queue of [`Solver::phi_end`]
-/// pops the largest).
+/// A cell's key and its index in [`CellQueue::cells`], ordered by the key
+/// alone (the queue of [`Solver::phi_end`] pops the largest).
 #[derive(Debug, Clone, Copy)]
-pub(super) struct Keyed(BetaCell, f64);
+pub(super) struct Keyed(f64, usize);
 
 impl PartialEq for Keyed {
     fn eq(&self, o: &Self) -> bool {
-        self.1.total_cmp(&o.1).is_eq()
+        self.0.total_cmp(&o.0).is_eq()
     }
 }
 impl Eq for Keyed {}
@@ -182,7 +182,39 @@ impl PartialOrd for Keyed {
 }
 impl Ord for Keyed {
     fn cmp(&self, o: &Self) -> core::cmp::Ordering {
-        self.1.total_cmp(&o.1)
+        self.0.total_cmp(&o.0)
+    }
+}
+
+/// The queue of the cell search: the heap holds keys and indices, the cells
+/// stay where they were pushed (a heap of whole cells moved 100 bytes per
+/// step of every sift).
+#[derive(Debug, Default)]
+pub(super) struct CellQueue {
+    heap: std::collections::BinaryHeap<Keyed>,
+    cells: Vec<BetaCell>,
+}
+
+impl CellQueue {
+    fn clear(&mut self) {
+        self.heap.clear();
+        self.cells.clear();
+    }
+
+    fn push(&mut self, c: BetaCell, key: f64) {
+        self.heap.push(Keyed(key, self.cells.len()));
+        self.cells.push(c);
+    }
+
+    /// The cell with the largest key, and the key.
+    fn pop(&mut self) -> Option<(BetaCell, f64)> {
+        let Keyed(key, i) = self.heap.pop()?;
+        Some((self.cells[i], key))
+    }
+
+    /// The largest key left.
+    fn peek_key(&self) -> Option<f64> {
+        self.heap.peek().map(|k| k.0)
     }
 }
 
@@ -349,11 +381,11 @@ impl Solver<'_> {
         }
         let mut cells = core::mem::take(&mut *self.cells.borrow_mut());
         cells.clear();
-        cells.push(Keyed(root, root.key(upper)));
+        cells.push(root, root.key(upper));
         let mut end = None;
         for _ in 0..PHI_END_STEPS {
             // The cell with the best bound.
-            let Some(Keyed(c, bound)) = cells.pop() else {
+            let Some((c, bound)) = cells.pop() else {
                 break;
             };
             let st = self.cell(r1, r2, &c);
@@ -365,11 +397,11 @@ impl Solver<'_> {
                 break;
             }
             for half in c.halves() {
-                cells.push(Keyed(half, half.key(upper)));
+                cells.push(half, half.key(upper));
             }
         }
         // Budget spent: the best remaining bound is still valid.
-        let end = end.or_else(|| cells.peek().map(|c| c.1).filter(|b| b.is_finite()));
+        let end = end.or_else(|| cells.peek_key().filter(|b| b.is_finite()));
         *self.cells.borrow_mut() = cells;
         end.map(sign)
     }
