@@ -13,7 +13,18 @@ pub fn line(text: &str) -> anyhow::Result<()> {
     }
 }
 
-/// Pretty JSON of `value` on stdout.
+/// Pretty JSON of `value` and a newline on stdout, written as it is
+/// serialised (a 1000-joint calibration is 2 MB; building it as one string
+/// first took longer than writing it). A closed pipe is not an error.
 pub fn json<T: serde::Serialize>(value: &T) -> anyhow::Result<()> {
-    line(&serde_json::to_string_pretty(value)?)
+    let mut out = std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
+    match serde_json::to_writer_pretty(&mut out, value) {
+        Err(e) if e.io_error_kind() == Some(std::io::ErrorKind::BrokenPipe) => return Ok(()),
+        Err(e) => return Err(e.into()),
+        Ok(()) => {}
+    }
+    match writeln!(out).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+        _ => Ok(()),
+    }
 }

@@ -58,7 +58,8 @@ def test_the_mujoco_finger_feels_its_sphere_through_the_glove(sim_run):
     # The run calibrates the simulated glove first; generous deadline.
     addr, token = haptics_line(run, timeout_s=300)
     out = subprocess.run([sys.executable, str(CLIENT), "--stream-port", str(port), "--haptics", addr,
-                          "--duration", "8", "--hello-timeout-s", "60"],
+                          "--until-contacts", "20", "--duration", "200",
+                          "--hello-timeout-s", "60"],
                          env=dict(os.environ, EXOGLOVE_TOKEN=token),
                          capture_output=True, text=True, timeout=240)
     assert out.returncode == 0, out.stdout + out.stderr + run.output()
@@ -66,9 +67,10 @@ def test_the_mujoco_finger_feels_its_sphere_through_the_glove(sim_run):
     # Its finger has the hello's phalanx lengths (the glove's, not defaults).
     lengths = summary["phalanx_mm"]
     assert set(lengths) == {"mp", "pip", "dip"} and all(5 < v < 80 for v in lengths.values()), summary
-    # The open-close script flexes past the sphere: contacts, torque commands
-    # the glove accepted, and nothing refused.
-    assert summary["poses"] > 10 and summary["contact_poses"] > 0, summary
+    # The open-close script flexes past the sphere: contacts (it stops at 20,
+    # long before the deadline), torque commands the glove accepted, and
+    # nothing refused.
+    assert summary["contact_poses"] >= 20 and summary["poses"] >= 20, summary
     assert max(summary["peak_torque_nmm"].values()) > 0.0, summary
     assert summary["accepted"] > 10 and summary["refused"] == 0, summary
     assert summary["released"] is True, summary

@@ -16,21 +16,27 @@ path, exoglove = sys.argv[1], sys.argv[2]
 n = int(sys.argv[3]) if len(sys.argv) > 3 else 10
 joints = tomllib.load(open(path, "rb"))["joint"]
 
-# exoglove on the whole file, timed 7 times (the median is used: one run is a
-# tenth of a second, which this kind of shared machine stretches at random).
-walls = []
-for _ in range(7):
+
+def run_exoglove():
+    """One run of exoglove on the whole file: (wall s, stdout)."""
     t0 = time.perf_counter()
     out = subprocess.run([exoglove, "calibrate", path, "--json"], capture_output=True, check=True).stdout
-    walls.append(time.perf_counter() - t0)
-walls.sort()
-ours_s = walls[len(walls) // 2]
+    return time.perf_counter() - t0, out
+
+
+# exoglove on the whole file is timed before every scipy joint and once more
+# at the end, and its median is used: this kind of shared machine changes
+# speed by half from minute to minute, and interleaving exposes both to the
+# same minutes.
+wall, out = run_exoglove()
+walls = [wall]
 ours = {j["name"]: j for j in json.loads(out)["joints"]}
-per_joint_ours = ours_s / len(joints)
 
 idx = {"h1": 0, "h2": 1, "h3": 2, "h4": 3}
 de_s, worst = 0.0, 0.0
-for j in joints[:n]:
+for k, j in enumerate(joints[:n]):
+    if k > 0:
+        walls.append(run_exoglove()[0])
     l1 = j["l1_mm"]
     post = [(p["theta_deg"], p["alpha_deg"][0]) for p in j["posture"]]
     bounds = [tuple(j["bounds_mm"][f"h{k + 1}"]) for k in range(4)]
@@ -45,7 +51,11 @@ for j in joints[:n]:
     worst = max(worst, mine - e)
     print(f"{j['name']}: scipy E_max {e:.6f} deg (violation {violation(r.x, l1, rel):.1e}, "
           f"{r.nfev} evaluations, {dt:.2f} s); exoglove {mine:.6f} deg")
-print(f"exoglove calibrate: {len(joints)} joints in {ours_s:.3f} s wall (median of 7, "
+walls.append(run_exoglove()[0])
+walls.sort()
+ours_s = walls[len(walls) // 2]
+per_joint_ours = ours_s / len(joints)
+print(f"exoglove calibrate: {len(joints)} joints in {ours_s:.3f} s wall (median of {len(walls)} runs, "
       f"{walls[0]:.3f}-{walls[-1]:.3f} s), {per_joint_ours * 1e6:.0f} us per joint")
 print(f"scipy differential_evolution: {n} joints, {de_s / n:.2f} s per joint")
 print(f"ratio: {de_s / n / per_joint_ours:.0f} times the time per joint; "

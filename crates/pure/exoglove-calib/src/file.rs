@@ -275,7 +275,17 @@ fn claims_a_finger(name: &str) -> bool {
 /// Decodes and checks the text of a calibration file (see the module
 /// documentation for the format and what is checked).
 pub fn parse_calibration_file(text: &str) -> Result<CalibrationFile, CalibError> {
-    let fast = decode_table_by_table(text).or_else(|| {
+    parse_calibration_file_on(text, 1)
+}
+
+/// [`parse_calibration_file`], decoding the joint tables on up to `threads`
+/// threads (capped at 16; files of a few hundred joints use fewer). The
+/// result, and the error of an invalid file, are the same for any number.
+pub fn parse_calibration_file_on(
+    text: &str,
+    threads: usize,
+) -> Result<CalibrationFile, CalibError> {
+    let fast = decode_table_by_table(text, threads).or_else(|| {
         toml::from_str::<TypedFileDto>(text)
             .ok()
             .map(|f| (f.phalanx, f.joint))
@@ -329,7 +339,10 @@ struct HeadDto {
 /// then decodes the whole text, which also reports the error): a cut inside
 /// a multi-line string leaves an unterminated string, and `[phalanx]` given
 /// twice is a duplicate.
-fn decode_table_by_table(text: &str) -> Option<(Option<PhalanxDto>, Vec<JointDto>)> {
+fn decode_table_by_table(
+    text: &str,
+    threads: usize,
+) -> Option<(Option<PhalanxDto>, Vec<JointDto>)> {
     let mut cuts = Vec::new();
     let mut at = 0;
     for line in text.split_inclusive('\n') {
@@ -344,10 +357,40 @@ fn decode_table_by_table(text: &str) -> Option<(Option<PhalanxDto>, Vec<JointDto
     if head.joint.is_some() {
         return None;
     }
+    let pieces: Vec<&str> = cuts.windows(2).map(|w| &text[w[0]..w[1]]).collect();
+    let decode = |run: &[&str]| -> Option<Vec<TypedFileDto>> {
+        run.iter().map(|piece| toml::from_str(piece).ok()).collect()
+    };
+    // Contiguous runs of pieces, one per thread, joined in file order: the
+    // result does not depend on the number of threads.
+    let run_len = pieces.len().div_ceil(threads.clamp(1, MAX_DECODE_THREADS));
+    let decoded: Vec<TypedFileDto> = if run_len >= pieces.len() || run_len < MIN_PIECES_PER_THREAD {
+        decode(&pieces)?
+    } else {
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = pieces
+                .chunks(run_len)
+                .map(|run| {
+                    std::thread::Builder::new()
+                        .spawn_scoped(scope, move || decode(run))
+                        .map_err(|_| run)
+                })
+                .collect();
+            let mut all = Vec::with_capacity(pieces.len());
+            for h in handles {
+                let part = match h {
+                    Ok(h) => h.join().ok().flatten(),
+                    // No thread to be had: decode that run here.
+                    Err(run) => decode(run),
+                };
+                all.extend(part?);
+            }
+            Some(all)
+        })?
+    };
     let mut phalanx = head.phalanx;
-    let mut joints = Vec::with_capacity(cuts.len() - 1);
-    for piece in cuts.windows(2) {
-        let part: TypedFileDto = toml::from_str(&text[piece[0]..piece[1]]).ok()?;
+    let mut joints = Vec::with_capacity(decoded.len());
+    for part in decoded {
         if let Some(p) = part.phalanx {
             if phalanx.is_some() {
                 return None;
@@ -358,6 +401,13 @@ fn decode_table_by_table(text: &str) -> Option<(Option<PhalanxDto>, Vec<JointDto
     }
     Some((phalanx, joints))
 }
+
+/// Threads [`parse_calibration_file_on`] uses at most.
+const MAX_DECODE_THREADS: usize = 16;
+
+/// Runs shorter than this are decoded on the calling thread: a joint takes
+/// about 20 us to decode, so a shorter run gains less than a millisecond.
+const MIN_PIECES_PER_THREAD: usize = 100;
 
 /// The slow path of [`parse_calibration_file`]: the file as TOML values,
 /// then each joint table on its own, so that an error names the joint (its
@@ -549,13 +599,27 @@ posture = [ { theta_deg = 0.0, alpha_deg = [34.43] }, { theta_deg = 30.0, alpha_
         assert_eq!(format!("{:?}", one.phalanx), format!("{phalanx:?}"));
         assert_eq!(one.joint.len(), 40);
         assert_eq!(format!("{:?}", one.joint), format!("{joints:?}"));
-        let (phalanx, joints) = decode_table_by_table(&text).unwrap();
+        let (phalanx, joints) = decode_table_by_table(&text, 1).unwrap();
         assert_eq!(format!("{:?}", one.phalanx), format!("{phalanx:?}"));
         assert_eq!(format!("{:?}", one.joint), format!("{joints:?}"));
+        // On threads (runs of 100 joints and more), in file order.
+        let big = crate::testing::calibration_file_text(&crate::testing::random_joints(3, 450));
+        let one_thread = format!("{:?}", decode_table_by_table(&big, 1).unwrap().1);
+        for threads in [2, 3, 4, 64] {
+            let (_, joints) = decode_table_by_table(&big, threads).unwrap();
+            assert_eq!(joints.len(), 450);
+            assert_eq!(format!("{joints:?}"), one_thread, "{threads} threads");
+        }
+        let bad = big.replace("name = \"j400.pip\"", "name = \"j400.pip\"\nfoo = 1");
+        assert!(decode_table_by_table(&bad, 4).is_none());
+        assert!(matches!(
+            parse_calibration_file_on(&bad, 4),
+            Err(CalibError::BadJointTable { index: 400, .. })
+        ));
         // [phalanx] after the joints belongs to the file, as in one piece.
         let (head, tail) = text.split_at(text.find("[[joint]]").unwrap());
         let moved = format!("{tail}\n{head}");
-        let (phalanx, _) = decode_table_by_table(&moved).unwrap();
+        let (phalanx, _) = decode_table_by_table(&moved, 1).unwrap();
         assert_eq!(format!("{:?}", one.phalanx), format!("{phalanx:?}"));
         // A file the one pass refuses is reported joint by joint.
         let bad = text.replace("name = \"j7.pip\"", "name = \"j7.pip\"\nfoo = 1");
@@ -600,7 +664,7 @@ posture = [ { theta_deg = 0.0, alpha_deg = [34.43] }, { theta_deg = 30.0, alpha_
                 lines.insert(at, AWKWARD[k]);
             }
             let text = lines.join("\n");
-            if let Some((phalanx, joints)) = decode_table_by_table(&text) {
+            if let Some((phalanx, joints)) = decode_table_by_table(&text, 1) {
                 let whole = toml::from_str::<TypedFileDto>(&text);
                 proptest::prop_assert!(whole.is_ok(), "the pieces decode, the whole does not:\n{}", text);
                 let whole = whole.unwrap();
@@ -617,7 +681,7 @@ posture = [ { theta_deg = 0.0, alpha_deg = [34.43] }, { theta_deg = 30.0, alpha_
             "l1_mm = 30.0",
             "l1_mm = 30.0\nnote = \"\"\"\n[[joint]]\n\"\"\"",
         );
-        assert!(decode_table_by_table(&text).is_none());
+        assert!(decode_table_by_table(&text, 1).is_none());
         let e = parse_calibration_file(&text).unwrap_err();
         assert!(
             matches!(&e, CalibError::BadJointTable { index: 0, .. }),
@@ -625,14 +689,14 @@ posture = [ { theta_deg = 0.0, alpha_deg = [34.43] }, { theta_deg = 30.0, alpha_
         );
         // `[phalanx]` twice, in different pieces, is a duplicate.
         let twice = format!("[phalanx]\nbase_mm = 1.0\n{PIP}\n[phalanx]\nbase_mm = 2.0\n{PIP}");
-        assert!(decode_table_by_table(&twice).is_none());
+        assert!(decode_table_by_table(&twice, 1).is_none());
         assert!(matches!(
             parse_calibration_file(&twice),
             Err(CalibError::FileSyntax { .. })
         ));
         // A `joint` array before the tables makes the file invalid.
         let array = format!("joint = []\n{PIP}");
-        assert!(decode_table_by_table(&array).is_none());
+        assert!(decode_table_by_table(&array, 1).is_none());
         assert!(matches!(
             parse_calibration_file(&array),
             Err(CalibError::FileSyntax { .. })
@@ -646,7 +710,7 @@ posture = [ { theta_deg = 0.0, alpha_deg = [34.43] }, { theta_deg = 30.0, alpha_
         .replace('\n', "\r\n");
         let f = parse_calibration_file(&crlf).unwrap();
         assert_eq!(f.joints.len(), 2);
-        assert_eq!(decode_table_by_table(&crlf).unwrap().1.len(), 2);
+        assert_eq!(decode_table_by_table(&crlf, 1).unwrap().1.len(), 2);
     }
 
     #[test]

@@ -8,7 +8,7 @@
 
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
-use exoglove_calib::file::parse_calibration_file;
+use exoglove_calib::file::parse_calibration_file_on;
 use exoglove_calib::finger::Phalanges;
 use exoglove_calib::{GaOptions, JointCalibration, MapOptions, Method, Objective, Options};
 use exoglove_core::{Angle, Finger};
@@ -129,8 +129,9 @@ pub struct CalibrateArgs {
     /// Machine-readable output (unit-suffixed keys).
     #[arg(long)]
     pub json: bool,
-    /// Joints calibrated at once (default: one per core); the results are
-    /// the same for any number, only the per-joint times change.
+    /// Threads for decoding the file and calibrating its joints (default:
+    /// one per core); the results are the same for any number, only the
+    /// per-joint times change.
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
 }
@@ -269,7 +270,13 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
     };
     let text =
         std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
-    let parsed = parse_calibration_file(&text).with_context(|| file.display().to_string())?;
+    let threads = match args.threads {
+        Some(0) => anyhow::bail!("--threads must be at least 1, got 0"),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, usize::from),
+    };
+    let parsed =
+        parse_calibration_file_on(&text, threads).with_context(|| file.display().to_string())?;
     let objective = match args.objective {
         ObjectiveArg::Minimax => Objective::Minimax,
         ObjectiveArg::Lsq => Objective::LeastSquares,
@@ -299,11 +306,6 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
         MethodArg::Map => Method::Map(noise(args)),
     };
 
-    let threads = match args.threads {
-        Some(0) => anyhow::bail!("--threads must be at least 1, got 0"),
-        Some(n) => n,
-        None => std::thread::available_parallelism().map_or(1, usize::from),
-    };
     let solved = calibrate_all(&parsed.joints, &method, &options, threads)?;
     let mut calibrated: Vec<JointCalibration> = Vec::with_capacity(solved.len());
     let mut solve_us: Vec<u64> = Vec::with_capacity(solved.len());
