@@ -14,7 +14,8 @@ contacts exert about each hinge (``qfrc_constraint``, N m) is sent as that
 joint's ``torque`` command (N mm, resisting flexion), which exoglove turns
 into a tendon force through the joint's calibrated linkage. Joints without
 contact get a brake release (zero force, and it keeps the claim alive). On
-exit (``--duration``, Ctrl-C, SIGTERM) it releases the glove::
+exit (``--duration``, ``--until-contacts``, Ctrl-C, SIGTERM) it releases the
+glove::
 
     exoglove run --device sim --force-feedback --udp-out 127.0.0.1:9001 --haptics-in 127.0.0.1:9010
     python3 exoglove_mujoco.py --stream-port 9001 --haptics 127.0.0.1:9010 --token TOKEN
@@ -65,6 +66,8 @@ def parse_args(argv):
     p.add_argument("--hello-timeout-s", type=float, default=10.0,
                    help="how long to wait for the stream's hello")
     p.add_argument("--duration", type=float, help="seconds, then release and exit")
+    p.add_argument("--until-contacts", type=int,
+                   help="release and exit once this many poses have touched the object")
     p.add_argument("--name", default="mujoco-finger")
     return p.parse_args(argv)
 
@@ -240,6 +243,8 @@ def main(argv=None):
             torques, ncon = finger.resisting_torques_nmm([joints[n]["theta_rad"] for n in names])
             poses += 1
             contact_poses += ncon > 0
+            if args.until_contacts is not None and contact_poses >= args.until_contacts:
+                stop["now"] = True
             for n, t in zip(names, torques):
                 t = min(t, args.max_torque_nmm)
                 if t > 0.0:
