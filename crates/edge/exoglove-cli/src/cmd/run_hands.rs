@@ -16,6 +16,7 @@
 use super::run::RunArgs;
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use exoglove_device::DeviceSpec;
 use exoglove_glove::{GloveDescription, Handedness};
 use exoglove_live::ProfileStore;
 use exoglove_live::haptics::{HapticsHub, HapticsListener, Wire};
@@ -75,13 +76,17 @@ impl std::fmt::Debug for HandRun {
 /// its control.
 pub struct HandSlot {
     hand: &'static str,
+    /// Whether the hand's device is the simulator, known from its entry
+    /// before its control exists (the dashboard asks at once).
+    simulated: bool,
     control: OnceLock<Arc<dyn Control>>,
 }
 
 impl HandSlot {
-    fn new(hand: &'static str) -> HandSlot {
+    fn new(hand: &'static str, simulated: bool) -> HandSlot {
         HandSlot {
             hand,
+            simulated,
             control: OnceLock::new(),
         }
     }
@@ -130,7 +135,7 @@ impl Control for HandSlot {
         }
     }
     fn simulated(&self) -> bool {
-        self.get().is_ok_and(|c| c.simulated())
+        self.control.get().map_or(self.simulated, |c| c.simulated())
     }
     fn pause_force_feedback(&self, for_s: f64) -> Result<(), String> {
         self.get()?.pause_force_feedback(for_s)
@@ -251,7 +256,13 @@ fn shared_dashboard(
     let hub = Hub::new();
     let slots: Vec<Arc<HandSlot>> = hands
         .iter()
-        .map(|h| Arc::new(HandSlot::new(hand_name(h.hand))))
+        .map(|h| {
+            let sim = h
+                .device
+                .parse::<DeviceSpec>()
+                .is_ok_and(|d| d == DeviceSpec::Sim);
+            Arc::new(HandSlot::new(hand_name(h.hand), sim))
+        })
         .collect();
     let controls = slots
         .iter()
@@ -441,4 +452,23 @@ pub fn store(args: &RunArgs) -> Result<ProfileStore> {
 /// The streams' joint-name prefix: the hand, in a two-glove run.
 pub fn prefix(args: &RunArgs) -> Option<&'static str> {
     args.hands.this_hand.map(hand_name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_starting_hand_says_whether_its_glove_is_simulated() {
+        // Before the hand's control exists, its entry decides: the
+        // dashboard asks at once, to offer the wizard's unattended mode.
+        assert!(HandSlot::new("left", true).simulated());
+        assert!(!HandSlot::new("right", false).simulated());
+        assert!(
+            HandSlot::new("left", true)
+                .stop()
+                .unwrap_err()
+                .contains("left hand is still starting")
+        );
+    }
 }
