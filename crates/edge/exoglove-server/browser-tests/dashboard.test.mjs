@@ -876,6 +876,21 @@ test('two gloves: the dashboard shows both hands\' joints, force state and skele
       for (const id of ['hand-card', 'wizard-card', 'force-card']) {
         assert.equal(await page.locator(`#${id} h2 .hand-badge`).textContent(), 'left hand', id);
       }
+      // Picking the other hand (calibrated before it was shown) is no
+      // recalibration: the design view draws no "before" curve; back on the
+      // left hand, a "before" curve can only be the left hand's own
+      // geometry before its calibration, never the right hand's.
+      await page.locator('#hands-pick button[data-hand="right"]').click();
+      await page.waitForFunction(() => window.exogloveHands.hands.selected === 'right' && window.exoglove.state.hello);
+      const [left, right] = await page.evaluate(() => ['left', 'right'].map((x) =>
+        JSON.stringify(window.exogloveHands.hands.by[x].hello.joints.find((j) => j.name.endsWith('index.pip')).h_mm)));
+      assert.notEqual(left, right, 'the two simulated hands calibrate to different geometries');
+      assert.equal(await page.evaluate(() => design.prevCurve), null, 'after picking the right hand');
+      assert.equal(await page.locator('#design-prev-legend').isHidden(), true);
+      await page.locator('#hands-pick button[data-hand="left"]').click();
+      await page.waitForFunction(() => window.exogloveHands.hands.selected === 'left' && window.exoglove.state.hello);
+      const before = await page.evaluate(() => { const p = design.prev[designKey('index.pip')]; return p ? JSON.stringify(p.h) : null; });
+      assert.notEqual(before, right, 'the left hand\'s "before" curve is not the right hand\'s geometry');
       // The page's requests name the picked hand (with the token); from
       // outside the page, one naming no hand is refused naming the hands,
       // and one without the token is refused.

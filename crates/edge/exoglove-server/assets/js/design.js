@@ -70,8 +70,8 @@ const DESIGN_TABLE_DEG = [0, 15, 30, 45, 60, 75, 90];
 const design = {
   joint: null,            // joint analysed
   names: '',              // hello's joint names the select was built for
-  geom: {},               // joint -> {h, l1} as of the last hello
-  prev: {},               // joint -> {h, l1} before the last recalibration
+  geom: {},               // designKey(joint) -> {h, l1} as of the last hello
+  prev: {},               // designKey(joint) -> {h, l1} before the last recalibration
   model: null,            // designModel of the joint analysed
   curve: [],              // [[theta_deg, {alpha, k, torque} | null]]
   prevCurve: null,
@@ -85,13 +85,21 @@ function curveOf(m) {
   return out;
 }
 
+/** The key of a joint's geometry: in a two-glove run, the hand shown and
+ * the joint (each hand's hello names its joints plainly), so that picking
+ * the other hand is not taken for a recalibration. */
+function designKey(name) {
+  return (typeof hands !== 'undefined' && hands.selected ? hands.selected + ':' : '') + name;
+}
+
 function designOnHello(h) {
   const names = h.joints.map((j) => j.name);
   for (const j of h.joints) {
-    const old = design.geom[j.name];
+    const key = designKey(j.name);
+    const old = design.geom[key];
     const now = { h: j.h_mm.slice(), l1: j.l1_mm };
-    if (old && (old.l1 !== now.l1 || old.h.some((x, i) => x !== now.h[i]))) design.prev[j.name] = old;
-    design.geom[j.name] = now;
+    if (old && (old.l1 !== now.l1 || old.h.some((x, i) => x !== now.h[i]))) design.prev[key] = old;
+    design.geom[key] = now;
   }
   const sel = $('#design-joint');
   if (names.join() !== design.names) {
@@ -107,7 +115,7 @@ function designCompute() {
   if (!j) return;
   design.model = designModel(j.h_mm, j.l1_mm);
   design.curve = curveOf(design.model);
-  const p = design.prev[j.name];
+  const p = design.prev[designKey(j.name)];
   design.prevCurve = p ? curveOf(designModel(p.h, p.l1)) : null;
   $('#design-prev-legend').hidden = !p;
   design.redraws += 1;
