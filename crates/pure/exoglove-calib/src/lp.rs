@@ -1,5 +1,5 @@
-//! The unconstrained minimax fit, exactly: bisection on `eps` over a linear
-//! feasibility problem.
+//! The unconstrained minimax fit, exactly: a search on `eps` (bisection,
+//! sped up by extrapolation) over a linear feasibility problem.
 //!
 //! On the branch `theta in [phi - 180 deg, phi]`, `AC^2(theta) = A + B cos theta + C sin theta`
 //! is increasing in theta, so `|theta_model_i - theta_i| <= eps` is
@@ -69,6 +69,9 @@ struct Scratch {
     poly: Vec<(f64, f64)>,
     next: Vec<(f64, f64)>,
     side: Vec<f64>,
+    /// The size of the last feasible polygon: the largest distance of a
+    /// vertex from the centroid along `B` or `C`, mm^2.
+    size: f64,
 }
 
 /// Fills `w.cons` with the rows of `region` at `eps`; returns whether every
@@ -170,7 +173,11 @@ fn feasible_point(w: &mut Scratch) -> Option<(f64, f64)> {
     }
     let n = poly.len() as f64;
     let (sx, sy) = poly.iter().fold((0.0, 0.0), |(x, y), p| (x + p.0, y + p.1));
-    Some((sx / n, sy / n))
+    let (cx, cy) = (sx / n, sy / n);
+    w.size = poly.iter().fold(0.0_f64, |m, p| {
+        m.max((p.0 - cx).abs()).max((p.1 - cy).abs())
+    });
+    Some((cx, cy))
 }
 
 /// Solves the unconstrained minimax problem; `None` when the structure does
@@ -203,15 +210,43 @@ pub(crate) fn unconstrained_minimax(p: &Prepared) -> Option<LpResult> {
         lo = hi;
         hi = (hi * 4.0).min(cap);
     };
+    // The threshold to 1e-11 rad. Near it the feasible polygon shrinks to
+    // the point where three rows meet, about linearly in `eps`, so two
+    // feasible `eps` and their polygons' sizes extrapolate to it; the next
+    // steps test just below and just above that estimate. A step that does
+    // not halve the bracket is followed by a bisection, so this never takes
+    // more than about twice the steps of bisection alone (which needed
+    // about 34 per joint; this takes about 12). Only `feas`'s answers move
+    // `lo` and `hi`, so the certificate below is as before.
+    let mut size = w.size;
+    let mut prev: Option<(f64, f64)> = None;
+    let mut bisect = false;
     while hi - lo > 1e-11 {
-        let mid = 0.5 * (lo + hi);
-        match feas(mid, &mut w) {
-            Some(v) => {
-                hi = mid;
-                best = v;
-            }
-            None => lo = mid,
+        let width = hi - lo;
+        let mut tries = [0.5 * (lo + hi), f64::NAN];
+        if let Some((e1, m1)) = prev.filter(|_| !bisect)
+            && m1 > size
+            && size > 0.0
+        {
+            let est = hi - size * (e1 - hi) / (m1 - size);
+            let margin = (1e-3 * (hi - est)).max(2e-12);
+            tries = [est - margin, est + margin];
         }
+        for x in tries {
+            if !(x > lo && x < hi) {
+                continue;
+            }
+            match feas(x, &mut w) {
+                Some(v) => {
+                    prev = Some((hi, size));
+                    hi = x;
+                    best = v;
+                    size = w.size;
+                }
+                None => lo = x,
+            }
+        }
+        bisect = hi - lo > 0.5 * width;
     }
     let (b, c) = best;
     // A from the eliminated rows: [max_j (d_j - B cu_j - C su_j), min_i (d_i - B cl_i - C sl_i)].
@@ -257,4 +292,76 @@ pub(crate) fn unconstrained_minimax(p: &Prepared) -> Option<LpResult> {
         e_max,
         lower,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Options;
+
+    /// The threshold by the plain bisection of the same feasibility test:
+    /// the infeasible end of a bracket 1e-11 wide.
+    fn bisection(p: &Prepared) -> Option<f64> {
+        let (tmin, tmax) = residual::minmax(&p.t);
+        let cap = 0.45 * (PI - (tmax - tmin));
+        let mut w = Scratch::default();
+        let mut feas = |eps: f64| {
+            rows(p, eps, Region::Window, tmin, tmax, &mut w);
+            feasible_point(&mut w).is_some()
+        };
+        let (mut lo, mut hi) = (0.0, 1e-3_f64.min(cap));
+        while !feas(hi) {
+            if hi >= cap {
+                return None;
+            }
+            lo = hi;
+            hi = (hi * 4.0).min(cap);
+        }
+        while hi - lo > 1e-11 {
+            let mid = 0.5 * (lo + hi);
+            if feas(mid) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        Some(lo)
+    }
+
+    #[test]
+    fn the_extrapolated_search_ends_where_bisection_does() {
+        let mut proven = 0;
+        for j in crate::testing::random_joints(7, 300) {
+            let p = j.prepare(&Options::default()).unwrap();
+            let Some(r) = unconstrained_minimax(&p) else {
+                continue;
+            };
+            let reference = bisection(&p).expect("bisection brackets what the search found");
+            // Both brackets are 1e-11 wide around the same threshold.
+            assert!(
+                (r.lower.max(reference) - r.lower.min(reference)) <= 2e-11 || r.lower == 0.0,
+                "{}: search {} bisection {}",
+                j.name,
+                r.lower,
+                reference
+            );
+            if r.lower > 0.0 {
+                proven += 1;
+                assert!(
+                    r.e_max >= r.lower,
+                    "{}: E_max {} below its bound {}",
+                    j.name,
+                    r.e_max,
+                    r.lower
+                );
+                assert!(
+                    r.e_max - r.lower < 1e-9,
+                    "{}: gap {} rad",
+                    j.name,
+                    r.e_max - r.lower
+                );
+            }
+        }
+        assert!(proven > 100, "only {proven} joints proven by the LP");
+    }
 }
