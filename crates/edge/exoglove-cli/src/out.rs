@@ -7,7 +7,12 @@ use std::io::Write;
 /// the reader has what it wanted.
 pub fn line(text: &str) -> anyhow::Result<()> {
     let mut out = std::io::stdout().lock();
-    match writeln!(out, "{text}").and_then(|()| out.flush()) {
+    unless_closed(writeln!(out, "{text}").and_then(|()| out.flush()))
+}
+
+/// A write's result, where a closed pipe is success.
+fn unless_closed(written: std::io::Result<()>) -> anyhow::Result<()> {
+    match written {
         Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
         _ => Ok(()),
     }
@@ -23,8 +28,5 @@ pub fn json<T: serde::Serialize>(value: &T) -> anyhow::Result<()> {
         Err(e) => return Err(e.into()),
         Ok(()) => {}
     }
-    match writeln!(out).and_then(|()| out.flush()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
-        _ => Ok(()),
-    }
+    unless_closed(writeln!(out).and_then(|()| out.flush()))
 }
