@@ -81,7 +81,7 @@ pub mod testing;
 
 pub use calibrate::calibrate_joint;
 pub use error::CalibError;
-pub use file::{CalibrationFile, parse_calibration_file, parse_calibration_file_on};
+pub use file::{CalibrationFile, parse_calibration_file};
 pub use problem::{
     Bounds, GaOptions, HParam, JointProblem, MapOptions, Method, Objective, Options, Posture,
     Relation, STRICT_MARGIN_MM,

@@ -58,8 +58,8 @@ enum Region {
     Low,
 }
 
-/// The buffers of [`rows`] and [`feasible_point`], reused by the ~40 steps
-/// of one bisection (allocating them per step cost a sixth of the fit).
+/// The buffers of [`rows`] and [`feasible_point`], reused by every step of
+/// one fit (allocating them per step cost a sixth of the fit).
 #[derive(Default)]
 struct Scratch {
     lower: Vec<(f64, f64, f64)>,
@@ -213,11 +213,12 @@ pub(crate) fn unconstrained_minimax(p: &Prepared) -> Option<LpResult> {
     // The threshold to 1e-11 rad. Near it the feasible polygon shrinks to
     // the point where three rows meet, about linearly in `eps`, so two
     // feasible `eps` and their polygons' sizes extrapolate to it; the next
-    // steps test just below and just above that estimate. A step that does
-    // not halve the bracket is followed by a bisection, so this never takes
-    // more than about twice the steps of bisection alone (which needed
-    // about 34 per joint; this takes about 12). Only `feas`'s answers move
-    // `lo` and `hi`, so the certificate below is as before.
+    // steps test just below and just above that estimate. A round that does
+    // not halve the bracket is followed by a bisection, so at worst three
+    // tests halve it (bisection: one). On the random joints the whole fit
+    // takes about 17 feasibility tests per joint, against 35 with bisection
+    // alone. Only `feas`'s answers move `lo` and `hi`, so the certificate
+    // below is as before.
     let mut size = w.size;
     let mut prev: Option<(f64, f64)> = None;
     let mut bisect = false;

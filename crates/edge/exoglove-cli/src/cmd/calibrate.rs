@@ -8,7 +8,7 @@
 
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
-use exoglove_calib::file::parse_calibration_file_on;
+use exoglove_calib::file::parse_calibration_file;
 use exoglove_calib::finger::Phalanges;
 use exoglove_calib::{GaOptions, JointCalibration, MapOptions, Method, Objective, Options};
 use exoglove_core::{Angle, Finger};
@@ -275,8 +275,10 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
         Some(n) => n,
         None => std::thread::available_parallelism().map_or(1, usize::from),
     };
-    let parsed =
-        parse_calibration_file_on(&text, threads).with_context(|| file.display().to_string())?;
+    // A large file's joint tables are decoded on the same number of threads.
+    let parsed = crate::cmd::common::pool(Some(threads))?
+        .install(|| parse_calibration_file(&text))
+        .with_context(|| file.display().to_string())?;
     let objective = match args.objective {
         ObjectiveArg::Minimax => Objective::Minimax,
         ObjectiveArg::Lsq => Objective::LeastSquares,

@@ -1,6 +1,6 @@
 //! Helpers shared by the subcommands: the parsers behind option values that
 //! clap takes as text (numbers, `LO..HI` ranges, fixed-length comma lists)
-//! and the writing of output files.
+//! the writing of output files, and the worker pool.
 //!
 //! The parsers leave the wording of their errors to the caller (each option
 //! names itself and what it wanted), so a user sees the same one-line
@@ -62,6 +62,19 @@ impl<'a> OutDir<'a> {
             .map_err(|e| RuntimeFailure(format!("cannot write {}: {e}", path.display())))?;
         Ok(path.display().to_string())
     }
+}
+
+/// The worker pool: `threads` workers, or one per core.
+pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        if n == 0 {
+            anyhow::bail!("--threads 0: need at least one thread");
+        }
+        b = b.num_threads(n);
+    }
+    b.build()
+        .map_err(|e| RuntimeFailure(format!("cannot start worker threads: {e}")).into())
 }
 
 #[cfg(test)]

@@ -273,19 +273,11 @@ fn claims_a_finger(name: &str) -> bool {
 }
 
 /// Decodes and checks the text of a calibration file (see the module
-/// documentation for the format and what is checked).
+/// documentation for the format and what is checked). With the `parallel`
+/// feature the joint tables of a large file are decoded on the current rayon
+/// pool; the result, and the error of an invalid file, are the same.
 pub fn parse_calibration_file(text: &str) -> Result<CalibrationFile, CalibError> {
-    parse_calibration_file_on(text, 1)
-}
-
-/// [`parse_calibration_file`], decoding the joint tables on up to `threads`
-/// threads (capped at 16; files of a few hundred joints use fewer). The
-/// result, and the error of an invalid file, are the same for any number.
-pub fn parse_calibration_file_on(
-    text: &str,
-    threads: usize,
-) -> Result<CalibrationFile, CalibError> {
-    let fast = decode_table_by_table(text, threads).or_else(|| {
+    let fast = decode_table_by_table(text).or_else(|| {
         toml::from_str::<TypedFileDto>(text)
             .ok()
             .map(|f| (f.phalanx, f.joint))
@@ -339,10 +331,7 @@ struct HeadDto {
 /// then decodes the whole text, which also reports the error): a cut inside
 /// a multi-line string leaves an unterminated string, and `[phalanx]` given
 /// twice is a duplicate.
-fn decode_table_by_table(
-    text: &str,
-    threads: usize,
-) -> Option<(Option<PhalanxDto>, Vec<JointDto>)> {
+fn decode_table_by_table(text: &str) -> Option<(Option<PhalanxDto>, Vec<JointDto>)> {
     let mut cuts = Vec::new();
     let mut at = 0;
     for line in text.split_inclusive('\n') {
@@ -358,36 +347,19 @@ fn decode_table_by_table(
         return None;
     }
     let pieces: Vec<&str> = cuts.windows(2).map(|w| &text[w[0]..w[1]]).collect();
-    let decode = |run: &[&str]| -> Option<Vec<TypedFileDto>> {
-        run.iter().map(|piece| toml::from_str(piece).ok()).collect()
+    let decode = |piece: &&str| toml::from_str::<TypedFileDto>(piece).ok();
+    // In file order either way: only who decodes a piece changes.
+    #[cfg(feature = "parallel")]
+    let decoded: Vec<TypedFileDto> = {
+        use rayon::prelude::*;
+        pieces
+            .par_iter()
+            .with_min_len(MIN_PIECES_PER_THREAD)
+            .map(decode)
+            .collect::<Option<_>>()?
     };
-    // Contiguous runs of pieces, one per thread, joined in file order: the
-    // result does not depend on the number of threads.
-    let run_len = pieces.len().div_ceil(threads.clamp(1, MAX_DECODE_THREADS));
-    let decoded: Vec<TypedFileDto> = if run_len >= pieces.len() || run_len < MIN_PIECES_PER_THREAD {
-        decode(&pieces)?
-    } else {
-        std::thread::scope(|scope| {
-            let handles: Vec<_> = pieces
-                .chunks(run_len)
-                .map(|run| {
-                    std::thread::Builder::new()
-                        .spawn_scoped(scope, move || decode(run))
-                        .map_err(|_| run)
-                })
-                .collect();
-            let mut all = Vec::with_capacity(pieces.len());
-            for h in handles {
-                let part = match h {
-                    Ok(h) => h.join().ok().flatten(),
-                    // No thread to be had: decode that run here.
-                    Err(run) => decode(run),
-                };
-                all.extend(part?);
-            }
-            Some(all)
-        })?
-    };
+    #[cfg(not(feature = "parallel"))]
+    let decoded: Vec<TypedFileDto> = pieces.iter().map(decode).collect::<Option<_>>()?;
     let mut phalanx = head.phalanx;
     let mut joints = Vec::with_capacity(decoded.len());
     for part in decoded {
@@ -402,11 +374,10 @@ fn decode_table_by_table(
     Some((phalanx, joints))
 }
 
-/// Threads [`parse_calibration_file_on`] uses at most.
-const MAX_DECODE_THREADS: usize = 16;
-
-/// Runs shorter than this are decoded on the calling thread: a joint takes
-/// about 20 us to decode, so a shorter run gains less than a millisecond.
+/// With the `parallel` feature, runs shorter than this are decoded by one
+/// thread: a joint takes about 20 us to decode, so a shorter run gains less
+/// than a millisecond.
+#[cfg(feature = "parallel")]
 const MIN_PIECES_PER_THREAD: usize = 100;
 
 /// The slow path of [`parse_calibration_file`]: the file as TOML values,

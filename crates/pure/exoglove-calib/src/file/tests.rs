@@ -47,27 +47,39 @@ fn the_one_pass_decoding_equals_the_joint_by_joint_one() {
     assert_eq!(format!("{:?}", one.phalanx), format!("{phalanx:?}"));
     assert_eq!(one.joint.len(), 40);
     assert_eq!(format!("{:?}", one.joint), format!("{joints:?}"));
-    let (phalanx, joints) = decode_table_by_table(&text, 1).unwrap();
+    let (phalanx, joints) = decode_table_by_table(&text).unwrap();
     assert_eq!(format!("{:?}", one.phalanx), format!("{phalanx:?}"));
     assert_eq!(format!("{:?}", one.joint), format!("{joints:?}"));
-    // On threads (runs of 100 joints and more), in file order.
+    // On 1 to 64 threads (with the `parallel` feature: runs of 100 joints
+    // and more), in file order; an error in joint 400 is still named.
     let big = crate::testing::calibration_file_text(&crate::testing::random_joints(3, 450));
-    let one_thread = format!("{:?}", decode_table_by_table(&big, 1).unwrap().1);
-    for threads in [2, 3, 4, 64] {
-        let (_, joints) = decode_table_by_table(&big, threads).unwrap();
-        assert_eq!(joints.len(), 450);
-        assert_eq!(format!("{joints:?}"), one_thread, "{threads} threads");
-    }
+    let whole: TypedFileDto = toml::from_str(&big).unwrap();
+    let want = format!("{:?}", whole.joint);
     let bad = big.replace("name = \"j400.pip\"", "name = \"j400.pip\"\nfoo = 1");
-    assert!(decode_table_by_table(&bad, 4).is_none());
-    assert!(matches!(
-        parse_calibration_file_on(&bad, 4),
-        Err(CalibError::BadJointTable { index: 400, .. })
-    ));
+    let check = |threads: usize| {
+        let (_, joints) = decode_table_by_table(&big).unwrap();
+        assert_eq!(joints.len(), 450);
+        assert_eq!(format!("{joints:?}"), want, "{threads} threads");
+        assert!(decode_table_by_table(&bad).is_none());
+        assert!(matches!(
+            parse_calibration_file(&bad),
+            Err(CalibError::BadJointTable { index: 400, .. })
+        ));
+    };
+    #[cfg(feature = "parallel")]
+    for threads in [1, 2, 3, 4, 64] {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| check(threads));
+    }
+    #[cfg(not(feature = "parallel"))]
+    check(1);
     // [phalanx] after the joints belongs to the file, as in one piece.
     let (head, tail) = text.split_at(text.find("[[joint]]").unwrap());
     let moved = format!("{tail}\n{head}");
-    let (phalanx, _) = decode_table_by_table(&moved, 1).unwrap();
+    let (phalanx, _) = decode_table_by_table(&moved).unwrap();
     assert_eq!(format!("{:?}", one.phalanx), format!("{phalanx:?}"));
     // A file the one pass refuses is reported joint by joint.
     let bad = text.replace("name = \"j7.pip\"", "name = \"j7.pip\"\nfoo = 1");
@@ -112,7 +124,7 @@ proptest::proptest! {
             lines.insert(at, AWKWARD[k]);
         }
         let text = lines.join("\n");
-        if let Some((phalanx, joints)) = decode_table_by_table(&text, 1) {
+        if let Some((phalanx, joints)) = decode_table_by_table(&text) {
             let whole = toml::from_str::<TypedFileDto>(&text);
             proptest::prop_assert!(whole.is_ok(), "the pieces decode, the whole does not:\n{}", text);
             let whole = whole.unwrap();
@@ -129,7 +141,7 @@ fn files_the_pieces_would_misread_are_decoded_in_one_piece() {
         "l1_mm = 30.0",
         "l1_mm = 30.0\nnote = \"\"\"\n[[joint]]\n\"\"\"",
     );
-    assert!(decode_table_by_table(&text, 1).is_none());
+    assert!(decode_table_by_table(&text).is_none());
     let e = parse_calibration_file(&text).unwrap_err();
     assert!(
         matches!(&e, CalibError::BadJointTable { index: 0, .. }),
@@ -137,14 +149,14 @@ fn files_the_pieces_would_misread_are_decoded_in_one_piece() {
     );
     // `[phalanx]` twice, in different pieces, is a duplicate.
     let twice = format!("[phalanx]\nbase_mm = 1.0\n{PIP}\n[phalanx]\nbase_mm = 2.0\n{PIP}");
-    assert!(decode_table_by_table(&twice, 1).is_none());
+    assert!(decode_table_by_table(&twice).is_none());
     assert!(matches!(
         parse_calibration_file(&twice),
         Err(CalibError::FileSyntax { .. })
     ));
     // A `joint` array before the tables makes the file invalid.
     let array = format!("joint = []\n{PIP}");
-    assert!(decode_table_by_table(&array, 1).is_none());
+    assert!(decode_table_by_table(&array).is_none());
     assert!(matches!(
         parse_calibration_file(&array),
         Err(CalibError::FileSyntax { .. })
@@ -158,7 +170,7 @@ fn files_the_pieces_would_misread_are_decoded_in_one_piece() {
     .replace('\n', "\r\n");
     let f = parse_calibration_file(&crlf).unwrap();
     assert_eq!(f.joints.len(), 2);
-    assert_eq!(decode_table_by_table(&crlf, 1).unwrap().1.len(), 2);
+    assert_eq!(decode_table_by_table(&crlf).unwrap().1.len(), 2);
 }
 
 #[test]

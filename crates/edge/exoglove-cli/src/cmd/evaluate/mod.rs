@@ -23,13 +23,13 @@ mod json;
 mod plots;
 mod table;
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 use exoglove_eval::{Plan, Setting, advise};
 use std::io::IsTerminal;
 
 pub use args::EvaluateArgs;
 
-use crate::exit::RuntimeFailure;
+use super::common;
 use crate::out;
 
 /// Runs `exoglove evaluate`.
@@ -40,7 +40,7 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
     }
     let plan = Plan::new(setting, args.methods()?, args.trials, args.seed);
     plan.validate()?;
-    let pool = pool(args.threads)?;
+    let pool = common::pool(args.threads)?;
     let pb = bar(args.trials as u64, "evaluate");
     let eval = pool.install(|| exoglove_eval::evaluate_parallel(&plan, &|| pb.inc(1)))?;
     pb.finish_and_clear();
@@ -58,7 +58,7 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
 
 fn run_advice(args: &EvaluateArgs, setting: &Setting) -> Result<()> {
     let input = args.advice()?;
-    let pool = pool(args.threads)?;
+    let pool = common::pool(args.threads)?;
     let pb = bar(0, "advise (block sets scored)");
     let found = pool.install(|| {
         advise::advise(setting, &input.spec, args.seed, &|n| {
@@ -79,19 +79,6 @@ fn run_advice(args: &EvaluateArgs, setting: &Setting) -> Result<()> {
     } else {
         out::line(&advice::render(&o))
     }
-}
-
-/// The worker pool: `threads` workers, or one per core.
-fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
-    let mut b = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = threads {
-        if n == 0 {
-            bail!("--threads 0: need at least one thread");
-        }
-        b = b.num_threads(n);
-    }
-    b.build()
-        .map_err(|e| RuntimeFailure(format!("cannot start worker threads: {e}")).into())
 }
 
 /// A progress bar on stderr, drawn only on a terminal.
