@@ -36,6 +36,23 @@ pub(super) struct Centred {
     pub centre: (f64, f64),
 }
 
+/// When [`Solver::lower_bound`] may drop a box on a looser bound: one
+/// that closes the gap to the incumbent within `tol` and is at least
+/// `floor`, the smallest bound of the boxes dropped so far. The certified
+/// floor is the smallest such bound, so a box dropped on a looser bound at
+/// least `floor` leaves it as the full bound would.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct DropAt {
+    pub tol: f64,
+    pub floor: f64,
+}
+
+impl DropAt {
+    fn drops(self, s: &Solver<'_>, lb: f64) -> bool {
+        lb >= self.floor && s.closes(lb, self.tol)
+    }
+}
+
 /// What [`Solver::lower_bound`] finds on a box.
 pub(super) struct Bound {
     /// The lower bound.
@@ -260,37 +277,125 @@ impl Solver<'_> {
 
     /// The lower bound of the objective on an `(s, q)` box and whether to
     /// split it along `s`, or `None` if it is infeasible.
+    ///
+    /// With `drop`, the box may be dropped on a looser bound: the bounds
+    /// without the cell search of [`Solver::grid_phi`] (first-order, then
+    /// centred) are tried first, and a box they close is returned at once.
+    /// Otherwise the cell search runs, and when it narrows `phi` the bound is
+    /// taken again (as it is without `drop`); when it does not, the bound is
+    /// the same and is kept.
     pub(super) fn lower_bound(
         &mut self,
         s: Interval,
         q: Interval,
         hint: Option<[f64; 3]>,
+        drop: Option<DropAt>,
     ) -> Option<Bound> {
         self.guess = None;
         self.hint = hint;
         let (r1, r2) = self.r_ranges(s, q)?;
         self.a_ranges(s, q, r1, r2)?;
         let (b2, b3) = self.beta_hulls(r1, r2)?;
-        let mut lin = self.phi_bounds_linear(s, q, r1, r2);
-        // The affine bounds enclose the ends over the whole box as well.
-        let (hs, hq) = (s.half_width(), q.half_width());
-        let spread = |l: &Linear| l.ds.abs() * hs + l.dq.abs() * hq + l.rem;
-        let cap = |lin: &(Option<Linear>, Option<Linear>)| {
-            Interval::new(
-                lin.0
-                    .map_or(f64::NEG_INFINITY, |l| down(l.value - spread(&l))),
-                lin.1.map_or(f64::INFINITY, |l| up(l.value + spread(&l))),
-            )
+        let lin = self.phi_bounds_linear(s, q, r1, r2);
+        let c = self.centred(s, q);
+        let (ws, wq) = (s.width(), q.width());
+        let split_s = match &c {
+            None => ws >= wq,
+            Some(_) if ws > MAX_ASPECT * wq => true,
+            Some(_) if wq > MAX_ASPECT * ws => false,
+            Some(c) => c.share.0 >= c.share.1,
         };
         // A local solve needs the model only: the hulls are enough there.
-        let mut phi = if self.polishing {
+        let drop = drop.filter(|_| !self.polishing);
+        let mut cheap = None;
+        if let Some(d) = drop {
+            let before = (b2 + b3).intersect(self.cap(s, q, &lin));
+            let (phi, ends) = self.with_eq8(s, q, r1, r2, before, lin);
+            // The cell search only narrows the hulls: empty here, empty there.
+            if phi.is_empty() {
+                return None;
+            }
+            let mut lb = self.relaxed_min(phi.lo, phi.hi);
+            if d.drops(self, lb) {
+                return Some(Bound {
+                    lb,
+                    split_s,
+                    guess: None,
+                    hint: None,
+                });
+            }
+            if let Some(c) = &c {
+                lb = lb.max(self.centred_bound(c, phi, ends));
+                if d.drops(self, lb) {
+                    return Some(self.bound(lb, split_s, s, q));
+                }
+            }
+            cheap = Some((before, lb, self.guess, self.hint));
+            (self.guess, self.hint) = (None, hint);
+        }
+        let grid = if self.polishing {
             b2 + b3
         } else {
             self.grid_phi(r1, r2, b2, b3)?
+        };
+        let before = grid.intersect(self.cap(s, q, &lin));
+        if let Some((b, lb, guess, h)) = cheap
+            && (b.lo, b.hi) == (before.lo, before.hi)
+        {
+            // The cell search did not narrow phi: the same bound.
+            (self.guess, self.hint) = (guess, h);
+            return Some(if c.is_some() {
+                self.bound(lb, split_s, s, q)
+            } else {
+                Bound {
+                    lb,
+                    split_s,
+                    guess: None,
+                    hint: None,
+                }
+            });
         }
-        .intersect(cap(&lin));
-        // Eq 8 bounds phi from below where it lies above 90 deg on the box
-        // (from above where below): one more affine end, if tighter.
+        let (phi, ends) = self.with_eq8(s, q, r1, r2, before, lin);
+        if phi.is_empty() {
+            return None;
+        }
+        let lb = self.relaxed_min(phi.lo, phi.hi);
+        let Some(c) = c else {
+            return Some(Bound {
+                lb,
+                split_s,
+                guess: None,
+                hint: None,
+            });
+        };
+        let lb = lb.max(self.centred_bound(&c, phi, ends));
+        Some(self.bound(lb, split_s, s, q))
+    }
+
+    /// The range of `phi` that the affine end bounds `lin` allow over the whole box.
+    fn cap(&self, s: Interval, q: Interval, lin: &(Option<Linear>, Option<Linear>)) -> Interval {
+        let (hs, hq) = (s.half_width(), q.half_width());
+        let spread = |l: &Linear| l.ds.abs() * hs + l.dq.abs() * hq + l.rem;
+        Interval::new(
+            lin.0
+                .map_or(f64::NEG_INFINITY, |l| down(l.value - spread(&l))),
+            lin.1.map_or(f64::INFINITY, |l| up(l.value + spread(&l))),
+        )
+    }
+
+    /// `phi` (the range `phi` of the box, within the affine ends `lin`)
+    /// narrowed by Eq 8, and the affine ends with Eq 8's: it bounds `phi`
+    /// from below where `phi` lies above 90 deg on the box (from above where
+    /// below), one more affine end where it is tighter.
+    fn with_eq8(
+        &self,
+        s: Interval,
+        q: Interval,
+        r1: Interval,
+        r2: Interval,
+        phi: Interval,
+        mut lin: (Option<Linear>, Option<Linear>),
+    ) -> (Interval, (Option<Linear>, Option<Linear>)) {
         let (cs, cq) = (s.mid(), q.mid());
         let k = [0.5 * (cs + cq), 0.5 * (cs - cq)];
         let l1 = self.p.l1_mm;
@@ -306,42 +411,36 @@ impl Solver<'_> {
         {
             lin.1 = Some(l);
         }
-        phi = phi.intersect(cap(&lin));
-        if phi.is_empty() {
-            return None;
+        (phi.intersect(self.cap(s, q, &lin)), lin)
+    }
+
+    /// The second-order bound of the objective on the box of `c`.
+    fn centred_bound(
+        &mut self,
+        c: &Centred,
+        phi: Interval,
+        lin: (Option<Linear>, Option<Linear>),
+    ) -> f64 {
+        match self.obj {
+            Objective::LeastSquares => self.centred_lsq(c, phi.lo, phi.hi, lin),
+            Objective::Minimax => self.centred_minimax(c, phi.lo, phi.hi, lin),
         }
-        let lb = self.relaxed_min(phi.lo, phi.hi);
-        let (ws, wq) = (s.width(), q.width());
-        let Some(c) = self.centred(s, q) else {
-            return Some(Bound {
-                lb,
-                split_s: ws >= wq,
-                guess: None,
-                hint: None,
-            });
-        };
-        let split_s = if ws > MAX_ASPECT * wq {
-            true
-        } else if wq > MAX_ASPECT * ws {
-            false
-        } else {
-            c.share.0 >= c.share.1
-        };
-        let lb = match self.obj {
-            Objective::LeastSquares => lb.max(self.centred_lsq(&c, phi.lo, phi.hi, lin)),
-            Objective::Minimax => lb.max(self.centred_minimax(&c, phi.lo, phi.hi, lin)),
-        };
+    }
+
+    /// The bound `lb` with the model's minimiser and the relaxation's as
+    /// left by [`Solver::centred_bound`].
+    fn bound(&self, lb: f64, split_s: bool, s: Interval, q: Interval) -> Bound {
         let (cs, cq) = (s.mid(), q.mid());
         let guess = self.guess.map(|(ds, dq)| {
             let (x, y) = (cs + ds, cq + dq);
             (0.5 * (x + y), 0.5 * (x - y))
         });
-        Some(Bound {
+        Bound {
             lb,
             split_s,
             guess,
             hint: self.hint,
-        })
+        }
     }
 
     /// Fills `lo_a`, `hi_a` (the ranges of the `a_i`) and `g_rng` (the

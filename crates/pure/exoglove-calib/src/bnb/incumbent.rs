@@ -47,7 +47,7 @@ impl Solver<'_> {
             let (cs, cq) = (b.r1 + b.r2, b.r1 - b.r2);
             let s = Interval::new(cs - hs, cs + hs);
             let q = Interval::new(cq - hq, cq + hq);
-            let Some(bd) = self.lower_bound(s, q, None) else {
+            let Some(bd) = self.lower_bound(s, q, None, None) else {
                 hs *= 0.25;
                 hq *= 0.25;
                 continue;

@@ -2,7 +2,7 @@
 //! box in two, the incumbents tried on each box, and the end of the search
 //! (gap closed, budget spent, or no box left).
 
-use super::bounds::Bound;
+use super::bounds::{Bound, DropAt};
 use super::interval::Interval;
 use super::{BnbOutcome, BnbResult, Solver};
 use crate::problem::Objective;
@@ -140,7 +140,7 @@ impl Solver<'_> {
             dropped_floor: f64::INFINITY,
             closed_floor: f64::INFINITY,
         };
-        if let Some(bd) = self.lower_bound(root_s, root_q, None) {
+        if let Some(bd) = self.lower_bound(root_s, root_q, None, None) {
             queue.heap.push(Cell::new(root_s, root_q, &bd));
             self.try_centre(root_s, root_q);
         }
@@ -158,7 +158,11 @@ impl Solver<'_> {
         tol: f64,
     ) {
         queue.boxes += 1;
-        let Some(bd) = self.lower_bound(s, q, hint) else {
+        let drop = DropAt {
+            tol,
+            floor: queue.dropped_floor,
+        };
+        let Some(bd) = self.lower_bound(s, q, hint, Some(drop)) else {
             return;
         };
         let before = self.best.map(|b| b.value);

@@ -111,7 +111,7 @@ proptest! {
         let p = p.unwrap();
         let mut s = Solver::new(&p, Objective::Minimax);
         let (bs, bq) = box_around(h[0].hypot(h[1]) + h[2].hypot(h[3]), h[0].hypot(h[1]) - h[2].hypot(h[3]), e, f);
-        prop_assume!(s.lower_bound(bs, bq, None).is_some());
+        prop_assume!(s.lower_bound(bs, bq, None, None).is_some());
         let Some(c) = s.centred(bs, bq) else { return Ok(()) };
         let (cs, cq) = (bs.mid(), bq.mid());
         let mut a = Vec::new();
@@ -158,7 +158,7 @@ proptest! {
         };
         let mut s = Solver::new(&p, obj);
         let (bs, bq) = box_around(r1 + r2, r1 - r2, e, f);
-        let bound = s.lower_bound(bs, bq, None).map(|b| b.lb);
+        let bound = s.lower_bound(bs, bq, None, None).map(|b| b.lb);
         let mut a = Vec::new();
         // The optimum (or truth) itself, then points of the box over a grid of phi.
         let mut cands = vec![(r1, r2, Some(phi))];
