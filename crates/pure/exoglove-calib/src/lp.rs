@@ -61,7 +61,7 @@ enum Region {
 /// The buffers of [`rows`] and [`feasible_point`], reused by every step of
 /// one fit (allocating them per step cost a sixth of the fit).
 #[derive(Default)]
-struct Scratch {
+pub(crate) struct Scratch {
     lower: Vec<(f64, f64, f64)>,
     upper: Vec<(f64, f64, f64)>,
     /// The half-planes `a x + b y <= c` in `(B, C)`.
@@ -77,11 +77,7 @@ struct Scratch {
 /// Fills `w.cons` with the rows of `region` at `eps`; returns whether every
 /// row had both a valid lower and upper constraint (else A is free on a side).
 fn rows(p: &Prepared, eps: f64, region: Region, tmin: f64, tmax: f64, w: &mut Scratch) -> bool {
-    let (pa, pb) = match region {
-        Region::Window => (tmax + eps, tmin - eps + PI),
-        Region::High => (tmax - eps, tmax + eps),
-        Region::Low => (tmin + PI - eps, tmin + PI + eps),
-    };
+    let (pa, pb) = region_ends(eps, region, tmin, tmax);
     // Lower row i (A <= d_i - B cos(t_i - eps) - C sin(t_i - eps)) is valid when
     // theta_i - eps >= phi - pi for every phi in the region, upper row j
     // (A >= d_j - B cos(t_j + eps) - C sin(t_j + eps)) when theta_j + eps <= phi.
@@ -115,6 +111,23 @@ fn rows(p: &Prepared, eps: f64, region: Region, tmin: f64, tmax: f64, w: &mut Sc
             }
         }
     }
+    eliminate(w, pa, pb);
+    paired
+}
+
+/// The ends of `phi` of `region` at `eps`.
+fn region_ends(eps: f64, region: Region, tmin: f64, tmax: f64) -> (f64, f64) {
+    match region {
+        Region::Window => (tmax + eps, tmin - eps + PI),
+        Region::High => (tmax - eps, tmax + eps),
+        Region::Low => (tmin + PI - eps, tmin + PI + eps),
+    }
+}
+
+/// Fills `w.cons` from `w.lower` and `w.upper` (eliminating `A`), with the
+/// sector `[pa, pb]` of the direction of `(B, C)` and the box on `B, C`.
+fn eliminate(w: &mut Scratch, pa: f64, pb: f64) {
+    let (lower, upper) = (&w.lower, &w.upper);
     let cons = &mut w.cons;
     cons.clear();
     for &(cl, sl, di) in lower.iter() {
@@ -130,7 +143,67 @@ fn rows(p: &Prepared, eps: f64, region: Region, tmin: f64, tmax: f64, w: &mut Sc
     cons.push((-1.0, 0.0, BC_BOX_MM2));
     cons.push((0.0, 1.0, BC_BOX_MM2));
     cons.push((0.0, -1.0, BC_BOX_MM2));
-    paired
+}
+
+/// Whether no linkage with `r1 + r2` in `s`, `|r1 - r2|` in `qa` and `phi`
+/// in `phi` (mm, mm, rad) fits every posture within `eps`: then `eps` is a
+/// lower bound of `E_max` on that box.
+///
+/// It is the feasibility test of [`unconstrained_minimax`] on each region
+/// of `phi` the box meets, with the box as more rows in `(A, B, C)`: with
+/// `A = r1^2 + r2^2` and `rho = |(B, C)| = 2 r1 r2`, `(r1 + r2)^2 = A + rho`
+/// and `(r1 - r2)^2 = A - rho`. For any unit `u`, `(B, C) . u <= rho`, so
+/// `A + rho <= s_hi^2` gives `A <= s_hi^2 - (B, C) . u` and
+/// `A - rho >= qa_lo^2` gives `A >= qa_lo^2 + (B, C) . u` (with `u` at the
+/// ends and the middle of the sector of `phi`, the direction of `(B, C)`);
+/// within a sector of width `2 delta < 180 deg` around `m`,
+/// `rho <= (B, C) . m / cos delta`, which gives the other two ends. Every
+/// row holds at every linkage of the box, so the test is a relaxation: it
+/// is exact in the data term, and only the box and the constraints on
+/// `h1..h4` are relaxed. The clipping of [`feasible_point`] errs towards
+/// feasible, so rounding can only make the test say no.
+pub(crate) fn box_excludes(
+    p: &Prepared,
+    eps: f64,
+    s: (f64, f64),
+    qa: (f64, f64),
+    phi: (f64, f64),
+    w: &mut Scratch,
+) -> bool {
+    if !(eps > 0.0 && s.0 > 0.0 && s.0 <= s.1 && qa.0 >= 0.0 && qa.0 <= qa.1) {
+        return false;
+    }
+    let (tmin, tmax) = residual::minmax(&p.t);
+    let (up, down) = (1.0 + 1e-12, 1.0 - 1e-12);
+    for region in [Region::Window, Region::High, Region::Low] {
+        let (pa, pb) = region_ends(eps, region, tmin, tmax);
+        let (x0, x1) = ((phi.0 - 1e-12).max(pa), (phi.1 + 1e-12).min(pb));
+        if x0 > x1 {
+            // No phi of the box in this region.
+            continue;
+        }
+        rows(p, eps, region, tmin, tmax, w);
+        // The box's rows first: the polygon of a box they exclude empties sooner.
+        let (nl, nu) = (w.lower.len(), w.upper.len());
+        let (uy, ux) = (0.5 * (x0 + x1)).sin_cos();
+        w.lower.push((ux, uy, s.1 * s.1 * up));
+        w.upper.push((-ux, -uy, qa.0 * qa.0 * down));
+        let half = 0.5 * (x1 - x0);
+        if half < 0.45 * PI {
+            let k = up / half.cos();
+            w.upper.push((k * ux, k * uy, s.0 * s.0 * down));
+            w.lower.push((-k * ux, -k * uy, qa.1 * qa.1 * up));
+        }
+        w.lower.rotate_left(nl);
+        w.upper.rotate_left(nu);
+        eliminate(w, x0, x1);
+        // The sector and the box on (B, C) first, then the box's rows.
+        w.cons.rotate_right(6);
+        if feasible_point(w).is_some() {
+            return false;
+        }
+    }
+    true
 }
 
 /// A point of `{a x + b y <= c}` for the half-planes in `w.cons` (bounded
@@ -299,6 +372,105 @@ pub(crate) fn unconstrained_minimax(p: &Prepared) -> Option<LpResult> {
 mod tests {
     use super::*;
     use crate::Options;
+    use proptest::prelude::*;
+
+    /// The best `E_max` over `phi` in `[plo, phi_hi]` at `(r1, r2)`, if it is a linkage.
+    fn e_max_at(p: &Prepared, r1: f64, r2: f64, (plo, phi_hi): (f64, f64)) -> Option<f64> {
+        let mut a = Vec::new();
+        if !(r1 > 0.0 && r2 > 0.0 && residual::a_values(p, r1, r2, &mut a)) {
+            return None;
+        }
+        let (lo, hi) = residual::minmax(&a);
+        let phi = (-0.5 * (lo + hi)).clamp(plo, phi_hi);
+        Some(a.iter().fold(0.0_f64, |m, x| m.max((x + phi).abs())))
+    }
+
+    /// A box in `(s, q, phi)` around the middle of a joint's bounds, moved
+    /// by `d` and `w` wide.
+    fn a_box(p: &Prepared, d: [f64; 3], w: [f64; 3]) -> [(f64, f64); 3] {
+        let h: Vec<f64> = p.bounds.h_mm.iter().map(|b| 0.5 * (b.0 + b.1)).collect();
+        let (r1, r2) = (h[0].hypot(h[1]), h[2].hypot(h[3]));
+        let phi = h[0].atan2(h[1]) + h[2].atan2(h[3]);
+        let at = |c: f64, i: usize| (c + d[i], c + d[i] + w[i]);
+        [at(r1 + r2, 0), at(r1 - r2, 1), at(phi, 2)]
+    }
+
+    /// The range of `|q|` over `q`.
+    fn abs_range(q: (f64, f64)) -> (f64, f64) {
+        if q.0 <= 0.0 && q.1 >= 0.0 {
+            (0.0, q.1.max(-q.0))
+        } else {
+            (q.0.abs().min(q.1.abs()), q.0.abs().max(q.1.abs()))
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(512))]
+
+        /// A box that holds a point fitting within `eps` (with `phi` in the
+        /// box) is never excluded at `eps`, on boxes near and far from the
+        /// joint's middle, narrow and wide.
+        #[test]
+        fn a_box_with_a_point_within_eps_is_not_excluded(
+            seed in 0u64..40,
+            k in 0usize..10,
+            d in [-4.0..4.0f64, -4.0..4.0, -0.4..0.4],
+            w in [0.001..6.0f64, 0.001..6.0, 0.0005..0.8],
+            pts in proptest::collection::vec((0.0..=1.0f64, 0.0..=1.0f64), 32),
+        ) {
+            let j = &crate::testing::random_joints(seed, 10)[k];
+            let p = j.prepare(&Options::default()).unwrap();
+            let [s, q, phi] = a_box(&p, d, w);
+            let mut best = f64::INFINITY;
+            for (u, v) in pts {
+                let (x, y) = (s.0 + u * (s.1 - s.0), q.0 + v * (q.1 - q.0));
+                if let Some(e) = e_max_at(&p, 0.5 * (x + y), 0.5 * (x - y), phi) {
+                    best = best.min(e);
+                }
+            }
+            prop_assume!(best.is_finite() && best < 0.4);
+            let mut w = Scratch::default();
+            prop_assert!(
+                !box_excludes(&p, best * (1.0 + 1e-9) + 1e-12, s, abs_range(q), phi, &mut w),
+                "{}: excluded at {best} rad, attained at a point of s {s:?} q {q:?} phi {phi:?}",
+                j.name
+            );
+        }
+    }
+
+    /// The test does exclude boxes: a quarter at least of the boxes away
+    /// from the optimum (half on these joints), at
+    /// the best `E_max` of their points less a tenth.
+    #[test]
+    fn boxes_away_from_the_optimum_are_excluded() {
+        let (mut tried, mut excluded) = (0, 0);
+        let mut w = Scratch::default();
+        for j in crate::testing::random_joints(3, 40) {
+            let p = j.prepare(&Options::default()).unwrap();
+            for (ds, dq) in [(-3.0, -0.5), (2.0, -0.5), (-0.5, 2.0), (-0.5, -3.0)] {
+                let [s, q, phi] = a_box(&p, [ds, dq, -0.2], [1.0, 1.0, 0.4]);
+                let mut best = f64::INFINITY;
+                for u in 0..=20 {
+                    for v in 0..=20 {
+                        let (x, y) = (s.0 + u as f64 * 0.05, q.0 + v as f64 * 0.05);
+                        if let Some(e) = e_max_at(&p, 0.5 * (x + y), 0.5 * (x - y), phi) {
+                            best = best.min(e);
+                        }
+                    }
+                }
+                if best.is_finite() {
+                    tried += 1;
+                    excluded +=
+                        usize::from(box_excludes(&p, 0.9 * best, s, abs_range(q), phi, &mut w));
+                }
+            }
+        }
+        assert!(tried > 50, "only {tried} boxes with a linkage");
+        assert!(
+            4 * excluded > tried,
+            "only {excluded} of {tried} boxes excluded"
+        );
+    }
 
     /// The threshold by the plain bisection of the same feasibility test:
     /// the infeasible end of a bracket 1e-11 wide.

@@ -9,6 +9,12 @@ use super::{MAX_CENTRED, Solver};
 use crate::problem::Objective;
 use core::f64::consts::{FRAC_PI_2, PI};
 
+/// The relaxation of [`crate::lp::box_excludes`] is tried on boxes whose
+/// bound is below this fraction of the incumbent's `E_max` (on the
+/// `random_joints` bench it drops a fifth of the boxes; tried on every box
+/// it costs more than it saves).
+const EXCLUDE_BELOW: f64 = 0.9;
+
 /// Largest ratio of the sides of a box before the longer one is split whatever the bound says.
 const MAX_ASPECT: f64 = 32.0;
 
@@ -330,6 +336,14 @@ impl Solver<'_> {
                     return Some(self.bound(lb, split_s, s, q));
                 }
             }
+            if let Some(eps) = self.excluded_at(d, lb, s, q, phi) {
+                return Some(Bound {
+                    lb: eps,
+                    split_s,
+                    guess: None,
+                    hint: None,
+                });
+            }
             cheap = Some((before, lb, self.guess, self.hint));
             (self.guess, self.hint) = (None, hint);
         }
@@ -370,6 +384,44 @@ impl Solver<'_> {
         };
         let lb = lb.max(self.centred_bound(&c, phi, ends));
         Some(self.bound(lb, split_s, s, q))
+    }
+
+    /// Minimax: the bound `eps` that drops the box under `d` (at least the
+    /// floor where the floor closes the gap) when the relaxation of
+    /// [`crate::lp::box_excludes`] proves that nothing in the box (with `phi`
+    /// in `phi`) fits within it; `None` otherwise or where `lb` is already as high.
+    fn excluded_at(
+        &mut self,
+        d: DropAt,
+        lb: f64,
+        s: Interval,
+        q: Interval,
+        phi: Interval,
+    ) -> Option<f64> {
+        if self.obj != Objective::Minimax {
+            return None;
+        }
+        let b = self.best?;
+        let best = b.value;
+        // Near the incumbent the centred form is the tighter bound, and a
+        // box holding the incumbent holds points that fit about as well.
+        if lb > EXCLUDE_BELOW * best || (s.contains(b.r1 + b.r2) && q.contains(b.r1 - b.r2)) {
+            return None;
+        }
+        let eps = d.floor.min(best).max(best - d.tol);
+        if !(eps.is_finite() && eps > lb) {
+            return None;
+        }
+        let qa = q.abs();
+        crate::lp::box_excludes(
+            self.p,
+            eps,
+            (s.lo, s.hi),
+            (qa.lo, qa.hi),
+            (phi.lo, phi.hi),
+            &mut self.lp,
+        )
+        .then_some(eps)
     }
 
     /// The range of `phi` that the affine end bounds `lin` allow over the whole box.

@@ -206,6 +206,8 @@ struct Solver<'a> {
     /// In a local solve: the guess of a box is the minimiser of its whole
     /// affine model (else where the pieces of the best dual meet).
     polishing: bool,
+    /// The buffers of [`crate::lp::box_excludes`].
+    lp: crate::lp::Scratch,
 }
 
 impl<'a> Solver<'a> {
@@ -232,6 +234,7 @@ impl<'a> Solver<'a> {
             vertices: vertex::vertices(p),
             polishes: 0,
             polishing: false,
+            lp: Default::default(),
         }
     }
 
