@@ -225,6 +225,10 @@ fn feasible_point(w: &mut Scratch) -> Option<(f64, f64)> {
         let tol = 1e-12 * (a.abs() + b.abs()) * m.min(1e4) + 1e-12 * c.abs();
         sides.clear();
         sides.extend(poly.iter().map(|p| a * p.0 + b * p.1 - c - tol));
+        if sides.iter().all(|&x| x <= 0.0) {
+            // Every vertex satisfies it: the polygon stays as it is.
+            continue;
+        }
         next.clear();
         let n = poly.len();
         for k in 0..n {

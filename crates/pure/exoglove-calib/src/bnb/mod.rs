@@ -50,6 +50,18 @@
 //! * **Pruning.** A box is dropped when a posture is out of reach everywhere in
 //!   it, when no `(beta2, beta3)` cell can be feasible or the affine end
 //!   bounds cross, or when its bound is within the tolerance of the incumbent.
+//!   The bounds without the cell search are taken first, and a box they
+//!   already close is dropped on them when that bound is at least the
+//!   smallest bound dropped so far (the certified floor is that minimum, so
+//!   it is unchanged); about half the boxes close that way, and the cell
+//!   search narrows `phi` on only a tenth of the boxes it runs on.
+//! * **Wide boxes** ([`crate::lp::box_excludes`]). Where the bound is far
+//!   below the incumbent (the remainders of a wide box exceed the residuals),
+//!   the LP relaxation in `(A, B, C)` of the unconstrained fit, with the box
+//!   in `(s, |q|, phi)` as more rows, is tested at the floor: where nothing
+//!   in the box fits within it, the box is dropped with the floor as its
+//!   bound. It is exact in the data term and relaxes only the box and the
+//!   bounds on `h1..h4`; on the `random_joints` bench it drops a fifth of the boxes.
 //! * **Incumbent** ([`incumbent`]). At the minimiser of the box's affine model
 //!   (else at the box centre), the best `phi` for the bounds, clipped to the
 //!   vertex bounds at the point (tightened by the margin), is taken and
@@ -74,7 +86,9 @@
 //! derivatives over the whole box (the chord form from the convexity of
 //! `acos` on the widened range of `g_i`); each is widened by an allowance
 //! larger than its rounding error. The vertex bounds drop constraints, so
-//! they are relaxations. The dual bounds hold for any multipliers, so the
+//! they are relaxations, and so is the LP test of a wide box (each of its
+//! rows holds at every linkage of the box, and its clipping errs towards
+//! feasible). The dual bounds hold for any multipliers, so the
 //! approximate solves that choose them cannot make them invalid. A box is
 //! only called infeasible when a posture or a constraint provably fails on
 //! all of it. The incumbent (local solves included) is checked with the
@@ -87,21 +101,24 @@
 //!   joints of seed 5 of the `random_joints` bench (Eq 8 limiting `phi`)
 //!   ran to the box budget with gaps up to 0.16 deg before.
 //!
-//! todo: the `(beta2, beta3)` cell search is now the largest cost per box
-//! (about half of it on the `random_joints` bench); it still decides the
+//! todo: the `(beta2, beta3)` cell search is a large cost per box
+//! (about a sixth of the solve on the `random_joints` bench); it still decides the
 //! bound where a relation within a side or Eq 7 or 10 limits `phi`, and it
 //! detects infeasible boxes. Stopping it early where the affine ends are
 //! already tight lost the proof on a joint whose end the cell search alone
 //! bounds well, so it runs in full; an early stop that can tell the two
 //! apart (or a search warm-started from the parent box's cells) would make
 //! each box about twice as cheap.
-//! todo: wide boxes in `s` get a zero bound (the remainders exceed the
-//! residuals). An interval bound on slices of the box along `s` is tighter
-//! there but cost more than it saved; a relaxation exact in the data term (the
-//! LP of [`crate::lp`] in `(A, B, C)` with the box as constraints) would be
-//! the next thing to try. On the paper's MP joint this is about a third of
-//! the boxes, and with the extra work per box (vertex bounds, local solve)
-//! the joint takes slightly longer than before although it needs fewer boxes.
+//! todo: wide boxes still get a zero bound from the centred form, and the
+//! LP relaxation above only says whether a box can be dropped at the floor
+//! (a search on `eps` per box cost more than it saved). A cheaper test (its
+//! polygon clipping is most of its cost) could run on every box that does not
+//! hold the incumbent: run there it drops a quarter of the boxes, but costs
+//! more than it saves.
+//! todo: the local solve ([`Solver::polish`]) walks a valley along `q` in
+//! steps of its trust region, which only grows until its first failure; on
+//! some joints it ends 1e-5 rad above the optimum, which the search then finds.
+//! A region that grows again (tried) zigzags across the valley and saves nothing.
 
 mod bounds;
 mod incumbent;
