@@ -102,6 +102,11 @@ impl Solver<'_> {
     /// The best feasible `phi` at `(r1, r2)` (with residuals `a`) and its
     /// objective, or `None` when there is none or it cannot beat the incumbent.
     fn feasible_phi_and_value(&self, a: &[f64], r1: f64, r2: f64) -> Option<(f64, f64)> {
+        // The best phi of all cannot beat the incumbent: neither can a feasible one.
+        let free = residual::objective(a, residual::best_phi(a, self.obj), self.obj);
+        if self.best.is_some_and(|b| free >= b.value) {
+            return None;
+        }
         let [c2, c3] = self.betas();
         // Shrunk by the strict margin, so that the clipped phi passes the exact test.
         let m = 1.01 * STRICT_MARGIN_MM;
