@@ -5,7 +5,9 @@ use super::Solver;
 use super::bounds::{Centred, Linear};
 
 /// Pieces (largest at the box centre) combined in the minimax dual bound.
-const TOP_PIECES: usize = 6;
+/// On the `random_joints` bench 6 needed 0.3 % fewer boxes at 4 % more work
+/// (the singles, pairs and triples of 6 pieces are 56 duals, of 5 only 35).
+const TOP_PIECES: usize = 5;
 
 /// An affine lower bound `c + gs delta_s + gq delta_q` of one piece of the
 /// minimax objective.
