@@ -101,14 +101,16 @@
 //!   joints of seed 5 of the `random_joints` bench (Eq 8 limiting `phi`)
 //!   ran to the box budget with gaps up to 0.16 deg before.
 //!
-//! todo: the `(beta2, beta3)` cell search is a large cost per box
-//! (about a sixth of the solve on the `random_joints` bench); it still decides the
-//! bound where a relation within a side or Eq 7 or 10 limits `phi`, and it
-//! detects infeasible boxes. Stopping it early where the affine ends are
-//! already tight lost the proof on a joint whose end the cell search alone
-//! bounds well, so it runs in full; an early stop that can tell the two
-//! apart (or a search warm-started from the parent box's cells) would make
-//! each box about twice as cheap.
+//! * **The cell search from the parent's cells** ([`phi::PhiCells`]). The
+//!   cells the searches of a box end with cover every `(beta2, beta3)` that
+//!   may be feasible on it, so its sub-boxes start their searches from them
+//!   instead of from their hulls: a third fewer cell tests.
+//!
+//! todo: the `(beta2, beta3)` cell search is still about a tenth of the
+//! solve on the `random_joints` bench, and it decides the bound where a
+//! relation limits `phi` (skipping it on sub-boxes of a box where it did not
+//! narrow `phi` left 1 % of the joints unproven). An early stop that can tell
+//! the boxes where it matters apart would save most of it.
 //! todo: wide boxes still get a zero bound from the centred form, and the
 //! LP relaxation above only says whether a box can be dropped at the floor
 //! (a search on `eps` per box cost more than it saved). A cheaper test (its
@@ -137,7 +139,7 @@ mod tests;
 
 use crate::problem::{Objective, Prepared};
 use interval::Interval;
-use phi::CellQueue;
+use phi::{CellQueue, PhiCells};
 
 /// Result of the branch and bound.
 #[derive(Debug, Clone, Copy)]
@@ -223,6 +225,10 @@ struct Solver<'a> {
     /// In a local solve: the guess of a box is the minimiser of its whole
     /// affine model (else where the pieces of the best dual meet).
     polishing: bool,
+    /// The cells the parent box's `phi` searches ended with, for this box's.
+    warm_cells: core::cell::Cell<Option<std::rc::Rc<PhiCells>>>,
+    /// The cells this box's `phi` searches ended with, for its sub-boxes.
+    new_cells: core::cell::Cell<Option<std::rc::Rc<PhiCells>>>,
     /// The buffers of [`crate::lp::box_excludes`].
     lp: crate::lp::Scratch,
 }
@@ -251,6 +257,8 @@ impl<'a> Solver<'a> {
             vertices: vertex::vertices(p),
             polishes: 0,
             polishing: false,
+            warm_cells: Default::default(),
+            new_cells: Default::default(),
             lp: Default::default(),
         }
     }

@@ -9,6 +9,10 @@ use core::f64::consts::FRAC_PI_2;
 /// Cell evaluations per end of the phi enclosure on a box.
 const PHI_END_STEPS: usize = 128;
 
+/// Cells kept for the sub-boxes ([`PhiCells`]) at most; beyond, they start
+/// from the hull (the cells left in a queue pile up from box to box).
+const MAX_KEPT_CELLS: usize = 64;
+
 /// The bounds on `r sin beta` (`h1` or `h3`) and `r cos beta` (`h2` or `h4`)
 /// of one side of the linkage, mm.
 #[derive(Debug, Clone, Copy)]
@@ -216,6 +220,22 @@ impl CellQueue {
     fn peek_key(&self) -> Option<f64> {
         self.heap.peek().map(|k| k.0)
     }
+
+    /// The cells left in the queue.
+    fn remaining(&self) -> impl Iterator<Item = BetaCell> + '_ {
+        self.heap.iter().map(|k| self.cells[k.1])
+    }
+}
+
+/// The cells that the searches for the two ends of `phi` on a box ended
+/// with: those left in the queue and the one that gave the end. Together
+/// they cover every `(beta2, beta3)` that may be feasible on the box (the
+/// rest was proven infeasible there, so also on any box inside it), so the
+/// searches on its sub-boxes start from them instead of from the hull.
+#[derive(Debug, Default)]
+pub(super) struct PhiCells {
+    upper: Vec<BetaCell>,
+    lower: Vec<BetaCell>,
 }
 
 /// What the constraints do on a cell.
@@ -350,8 +370,18 @@ impl Solver<'_> {
         }
         // Resolution: the box's own size, as an angle.
         let eps = (r1.width() / r1.lo).max(r2.width() / r2.lo).max(1e-10);
-        let hi = self.phi_end(r1, r2, root, true, eps)?;
-        let lo = self.phi_end(r1, r2, root, false, eps)?;
+        let warm = self.warm_cells.take();
+        let (wu, wl) = warm.as_deref().map_or((&[][..], &[][..]), |w| {
+            (w.upper.as_slice(), w.lower.as_slice())
+        });
+        let mut out = PhiCells::default();
+        let hi = self.phi_end(r1, r2, root, true, eps, wu, &mut out.upper)?;
+        let lo = self.phi_end(r1, r2, root, false, eps, wl, &mut out.lower)?;
+        if out.upper.len() + out.lower.len() <= MAX_KEPT_CELLS {
+            self.new_cells.set(Some(std::rc::Rc::new(out)));
+        }
+        // The cells of a larger box may reach past this box's hull.
+        let (hi, lo) = (hi.min(root.key(true)), lo.max(-root.key(false)));
         // For a non-empty set lo <= min <= max <= hi; crossed ends prove it empty.
         (lo <= hi).then_some(Interval::new(lo, hi))
     }
@@ -365,6 +395,8 @@ impl Solver<'_> {
         root: BetaCell,
         upper: bool,
         eps: f64,
+        warm: &[BetaCell],
+        keep: &mut Vec<BetaCell>,
     ) -> Option<f64> {
         let sign = |b: f64| if upper { b } else { -b };
         // The search below returns the corner of the hull (its best bound)
@@ -381,7 +413,13 @@ impl Solver<'_> {
         }
         let mut cells = core::mem::take(&mut *self.cells.borrow_mut());
         cells.clear();
-        cells.push(root, root.key(upper));
+        if warm.is_empty() {
+            cells.push(root, root.key(upper));
+        } else {
+            for c in warm {
+                cells.push(*c, c.key(upper));
+            }
+        }
         let mut end = None;
         for _ in 0..PHI_END_STEPS {
             // The cell with the best bound.
@@ -394,6 +432,7 @@ impl Solver<'_> {
             }
             if st == CellState::Everywhere || c.x.width().max(c.y.width()) < eps {
                 end = Some(bound);
+                keep.push(c);
                 break;
             }
             for half in c.halves() {
@@ -402,6 +441,7 @@ impl Solver<'_> {
         }
         // Budget spent: the best remaining bound is still valid.
         let end = end.or_else(|| cells.peek_key().filter(|b| b.is_finite()));
+        keep.extend(cells.remaining());
         *self.cells.borrow_mut() = cells;
         end.map(sign)
     }

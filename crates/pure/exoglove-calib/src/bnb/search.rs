@@ -2,12 +2,14 @@
 //! box in two, the incumbents tried on each box, and the end of the search
 //! (gap closed, budget spent, or no box left).
 
+use super::PhiCells;
 use super::bounds::{Bound, DropAt};
 use super::interval::Interval;
 use super::{BnbOutcome, BnbResult, Solver};
 use crate::problem::Objective;
 use core::cmp::Ordering;
 use std::collections::BinaryHeap;
+use std::rc::Rc;
 
 /// The first trust region of the local solve from the start points,
 /// half-sides in `(s, q)`, mm (the residuals change fast along `s`, slowly along `q`).
@@ -20,7 +22,7 @@ const MAX_POLISHES: usize = 6;
 const MIN_WIDTH_MM: f64 = 1e-12;
 
 /// A box of `(s, q) = (r1 + r2, r1 - r2)` with its bound and the side to split.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 struct Cell {
     s: Interval,
     q: Interval,
@@ -28,6 +30,8 @@ struct Cell {
     split_s: bool,
     /// The minimiser of the box's relaxation (least squares), for its children.
     hint: Option<[f64; 3]>,
+    /// The cells of its `phi` searches, where its sub-boxes start theirs.
+    phi_cells: Option<Rc<PhiCells>>,
 }
 
 impl Cell {
@@ -38,6 +42,7 @@ impl Cell {
             lb: b.lb,
             split_s: b.split_s,
             hint: b.hint,
+            phi_cells: None,
         }
     }
 
@@ -122,7 +127,9 @@ impl Solver<'_> {
                 continue;
             }
             for (cs, cq) in cell.children() {
+                self.warm_cells.set(cell.phi_cells.clone());
                 self.evaluate_child(&mut queue, cs, cq, cell.hint, tol);
+                self.warm_cells.set(None);
             }
         }
         self.outcome(&queue)
@@ -158,6 +165,7 @@ impl Solver<'_> {
         tol: f64,
     ) {
         queue.boxes += 1;
+        self.new_cells.set(None);
         let drop = DropAt {
             tol,
             floor: queue.dropped_floor,
@@ -185,7 +193,9 @@ impl Solver<'_> {
         if self.closes(bd.lb, tol) {
             queue.dropped_floor = queue.dropped_floor.min(bd.lb);
         } else {
-            queue.heap.push(Cell::new(s, q, &bd));
+            let mut c = Cell::new(s, q, &bd);
+            c.phi_cells = self.new_cells.take();
+            queue.heap.push(c);
         }
     }
 

@@ -190,6 +190,65 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    /// The range of `phi` that a sub-box's cell search finds from the cells
+    /// its parent box's search ended with holds every feasible `phi` of the
+    /// sub-box, on boxes of all sizes around the truth.
+    #[test]
+    fn the_phi_range_from_the_parents_cells_holds_every_feasible_phi(
+        l1 in 25.0..35.0f64,
+        h in [15.0..30.0f64, 4.0..25.0, 15.0..30.0, 4.0..20.0],
+        below in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+        above in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+        noise in [-0.5..0.5f64, -0.5..0.5, -0.5..0.5, -0.5..0.5],
+        e in (-0.7..3.0f64, -0.7..3.0f64),
+        f in (0.0..1.0f64, 0.0..1.0f64),
+    ) {
+        let p = noisy(l1, h, below, above, noise);
+        prop_assume!(p.is_some(), "no valid problem");
+        let p = p.unwrap();
+        let s = Solver::new(&p, Objective::Minimax);
+        let (r1, r2) = (h[0].hypot(h[1]), h[2].hypot(h[3]));
+        let (bs, bq) = box_around(r1 + r2, r1 - r2, e, f);
+        let phi_of = |bs: Interval, bq: Interval| {
+            let (x, y) = s.r_ranges(bs, bq)?;
+            let (b2, b3) = s.beta_hulls(x, y)?;
+            s.grid_phi(x, y, b2, b3)
+        };
+        prop_assume!(phi_of(bs, bq).is_some());
+        let parent = s.new_cells.take();
+        prop_assume!(parent.is_some(), "the parent's search kept no cells");
+        for cs in bs.halves() {
+            for cq in bq.halves() {
+                s.warm_cells.set(parent.clone());
+                let range = phi_of(cs, cq);
+                for u in 0..=6 {
+                    for v in 0..=6 {
+                        let x = cs.lo + cs.width() * f64::from(u) / 6.0;
+                        let y = cq.lo + cq.width() * f64::from(v) / 6.0;
+                        let (a, b) = (0.5 * (x + y), 0.5 * (x - y));
+                        if !s.in_root(a, b) {
+                            continue;
+                        }
+                        for k in 0..=64 {
+                            let ph = 0.2 + 2.8 * f64::from(k) / 64.0;
+                            if family::is_feasible(&p, a, b, ph) {
+                                let r = range.expect("a sub-box with a feasible point called infeasible");
+                                prop_assert!(
+                                    r.lo <= ph + 1e-12 && ph <= r.hi + 1e-12,
+                                    "feasible phi {ph} at ({a}, {b}) outside {r:?} on s {cs:?} q {cq:?}"
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// The largest feasible `phi` at `(r1, r2)` above the feasible `start` by
 /// the exact test: a fine scan of `phi`, then bisection from the largest
 /// feasible sample towards the next.
