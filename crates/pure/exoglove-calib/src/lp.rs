@@ -170,7 +170,8 @@ pub(crate) fn box_excludes(
     phi: (f64, f64),
     w: &mut Scratch,
 ) -> bool {
-    if !(eps > 0.0 && s.0 > 0.0 && s.0 <= s.1 && qa.0 >= 0.0 && qa.0 <= qa.1) {
+    // The rows of the slivers divide by cos(eps): keep eps well below 90 deg.
+    if !(eps > 0.0 && eps < 1.0 && s.0 > 0.0 && s.0 <= s.1 && qa.0 >= 0.0 && qa.0 <= qa.1) {
         return false;
     }
     let (tmin, tmax) = residual::minmax(&p.t);
