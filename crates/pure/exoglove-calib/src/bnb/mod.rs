@@ -112,15 +112,17 @@
 //! narrow `phi` left 1 % of the joints unproven). An early stop that can tell
 //! the boxes where it matters apart would save most of it.
 //! todo: wide boxes still get a zero bound from the centred form, and the
-//! LP relaxation above only says whether a box can be dropped at the floor
-//! (a search on `eps` per box cost more than it saved). A cheaper test (its
-//! polygon clipping is most of its cost) could run on every box that does not
-//! hold the incumbent: run there it drops a quarter of the boxes, but costs
-//! more than it saves.
-//! todo: the local solve ([`Solver::polish`]) walks a valley along `q` in
-//! steps of its trust region, which only grows until its first failure; on
-//! some joints it ends 1e-5 rad above the optimum, which the search then finds.
-//! A region that grows again (tried) zigzags across the valley and saves nothing.
+//! LP relaxation above only says whether a box can be dropped at the floor.
+//! A cheaper test (its polygon clipping is most of its cost) could run on
+//! every box that does not hold the incumbent: run there it drops a quarter
+//! of the boxes, but costs more than it saves.
+//! todo: the local solve ([`Solver::polish`], about a sixth of the solve)
+//! walks a valley along `q` in steps of its trust region, which only grows
+//! until its first failure; on some joints it ends about 1e-5 rad above the
+//! optimum, which the search then finds. A region that grows again (tried)
+//! zigzags across the valley and saves nothing; a second-order step along the
+//! valley (or a Newton step on the active pieces) is the next thing to try,
+//! and the likely way to the paper's MP joint under 100 us.
 
 mod bounds;
 mod incumbent;
