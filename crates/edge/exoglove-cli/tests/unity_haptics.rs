@@ -5,7 +5,7 @@
 //! it is disabled.
 
 use std::io::{BufRead, BufReader, Read};
-use std::path::PathBuf;
+mod mono;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -61,24 +61,7 @@ static class Harness
 #[ignore = "needs Mono's C# compiler (apt-get install -y mono-mcs); run with -- --ignored"]
 fn unity_haptics_component_claims_sends_force_and_torque_and_releases() {
     let dir = tempfile::tempdir().unwrap();
-    let harness = dir.path().join("Harness.cs");
-    std::fs::write(&harness, HARNESS).unwrap();
-    let exe = dir.path().join("harness.exe");
-    let unity = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../examples/clients/unity");
-    let out = Command::new("mcs")
-        .args(["-nologo", "-warnaserror+", "-warn:4"])
-        .arg(format!("-out:{}", exe.display()))
-        .arg(unity.join("ExogloveHaptics.cs"))
-        .arg(unity.join("test-stubs/UnityStubs.cs"))
-        .arg(&harness)
-        .output()
-        .expect("mcs (apt-get install -y mono-mcs)");
-    assert!(
-        out.status.success(),
-        "mcs: {}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let exe = mono::compile_harness(dir.path(), "ExogloveHaptics.cs", HARNESS);
     let mut run = Command::new(env!("CARGO_BIN_EXE_exoglove"))
         .args(["run", "--device", "sim", "--no-web", "--force-feedback"])
         .args(["--haptics-in", "127.0.0.1:0", "--duration", "300"])

@@ -3,7 +3,7 @@
 //! `exoglove run --skeleton openxr`.
 
 use std::io::{BufRead, BufReader, Read};
-use std::path::PathBuf;
+mod mono;
 use std::process::{Command, Stdio};
 
 const HARNESS: &str = r#"
@@ -49,24 +49,7 @@ static class Harness
 #[ignore = "needs Mono's C# compiler (apt-get install -y mono-mcs); run with -- --ignored"]
 fn unity_receiver_drives_a_rig_from_the_openxr_poses_of_a_live_run() {
     let dir = tempfile::tempdir().unwrap();
-    let harness = dir.path().join("Harness.cs");
-    std::fs::write(&harness, HARNESS).unwrap();
-    let exe = dir.path().join("harness.exe");
-    let unity = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../examples/clients/unity");
-    let out = Command::new("mcs")
-        .args(["-nologo", "-warnaserror+", "-warn:4"])
-        .arg(format!("-out:{}", exe.display()))
-        .arg(unity.join("ExogloveUdpReceiver.cs"))
-        .arg(unity.join("test-stubs/UnityStubs.cs"))
-        .arg(&harness)
-        .output()
-        .expect("mcs (apt-get install -y mono-mcs)");
-    assert!(
-        out.status.success(),
-        "mcs: {}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let exe = mono::compile_harness(dir.path(), "ExogloveUdpReceiver.cs", HARNESS);
     let mut client = Command::new("mono")
         .arg(&exe)
         .stdout(Stdio::piped())
