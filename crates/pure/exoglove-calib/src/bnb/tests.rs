@@ -12,6 +12,19 @@ use crate::residual;
 use exoglove_core::{Angle, Geometry, JointModel};
 use proptest::prelude::*;
 
+/// The parameters of [`noisy`] that most properties draw: `l1`, the true
+/// `h1..h4`, the bounds' distances below and above them (mm), and the
+/// block noise per posture (deg).
+fn joint_params() -> impl Strategy<Value = (f64, [f64; 4], [f64; 4], [f64; 4], [f64; 4])> {
+    (
+        25.0..35.0f64,
+        [15.0..30.0f64, 4.0..25.0, 15.0..30.0, 4.0..20.0],
+        [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+        [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
+        [-0.5..0.5f64, -0.5..0.5, -0.5..0.5, -0.5..0.5],
+    )
+}
+
 /// A noisy four-posture problem around a random valid geometry (as in
 /// `tests/properties.rs`), prepared, or `None` when a posture is out of reach.
 fn noisy(
@@ -90,6 +103,39 @@ fn box_around(s: f64, q: f64, e: (f64, f64), f: (f64, f64)) -> (Interval, Interv
     )
 }
 
+/// Checks that the centred form `c` of the box `(bs, bq)` encloses every
+/// `a_i` (within `slack`, rad) at the points `pts` of the box (fractions of
+/// its sides) and at its corners.
+fn encloses(
+    p: &Prepared,
+    c: &bounds::Centred,
+    bs: Interval,
+    bq: Interval,
+    pts: &[(f64, f64)],
+    slack: f64,
+) -> Result<(), TestCaseError> {
+    let (cs, cq) = (bs.mid(), bq.mid());
+    let mut a = Vec::new();
+    for (u, v) in pts
+        .iter()
+        .copied()
+        .chain([(0.0, 0.0), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0)])
+    {
+        let (x, y) = (bs.lo + u * bs.width(), bq.lo + v * bq.width());
+        if !residual::a_values(p, 0.5 * (x + y), 0.5 * (x - y), &mut a) {
+            continue;
+        }
+        for (i, (ai, (r, w))) in a.iter().zip(c.rows.iter().zip(&c.w)).enumerate() {
+            let lin = r[0] + r[1] * (x - cs) + r[2] * (y - cq);
+            prop_assert!(
+                (ai - lin).abs() <= w + slack,
+                "posture {i}: a = {ai} vs {lin} +- {w} on s {bs:?} q {bq:?} at ({x}, {y})"
+            );
+        }
+    }
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
 
@@ -97,11 +143,7 @@ proptest! {
     /// remainder intervals (mean-value and Lagrange) are rigorous.
     #[test]
     fn centred_form_encloses_every_residual(
-        l1 in 25.0..35.0f64,
-        h in [15.0..30.0f64, 4.0..25.0, 15.0..30.0, 4.0..20.0],
-        below in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
-        above in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
-        noise in [-0.5..0.5f64, -0.5..0.5, -0.5..0.5, -0.5..0.5],
+        (l1, h, below, above, noise) in joint_params(),
         e in (-0.7..4.0f64, -0.7..4.0f64),
         f in (0.0..1.0f64, 0.0..1.0f64),
         pts in proptest::collection::vec((0.0..=1.0f64, 0.0..=1.0f64), 16),
@@ -113,19 +155,7 @@ proptest! {
         let (bs, bq) = box_around(h[0].hypot(h[1]) + h[2].hypot(h[3]), h[0].hypot(h[1]) - h[2].hypot(h[3]), e, f);
         prop_assume!(s.lower_bound(bs, bq, None, None).is_some());
         let Some(c) = s.centred(bs, bq) else { return Ok(()) };
-        let (cs, cq) = (bs.mid(), bq.mid());
-        let mut a = Vec::new();
-        for (u, v) in pts.iter().copied().chain([(0.0, 0.0), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0)]) {
-            let (x, y) = (bs.lo + u * bs.width(), bq.lo + v * bq.width());
-            if !residual::a_values(&p, 0.5 * (x + y), 0.5 * (x - y), &mut a) {
-                continue;
-            }
-            for (i, (ai, (r, w))) in a.iter().zip(c.rows.iter().zip(&c.w)).enumerate() {
-                let lin = r[0] + r[1] * (x - cs) + r[2] * (y - cq);
-                prop_assert!((ai - lin).abs() <= w + 1e-14,
-                    "posture {i}: a = {ai} vs {lin} +- {w} on s {bs:?} q {bq:?} at ({x}, {y})");
-            }
-        }
+        encloses(&p, &c, bs, bq, &pts, 1e-14)?;
     }
 
     /// No feasible point of a box beats its lower bound, on boxes of all
@@ -133,11 +163,7 @@ proptest! {
     /// the truth.
     #[test]
     fn no_feasible_point_of_a_box_beats_its_bound(
-        l1 in 25.0..35.0f64,
-        h in [15.0..30.0f64, 4.0..25.0, 15.0..30.0, 4.0..20.0],
-        below in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
-        above in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
-        noise in [-0.5..0.5f64, -0.5..0.5, -0.5..0.5, -0.5..0.5],
+        (l1, h, below, above, noise) in joint_params(),
         lsq in any::<bool>(),
         at_truth in any::<bool>(),
         e in (-0.7..5.0f64, -0.7..5.0f64),
@@ -198,11 +224,7 @@ proptest! {
     /// sub-box, on boxes of all sizes around the truth.
     #[test]
     fn the_phi_range_from_the_parents_cells_holds_every_feasible_phi(
-        l1 in 25.0..35.0f64,
-        h in [15.0..30.0f64, 4.0..25.0, 15.0..30.0, 4.0..20.0],
-        below in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
-        above in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
-        noise in [-0.5..0.5f64, -0.5..0.5, -0.5..0.5, -0.5..0.5],
+        (l1, h, below, above, noise) in joint_params(),
         e in (-0.7..3.0f64, -0.7..3.0f64),
         f in (0.0..1.0f64, 0.0..1.0f64),
     ) {
@@ -372,11 +394,7 @@ proptest! {
     /// centred one, the rows still enclose every `a_i` at reachable points of the box.
     #[test]
     fn rows_enclose_the_residuals_at_the_reach_limit(
-        l1 in 25.0..35.0f64,
-        h in [15.0..30.0f64, 4.0..25.0, 15.0..30.0, 4.0..20.0],
-        below in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
-        above in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
-        noise in [-0.5..0.5f64, -0.5..0.5, -0.5..0.5, -0.5..0.5],
+        (l1, h, below, above, noise) in joint_params(),
         posture in 0usize..4,
         reach in 1e-4..0.5f64,
         offset in -1e-2..1e-2f64,
@@ -402,30 +420,14 @@ proptest! {
             return Ok(());
         }
         let Some(c) = s.centred(bs, bq) else { return Ok(()) };
-        let (cs, cq) = (bs.mid(), bq.mid());
-        let mut a = Vec::new();
-        for (u, v) in pts.iter().copied().chain([(0.0, 0.0), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0)]) {
-            let (x, y) = (bs.lo + u * bs.width(), bq.lo + v * bq.width());
-            if !residual::a_values(&p, 0.5 * (x + y), 0.5 * (x - y), &mut a) {
-                continue;
-            }
-            for (i, (ai, (r, w))) in a.iter().zip(c.rows.iter().zip(&c.w)).enumerate() {
-                let lin = r[0] + r[1] * (x - cs) + r[2] * (y - cq);
-                prop_assert!((ai - lin).abs() <= w + 1e-13,
-                    "posture {i}: a = {ai} vs {lin} +- {w} on s {bs:?} q {bq:?} at ({x}, {y})");
-            }
-        }
+        encloses(&p, &c, bs, bq, &pts, 1e-13)?;
     }
 
     /// The incumbent of a search, local solves included, is feasible by the
     /// exact test and has the objective reported.
     #[test]
     fn the_incumbent_is_feasible(
-        l1 in 25.0..35.0f64,
-        h in [15.0..30.0f64, 4.0..25.0, 15.0..30.0, 4.0..20.0],
-        below in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
-        above in [0.05..4.0f64, 0.05..4.0, 0.05..4.0, 0.05..4.0],
-        noise in [-0.5..0.5f64, -0.5..0.5, -0.5..0.5, -0.5..0.5],
+        (l1, h, below, above, noise) in joint_params(),
         lsq in any::<bool>(),
     ) {
         let p = noisy(l1, h, below, above, noise);
