@@ -214,10 +214,6 @@ proptest! {
             }
         }
     }
-}
-
-proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
 
     /// The range of `phi` that a sub-box's cell search finds from the cells
     /// its parent box's search ended with holds every feasible `phi` of the
