@@ -14,7 +14,7 @@
 use crate::state::LiveState;
 use exoglove_core::{Angle, JointName};
 use exoglove_force::HandLayout;
-use exoglove_glove::Handedness;
+use exoglove_glove::Hand;
 use exoglove_publish::message::{hello_json, status_json};
 use exoglove_publish::skeleton::with_skeleton_json;
 use exoglove_publish::{HelloMsg, PublishError, Publisher, SampleMsg, SkeletonMsg, StatusMsg};
@@ -178,7 +178,7 @@ pub struct SkeletonStage {
     state: Arc<LiveState>,
     layout: HandLayout,
     rest: RestPose,
-    handedness: Handedness,
+    handedness: Hand,
     model: SkeletonModel,
     refreshed: Instant,
     angles: BTreeMap<JointName, Angle>,

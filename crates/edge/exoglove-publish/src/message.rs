@@ -8,7 +8,7 @@
 //! `status` (about once a second).
 
 use exoglove_core::{Finger, HandPhalanges, JointName, PhalanxRule};
-pub use exoglove_glove::Handedness;
+pub use exoglove_glove::Hand;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -111,7 +111,7 @@ pub struct HelloMsg {
     /// Which hand the glove is for (the glove description's `handedness`);
     /// absent in recordings made before it was sent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub handedness: Option<Handedness>,
+    pub handedness: Option<Hand>,
 }
 
 /// Phalanx lengths as JSON writes them: by finger name, then by the name of
@@ -177,7 +177,7 @@ impl HelloMsg {
     }
 
     /// This `hello` saying the glove is for `hand`.
-    pub fn with_handedness(mut self, hand: Handedness) -> HelloMsg {
+    pub fn with_handedness(mut self, hand: Hand) -> HelloMsg {
         self.handedness = Some(hand);
         self
     }

@@ -126,10 +126,7 @@ impl OscPublisher {
         let mut packet = self.bundle(sample);
         // Two gloves in one run name their joints `left.index.pip`: the
         // skeleton's addresses then carry the hand too.
-        let hand = match skeleton.handedness {
-            exoglove_glove::Handedness::Left => "left",
-            exoglove_glove::Handedness::Right => "right",
-        };
+        let hand = skeleton.handedness.as_str();
         let prefixed = sample
             .joints
             .keys()
@@ -175,11 +172,7 @@ impl OscPublisher {
 /// `/exoglove/hello` (see the [crate docs](crate#osc-address-space)).
 pub fn hello_message(hello: &HelloMsg) -> OscPacket {
     let s = |v: &Option<String>| OscType::String(v.clone().unwrap_or_default());
-    let hand = match hello.handedness {
-        Some(exoglove_glove::Handedness::Left) => "left",
-        Some(exoglove_glove::Handedness::Right) => "right",
-        None => "",
-    };
+    let hand = hello.handedness.map_or("", exoglove_glove::Hand::as_str);
     message(
         "/exoglove/hello".to_owned(),
         vec![

@@ -557,7 +557,7 @@ pub(crate) mod tests {
                 "index".to_owned(),
                 BTreeMap::from([("pip".to_owned(), 27.2), ("dip".to_owned(), 2.0_f64.sqrt())]),
             )]),
-            handedness: Some(crate::message::Handedness::Right),
+            handedness: Some(crate::message::Hand::Right),
         }
     }
 

@@ -6,7 +6,7 @@
 //! each joint's `-Z` runs along its bone, `+Y` out of the back of the
 //! finger; quaternions are `[x, y, z, w]`.
 
-use exoglove_glove::Handedness;
+use exoglove_glove::Hand;
 use exoglove_skeleton::{HandPose, JOINT_COUNT, XrJoint};
 use serde::{Deserialize, Serialize};
 
@@ -34,7 +34,7 @@ pub struct SkeletonMsg {
     /// Always [`OPENXR_SPACE`].
     pub space: String,
     /// `left` or `right`.
-    pub handedness: Handedness,
+    pub handedness: Hand,
     /// The 26 joints, palm first.
     pub joints: Vec<SkeletonJointMsg>,
 }
@@ -122,7 +122,7 @@ mod tests {
         )
         .unwrap();
         let a = BTreeMap::from([(JointName::parse("index.mp").unwrap(), Angle::from_deg(30.0))]);
-        m.pose(Handedness::Left, &a).unwrap()
+        m.pose(Hand::Left, &a).unwrap()
     }
 
     #[test]

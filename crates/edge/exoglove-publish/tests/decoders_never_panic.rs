@@ -236,7 +236,7 @@ fn valid_hello() -> HelloMsg {
                 BTreeMap::from([("dip".to_owned(), 2f64.sqrt() * 10.0)]),
             ),
         ]),
-        handedness: Some(exoglove_publish::message::Handedness::Left),
+        handedness: Some(exoglove_publish::message::Hand::Left),
     }
 }
 

@@ -3,7 +3,7 @@
 
 use exoglove_core::{Angle, HandPhalanges, JointName};
 use exoglove_force::HandLayout;
-use exoglove_publish::message::{Handedness, hello_json, sample_json, status_json};
+use exoglove_publish::message::{Hand, hello_json, sample_json, status_json};
 use exoglove_publish::skeleton::with_skeleton_json;
 use exoglove_publish::{
     CsvRecorder, HelloMsg, JointValue, OscPublisher, Publisher, SampleMsg, SkeletonMsg, StatusMsg,
@@ -46,7 +46,7 @@ fn skeleton(theta_rad: f64) -> SkeletonMsg {
         .into_iter()
         .map(|n| (JointName::parse(n).unwrap(), Angle::from_rad(theta_rad)))
         .collect();
-    SkeletonMsg::from_pose(&m.pose(Handedness::Right, &a).unwrap())
+    SkeletonMsg::from_pose(&m.pose(Hand::Right, &a).unwrap())
 }
 
 fn listener() -> (UdpSocket, String) {
@@ -63,7 +63,7 @@ fn hello() -> HelloMsg {
         Some("1.2.3".into()),
         vec![],
     )
-    .with_handedness(Handedness::Left)
+    .with_handedness(Hand::Left)
 }
 
 fn status() -> StatusMsg {

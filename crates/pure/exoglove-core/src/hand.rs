@@ -16,6 +16,66 @@ pub fn dip_from_pip(theta_pip: Angle) -> Angle {
     Angle::from_rad(0.46 * t + 0.083 * t * t)
 }
 
+/// Which hand: a glove's handedness, the key of a two-glove run's streams,
+/// profiles and commands. Written `left` or `right` on every edge.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Hand {
+    /// The left hand.
+    Left,
+    /// The right hand.
+    Right,
+}
+
+impl Hand {
+    /// Both hands, left first.
+    pub const ALL: [Hand; 2] = [Hand::Left, Hand::Right];
+
+    /// `left` or `right`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Hand::Left => "left",
+            Hand::Right => "right",
+        }
+    }
+
+    /// The hand named `s` (`left` or `right`, lower case).
+    pub fn parse(s: &str) -> Option<Hand> {
+        Hand::ALL.into_iter().find(|h| h.as_str() == s)
+    }
+
+    /// The other hand (a mirror image).
+    pub fn other(self) -> Hand {
+        match self {
+            Hand::Left => Hand::Right,
+            Hand::Right => Hand::Left,
+        }
+    }
+}
+
+impl fmt::Display for Hand {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A hand that is not `left` or `right`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("hand {got:?}: expected \"left\" or \"right\"")]
+pub struct BadHand {
+    /// What was given.
+    pub got: String,
+}
+
+impl std::str::FromStr for Hand {
+    type Err = BadHand;
+    fn from_str(s: &str) -> Result<Hand, BadHand> {
+        Hand::parse(s).ok_or_else(|| BadHand { got: s.to_owned() })
+    }
+}
+
 /// A finger, thumb to little finger (the order of [`Finger::ALL`], which is
 /// also the order of `Ord`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -134,6 +194,53 @@ impl fmt::Display for JointName {
     }
 }
 
+/// A joint of one hand, `hand.finger.joint` (e.g. `left.index.pip`): the
+/// names of a two-glove run's streams and commands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct HandJoint {
+    /// The hand.
+    pub hand: Hand,
+    /// The joint of that hand.
+    pub joint: JointName,
+}
+
+impl HandJoint {
+    /// The joint `joint` of `hand`.
+    pub const fn new(hand: Hand, joint: JointName) -> HandJoint {
+        HandJoint { hand, joint }
+    }
+
+    /// Parses `hand.finger.joint` in lower case (`left.index.pip`); `None`
+    /// for anything else.
+    pub fn parse(s: &str) -> Option<HandJoint> {
+        let (hand, joint) = s.split_once('.')?;
+        Some(HandJoint {
+            hand: Hand::parse(hand)?,
+            joint: JointName::parse(joint)?,
+        })
+    }
+
+    /// Splits a name that may start with a hand (`left.index.pip` or
+    /// `left.anything`) into the hand and the rest; `None` when it starts
+    /// with no hand.
+    pub fn split_hand(s: &str) -> Option<(Hand, &str)> {
+        let (hand, rest) = s.split_once('.')?;
+        Some((Hand::parse(hand)?, rest))
+    }
+
+    /// `name` with `hand.` before it: the stream's spelling of any name
+    /// (a joint, a muscle channel) of one hand in a two-glove run.
+    pub fn qualify(hand: Hand, name: &str) -> String {
+        format!("{}.{name}", hand.as_str())
+    }
+}
+
+impl fmt::Display for HandJoint {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}.{}", self.hand, self.joint)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -182,5 +289,46 @@ mod tests {
         v.sort();
         let s: Vec<String> = v.iter().map(ToString::to_string).collect();
         assert_eq!(s, ["thumb.pip", "index.mp", "index.dip", "middle.mp"]);
+    }
+    #[test]
+    fn hands_and_hand_joints_parse_back_and_nothing_else_does() {
+        for hand in Hand::ALL {
+            assert_eq!(Hand::parse(hand.as_str()), Some(hand));
+            assert_eq!(hand.as_str().parse::<Hand>(), Ok(hand));
+            assert_eq!(hand.other().other(), hand);
+            for finger in Finger::ALL {
+                for kind in JointKind::ALL {
+                    let j = HandJoint::new(hand, JointName::new(finger, kind));
+                    assert_eq!(HandJoint::parse(&j.to_string()), Some(j));
+                    assert_eq!(
+                        HandJoint::split_hand(&j.to_string()),
+                        Some((hand, j.joint.to_string().as_str()))
+                    );
+                }
+            }
+        }
+        for bad in ["Left", "LEFT", "l", "", "both", " left"] {
+            assert_eq!(Hand::parse(bad), None, "{bad:?}");
+            assert!(
+                bad.parse::<Hand>()
+                    .unwrap_err()
+                    .to_string()
+                    .contains("left")
+            );
+        }
+        for bad in [
+            "index.pip",
+            "left.index",
+            "left..pip",
+            "right.index.pip.x",
+            "up.index.pip",
+        ] {
+            assert_eq!(HandJoint::parse(bad), None, "{bad:?}");
+        }
+        assert_eq!(HandJoint::split_hand("index.pip"), None);
+        assert_eq!(
+            HandJoint::qualify(Hand::Left, "index.pip"),
+            "left.index.pip"
+        );
     }
 }

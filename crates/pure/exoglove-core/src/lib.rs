@@ -34,6 +34,6 @@ pub use angle::Angle;
 pub use constraints::{Constraint, ConstraintReport};
 pub use error::ModelError;
 pub use geometry::{Geometry, Identifiable, LinearForm};
-pub use hand::{Finger, JointKind, JointName};
+pub use hand::{BadHand, Finger, Hand, HandJoint, JointKind, JointName};
 pub use joint::{JointModel, LinkagePoints};
 pub use phalanx::{HandPhalanges, PhalanxLengths, PhalanxRule};

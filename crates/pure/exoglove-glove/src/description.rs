@@ -9,17 +9,7 @@ use serde::Deserialize;
 /// The default description shipped with exoglove (`config/glove.toml`).
 pub const DEFAULT_GLOVE_TOML: &str = include_str!("../../../../config/glove.toml");
 
-/// Which hand the glove is for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Handedness {
-    /// Right hand.
-    Right,
-    /// Left hand.
-    Left,
-}
-
-pub use exoglove_core::hand::{Finger, JointKind, JointName};
+pub use exoglove_core::hand::{Finger, Hand, JointKind, JointName};
 
 /// The magnetoresistive angle sensor of one joint:
 /// `alpha = offset + direction * gain * counts`.
@@ -226,7 +216,7 @@ pub struct GloveDescription {
     /// Free-form name.
     pub name: String,
     /// Which hand.
-    pub handedness: Handedness,
+    pub handedness: Hand,
     /// Joints in file order.
     pub joints: Vec<JointSpec>,
 }
@@ -235,7 +225,7 @@ pub struct GloveDescription {
 #[serde(deny_unknown_fields)]
 struct FileDto {
     name: String,
-    handedness: Handedness,
+    handedness: Hand,
     #[serde(default)]
     sensor_defaults: SensorDto,
     #[serde(default)]

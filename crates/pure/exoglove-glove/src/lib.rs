@@ -25,8 +25,8 @@ pub mod filter;
 pub mod hand;
 
 pub use description::{
-    AngleSensor, Finger, ForceSensor, GloveDescription, Handedness, JointKind, JointName,
-    JointSpec, MuscleSpec,
+    AngleSensor, Finger, ForceSensor, GloveDescription, Hand, JointKind, JointName, JointSpec,
+    MuscleSpec,
 };
 pub use filter::OneEuro;
 pub use hand::{HandModel, JointReading, ReadingStatus};

@@ -50,13 +50,13 @@
 //! ```
 //! use exoglove_core::{Angle, HandPhalanges, JointName};
 //! use exoglove_force::HandLayout;
-//! use exoglove_glove::Handedness;
+//! use exoglove_glove::Hand;
 //! use exoglove_skeleton::{RestPose, SkeletonModel, XrJoint};
 //! use std::collections::BTreeMap;
 //!
 //! let model = SkeletonModel::new(&HandLayout::default(), &HandPhalanges::new(), &RestPose::default())?;
 //! let angles = BTreeMap::from([(JointName::parse("index.mp").unwrap(), Angle::from_deg(90.0))]);
-//! let pose = model.pose(Handedness::Right, &angles)?;
+//! let pose = model.pose(Hand::Right, &angles)?;
 //! let tip = pose.joint(XrJoint::IndexTip);
 //! // The index points down (-Y) after a 90 deg MP flexion.
 //! assert!(tip.position_m[1] < -0.08 && tip.measured == false); // pip, dip not measured

@@ -7,7 +7,7 @@ use crate::math::{Quat, Vec3, add, cross, dot, norm, quat_from_axes, scale, sub}
 use exoglove_core::hand::dip_from_pip;
 use exoglove_core::{Angle, Finger, HandPhalanges, JointKind, JointName};
 use exoglove_force::HandLayout;
-use exoglove_glove::Handedness;
+use exoglove_glove::Hand;
 use std::collections::BTreeMap;
 
 /// The rule for what the glove does not measure: where the wrist is, where
@@ -64,7 +64,7 @@ pub struct JointPose {
 #[derive(Debug, Clone, PartialEq)]
 pub struct HandPose {
     /// Which hand.
-    pub handedness: Handedness,
+    pub handedness: Hand,
     /// Joint poses; `joints[j.index()]` is joint `j`.
     pub joints: [JointPose; JOINT_COUNT],
 }
@@ -88,10 +88,7 @@ impl HandPose {
             j.orientation_xyzw = [q[0], -q[1], -q[2], q[3]];
         }
         HandPose {
-            handedness: match self.handedness {
-                Handedness::Right => Handedness::Left,
-                Handedness::Left => Handedness::Right,
-            },
+            handedness: self.handedness.other(),
             joints,
         }
     }
@@ -248,9 +245,9 @@ impl SkeletonModel {
     /// A point of the layout's hand frame (mm) in `hand`'s hand space,
     /// metres: what the layout (and the force chain's kinematics) calls
     /// `p_mm`, where the skeleton puts it.
-    pub fn layout_to_hand_m(&self, hand: Handedness, p_mm: Vec3) -> Vec3 {
+    pub fn layout_to_hand_m(&self, hand: Hand, p_mm: Vec3) -> Vec3 {
         let mut p = scale(rotate_layout(sub(p_mm, self.rest.wrist_mm)), 1e-3);
-        if hand == Handedness::Left {
+        if hand == Hand::Left {
             p[0] = -p[0];
         }
         p
@@ -268,7 +265,7 @@ impl SkeletonModel {
     /// Errors when an angle is not finite.
     pub fn pose(
         &self,
-        hand: Handedness,
+        hand: Hand,
         angles: &BTreeMap<JointName, Angle>,
     ) -> Result<HandPose, SkeletonError> {
         for (joint, a) in angles {
@@ -371,12 +368,12 @@ impl SkeletonModel {
             }
         }
         let right = HandPose {
-            handedness: Handedness::Right,
+            handedness: Hand::Right,
             joints,
         };
         Ok(match hand {
-            Handedness::Right => right,
-            Handedness::Left => right.mirrored(),
+            Hand::Right => right,
+            Hand::Left => right.mirrored(),
         })
     }
 }

@@ -4,7 +4,7 @@
 
 use exoglove_core::{Angle, HandPhalanges, JointName};
 use exoglove_force::HandLayout;
-use exoglove_glove::Handedness;
+use exoglove_glove::Hand;
 use exoglove_skeleton::{RestPose, SkeletonModel, XrJoint};
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use std::collections::BTreeMap;
@@ -171,7 +171,7 @@ fn a_whole_pose_matches_nalgebra_composed_joint_by_joint() {
         .iter()
         .map(|(n, d)| (JointName::parse(n).unwrap(), Angle::from_deg(*d)))
         .collect();
-    let pose = model.pose(Handedness::Right, &angles).unwrap();
+    let pose = model.pose(Hand::Right, &angles).unwrap();
     let want = independent();
     for (j, w) in XrJoint::ALL.into_iter().zip(&want) {
         let got = pose.joint(j);
@@ -206,7 +206,7 @@ fn a_whole_pose_matches_nalgebra_composed_joint_by_joint() {
         assert!((tip[i] - pinned[i]).abs() < 1e-9, "{tip:?} vs {pinned:?}");
     }
     // The left hand of the same pose.
-    let left = model.pose(Handedness::Left, &angles).unwrap();
+    let left = model.pose(Hand::Left, &angles).unwrap();
     let lt = left.joint(XrJoint::IndexTip).position_m;
     assert!((lt[0] - (-pinned[0])).abs() < 1e-9 && (lt[1] - pinned[1]).abs() < 1e-9);
 }

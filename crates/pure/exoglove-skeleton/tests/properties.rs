@@ -2,7 +2,7 @@
 
 use exoglove_core::{Angle, Finger, HandPhalanges, JointKind, JointName, PhalanxLengths};
 use exoglove_force::HandLayout;
-use exoglove_glove::Handedness;
+use exoglove_glove::Hand;
 use exoglove_skeleton::{RestPose, SkeletonModel, XrJoint, rotate};
 use proptest::prelude::*;
 use std::collections::BTreeMap;
@@ -74,7 +74,7 @@ proptest! {
     #[test]
     fn every_bone_is_as_long_as_its_phalanx(angles in angles_strategy(), ph in phalanges_strategy(), left in any::<bool>()) {
         let m = model(&ph);
-        let hand = if left { Handedness::Left } else { Handedness::Right };
+        let hand = if left { Hand::Left } else { Hand::Right };
         let pose = m.pose(hand, &angles).unwrap();
         for f in Finger::ALL {
             let js = flexing(f);
@@ -104,16 +104,16 @@ proptest! {
             let kinds: &[JointKind] = if f == Finger::Thumb { &[JointKind::Pip, JointKind::Dip] } else { &JointKind::ALL };
             let thetas: Vec<Angle> = kinds.iter().map(|k| angles[&JointName::new(f, *k)]).collect();
             let fk = chain.pose(&thetas);
-            let pose = m.pose(Handedness::Right, &angles).unwrap();
+            let pose = m.pose(Hand::Right, &angles).unwrap();
             for (k, j) in flexing(f).iter().enumerate() {
-                let want = m.layout_to_hand_m(Handedness::Right, fk.points_mm[k]);
+                let want = m.layout_to_hand_m(Hand::Right, fk.points_mm[k]);
                 let got = pose.joint(*j).position_m;
                 prop_assert!(norm(sub(got, want)) < 1e-9, "{j}: {got:?} vs {want:?}");
             }
             // The left hand: the same point, mirrored by the layout map.
-            let left = m.pose(Handedness::Left, &angles).unwrap();
+            let left = m.pose(Hand::Left, &angles).unwrap();
             let tip = *flexing(f).last().unwrap();
-            let want = m.layout_to_hand_m(Handedness::Left, *fk.points_mm.last().unwrap());
+            let want = m.layout_to_hand_m(Hand::Left, *fk.points_mm.last().unwrap());
             prop_assert!(norm(sub(left.joint(tip).position_m, want)) < 1e-9);
         }
     }
@@ -121,7 +121,7 @@ proptest! {
     #[test]
     fn orientations_are_unit_and_follow_the_bones(angles in angles_strategy(), ph in phalanges_strategy(), left in any::<bool>()) {
         let m = model(&ph);
-        let hand = if left { Handedness::Left } else { Handedness::Right };
+        let hand = if left { Hand::Left } else { Hand::Right };
         let pose = m.pose(hand, &angles).unwrap();
         for j in XrJoint::ALL {
             let q = pose.joint(j).orientation_xyzw;
@@ -148,10 +148,10 @@ proptest! {
     #[test]
     fn left_is_the_right_hand_mirrored(angles in angles_strategy(), ph in phalanges_strategy()) {
         let m = model(&ph);
-        let right = m.pose(Handedness::Right, &angles).unwrap();
-        let left = m.pose(Handedness::Left, &angles).unwrap();
+        let right = m.pose(Hand::Right, &angles).unwrap();
+        let left = m.pose(Hand::Left, &angles).unwrap();
         prop_assert_eq!(&left, &right.mirrored());
-        prop_assert_eq!(left.handedness, Handedness::Left);
+        prop_assert_eq!(left.handedness, Hand::Left);
         prop_assert_eq!(&left.mirrored(), &right);
         for j in XrJoint::ALL {
             let (l, r) = (left.joint(j), right.joint(j));
@@ -173,7 +173,7 @@ fn zero_flexion_gives_straight_fingers_along_the_spec_axes() {
     let m = model(&HandPhalanges::new());
     let zero: BTreeMap<JointName, Angle> =
         all_joints().into_iter().map(|j| (j, Angle::ZERO)).collect();
-    for hand in [Handedness::Right, Handedness::Left] {
+    for hand in [Hand::Right, Hand::Left] {
         let pose = m.pose(hand, &zero).unwrap();
         for f in Finger::ALL {
             let js = flexing(f);
@@ -206,8 +206,8 @@ fn zero_flexion_gives_straight_fingers_along_the_spec_axes() {
         let thumb_x = pose.joint(XrJoint::ThumbTip).position_m[0];
         let little_x = pose.joint(XrJoint::LittleTip).position_m[0];
         match hand {
-            Handedness::Right => assert!(thumb_x < little_x),
-            Handedness::Left => assert!(thumb_x > little_x),
+            Hand::Right => assert!(thumb_x < little_x),
+            Hand::Left => assert!(thumb_x > little_x),
         }
         // Fingertips forward of the wrist, the palm between.
         assert!(
@@ -222,7 +222,7 @@ fn zero_flexion_gives_straight_fingers_along_the_spec_axes() {
 fn flexion_turns_the_finger_towards_the_palm() {
     let m = model(&HandPhalanges::new());
     let angles = BTreeMap::from([(JointName::parse("index.mp").unwrap(), Angle::RIGHT)]);
-    let p = m.pose(Handedness::Right, &angles).unwrap();
+    let p = m.pose(Hand::Right, &angles).unwrap();
     let d = sub(
         p.joint(XrJoint::IndexIntermediate).position_m,
         p.joint(XrJoint::IndexProximal).position_m,
@@ -248,7 +248,7 @@ fn unmeasured_joints_follow_the_rule_and_say_so() {
     .into_iter()
     .map(|(n, a)| (j(n), Angle::from_rad(a)))
     .collect();
-    let p = m.pose(Handedness::Right, &angles).unwrap();
+    let p = m.pose(Hand::Right, &angles).unwrap();
     let measured: Vec<&str> = XrJoint::ALL
         .into_iter()
         .filter(|x| p.joint(*x).measured)
@@ -286,7 +286,7 @@ fn unmeasured_joints_follow_the_rule_and_say_so() {
         (j("index.mp"), Angle::ZERO),
         (j("index.pip"), Angle::from_deg(90.0)),
     ]);
-    let p = m.pose(Handedness::Right, &only_pip).unwrap();
+    let p = m.pose(Hand::Right, &only_pip).unwrap();
     let d = rotate(
         p.joint(XrJoint::IndexDistal).orientation_xyzw,
         [0.0, 0.0, -1.0],
@@ -311,7 +311,7 @@ fn invalid_input_is_an_error_naming_it() {
         JointName::parse("ring.pip").unwrap(),
         Angle::from_rad(f64::NAN),
     )]);
-    let e = m.pose(Handedness::Right, &angles).unwrap_err();
+    let e = m.pose(Hand::Right, &angles).unwrap_err();
     assert!(e.to_string().contains("ring.pip"), "{e}");
     let mut ph = HandPhalanges::new();
     ph.insert(

@@ -47,8 +47,8 @@ pub fn run(c: &LiveCalibration) -> Result<()> {
         // (as `exoglove run --hands` runs it).
         store = store.with_hand(h)?;
         desc.handedness = match h.as_str() {
-            "left" => exoglove_glove::Handedness::Left,
-            _ => exoglove_glove::Handedness::Right,
+            "left" => exoglove_glove::Hand::Left,
+            _ => exoglove_glove::Hand::Right,
         };
     }
     // Check the user name and that the profile can be saved before asking

@@ -88,11 +88,11 @@ pub fn run(args: &DemoArgs) -> Result<()> {
 /// The simulated gloves of `--hands N`: none for one (the plain run), a
 /// right and a left one for two.
 fn demo_hands(n: u8) -> Vec<crate::cmd::run_hands::HandEntry> {
-    use exoglove_glove::Handedness;
+    use exoglove_glove::Hand;
     if n < 2 {
         return Vec::new();
     }
-    [Handedness::Right, Handedness::Left]
+    [Hand::Right, Hand::Left]
         .into_iter()
         .map(|hand| crate::cmd::run_hands::HandEntry {
             hand,

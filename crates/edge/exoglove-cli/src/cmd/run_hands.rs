@@ -17,7 +17,7 @@ use super::run::RunArgs;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use exoglove_device::DeviceSpec;
-use exoglove_glove::{GloveDescription, Handedness};
+use exoglove_glove::{GloveDescription, Hand};
 use exoglove_live::ProfileStore;
 use exoglove_live::haptics::{HapticsHub, HapticsListener, Wire};
 use exoglove_live::haptics_hands::HandsRouter;
@@ -43,7 +43,7 @@ pub struct HandsArgs {
     pub entries: Vec<HandEntry>,
     /// Set on each hand's own run: which hand it is.
     #[arg(skip)]
-    pub this_hand: Option<Handedness>,
+    pub this_hand: Option<Hand>,
     /// Set on each hand's own run: what it shares with the other hand.
     #[arg(skip)]
     pub shared: Option<Arc<HandRun>>,
@@ -153,7 +153,7 @@ impl Control for HandSlot {
 #[serde(deny_unknown_fields)]
 pub struct HandEntry {
     /// `left` or `right`.
-    pub hand: Handedness,
+    pub hand: Hand,
     /// The glove (as `--device`).
     pub device: String,
     /// Its description (as `--glove`); default: the shipped one.
@@ -168,10 +168,10 @@ struct HandsFile {
 }
 
 /// `left` or `right`.
-pub fn hand_name(h: Handedness) -> &'static str {
+pub fn hand_name(h: Hand) -> &'static str {
     match h {
-        Handedness::Left => "left",
-        Handedness::Right => "right",
+        Hand::Left => "left",
+        Hand::Right => "right",
     }
 }
 
@@ -393,7 +393,7 @@ fn run_both(args: &RunArgs, hands: &[HandEntry]) -> Result<()> {
             a
         })
         .collect();
-    let results: Vec<(Handedness, Result<()>)> = std::thread::scope(|s| {
+    let results: Vec<(Hand, Result<()>)> = std::thread::scope(|s| {
         let running: Vec<_> = subs
             .iter()
             .map(|a| (a.hands.this_hand, s.spawn(|| super::run::run(a))))
@@ -404,7 +404,7 @@ fn run_both(args: &RunArgs, hands: &[HandEntry]) -> Result<()> {
                 let r = t
                     .join()
                     .unwrap_or_else(|_| Err(anyhow::anyhow!("the hand's thread panicked")));
-                (h.unwrap_or(Handedness::Right), r)
+                (h.unwrap_or(Hand::Right), r)
             })
             .collect()
     });
