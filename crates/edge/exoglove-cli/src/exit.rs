@@ -11,7 +11,6 @@ use std::process::ExitCode;
 
 /// Marks an error as a runtime failure (exit status 1) rather than bad input.
 #[derive(Debug)]
-#[allow(dead_code, reason = "used by the live-glove commands as they land")]
 pub struct RuntimeFailure(pub String);
 
 impl fmt::Display for RuntimeFailure {
@@ -21,13 +20,22 @@ impl fmt::Display for RuntimeFailure {
 }
 impl std::error::Error for RuntimeFailure {}
 
+/// A runtime error as the binary's error (its failures exit with 1).
+pub fn from_runtime(e: exoglove_runtime::RuntimeError) -> anyhow::Error {
+    anyhow::Error::new(e)
+}
+
 /// Prints an error on one line to stderr and picks the exit status.
 pub fn report(result: anyhow::Result<()>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {}", one_line(&e));
-            if e.chain().any(|c| c.is::<RuntimeFailure>()) {
+            if e.chain().any(|c| {
+                c.is::<RuntimeFailure>()
+                    || c.downcast_ref::<exoglove_runtime::RuntimeError>()
+                        .is_some_and(exoglove_runtime::RuntimeError::is_failure)
+            }) {
                 ExitCode::from(1)
             } else {
                 ExitCode::from(2)

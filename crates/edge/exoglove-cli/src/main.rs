@@ -4,8 +4,8 @@
 
 mod accuracy;
 mod cmd;
+mod console;
 mod exit;
-mod live;
 mod out;
 
 use clap::{Parser, Subcommand};

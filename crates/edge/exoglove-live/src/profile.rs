@@ -429,6 +429,13 @@ impl ProfileStore {
         Ok(self)
     }
 
+    /// This store for the glove of `hand` of a two-glove user
+    /// (`profiles/USER/hands/left/`), as [`ProfileStore::with_hand`] names it.
+    pub fn for_hand(mut self, hand: exoglove_core::Hand) -> ProfileStore {
+        self.hand = Some(hand.as_str().to_owned());
+        self
+    }
+
     /// The hand of this store ([`ProfileStore::with_hand`]).
     pub fn hand(&self) -> Option<&str> {
         self.hand.as_deref()
@@ -607,4 +614,23 @@ impl ProfileStore {
 /// Now, RFC 3339 UTC to the second.
 pub fn now_rfc3339() -> String {
     humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use exoglove_core::Hand;
+
+    #[test]
+    fn a_hand_keys_the_store_as_its_name_does() {
+        let root = PathBuf::from("/profiles-root");
+        for hand in Hand::ALL {
+            let typed = ProfileStore::new(Some(root.clone())).for_hand(hand);
+            let named = ProfileStore::new(Some(root.clone()))
+                .with_hand(hand.as_str())
+                .unwrap();
+            assert_eq!(typed.hand(), named.hand());
+            assert_eq!(typed.hand(), Some(hand.as_str()));
+        }
+    }
 }

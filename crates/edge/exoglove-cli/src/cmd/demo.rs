@@ -4,9 +4,9 @@
 //! and the error against the simulator's hidden truth, then runs the live pipeline with the dashboard
 //! on http://127.0.0.1:8080 until Ctrl-C.
 
-use crate::cmd::run::{RunArgs, run as run_live};
 use anyhow::Result;
 use clap::Args;
+use exoglove_runtime::{DeviceSpec, Plan, SimPlan};
 use std::net::IpAddr;
 
 /// Arguments of `exoglove demo`.
@@ -47,57 +47,30 @@ fn port_free(args: &DemoArgs) -> Result<()> {
 
 /// Runs the demo.
 pub fn run(args: &DemoArgs) -> Result<()> {
+    let stop = exoglove_runtime::signals::stop_flag();
     port_free(args)?;
     eprintln!(
         "exoglove demo: simulated glove (seed {}), calibration, live dashboard on http://{}:{}/",
         args.seed, args.bind, args.port
     );
-    run_live(&RunArgs {
-        device: "sim".into(),
-        glove: None,
-        profile: None,
-        user: None,
-        profile_dir: None,
-        rate_hz: 1000,
-        port: args.port,
-        bind: args.bind,
-        no_web: false,
-        osc: None,
-        udp_out: None,
-        record: None,
-        smooth: false,
-        smooth_min_cutoff_hz: 5.0,
-        smooth_beta: 0.5,
-        duration_s: args.duration_s,
-        seed: args.seed,
-        script: "open-close".into(),
-        force_feedback: false,
-        scene: None,
-        force_settings: None,
-        quiet: false,
-        expected_error: true,
-        streams: Default::default(),
-        hands: crate::cmd::run_hands::HandsArgs {
-            entries: demo_hands(args.hands),
-            ..Default::default()
-        },
-        haptics: Default::default(),
-    })
-}
-
-/// The simulated gloves of `--hands N`: none for one (the plain run), a
-/// right and a left one for two.
-fn demo_hands(n: u8) -> Vec<crate::cmd::run_hands::HandEntry> {
-    use exoglove_glove::Hand;
-    if n < 2 {
-        return Vec::new();
+    let mut plan = Plan::one_glove(DeviceSpec::Sim, "sim");
+    if args.hands == 2 {
+        plan.gloves = exoglove_runtime::plan::two_simulated_gloves();
     }
-    [Hand::Right, Hand::Left]
-        .into_iter()
-        .map(|hand| crate::cmd::run_hands::HandEntry {
-            hand,
-            device: "sim".into(),
-            glove: None,
-        })
-        .collect()
+    plan.dashboard = Some(exoglove_runtime::plan::dashboard_on(args.bind, args.port));
+    plan.duration = match args.duration_s {
+        None => None,
+        Some(x) if x.is_finite() && x > 0.0 => Some(std::time::Duration::from_secs_f64(x)),
+        Some(x) => anyhow::bail!("--duration must be a positive number of seconds, got {x}"),
+    };
+    plan.sim = SimPlan {
+        seed: args.seed,
+        script: exoglove_runtime::simulator::parse_script(
+            "open-close",
+            exoglove_runtime::Angle::from_deg(45.0),
+            2.0,
+        )?,
+        expected_error: true,
+    };
+    crate::cmd::run::execute(plan, false, stop)
 }

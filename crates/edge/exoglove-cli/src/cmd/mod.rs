@@ -12,8 +12,5 @@ pub mod model;
 pub mod profiles;
 pub mod replay;
 pub mod run;
-pub mod run_hands;
-pub mod run_haptics;
-pub mod run_streams;
 pub mod sim;
 pub mod stop;

@@ -7,7 +7,7 @@
 use crate::out;
 use anyhow::Result;
 use clap::Args;
-use exoglove_live::profile::{Profile, ProfileStore};
+use exoglove_runtime::{Profile, ProfileStore};
 use serde::Serialize;
 use std::path::PathBuf;
 

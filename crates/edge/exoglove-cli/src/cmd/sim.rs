@@ -1,12 +1,10 @@
 //! `exoglove sim`: the simulated glove as its own process, on a
 //! pseudo-terminal (what a USB-serial glove looks like) or a UDP port.
 
-use crate::live::{self as live_common, SimSettings};
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use exoglove_core::Angle;
-use exoglove_sim::NoiseModel;
-use exoglove_sim_runner::SimEndpoint;
+use exoglove_runtime::simulator::{self, CommandLog, LineFaults, SimEndpoint, SimSettings};
+use exoglove_runtime::{Angle, NoiseModel, StatusFlags};
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -97,9 +95,13 @@ pub fn run(args: &SimArgs) -> Result<()> {
             bail!("{name} must be a probability in [0, 1], got {p}");
         }
     }
-    let desc = live_common::load_glove(args.glove.as_deref())?;
+    let desc = exoglove_runtime::files::load_glove(args.glove.as_deref())?;
     let settings = SimSettings {
-        script: live_common::parse_script(&args.script, args.theta_deg, args.period_s)?,
+        script: simulator::parse_script(
+            &args.script,
+            Angle::from_deg(args.theta_deg),
+            args.period_s,
+        )?,
         noise: NoiseModel {
             sensor_sd: Angle::from_deg(args.sensor_sd_deg),
             placement_sd: Angle::from_deg(args.placement_sd_deg),
@@ -113,18 +115,18 @@ pub fn run(args: &SimArgs) -> Result<()> {
             link: args.link.clone(),
         },
     };
-    let faults = exoglove_sim_runner::LineFaults {
+    let faults = LineFaults {
         corrupt_probability: args.line_corrupt,
         drop_probability: args.line_drop,
         seed: args.seed,
     };
-    let log: Option<exoglove_sim_runner::CommandLog> = match &args.log_commands {
+    let log: Option<CommandLog> = match &args.log_commands {
         Some(p) => Some(Box::new(std::fs::File::create(p).with_context(|| {
             format!("cannot create --log-commands {}", p.display())
         })?)),
         None => None,
     };
-    let sim = live_common::start_sim_logged(&desc, &settings, endpoint, faults, log)?;
+    let sim = simulator::start_logged(&desc, &settings, endpoint, faults, log)?;
     let mut line = match args.udp {
         Some(_) => format!("udp:{}", sim.address()),
         None => format!("serial:{}", sim.address()),
@@ -139,9 +141,9 @@ pub fn run(args: &SimArgs) -> Result<()> {
         desc.joints.len(),
         args.script,
         args.seed,
-        live_common::SIM_DEVICE_ID
+        simulator::sim_device_id(desc.handedness)
     );
-    let stop = live_common::ctrl_c_flag();
+    let stop = exoglove_runtime::signals::stop_flag();
     let start = Instant::now();
     let limit = args.duration_s.map(Duration::from_secs_f64);
     while !stop.load(std::sync::atomic::Ordering::Relaxed)
@@ -160,7 +162,7 @@ pub fn run(args: &SimArgs) -> Result<()> {
     eprintln!(
         "exoglove sim: stopped after {:.1} s; watchdog trips: {trips}; stop latched: {}",
         start.elapsed().as_secs_f64(),
-        status.contains(exoglove_protocol::StatusFlags::STOP_LATCHED)
+        status.contains(StatusFlags::STOP_LATCHED)
     );
     Ok(())
 }

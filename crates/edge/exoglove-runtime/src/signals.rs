@@ -1,6 +1,6 @@
-//! Ctrl-C, SIGTERM, SIGHUP and panics as one stop flag for the live
-//! commands: whichever way a run is ended, its pipeline sees the flag, vents
-//! the glove and sends Stop before the process leaves.
+//! Ctrl-C, SIGTERM, SIGHUP and panics as one stop flag for a live run:
+//! whichever way a run is ended, its pipelines see the flag, vent the
+//! gloves and send Stop before the process leaves.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -9,8 +9,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 static PANICKED: AtomicBool = AtomicBool::new(false);
 
 /// A stop flag set by Ctrl-C, SIGTERM or SIGHUP (the `ctrlc` crate's
-/// `termination` feature), and by a panic in any thread (once per process).
-pub fn ctrl_c_flag() -> Arc<AtomicBool> {
+/// `termination` feature), and by a panic in any thread (installed once per
+/// process; later calls return the same flag).
+pub fn stop_flag() -> Arc<AtomicBool> {
     static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
     FLAG.get_or_init(|| {
         let f = Arc::new(AtomicBool::new(false));
@@ -19,7 +20,7 @@ pub fn ctrl_c_flag() -> Arc<AtomicBool> {
         let _ = ctrlc::set_handler(move || g.store(true, Ordering::Relaxed));
         // A panic anywhere (the dashboard's threads, the simulator's) ends
         // the run through the same path: the pipeline vents and sends Stop.
-        // A panic on the pipeline's own thread unwinds past its session,
+        // A panic on a pipeline's own thread unwinds past its session,
         // whose drop sends Stop.
         let h = Arc::clone(&f);
         let previous = std::panic::take_hook();

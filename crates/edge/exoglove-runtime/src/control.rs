@@ -4,10 +4,9 @@
 //! re-arm the glove through the pipeline's own link, and the stillness
 //! thresholds the wizard applies.
 //!
-//! It stays in the CLI rather than the live library because it needs what
-//! only the binary has: the in-process simulator (`exoglove-sim-runner` is
-//! a dev-dependency of the live crate) and the expected-error Monte Carlo
-//! of `crate::accuracy`.
+//! It lives in the runtime rather than the live library because it needs
+//! the in-process simulator (`exoglove-sim-runner` is only a dev-dependency
+//! of the live crate) and the expected-error Monte Carlo.
 
 use exoglove_calib::{Posture, calibrate_joint};
 use exoglove_core::Angle;
@@ -29,12 +28,12 @@ use std::sync::Arc;
 const WIZARD_BOUNDS_MARGIN_MM: f64 = 5.0;
 
 /// A change of the live state whose `hello` could not reach the recording's
-/// sidecar is a warning (the run goes on, as the dashboard got it); any
-/// other failure stays an error.
-pub fn warn_on_sidecar(r: Result<(), StateError>) -> Result<(), StateError> {
+/// sidecar is a warning for `warn` (the run goes on, as the dashboard got
+/// it); any other failure stays an error.
+pub fn warn_on_sidecar(r: Result<(), StateError>, warn: &dyn Fn(&str)) -> Result<(), StateError> {
     match r {
         Err(StateError::Sidecar(e)) => {
-            eprintln!("warning: {e}");
+            warn(&e.to_string());
             Ok(())
         }
         other => other,
@@ -56,6 +55,8 @@ pub struct LiveControl {
     pub safety: Option<SafetyHandle>,
     /// Haptics commands from WebSocket clients (refused unless a force loop installed itself).
     pub haptics: HapticsHub,
+    /// Where warnings go (a `hello` the recording's sidecar missed).
+    pub warn: Arc<dyn Fn(&str) + Send + Sync>,
 }
 
 impl Control for LiveControl {
@@ -122,7 +123,7 @@ impl Control for LiveControl {
         if cancel.is_cancelled() {
             return Err(CANCELLED.into());
         }
-        warn_on_sidecar(st.install(results)).map_err(|e| e.to_string())?;
+        warn_on_sidecar(st.install(results), &*self.warn).map_err(|e| e.to_string())?;
         Ok(CalibrateResponse { joints })
     }
 
@@ -213,6 +214,7 @@ mod tests {
             force_pause: None,
             safety: None,
             haptics: Default::default(),
+            warn: Arc::new(|_| {}),
         }
     }
 

@@ -1,0 +1,316 @@
+//! The terminal face of a live session: renders the runtime's events as
+//! lines on stderr (the calibration table on stdout), honours `--quiet`
+//! (what changes what the glove does, a token a client needs and warnings
+//! are shown even then), and is the person at the terminal whom a guided
+//! calibration asks to place the fingers (or shows the simulated user's
+//! progress). In a two-glove run every line of a glove starts with its hand.
+
+use exoglove_runtime::calibration::CalibrationTable;
+use exoglove_runtime::{
+    Angle, Event, GuidedError, Hand, Participant, Phase, Reporter, SafetyEvent, StatusMsg,
+    device_id_hex,
+};
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// Prints a session's events.
+#[derive(Debug, Clone, Copy)]
+pub struct Console {
+    /// Less output.
+    pub quiet: bool,
+}
+
+impl Reporter for Console {
+    fn event(&self, hand: Option<Hand>, event: Event<'_>) {
+        let who = hand.map(|h| format!("{h}: ")).unwrap_or_default();
+        let quiet = self.quiet;
+        // Lines shown unless --quiet, and lines always shown.
+        let info = |line: String| {
+            if !quiet {
+                eprintln!("{who}{line}");
+            }
+        };
+        let always = |line: String| eprintln!("{who}{line}");
+        match event {
+            Event::SimStarted { address, seed } => {
+                info(format!("sim: simulated glove on {address} (seed {seed})"));
+            }
+            Event::Dashboard {
+                url,
+                banner,
+                gloves,
+            } => {
+                let both = if gloves > 1 { " (both hands)" } else { "" };
+                info(format!("dashboard: {url}{both}"));
+                // The token and the exposure warning even when quiet:
+                // without them a local client cannot drive the server, and
+                // a network bind is loud.
+                always(banner.to_owned());
+            }
+            Event::HapticsChannels {
+                channels,
+                token,
+                hands,
+            } => {
+                let token_note = token.map_or_else(
+                    || "the dashboard token (also in the run file)".to_owned(),
+                    |t| format!("token {t}"),
+                );
+                let named = if hands.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        ", joints named with their hand ({})",
+                        hands
+                            .iter()
+                            .map(|h| format!("{h}.index.pip"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                };
+                // Even when quiet: a client needs the token.
+                always(format!(
+                    "haptics: commands from applications on {}{named}; every message carries {token_note}",
+                    channels.join(", ")
+                ));
+            }
+            Event::NoHapticsChannel => info(
+                "haptics: no command channel (--haptics-in, --osc-in or the dashboard)".into(),
+            ),
+            Event::ForceOn { objects } => info(format!(
+                "force feedback: ON ({objects} objects); `exoglove stop` or Ctrl-C vents every muscle"
+            )),
+            Event::Smoothing(s) => info(format!(
+                "smoothing: One Euro, {:.1} Hz at rest (lag {:.0} ms for slow motion)",
+                s.min_cutoff_hz,
+                s.slow_motion_lag_s() * 1e3
+            )),
+            Event::CalibratingOnSim => info(
+                "calibrating against the simulated glove (four block postures; the simulated user places the fingers)".into(),
+            ),
+            Event::Calibrated(table) => {
+                let head = hand.map(|h| format!("calibration of the {h} hand:\n"));
+                // A closed stdout is not an error here: the run goes on.
+                let _ = crate::out::line(&format!(
+                    "{}{}",
+                    head.unwrap_or_default(),
+                    render_table(table)
+                ));
+                // After the table, on stderr: joints whose fit block
+                // placement and sensor noise cannot explain.
+                for w in &table.warnings {
+                    always(format!("warning: {w}"));
+                }
+            }
+            Event::ProfileInstalled {
+                path,
+                user,
+                created,
+            } => info(format!(
+                "profile: {} (user {user}, {created})",
+                path.display()
+            )),
+            Event::NominalGeometry { device } => always(format!(
+                "warning: no --profile or --user: measuring with the glove description's nominal geometry; angles may be off by degrees until you calibrate (exoglove calibrate --device {device} --user NAME)"
+            )),
+            Event::Warning(w) => always(format!("warning: {w}")),
+            Event::Note(n) => always(n.to_owned()),
+            Event::Status(s) => info(status_line(s)),
+            // Always printed, even with --quiet: these change what the glove does.
+            Event::Safety(e) => always(safety_line(e)),
+            Event::Connected {
+                device_id,
+                firmware,
+                link,
+            } => info(format!(
+                "device: connected {link}: id {}, firmware {firmware}",
+                device_id_hex(device_id)
+            )),
+            Event::DeviceOpened {
+                link,
+                device_id,
+                firmware,
+            } => always(format!(
+                "device: {link} id {device_id:016x}, firmware {firmware}"
+            )),
+            Event::VentedAfterError { link } => {
+                always(format!("safety: sent Stop to {link} before exiting"));
+            }
+            _ => {}
+        }
+    }
+
+    fn participant(&self, _hand: Option<Hand>, simulated: bool) -> Box<dyn Participant + Send> {
+        Box::new(TerminalUser {
+            bar: None,
+            simulated,
+            quiet: self.quiet,
+        })
+    }
+}
+
+/// The status line of a glove.
+fn status_line(s: &StatusMsg) -> String {
+    let safety = match (s.stop_latched, s.watchdog_trips) {
+        (false, 0) => String::new(),
+        (latched, trips) => format!(
+            "{}, watchdog trips {trips}",
+            if latched { ", STOP LATCHED" } else { "" }
+        ),
+    };
+    match (&s.note, s.connected) {
+        (Some(n), false) => format!("device: disconnected: {n}"),
+        _ => format!(
+            "status: {:.0} Hz, drops {}, corrupt {}, latency p50 {:.0} us p99 {:.0} us, reconnects {}{safety}",
+            s.rate_hz, s.drops, s.corrupt_frames, s.latency_p50_us, s.latency_p99_us, s.reconnects
+        ),
+    }
+}
+
+/// The line of a safety event.
+fn safety_line(event: &SafetyEvent) -> String {
+    match event {
+        SafetyEvent::ExternalStop { device_time_us } => format!(
+            "safety: the glove reports a Stop latched (device time {device_time_us} us) that this host did not send: force feedback stopped, heartbeats only; re-arm from the dashboard or restart exoglove run"
+        ),
+        SafetyEvent::Stopped => {
+            "safety: Stop sent and acked: muscles vented, brakes released; latched until re-armed"
+                .into()
+        }
+        SafetyEvent::Rearmed => "safety: re-armed: force feedback may resume".into(),
+        SafetyEvent::HostStop => "safety: this host sent Stop (its exit, a lost link or a fault): no force until re-armed from the dashboard or a restart of exoglove run".into(),
+        SafetyEvent::WatchdogTrip {
+            device_time_us,
+            total,
+        } => format!(
+            "safety: the glove's watchdog tripped and vented everything (device time {device_time_us} us; trips so far {total})"
+        ),
+    }
+}
+
+/// The table of a guided calibration (like the paper's Table 1), with the
+/// error against the simulator's hidden truth and, when asked, the
+/// expected full-range error.
+pub fn render_table(table: &CalibrationTable) -> String {
+    let mut t = format!(
+        "{:<11} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9}",
+        "joint", "h1_mm", "h2_mm", "h3_mm", "h4_mm", "E_max_deg", "rms_deg"
+    );
+    if table.expected {
+        t += &format!(" {:>16} {:>16}", "expected_rms_deg", "expected_p90_deg");
+    }
+    if table.simulated {
+        t += &format!(" {:>15} {:>15}", "truth_rms_deg", "truth_max_deg");
+    }
+    for r in &table.rows {
+        let h = r.h_mm;
+        t += &format!(
+            "\n{:<11} {:>8.4} {:>8.4} {:>8.4} {:>8.4} {:>9.3} {:>9.3}",
+            r.name,
+            h[0],
+            h[1],
+            h[2],
+            h[3],
+            r.e_max.deg(),
+            r.e_rms.deg()
+        );
+        if let Some(e) = &r.expected {
+            let d = |v| crate::accuracy::deg_cell(v, 3);
+            let deg = |a: Option<Angle>| a.map(Angle::deg);
+            t += &format!(" {:>16} {:>16}", d(deg(e.rms_median)), d(deg(e.rms_p90)));
+        }
+        match r.truth {
+            Some(Some((rms, max))) => t += &format!(" {:>15.3} {:>15.3}", rms.deg(), max.deg()),
+            Some(None) => t += &format!(" {:>15} {:>15}", "n/a", "n/a"),
+            None => {}
+        }
+    }
+    if let Some(e) = table.rows.iter().find_map(|r| r.expected.as_ref()) {
+        t += &format!(
+            "\n(expected_*: median and 90th percentile of the full-range RMS over {} simulated sessions of this protocol on each calibrated linkage, placement sd {} deg, sensor sd {} deg, seed {})",
+            e.trials,
+            e.noise.placement_sd.deg(),
+            e.noise.sensor_sd.deg(),
+            e.seed
+        );
+    }
+    if table.simulated {
+        t += "\n(truth_*: error of the calibrated theta(alpha) against the simulator's hidden geometry over the whole flexion range)";
+    }
+    for (finger, m) in &table.phalanges {
+        let parts: Vec<String> = m.iter().map(|(k, v)| format!("{k} {v:.2}")).collect();
+        t += &format!("\nphalanges {finger}: {} mm", parts.join(", "));
+    }
+    t
+}
+
+/// Guided calibration's participant at a terminal: prompts, Enter, a
+/// progress bar (or the simulated user, who needs no Enter).
+struct TerminalUser {
+    bar: Option<ProgressBar>,
+    /// The simulated user places the fingers: no Enter.
+    simulated: bool,
+    quiet: bool,
+}
+
+impl Participant for TerminalUser {
+    fn place(&mut self, block: Angle, k: usize, n: usize) -> Result<(), GuidedError> {
+        let msg = format!(
+            "posture {}/{}: rest the hand on the standard block's {:.0} deg face (MP and PIP joints at {:.0} deg; DIP follows)",
+            k + 1,
+            n,
+            block.deg(),
+            block.deg()
+        );
+        if self.simulated {
+            if !self.quiet {
+                eprintln!("{msg} [simulated user]");
+            }
+        } else {
+            eprintln!("{msg}, then press Enter (q + Enter to cancel)");
+            let mut line = String::new();
+            std::io::stdin()
+                .read_line(&mut line)
+                .map_err(|_| GuidedError::Cancelled)?;
+            if line.trim() == "q" {
+                return Err(GuidedError::Cancelled);
+            }
+        }
+        if !self.quiet {
+            let bar = ProgressBar::new(100);
+            bar.set_style(
+                ProgressStyle::with_template("  {prefix:>9} [{bar:30}] {pos:>3}% {msg}")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar())
+                    .progress_chars("=> "),
+            );
+            self.bar = Some(bar);
+        }
+        Ok(())
+    }
+
+    fn progress(&mut self, phase: Phase, fraction: f64, stillness_sd: Angle) {
+        if let Some(bar) = &self.bar {
+            #[allow(
+                clippy::cast_possible_truncation,
+                clippy::cast_sign_loss,
+                reason = "fraction is 0..=1"
+            )]
+            bar.set_position((fraction.clamp(0.0, 1.0) * 100.0) as u64);
+            match phase {
+                Phase::Settling => {
+                    bar.set_prefix("settling");
+                    bar.set_message(format!("stillness: alpha sd {:.3} deg", stillness_sd.deg()));
+                }
+                Phase::Capturing => {
+                    bar.set_prefix("capturing");
+                    bar.set_message(String::new());
+                }
+            }
+        }
+    }
+
+    fn captured(&mut self, _block: Angle) {
+        if let Some(bar) = self.bar.take() {
+            bar.finish_and_clear();
+        }
+    }
+}

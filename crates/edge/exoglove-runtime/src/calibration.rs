@@ -1,0 +1,181 @@
+//! Guided calibration on a glove, and what its table reports: E_max and RMS
+//! per joint, and, when asked, the expected full-range error (a Monte Carlo
+//! of the same protocol on each calibrated linkage) and, on the simulator,
+//! the error against its hidden truth. The table's values are computed
+//! here; a face renders them.
+
+use crate::error::{Result, RuntimeError};
+use exoglove_core::Angle;
+use exoglove_eval::expected::ExpectedError;
+use exoglove_glove::{GloveDescription, JointKind};
+use exoglove_live::guided::{self, GuidedError, GuidedResult, Participant, Phase};
+use exoglove_sim_runner::SimHandle;
+use std::sync::Arc;
+
+/// The flexion range over which to score a joint: 0..90 deg, DIP 0..Eq 16(90 deg).
+pub fn scoring_range(kind: JointKind) -> (Angle, Angle) {
+    let hi = match kind {
+        JointKind::Dip => exoglove_core::hand::dip_from_pip(Angle::from_deg(90.0)),
+        _ => Angle::from_deg(90.0),
+    };
+    (Angle::ZERO, hi)
+}
+
+/// What the expected error needs to simulate a guided calibration.
+#[derive(Debug, Clone)]
+pub struct ExpectedSpec {
+    /// The stated noise.
+    pub noise: exoglove_calib::MapOptions,
+    /// Sessions per joint.
+    pub trials: usize,
+    /// Seed.
+    pub seed: u64,
+    /// The guided calibration's method.
+    pub method: exoglove_calib::Method,
+    /// Its objective.
+    pub objective: exoglove_calib::Objective,
+    /// Its bounds: nominal h +- this, mm.
+    pub bounds_margin_mm: f64,
+}
+
+impl ExpectedSpec {
+    /// The expected error of a guided calibration run with `cfg`, at the
+    /// reference noise, `trials` sessions per joint.
+    pub fn for_guided(cfg: &guided::GuidedConfig, trials: usize, seed: u64) -> ExpectedSpec {
+        ExpectedSpec {
+            noise: exoglove_calib::MapOptions::REFERENCE,
+            trials,
+            seed,
+            method: cfg.method,
+            objective: cfg.options.objective,
+            bounds_margin_mm: cfg.bounds_margin_mm,
+        }
+    }
+}
+
+/// One joint's row of the table.
+#[derive(Debug, Clone)]
+pub struct TableRow {
+    /// The joint.
+    pub name: String,
+    /// Its calibrated h1..h4, mm.
+    pub h_mm: [f64; 4],
+    /// Largest residual at the postures.
+    pub e_max: Angle,
+    /// RMS residual at the postures.
+    pub e_rms: Angle,
+    /// The expected full-range error, when asked.
+    pub expected: Option<ExpectedError>,
+    /// On the simulator: the (RMS, max) error against the hidden truth over
+    /// the whole range (`Some(None)`: not computable).
+    pub truth: Option<Option<(Angle, Angle)>>,
+}
+
+/// The table of a guided calibration.
+#[derive(Debug, Clone)]
+pub struct CalibrationTable {
+    /// One row per joint, in description order.
+    pub rows: Vec<TableRow>,
+    /// Whether the rows carry the expected error.
+    pub expected: bool,
+    /// Whether the rows carry the error against the simulator's truth.
+    pub simulated: bool,
+    /// Phalanx lengths per finger (`finger`, [(`mp`|`pip`|`dip`, mm)]).
+    pub phalanges: Vec<(String, Vec<(String, f64)>)>,
+    /// Joints whose fit block placement and sensor noise cannot explain.
+    pub warnings: Vec<String>,
+}
+
+impl CalibrationTable {
+    /// The table of `result` on `desc` (with the truth of `sim` and the
+    /// expected error of `expected` where given).
+    pub fn new(
+        desc: &GloveDescription,
+        result: &GuidedResult,
+        sim: Option<&SimHandle>,
+        expected: Option<&ExpectedSpec>,
+    ) -> Result<CalibrationTable> {
+        let mut rows = Vec::new();
+        for (spec, c) in desc.joints.iter().zip(&result.joints) {
+            let expected = match expected {
+                Some(x) => {
+                    let problem = guided::joint_problem(spec, &[], x.bounds_margin_mm);
+                    Some(
+                        exoglove_eval::expected_error(
+                            c,
+                            &problem,
+                            &x.method,
+                            x.objective,
+                            &x.noise,
+                            x.trials,
+                            x.seed,
+                        )
+                        .map_err(|e| {
+                            RuntimeError::step(format!("{}: --expected-error", c.name), e)
+                        })?,
+                    )
+                }
+                None => None,
+            };
+            let truth = sim.map(|sim| {
+                sim.device().hand().truth(&c.name).and_then(|g| {
+                    guided::error_against_truth(c, &g, scoring_range(spec.name.kind), 180)
+                })
+            });
+            rows.push(TableRow {
+                name: c.name.clone(),
+                h_mm: c.geometry.h_mm,
+                e_max: c.e_max,
+                e_rms: c.e_rms,
+                expected,
+                truth,
+            });
+        }
+        let phalanges = exoglove_publish::phalanx_mm_json(&result.phalanges)
+            .into_iter()
+            .map(|(finger, m)| (finger, m.into_iter().collect()))
+            .collect();
+        let warnings = result
+            .joints
+            .iter()
+            .filter_map(exoglove_calib::plausibility::check)
+            .map(|w| w.message())
+            .collect();
+        Ok(CalibrationTable {
+            rows,
+            expected: expected.is_some(),
+            simulated: sim.is_some(),
+            phalanges,
+            warnings,
+        })
+    }
+}
+
+/// The simulated user: places the simulated fingers on each block as the
+/// calibration asks, and lets `shown` show the progress.
+pub struct SimulatedUser {
+    sim: Arc<SimHandle>,
+    shown: Box<dyn Participant + Send>,
+}
+
+impl SimulatedUser {
+    /// The simulated user of `sim`, shown through `shown`.
+    pub fn new(sim: Arc<SimHandle>, shown: Box<dyn Participant + Send>) -> SimulatedUser {
+        SimulatedUser { sim, shown }
+    }
+}
+
+impl Participant for SimulatedUser {
+    fn place(&mut self, block: Angle, k: usize, n: usize) -> Result<(), GuidedError> {
+        self.shown.place(block, k, n)?;
+        let now = self.sim.now_us();
+        self.sim.device().hand_mut().place(block, now);
+        Ok(())
+    }
+    fn progress(&mut self, phase: Phase, fraction: f64, stillness_sd: Angle) {
+        self.shown.progress(phase, fraction, stillness_sd);
+    }
+    fn captured(&mut self, block: Angle) {
+        self.shown.captured(block);
+    }
+}
