@@ -2,6 +2,8 @@
 //! hostile clients: its run file, a 2 MB calibration request, WebSocket
 //! clients holding 15 MB partial frames.
 
+mod support;
+
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::path::{Path, PathBuf};
@@ -29,7 +31,7 @@ impl Drop for Run {
 fn start() -> Run {
     let dir = tempfile::tempdir().unwrap();
     let run_dir = dir.path().join("run");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_exoglove"))
+    let mut child = support::command()
         .args([
             "run",
             "--device",

@@ -2,7 +2,6 @@
 //! (`--placement-sd-deg`, `--theta-deg`, `--l1-mm`, ...); the old spellings
 //! still work as hidden aliases and give the same result.
 
-#[allow(dead_code, reason = "each test file uses part of the shared support")]
 mod support;
 
 use support::{bad_input, ok};

@@ -3,12 +3,10 @@
 //! muscle key left in `--force-settings` points to the glove description, and
 //! a glove with its own muscle runs force feedback against the simulator.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod support;
 
-fn exoglove() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_exoglove"))
-}
+use std::path::PathBuf;
+use support::{command, stderr};
 
 /// A scratch file `name` with `text`, unique to this test process.
 fn scratch(name: &str, text: &str) -> PathBuf {
@@ -23,10 +21,6 @@ fn scratch(name: &str, text: &str) -> PathBuf {
 fn glove_with(name: &str, extra: &str) -> PathBuf {
     let base = exoglove_glove::description::DEFAULT_GLOVE_TOML;
     scratch(name, &format!("{base}\n{extra}"))
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 #[test]
@@ -46,7 +40,7 @@ fn a_bad_muscle_in_the_glove_description_is_refused_naming_muscle_and_key() {
         ),
     ] {
         let glove = glove_with("bad.toml", extra);
-        let o = exoglove()
+        let o = command()
             .args([
                 "run",
                 "--device",
@@ -72,7 +66,7 @@ fn a_bad_muscle_in_the_glove_description_is_refused_naming_muscle_and_key() {
 #[test]
 fn a_muscle_key_in_force_settings_points_to_the_glove_description() {
     let settings = scratch("force.toml", "[muscle]\ndiameter_mm = 8.0\n");
-    let o = exoglove()
+    let o = command()
         .args([
             "run",
             "--device",
@@ -102,7 +96,7 @@ fn a_glove_with_its_own_muscle_runs_force_feedback() {
         "custom.toml",
         "[[muscle]]\njoint = \"index.mp\"\ndiameter_mm = 8.0\nbraid_angle_deg = 22.0\nmax_force_n = 10.0\n",
     );
-    let o = exoglove()
+    let o = command()
         .args([
             "run",
             "--device",

@@ -11,27 +11,16 @@
     reason = "a vented or reset set-point is exactly 0.0"
 )]
 
+mod support;
+
 use serde_json::{Value, json};
-use std::io::{BufRead, BufReader};
+use std::ffi::OsStr;
 use std::net::UdpSocket;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-
-const WATCHDOG_TRIPPED: u64 = 1 << 1;
-
-fn exoglove() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_exoglove"))
-}
-
-struct Kill(Child);
-impl Drop for Kill {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
+use support::{HapticsClient as Client, Kill, Lines, command, haptics_endpoint, json_lines};
 
 /// Samples from `--udp-out`, collected by a thread.
 struct Stream {
@@ -41,10 +30,8 @@ struct Stream {
 
 impl Stream {
     fn new() -> Stream {
-        let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+        let (sock, _) = support::udp_receiver(Duration::from_millis(200));
         let port = sock.local_addr().unwrap().port();
-        sock.set_read_timeout(Some(Duration::from_millis(200)))
-            .unwrap();
         let samples = Arc::new(Mutex::new(Vec::new()));
         let sink = Arc::clone(&samples);
         std::thread::spawn(move || {
@@ -113,13 +100,10 @@ impl Stream {
 }
 
 /// `exoglove run` with haptics on `127.0.0.1:0`; returns the process, the
-/// haptics address and the token (both from its stderr).
-fn start_run(
-    device: &str,
-    stream: &Stream,
-    extra: &[&str],
-) -> (Kill, String, String, Arc<Mutex<Vec<String>>>) {
-    let mut child = exoglove()
+/// haptics address and the token (both from its stderr), and its stderr
+/// and stdout lines (these after `stdout: `).
+fn start_run(device: &str, stream: &Stream, extra: &[&str]) -> (Kill, String, String, Lines) {
+    let mut child = command()
         .args(["run", "--device", device, "--no-web", "--force-feedback"])
         .args(["--haptics-in", "127.0.0.1:0", "--duration", "300"])
         .args(["--udp-out", &format!("127.0.0.1:{}", stream.port)])
@@ -128,105 +112,18 @@ fn start_run(
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let lines = Arc::new(Mutex::new(Vec::new()));
-    let sink = Arc::clone(&lines);
-    let err = child.stderr.take().unwrap();
-    std::thread::spawn(move || {
-        for l in BufReader::new(err).lines().map_while(Result::ok) {
-            sink.lock()
-                .unwrap_or_else(std::sync::PoisonError::into_inner)
-                .push(l);
-        }
-    });
-    let out = child.stdout.take().unwrap();
-    let out_lines = Arc::clone(&lines);
-    std::thread::spawn(move || {
-        for l in BufReader::new(out).lines().map_while(Result::ok) {
-            out_lines
-                .lock()
-                .unwrap_or_else(std::sync::PoisonError::into_inner)
-                .push(format!("stdout: {l}"));
-        }
-    });
+    let lines = Lines::new();
+    lines.collect(child.stderr.take().unwrap(), "");
+    lines.collect(child.stdout.take().unwrap(), "stdout: ");
     let kill = Kill(child);
-    let t = Instant::now();
-    loop {
-        let found = lines
-            .lock()
-            .unwrap()
-            .iter()
-            .find(|l| l.starts_with("haptics:"))
-            .cloned();
-        if let Some(l) = found {
-            let addr = l
-                .split("JSON lines on udp ")
-                .nth(1)
-                .and_then(|r| r.split([',', ';']).next())
-                .unwrap()
-                .trim()
-                .to_owned();
-            let token = l.rsplit("token ").next().unwrap().trim().to_owned();
-            return (kill, addr, token, lines);
-        }
-        assert!(
-            t.elapsed() < Duration::from_secs(90),
-            "no haptics line from run:\n{}",
-            lines
-                .lock()
-                .unwrap_or_else(std::sync::PoisonError::into_inner)
-                .join("\n")
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
-/// A haptics client on its own UDP socket.
-struct Client {
-    sock: UdpSocket,
-    token: String,
-    id: u64,
-}
-
-impl Client {
-    fn new(addr: &str, token: &str) -> Client {
-        let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
-        sock.connect(addr).unwrap();
-        sock.set_read_timeout(Some(Duration::from_secs(30)))
-            .unwrap();
-        Client {
-            sock,
-            token: token.to_owned(),
-            id: 0,
-        }
-    }
-
-    /// Sends `msg` (with the token and a new id) and returns the answer.
-    fn send(&mut self, mut msg: Value) -> Value {
-        self.id += 1;
-        msg["id"] = json!(self.id);
-        if msg.get("token").is_none() {
-            msg["token"] = json!(self.token);
-        }
-        self.sock.send(msg.to_string().as_bytes()).unwrap();
-        self.answer(self.id, &msg)
-    }
-
-    fn answer(&self, id: u64, msg: &Value) -> Value {
-        let mut buf = vec![0u8; 65_536];
-        loop {
-            let n = self
-                .sock
-                .recv(&mut buf)
-                .unwrap_or_else(|e| panic!("no answer to {msg}: {e}"));
-            for line in buf[..n].split(|&b| b == b'\n') {
-                if let Ok(v) = serde_json::from_slice::<Value>(line)
-                    && v["ack"] == json!(id)
-                {
-                    return v;
-                }
-            }
-        }
-    }
+    let l = lines.wait_for(
+        Duration::from_secs(90),
+        Duration::from_millis(20),
+        "no haptics line from run",
+        |l| l.starts_with("haptics:"),
+    );
+    let (addr, token) = haptics_endpoint(&l);
+    (kill, addr, token, lines)
 }
 
 fn joint_index(sample: &Value, joint: &str) -> usize {
@@ -275,11 +172,11 @@ fn commanded_force_once() -> Result<(), String> {
         s["force"].is_object()
     });
     let pip = joint_index(&first, "index.pip");
-    let mut app = Client::new(&addr, &token);
+    let mut app = Client::with_token(&addr, &token);
     let a = app.send(json!({"op":"claim","client":"e2e","ttl_ms":1000}));
     assert_eq!(a["ok"], true, "{a}");
     // A second client is refused, naming the holder.
-    let mut other = Client::new(&addr, &token);
+    let mut other = Client::with_token(&addr, &token);
     let b = other.send(json!({"op":"claim","client":"intruder"}));
     assert_eq!(b["ok"], false, "{b}");
     assert_eq!(b["code"], "held");
@@ -307,9 +204,7 @@ fn commanded_force_once() -> Result<(), String> {
                 });
             panic!(
                 "no 700 ms of steady client force in 150 s: modes of the last 5000 samples {modes:?}\n{}",
-                err.lock()
-                    .unwrap_or_else(std::sync::PoisonError::into_inner)
-                    .join("\n")
+                err.joined()
             );
         }
         let a = app.send(json!({"op":"force","joint":"index.pip","force_n":3.0,"ttl_ms":200}));
@@ -329,7 +224,6 @@ fn commanded_force_once() -> Result<(), String> {
             {
                 let log = err
                     .lock()
-                    .unwrap_or_else(std::sync::PoisonError::into_inner)
                     .iter()
                     .rev()
                     .take(12)
@@ -428,20 +322,13 @@ fn commanded_force_once() -> Result<(), String> {
 fn start_sim(dir: &Path) -> (Kill, String, PathBuf) {
     let log = dir.join("log.jsonl");
     let link = dir.join("pty");
-    let mut child = exoglove()
-        .args(["sim", "--script", "hold", "--duration", "120", "--link"])
-        .arg(&link)
-        .arg("--log-commands")
-        .arg(&log)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    (Kill(child), format!("serial:{}", link.display()), log)
+    let args = ["--script", "hold", "--duration", "120", "--link"].map(OsStr::new);
+    let (sim, _) = support::start_sim(args.into_iter().chain([
+        link.as_os_str(),
+        OsStr::new("--log-commands"),
+        log.as_os_str(),
+    ]));
+    (sim, format!("serial:{}", link.display()), log)
 }
 
 #[test]
@@ -453,7 +340,7 @@ fn a_hostile_client_never_passes_the_limits_nor_stalls_the_stream() {
     stream.wait(Duration::from_secs(60), "force state", |s| {
         s["force"].is_object()
     });
-    let mut c = Client::new(&addr, &token);
+    let mut c = Client::with_token(&addr, &token);
     assert_eq!(
         c.send(json!({"op":"claim","client":"hostile","ttl_ms":1000}))["ok"],
         true
@@ -526,7 +413,7 @@ fn a_hostile_client_never_passes_the_limits_nor_stalls_the_stream() {
         c.send(json!({"op":"claim","client":"hostile","ttl_ms":1000}))["ok"],
         true
     );
-    let mut second = Client::new(&addr, &token);
+    let mut second = Client::with_token(&addr, &token);
     let b = second.send(json!({"op":"claim","client":"second"}));
     assert_eq!(b["code"], "held", "{b}");
     let _ = Command::new("kill")
@@ -537,11 +424,7 @@ fn a_hostile_client_never_passes_the_limits_nor_stalls_the_stream() {
         std::thread::sleep(Duration::from_millis(20));
     }
     // The glove's side: every Actuate within the pressure limit, no watchdog trip.
-    let lines: Vec<Value> = std::fs::read_to_string(&log)
-        .unwrap()
-        .lines()
-        .filter_map(|l| serde_json::from_str(l).ok())
-        .collect();
+    let lines: Vec<Value> = json_lines(&log);
     let actuates: Vec<&Value> = lines.iter().filter(|l| l["command"] == "Actuate").collect();
     assert!(actuates.len() > 100, "{} Actuates", actuates.len());
     let peak = actuates
@@ -556,16 +439,12 @@ fn a_hostile_client_never_passes_the_limits_nor_stalls_the_stream() {
     // (The glove's watchdog may trip on a loaded machine whatever the
     // client does, and before force is on; a trip only vents, so it is not
     // asserted on here.)
-    let _ = WATCHDOG_TRIPPED;
     // The host's side: the stream went on through the flood and after it
     // (device time advanced; the listener still answered the holder at
     // once), and no set-point passed the limit. (Samples lost between the
     // glove and a host on an overloaded machine are not asserted on: they
     // happen without any client.)
-    let report = err
-        .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner)
-        .join("\n");
+    let report = err.joined();
     assert!(
         report.lines().any(|l| l.starts_with("stdout: published")),
         "no summary:\n{report}"
@@ -622,9 +501,7 @@ fn the_python_virtual_wall_client_claims_pushes_and_releases() {
         out.status.success(),
         "{stdout}\n{}\n{}",
         String::from_utf8_lossy(&out.stderr),
-        err.lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner)
-            .join("\n")
+        err.joined()
     );
     let summary: Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
     assert!(f(&summary["accepted"]) > 10.0, "{summary}");
@@ -634,7 +511,7 @@ fn the_python_virtual_wall_client_claims_pushes_and_releases() {
     );
     assert_eq!(summary["released"], true, "{summary}");
     // Released: another client gets the glove at once.
-    let mut next = Client::new(&addr, &token);
+    let mut next = Client::with_token(&addr, &token);
     assert_eq!(
         next.send(json!({"op":"claim","client":"after"}))["ok"],
         true

@@ -4,7 +4,6 @@
 //! limits and `run --profile` with a motion script. Everything binds
 //! 127.0.0.1; deadlines are generous.
 
-#[allow(dead_code, reason = "each test file uses part of the shared support")]
 mod support;
 
 use exoglove_publish::{CsvRecorder, JointValue, Publisher, SampleMsg};
@@ -12,26 +11,14 @@ use serde_json::Value;
 use std::collections::BTreeMap;
 use std::net::UdpSocket;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Output, Stdio};
 use std::time::{Duration, Instant};
-use support::{bad_input, exoglove};
-
-fn cmd() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_exoglove"))
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
+use support::{bad_input, command, exoglove, stderr, stdout};
 
 /// `calibrate --device sim --user USER --samples 20 --profile-dir DIR`,
 /// spawned.
 fn spawn_calibration(dir: &Path, user: &str, seed: u64) -> std::process::Child {
-    cmd()
+    command()
         .args([
             "calibrate",
             "--device",
@@ -107,7 +94,7 @@ fn run_refuses_a_profile_of_another_link_length_or_breaking_eq_7() {
     let run = |p: &Value, name: &str| {
         let path = dir.path().join(name);
         std::fs::write(&path, serde_json::to_string_pretty(p).unwrap()).unwrap();
-        let o = cmd()
+        let o = command()
             .args(["run", "--device", "sim", "--no-web", "--duration", "1"])
             .arg("--profile")
             .arg(&path)
@@ -159,7 +146,7 @@ fn run_with_a_profile_plays_the_motion_script() {
     rx.set_read_timeout(Some(Duration::from_millis(200)))
         .unwrap();
     let addr = rx.local_addr().unwrap().to_string();
-    let mut child = cmd()
+    let mut child = command()
         .args(["run", "--device", "sim", "--no-web", "--duration", "6"])
         .args(["--script", "open-close", "--udp-out", &addr, "--profile"])
         .arg(&path)
@@ -183,7 +170,7 @@ fn an_unwritable_profile_directory_is_refused_before_the_calibration() {
     let blocker = dir.path().join("store");
     std::fs::write(&blocker, "not a directory").unwrap();
     let t = Instant::now();
-    let o = cmd()
+    let o = command()
         .args([
             "calibrate",
             "--device",
@@ -207,7 +194,7 @@ fn an_unwritable_profile_directory_is_refused_before_the_calibration() {
     assert_eq!(e.matches("os error").count(), 1, "the OS error once: {e}");
     assert!(t.elapsed() < Duration::from_secs(30));
 
-    let o = cmd()
+    let o = command()
         .args(["run", "--device", "sim", "--no-web", "--user", "frank"])
         .arg("--profile-dir")
         .arg(&blocker)
@@ -225,7 +212,7 @@ fn an_unwritable_profile_directory_is_refused_before_the_calibration() {
 fn a_bad_record_path_is_refused_before_the_calibration() {
     let dir = tempfile::tempdir().unwrap();
     for bad in [dir.path().join("no/such/dir/r.csv"), dir.path().to_owned()] {
-        let o = cmd()
+        let o = command()
             .args(["run", "--device", "sim", "--no-web", "--duration", "1"])
             .arg("--record")
             .arg(&bad)
@@ -242,7 +229,7 @@ fn a_bad_record_path_is_refused_before_the_calibration() {
     }
     // A good path is left as it was found: nothing created by the check.
     let good = dir.path().join("fine.csv");
-    let o = cmd()
+    let o = command()
         .args(["run", "--device", "bogus", "--record"])
         .arg(&good)
         .output()
@@ -371,7 +358,7 @@ fn record(path: &Path, captures: &[u64]) {
 fn replay(file: &Path, args: &[&str]) -> Output {
     let rx = UdpSocket::bind("127.0.0.1:0").unwrap();
     let addr = rx.local_addr().unwrap().to_string();
-    let mut child = cmd()
+    let mut child = command()
         .arg("replay")
         .arg(file)
         .args(["--udp-out", &addr])

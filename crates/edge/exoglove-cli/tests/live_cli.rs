@@ -2,41 +2,13 @@
 //! a pseudo-terminal or UDP, `exoglove run` reading it and publishing JSON
 //! lines over UDP and a CSV recording; `--device sim`; faults and kills.
 
+mod support;
+
 use exoglove_core::{Angle, Geometry, JointModel};
-use std::io::{BufRead, BufReader};
 use std::net::UdpSocket;
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Output, Stdio};
 use std::time::{Duration, Instant};
-
-fn exoglove() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_exoglove"))
-}
-
-/// Starts `exoglove sim ARGS` and returns it (killed when dropped) with the
-/// device string it printed.
-fn start_sim(args: &[&str]) -> (Kill, String) {
-    let mut child = exoglove()
-        .arg("sim")
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let device = line.split_whitespace().next().unwrap().to_owned();
-    (Kill(child), device)
-}
-
-struct Kill(Child);
-impl Drop for Kill {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
+use support::{Kill, command, start_sim};
 
 /// Asserts that a finished command succeeded, showing its stderr if not.
 fn assert_success(out: &Output) {
@@ -48,11 +20,7 @@ fn assert_success(out: &Output) {
 }
 
 fn udp_listener() -> (UdpSocket, String) {
-    let s = UdpSocket::bind("127.0.0.1:0").unwrap();
-    s.set_read_timeout(Some(Duration::from_millis(200)))
-        .unwrap();
-    let a = s.local_addr().unwrap().to_string();
-    (s, a)
+    support::udp_receiver(Duration::from_millis(200))
 }
 
 fn receive_json(s: &UdpSocket, until: Duration, max: usize) -> Vec<serde_json::Value> {
@@ -81,7 +49,7 @@ fn published(
     max: usize,
 ) -> (Kill, Vec<serde_json::Value>) {
     let (rx, addr) = udp_listener();
-    let child = exoglove()
+    let child = command()
         .args(args)
         .args(["--udp-out", &addr])
         .stdout(stdout)
@@ -101,7 +69,7 @@ fn theta_deg(v: &serde_json::Value, joint: &str) -> f64 {
 
 #[test]
 fn sim_process_on_a_pty_to_run_to_a_udp_client() {
-    let (_sim, device) = start_sim(&["--script", "hold", "--theta", "40", "--duration", "30"]);
+    let (_sim, device) = start_sim(["--script", "hold", "--theta", "40", "--duration", "30"]);
     assert!(device.starts_with("serial:/dev/pts/"), "{device}");
     let (_run, msgs) = published(
         &[
@@ -149,7 +117,7 @@ fn sim_process_on_a_pty_to_run_to_a_udp_client() {
 
 #[test]
 fn sim_over_udp_recorded_to_csv() {
-    let (_sim, device) = start_sim(&[
+    let (_sim, device) = start_sim([
         "--udp",
         "127.0.0.1:0",
         "--script",
@@ -160,7 +128,7 @@ fn sim_over_udp_recorded_to_csv() {
     assert!(device.starts_with("udp:127.0.0.1:"), "{device}");
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("rec.csv");
-    let out = exoglove()
+    let out = command()
         .args(["run", "--device", &device, "--no-web", "--record"])
         .arg(&csv)
         .args(["--duration", "1.5", "-q"])
@@ -228,9 +196,9 @@ fn run_device_sim_calibrates_itself_and_measures_within_the_calibration_error() 
 #[test]
 fn a_recording_killed_mid_run_holds_only_whole_rows() {
     let dir = tempfile::tempdir().unwrap();
-    let (_sim, device) = start_sim(&["--script", "open-close", "--duration", "30"]);
+    let (_sim, device) = start_sim(["--script", "open-close", "--duration", "30"]);
     let csv = dir.path().join("killed.csv");
-    let mut run = exoglove()
+    let mut run = command()
         .args([
             "run", "--device", &device, "--no-web", "--rate", "5000", "-q", "--record",
         ])
@@ -258,7 +226,7 @@ fn a_recording_killed_mid_run_holds_only_whole_rows() {
 
 #[test]
 fn bad_device_and_taken_port_are_one_line_errors_with_status_2() {
-    let out = exoglove()
+    let out = command()
         .args(["run", "--device", "bogus"])
         .output()
         .unwrap();
@@ -269,7 +237,7 @@ fn bad_device_and_taken_port_are_one_line_errors_with_status_2() {
 
     let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
     let port = taken.local_addr().unwrap().port().to_string();
-    let out = exoglove()
+    let out = command()
         .args(["demo", "--port", &port, "--duration", "1"])
         .output()
         .unwrap();
@@ -286,7 +254,7 @@ fn a_run_that_never_got_a_sample_fails_with_status_1() {
     let dir = tempfile::tempdir().unwrap();
     let missing = dir.path().join("no-such-tty");
     let device = format!("serial:{}", missing.display());
-    let out = exoglove()
+    let out = command()
         .args(["run", "--device", &device, "--no-web", "--duration", "1"])
         .output()
         .unwrap();
@@ -306,9 +274,9 @@ fn a_run_that_never_got_a_sample_fails_with_status_1() {
 #[test]
 fn replay_plays_a_recording_back_at_its_pace() {
     let dir = tempfile::tempdir().unwrap();
-    let (_sim, device) = start_sim(&["--script", "open-close", "--duration", "30"]);
+    let (_sim, device) = start_sim(["--script", "open-close", "--duration", "30"]);
     let csv = dir.path().join("r.csv");
-    let out = exoglove()
+    let out = command()
         .args([
             "run",
             "--device",
@@ -370,7 +338,7 @@ fn replay_plays_a_recording_back_at_its_pace() {
 
 /// `exoglove run --device sim --no-web --duration 1 --profile PATH`.
 fn run_sim_with_profile(path: &std::path::Path) -> std::process::Output {
-    exoglove()
+    command()
         .args([
             "run",
             "--device",
@@ -388,7 +356,7 @@ fn run_sim_with_profile(path: &std::path::Path) -> std::process::Output {
 #[test]
 fn guided_calibration_saves_a_profile_that_run_loads_and_checks() {
     let dir = tempfile::tempdir().unwrap();
-    let out = exoglove()
+    let out = command()
         .args([
             "calibrate",
             "--device",
@@ -448,7 +416,7 @@ fn guided_calibration_saves_a_profile_that_run_loads_and_checks() {
 
     // run with that user's profile on the same (simulated) device works ...
     let rec = dir.path().join("bob.csv");
-    let out = exoglove()
+    let out = command()
         .args([
             "run",
             "--device",
@@ -554,8 +522,8 @@ fn force_feedback_renders_the_ball_and_stop_reaches_the_glove() {
     }
 
     // `exoglove stop` on a separate simulated glove.
-    let (_sim, device) = start_sim(&["--duration", "30"]);
-    let out = exoglove()
+    let (_sim, device) = start_sim(["--duration", "30"]);
+    let out = command()
         .args(["stop", "--device", &device])
         .output()
         .unwrap();

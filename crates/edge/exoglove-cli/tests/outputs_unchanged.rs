@@ -7,7 +7,6 @@
 //! `EXOGLOVE_BLESS=1 cargo test -p exoglove-cli --test outputs_unchanged` and
 //! say why in the commit.
 
-#[allow(dead_code, reason = "each test file uses part of the shared support")]
 mod support;
 
 use std::fs;

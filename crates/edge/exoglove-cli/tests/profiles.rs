@@ -1,19 +1,14 @@
 //! `exoglove profiles`: the users and wearings of a profile store, as a user
 //! would see them, from profiles written by the library's own `ProfileStore`.
 
+mod support;
+
 use exoglove_calib::{Bounds, JointProblem, Method, Options, Posture, calibrate_joint};
 use exoglove_core::Angle;
 use exoglove_live::profile::{JointProfile, PROFILE_VERSION, Profile, ProfileStore};
 use serde_json::Value;
 use std::collections::BTreeMap;
-use std::process::Command;
-
-fn exoglove(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_exoglove"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+use support::exoglove;
 
 /// The paper's index PIP postures, with `shift_deg` added to every alpha.
 fn joint(shift_deg: f64) -> JointProfile {

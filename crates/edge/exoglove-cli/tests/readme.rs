@@ -32,13 +32,11 @@
 //!    A row is found by the first word of its first cell; columns count
 //!    from 1.
 
-#[allow(dead_code, reason = "each test file uses part of the shared support")]
 mod support;
 
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// The repository root: the first directory above this crate with a `Cargo.lock`.
 fn repo_root() -> PathBuf {
@@ -287,7 +285,7 @@ fn table_cells(path: &str, text: &str) -> Vec<Cell> {
 
 /// Runs `exoglove ARGS` from the repository root; stdout, or why it failed.
 fn run(root: &Path, args: &[String]) -> Result<String, String> {
-    let o = Command::new(env!("CARGO_BIN_EXE_exoglove"))
+    let o = support::command()
         .args(args)
         .current_dir(root)
         .output()

@@ -7,6 +7,8 @@
 //! sidecar is refused, naming the file. Everything binds 127.0.0.1 and
 //! every child is killed on drop.
 
+mod support;
+
 use exoglove_glove::GloveDescription;
 use exoglove_publish::message::{SCHEMA_VERSION, sample_json};
 use exoglove_publish::sidecar::{sidecar_path, write_hello_sidecar};
@@ -14,23 +16,11 @@ use exoglove_publish::{CsvRecorder, HelloMsg, JointInfo, JointValue, Publisher, 
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader, Read};
-use std::net::UdpSocket;
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::process::Stdio;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
-
-fn exoglove() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_exoglove"))
-}
-
-struct Kill(Child);
-impl Drop for Kill {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
+use support::{Kill, command};
 
 /// One joint of the calibration table `exoglove run --device sim` prints.
 #[derive(Debug)]
@@ -87,7 +77,7 @@ fn parse_table(stdout: &str, desc: &GloveDescription) -> Table {
 /// `exoglove run --device sim --record CSV` for one second of a held hand;
 /// returns the calibration it printed.
 fn record_sim(csv: &Path, desc: &GloveDescription) -> Table {
-    let out = exoglove()
+    let out = command()
         .args([
             "run",
             "--device",
@@ -138,11 +128,8 @@ struct Replayed {
 
 /// `exoglove replay CSV --udp-out ADDR [--port 0]`, to its end (20 s at most).
 fn replay(csv: &Path, dashboard: bool) -> Replayed {
-    let rx = UdpSocket::bind("127.0.0.1:0").unwrap();
-    rx.set_read_timeout(Some(Duration::from_millis(100)))
-        .unwrap();
-    let addr = rx.local_addr().unwrap().to_string();
-    let mut cmd = exoglove();
+    let (rx, addr) = support::udp_receiver(Duration::from_millis(100));
+    let mut cmd = command();
     cmd.arg("replay")
         .arg(csv)
         .args(["--speed", "1", "--udp-out", &addr]);
@@ -535,7 +522,7 @@ fn a_recalibrated_recording_replays_each_hello_at_its_row() {
     assert_eq!(r.hello.as_ref(), Some(&after));
 
     let mut child = Kill(
-        exoglove()
+        command()
             .arg("replay")
             .arg(&csv)
             .args(["--speed", "1", "--bind", "127.0.0.1", "--port", "0"])

@@ -6,30 +6,21 @@
 //! Loopback only; every process is stopped by the test (killed on drop);
 //! deadlines are generous and nothing depends on wall-clock rates.
 
+mod support;
+
+use exoglove_protocol::StatusFlags;
 use serde_json::Value;
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{Read, Write};
 use std::net::TcpStream;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
+use support::{Kill, Lines, command, free_tcp_port, json_lines};
 
-/// Status bits (protocol section 4).
-const WATCHDOG_TRIPPED: u64 = 1 << 1;
-const VENTED: u64 = 1 << 2;
-const STOP_LATCHED: u64 = 1 << 9;
-
-fn exoglove() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_exoglove"))
-}
-
-struct Kill(Child);
-impl Drop for Kill {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
+/// Status bits of the glove's log (the protocol's [`StatusFlags`]).
+const WATCHDOG_TRIPPED: u64 = StatusFlags::WATCHDOG_TRIPPED.bits() as u64;
+const VENTED: u64 = StatusFlags::VENTED.bits() as u64;
+const STOP_LATCHED: u64 = StatusFlags::STOP_LATCHED.bits() as u64;
 
 fn signal(child: &Child, sig: &str) {
     let ok = Command::new("kill")
@@ -71,30 +62,19 @@ fn start_udp_sim(dir: &Path, script: &str) -> (Kill, String, PathBuf) {
 
 fn spawn_sim(dir: &Path, script: &str, endpoint: &[&std::ffi::OsStr]) -> (Kill, String, PathBuf) {
     let log = dir.join("log.jsonl");
-    let mut child = exoglove()
-        .args(["sim", "--script", script, "--duration", "120"])
-        .args(endpoint)
-        .arg("--log-commands")
-        .arg(&log)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let device = line.split_whitespace().next().unwrap().to_owned();
-    (Kill(child), device, log)
+    let args = ["--script", script, "--duration", "120"].map(std::ffi::OsStr::new);
+    let (sim, device) = support::start_sim(
+        args.iter()
+            .chain(endpoint)
+            .copied()
+            .chain(["--log-commands".as_ref(), log.as_os_str()]),
+    );
+    (sim, device, log)
 }
 
 /// The log's lines so far (a last line still being written is skipped).
 fn log_lines(log: &Path) -> Vec<Value> {
-    std::fs::read_to_string(log)
-        .unwrap_or_default()
-        .lines()
-        .filter_map(|l| serde_json::from_str(l).ok())
-        .collect()
+    json_lines(log)
 }
 
 fn is(l: &Value, command: &str, result: &str) -> bool {
@@ -120,19 +100,10 @@ fn force_on(lines: &[Value]) -> bool {
     })
 }
 
-/// A free loopback port.
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
 /// `exoglove run --device DEVICE --force-feedback --port PORT` with its run
 /// files in `runtime`, stderr collected line by line.
-fn start_run(device: &str, port: u16, runtime: &Path) -> (Kill, Arc<Mutex<Vec<String>>>) {
-    let mut child = exoglove()
+fn start_run(device: &str, port: u16, runtime: &Path) -> (Kill, Lines) {
+    let mut child = command()
         .args([
             "run",
             "--device",
@@ -147,28 +118,16 @@ fn start_run(device: &str, port: u16, runtime: &Path) -> (Kill, Arc<Mutex<Vec<St
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let lines = Arc::new(Mutex::new(Vec::new()));
-    let sink = Arc::clone(&lines);
-    let err = child.stderr.take().unwrap();
-    std::thread::spawn(move || {
-        for l in BufReader::new(err).lines().map_while(Result::ok) {
-            sink.lock().unwrap().push(l);
-        }
-    });
+    let lines = support::stderr_lines(&mut child);
     (Kill(child), lines)
 }
 
-fn wait_stderr(lines: &Mutex<Vec<String>>, within: Duration, pred: impl Fn(&str) -> bool) {
-    let t = Instant::now();
-    while t.elapsed() < within {
-        if lines.lock().unwrap().iter().any(|l| pred(l)) {
-            return;
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    panic!(
-        "not on the run's stderr within {within:?}:\n{}",
-        lines.lock().unwrap().join("\n")
+fn wait_stderr(lines: &Lines, within: Duration, pred: impl Fn(&str) -> bool) {
+    lines.wait_for(
+        within,
+        Duration::from_millis(50),
+        "on the run's stderr",
+        pred,
     );
 }
 
@@ -243,12 +202,12 @@ fn exoglove_stop_against_a_running_force_feedback_host_vents_and_the_host_never_
     let dir = tempfile::tempdir().unwrap();
     let runtime = dir.path().join("rt");
     let (mut sim, device, log) = start_sim(dir.path(), "grasp");
-    let port = free_port();
+    let port = free_tcp_port();
     let (mut run, stderr) = start_run(&device, port, &runtime);
     wait_log(&log, Duration::from_secs(60), "force commanded", force_on);
     let before = log_lines(&log).len();
 
-    let out = exoglove()
+    let out = command()
         .args(["stop", "--device", &device])
         .env("EXOGLOVE_RUNTIME_DIR", &runtime)
         .output()
@@ -269,16 +228,12 @@ fn exoglove_stop_against_a_running_force_feedback_host_vents_and_the_host_never_
         l.contains("STOP LATCHED")
     });
     assert!(
-        !stderr
-            .lock()
-            .unwrap()
-            .iter()
-            .any(|l| l.contains("did not send")),
+        !stderr.lock().iter().any(|l| l.contains("did not send")),
         "the host's own Stop was taken for another sender's"
     );
     let lines = log_lines(&log);
     let run_code = interrupt(&mut run);
-    assert_eq!(run_code, Some(0), "{}", stderr.lock().unwrap().join("\n"));
+    assert_eq!(run_code, Some(0), "{}", stderr.joined());
     interrupt(&mut sim);
 
     let stop = first_stop(&lines, before.saturating_sub(1));
@@ -319,7 +274,7 @@ fn exoglove_stop_against_a_silent_udp_address_fails_naming_it() {
     let silent = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
     let device = format!("udp:{}", silent.local_addr().unwrap());
     let t = Instant::now();
-    let out = exoglove()
+    let out = command()
         .args(["stop", "--device", &device])
         .env("EXOGLOVE_RUNTIME_DIR", dir.path())
         .output()
@@ -348,7 +303,7 @@ fn sigterm_and_sighup_of_run_each_put_a_stop_on_the_line() {
     for sig in ["TERM", "HUP"] {
         let dir = tempfile::tempdir().unwrap();
         let (mut sim, device, log) = start_sim(dir.path(), "hold");
-        let run = exoglove()
+        let run = command()
             .args(["run", "--device", &device, "--no-web", "-q"])
             .stdout(Stdio::null())
             .stderr(Stdio::null())
@@ -390,7 +345,7 @@ fn the_host_rearms_only_on_api_rearm_and_reports_watchdog_trips() {
     // UDP, so that a second sender can reach the glove while the host runs
     // (a serial port is opened exclusively).
     let (mut sim, device, log) = start_udp_sim(dir.path(), "grasp");
-    let port = free_port();
+    let port = free_tcp_port();
     let (mut run, stderr) = start_run(&device, port, &runtime);
     wait_log(&log, Duration::from_secs(60), "force commanded", force_on);
     let rf = run_file(&runtime, port);
@@ -400,7 +355,7 @@ fn the_host_rearms_only_on_api_rearm_and_reports_watchdog_trips() {
     // (an empty runtime directory, so it finds no run file).
     let elsewhere = dir.path().join("elsewhere");
     let before_stop = log_lines(&log).len();
-    let out = exoglove()
+    let out = command()
         .args(["stop", "--device", &device])
         .env("EXOGLOVE_RUNTIME_DIR", &elsewhere)
         .output()

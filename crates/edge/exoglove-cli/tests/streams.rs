@@ -1,55 +1,36 @@
 //! `hello`/`status` on the datagram streams and `--skeleton openxr`, through
 //! the real CLI on the simulated glove.
 
+mod support;
+
 use std::io::{BufRead, BufReader};
 use std::net::UdpSocket;
-use std::process::{Child, Command, Stdio};
-use std::sync::mpsc;
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
+use support::{Kill, Lines, command};
 
-struct Kill(Child);
-impl Drop for Kill {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-/// `exoglove run ARGS`, its stderr lines in a channel.
-fn run(args: &[&str]) -> (Kill, mpsc::Receiver<String>) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_exoglove"))
+/// `exoglove run ARGS`, its stderr lines collected.
+fn run(args: &[&str]) -> (Kill, Lines) {
+    let mut child = command()
         .arg("run")
         .args(args)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let err = child.stderr.take().unwrap();
-    let (tx, rx) = mpsc::channel();
-    std::thread::spawn(move || {
-        for line in BufReader::new(err).lines().map_while(Result::ok) {
-            if tx.send(line).is_err() {
-                break;
-            }
-        }
-    });
-    (Kill(child), rx)
+    let lines = support::stderr_lines(&mut child);
+    (Kill(child), lines)
 }
 
 /// Waits (generously: the simulated calibration comes first) for a stderr
 /// line starting with `prefix`.
-fn wait_for(lines: &mpsc::Receiver<String>, prefix: &str) {
-    let deadline = Instant::now() + Duration::from_secs(120);
-    let mut seen = Vec::new();
-    while Instant::now() < deadline {
-        match lines.recv_timeout(Duration::from_millis(200)) {
-            Ok(l) if l.starts_with(prefix) => return,
-            Ok(l) => seen.push(l),
-            Err(mpsc::RecvTimeoutError::Timeout) => {}
-            Err(mpsc::RecvTimeoutError::Disconnected) => break,
-        }
-    }
-    panic!("no {prefix:?} line; stderr: {seen:#?}");
+fn wait_for(lines: &Lines, prefix: &str) {
+    lines.wait_for(
+        Duration::from_secs(120),
+        Duration::from_millis(200),
+        &format!("no {prefix:?} line"),
+        |l| l.starts_with(prefix),
+    );
 }
 
 fn recv_json(s: &UdpSocket) -> Option<serde_json::Value> {
@@ -58,15 +39,9 @@ fn recv_json(s: &UdpSocket) -> Option<serde_json::Value> {
     Some(serde_json::from_slice(&buf[..n]).unwrap())
 }
 
-/// A loopback port nobody listens on yet.
-fn free_port() -> String {
-    let s = UdpSocket::bind("127.0.0.1:0").unwrap();
-    s.local_addr().unwrap().to_string()
-}
-
 #[test]
 fn a_udp_client_started_after_the_stream_began_gets_hello_within_1_5_s() {
-    let addr = free_port();
+    let addr = support::free_udp_addr();
     let (_run, lines) = run(&[
         "--device",
         "sim",
@@ -118,10 +93,7 @@ fn a_udp_client_started_after_the_stream_began_gets_hello_within_1_5_s() {
 fn skeleton_openxr_adds_26_joint_poses_to_the_stream_and_the_recording() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("s.csv");
-    let rx = UdpSocket::bind("127.0.0.1:0").unwrap();
-    rx.set_read_timeout(Some(Duration::from_millis(100)))
-        .unwrap();
-    let addr = rx.local_addr().unwrap().to_string();
+    let (rx, addr) = support::udp_receiver(Duration::from_millis(100));
     let (mut run, lines) = run(&[
         "--device",
         "sim",

@@ -1,26 +1,31 @@
 //! Two simulated gloves in one `exoglove run --hands FILE`, received over
 //! one UDP stream.
 
-use std::collections::BTreeSet;
-use std::net::UdpSocket;
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+mod support;
 
-#[test]
-fn two_simulated_gloves_stream_both_hands_with_their_handedness() {
-    let dir = tempfile::tempdir().unwrap();
-    let hands = dir.path().join("hands.toml");
+use std::collections::BTreeSet;
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+use support::{HapticsClient as Client, Kill, command, haptics_endpoint};
+
+/// A hands file naming a simulated left and right glove, in `dir`.
+fn both_sim(dir: &std::path::Path) -> std::path::PathBuf {
+    let hands = dir.join("hands.toml");
     std::fs::write(
         &hands,
         "[[hand]]\nhand = \"left\"\ndevice = \"sim\"\n\n[[hand]]\nhand = \"right\"\ndevice = \"sim\"\n",
     )
     .unwrap();
-    let rx = UdpSocket::bind("127.0.0.1:0").unwrap();
-    rx.set_read_timeout(Some(Duration::from_millis(100)))
-        .unwrap();
-    let addr = rx.local_addr().unwrap().to_string();
+    hands
+}
+
+#[test]
+fn two_simulated_gloves_stream_both_hands_with_their_handedness() {
+    let dir = tempfile::tempdir().unwrap();
+    let hands = both_sim(dir.path());
+    let (rx, addr) = support::udp_receiver(Duration::from_millis(100));
     let csv = dir.path().join("s.csv");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_exoglove"))
+    let mut child = command()
         .args([
             "run",
             "--no-web",
@@ -89,7 +94,7 @@ fn a_hands_file_needs_one_left_and_one_right_glove() {
     let dir = tempfile::tempdir().unwrap();
     let hands = dir.path().join("hands.toml");
     std::fs::write(&hands, "[[hand]]\nhand = \"left\"\ndevice = \"sim\"\n").unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_exoglove"))
+    let o = command()
         .args(["run", "--no-web", "--hands"])
         .arg(&hands)
         .output()
@@ -100,10 +105,7 @@ fn a_hands_file_needs_one_left_and_one_right_glove() {
         e.contains("--hands") && e.contains("left") && e.contains("right"),
         "{e}"
     );
-    let o = Command::new(env!("CARGO_BIN_EXE_exoglove"))
-        .args(["run", "--no-web"])
-        .output()
-        .unwrap();
+    let o = command().args(["run", "--no-web"]).output().unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--device"));
 }
@@ -117,7 +119,7 @@ fn both_profiles_of_one_user_are_saved_by_hand_and_each_hand_loads_its_own() {
     // simulated gloves of other seeds).
     let mut saved = Vec::new();
     for (hand, seed) in [("left", "3"), ("right", "4")] {
-        let o = Command::new(env!("CARGO_BIN_EXE_exoglove"))
+        let o = command()
             .args([
                 "calibrate",
                 "--device",
@@ -161,7 +163,7 @@ fn both_profiles_of_one_user_are_saved_by_hand_and_each_hand_loads_its_own() {
             .is_err()
     );
     // `exoglove profiles` lists both hands; `--hand` shows one.
-    let o = Command::new(env!("CARGO_BIN_EXE_exoglove"))
+    let o = command()
         .args(["profiles", "--json", "--profile-dir"])
         .arg(&store_dir)
         .output()
@@ -187,7 +189,7 @@ fn both_profiles_of_one_user_are_saved_by_hand_and_each_hand_loads_its_own() {
             ("ada".to_owned(), "right".to_owned(), 1)
         ]
     );
-    let o = Command::new(env!("CARGO_BIN_EXE_exoglove"))
+    let o = command()
         .args(["profiles", "--profile-dir"])
         .arg(&store_dir)
         .output()
@@ -197,7 +199,7 @@ fn both_profiles_of_one_user_are_saved_by_hand_and_each_hand_loads_its_own() {
         text.contains("ada (left)") && text.contains("ada (right)"),
         "{text}"
     );
-    let o = Command::new(env!("CARGO_BIN_EXE_exoglove"))
+    let o = command()
         .args([
             "profiles",
             "--user",
@@ -216,17 +218,9 @@ fn both_profiles_of_one_user_are_saved_by_hand_and_each_hand_loads_its_own() {
         "{text}"
     );
 
-    let hands = dir.path().join("hands.toml");
-    std::fs::write(
-        &hands,
-        "[[hand]]\nhand = \"left\"\ndevice = \"sim\"\n\n[[hand]]\nhand = \"right\"\ndevice = \"sim\"\n",
-    )
-    .unwrap();
-    let rx = UdpSocket::bind("127.0.0.1:0").unwrap();
-    rx.set_read_timeout(Some(Duration::from_millis(100)))
-        .unwrap();
-    let addr = rx.local_addr().unwrap().to_string();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_exoglove"))
+    let hands = both_sim(dir.path());
+    let (rx, addr) = support::udp_receiver(Duration::from_millis(100));
+    let mut child = command()
         .args([
             "run",
             "--no-web",
@@ -284,44 +278,6 @@ fn both_profiles_of_one_user_are_saved_by_hand_and_each_hand_loads_its_own() {
     }
 }
 
-/// A haptics client on its own UDP socket.
-struct Client {
-    sock: UdpSocket,
-    id: u64,
-}
-
-impl Client {
-    fn new(addr: &str) -> Client {
-        let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
-        sock.connect(addr).unwrap();
-        sock.set_read_timeout(Some(Duration::from_secs(30)))
-            .unwrap();
-        Client { sock, id: 0 }
-    }
-
-    /// Sends `msg` with a new id; its answer.
-    fn send(&mut self, mut msg: serde_json::Value) -> serde_json::Value {
-        self.id += 1;
-        msg["id"] = serde_json::json!(self.id);
-        self.sock.send(msg.to_string().as_bytes()).unwrap();
-        self.answer(self.id)
-    }
-
-    fn answer(&self, id: u64) -> serde_json::Value {
-        let mut buf = vec![0u8; 65_536];
-        loop {
-            let n = self.sock.recv(&mut buf).expect("an answer");
-            for line in buf[..n].split(|&b| b == b'\n') {
-                if let Ok(v) = serde_json::from_slice::<serde_json::Value>(line)
-                    && (v["ack"] == serde_json::json!(id) || v["ack"].is_null())
-                {
-                    return v;
-                }
-            }
-        }
-    }
-}
-
 /// Which joints of which hand a client commands, from the stream's force
 /// state (`joint_mode`), and the device time of each hand's latest sample.
 #[derive(Default)]
@@ -332,20 +288,11 @@ struct Seen {
 
 #[test]
 fn haptics_commands_reach_the_hand_their_joint_names_and_no_other() {
-    use std::io::BufRead;
     use std::sync::{Arc, Mutex};
     let dir = tempfile::tempdir().unwrap();
-    let hands = dir.path().join("hands.toml");
-    std::fs::write(
-        &hands,
-        "[[hand]]\nhand = \"left\"\ndevice = \"sim\"\n\n[[hand]]\nhand = \"right\"\ndevice = \"sim\"\n",
-    )
-    .unwrap();
-    let rx = UdpSocket::bind("127.0.0.1:0").unwrap();
-    rx.set_read_timeout(Some(Duration::from_millis(100)))
-        .unwrap();
-    let stream = rx.local_addr().unwrap().to_string();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_exoglove"))
+    let hands = both_sim(dir.path());
+    let (rx, stream) = support::udp_receiver(Duration::from_millis(100));
+    let mut child = command()
         .args(["run", "--no-web", "-q", "--force-feedback"])
         .args(["--haptics-in", "127.0.0.1:0", "--duration", "300"])
         .args(["--udp-out", &stream, "--hands"])
@@ -354,50 +301,17 @@ fn haptics_commands_reach_the_hand_their_joint_names_and_no_other() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    struct Kill(std::process::Child);
-    impl Drop for Kill {
-        fn drop(&mut self) {
-            let _ = self.0.kill();
-            let _ = self.0.wait();
-        }
-    }
-    let err = child.stderr.take().unwrap();
+    let lines = support::stderr_lines(&mut child);
     let _child = Kill(child);
-    let lines = Arc::new(Mutex::new(Vec::<String>::new()));
-    let sink = Arc::clone(&lines);
-    std::thread::spawn(move || {
-        for l in std::io::BufReader::new(err).lines().map_while(Result::ok) {
-            sink.lock().unwrap().push(l);
-        }
-    });
     // One listener for the run: its address and token from its line.
-    let t = Instant::now();
-    let line = loop {
-        let found = lines
-            .lock()
-            .unwrap()
-            .iter()
-            .find(|l| l.starts_with("haptics:"))
-            .cloned();
-        if let Some(l) = found {
-            break l;
-        }
-        assert!(
-            t.elapsed() < Duration::from_secs(90),
-            "no haptics line:\n{}",
-            lines.lock().unwrap().join("\n")
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    let line = lines.wait_for(
+        Duration::from_secs(90),
+        Duration::from_millis(20),
+        "no haptics line",
+        |l| l.starts_with("haptics:"),
+    );
     assert!(line.contains("left.index.pip"), "{line}");
-    let addr = line
-        .split("JSON lines on udp ")
-        .nth(1)
-        .and_then(|r| r.split([',', ';']).next())
-        .unwrap()
-        .trim()
-        .to_owned();
-    let token = line.rsplit("token ").next().unwrap().trim().to_owned();
+    let (addr, token) = haptics_endpoint(&line);
     // The stream, read by a thread: which hand's joints a client commands.
     let seen = Arc::new(Mutex::new(Seen::default()));
     let into = Arc::clone(&seen);
@@ -435,7 +349,7 @@ fn haptics_commands_reach_the_hand_their_joint_names_and_no_other() {
                 .push((hand, v["device_time_us"].as_u64().unwrap_or_default()));
         }
     });
-    let mut app = Client::new(&addr);
+    let mut app = Client::new(&addr).unnumbered_answers();
     let claim = serde_json::json!({"op": "claim", "client": "two-hands", "token": token});
     // The glove may be inhibited for a while (calibrating, a stale stream on
     // a loaded machine): retry within a generous deadline.
@@ -500,7 +414,7 @@ fn haptics_commands_reach_the_hand_their_joint_names_and_no_other() {
     assert_eq!(a["code"], "bad_token", "{a}");
     let a = app.send(right(serde_json::json!({})));
     assert_eq!(a["code"], "bad_token", "{a}");
-    let mut other = Client::new(&addr);
+    let mut other = Client::new(&addr).unnumbered_answers();
     let a = other.send(right(serde_json::json!({"token": token})));
     assert_eq!(a["code"], "held", "{a}");
     let a = other.send(serde_json::json!({"op": "claim", "client": "intruder", "token": token}));

@@ -1,6 +1,8 @@
 //! Each publisher received on a real loopback socket or read back from a
 //! real file, and decoded.
 
+mod support;
+
 use exoglove_publish::message::{hello_json, sample_json, status_json};
 use exoglove_publish::{
     CsvRecorder, HelloMsg, JointValue, Message, OscPublisher, Publisher, Recording, RecordingError,
@@ -8,8 +10,8 @@ use exoglove_publish::{
 };
 use rosc::{OscPacket, OscType};
 use std::collections::BTreeMap;
-use std::net::UdpSocket;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use support::listener;
 
 fn sample(seq: u32) -> SampleMsg {
     let t = f64::from(seq);
@@ -48,13 +50,6 @@ fn sample(seq: u32) -> SampleMsg {
         forces_n: vec![0.5 * t, -0.125],
         force: None,
     }
-}
-
-fn listener() -> (UdpSocket, String) {
-    let rx = UdpSocket::bind("127.0.0.1:0").unwrap();
-    rx.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
-    let addr = rx.local_addr().unwrap().to_string();
-    (rx, addr)
 }
 
 #[test]

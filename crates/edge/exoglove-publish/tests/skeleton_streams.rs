@@ -1,6 +1,8 @@
 //! The OpenXR skeleton and `hello`/`status` on each stream, received on a
 //! real loopback socket or read back from a real file.
 
+mod support;
+
 use exoglove_core::{Angle, HandPhalanges, JointName};
 use exoglove_force::HandLayout;
 use exoglove_publish::message::{Hand, hello_json, sample_json, status_json};
@@ -12,8 +14,7 @@ use exoglove_publish::{
 use exoglove_skeleton::{RestPose, SkeletonModel};
 use rosc::{OscPacket, OscType};
 use std::collections::BTreeMap;
-use std::net::UdpSocket;
-use std::time::Duration;
+use support::listener;
 
 fn sample(seq: u32) -> SampleMsg {
     SampleMsg {
@@ -47,13 +48,6 @@ fn skeleton(theta_rad: f64) -> SkeletonMsg {
         .map(|n| (JointName::parse(n).unwrap(), Angle::from_rad(theta_rad)))
         .collect();
     SkeletonMsg::from_pose(&m.pose(Hand::Right, &a).unwrap())
-}
-
-fn listener() -> (UdpSocket, String) {
-    let rx = UdpSocket::bind("127.0.0.1:0").unwrap();
-    rx.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
-    let addr = rx.local_addr().unwrap().to_string();
-    (rx, addr)
 }
 
 fn hello() -> HelloMsg {

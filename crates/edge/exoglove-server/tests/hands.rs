@@ -2,6 +2,8 @@
 //! one stream whose messages name their hand, every request acting on a
 //! glove naming its hand, and the Host, Origin and token checks unchanged.
 
+mod support;
+
 use exoglove_publish::StillnessMsg;
 use exoglove_publish::message::{HelloMsg, JointInfo, JointValue, SampleMsg, StatusMsg};
 use exoglove_server::{
@@ -9,10 +11,9 @@ use exoglove_server::{
     serve_hands,
 };
 use std::collections::BTreeMap;
-use std::io::{Read, Write};
-use std::net::{SocketAddr, TcpStream};
+use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
+use support::{good, next_json, raw};
 
 /// Records what reached it, as `HAND CALL`.
 struct Hand {
@@ -45,11 +46,7 @@ impl Control for Hand {
         Ok(())
     }
     fn stillness(&self) -> StillnessMsg {
-        StillnessMsg {
-            window_ms: 150.0,
-            sd_max_deg: 0.2,
-            min_settle_ms: 300.0,
-        }
+        support::stillness()
     }
     fn simulated(&self) -> bool {
         true
@@ -144,32 +141,8 @@ fn start() -> (ServerHandle, Hub, Arc<Mutex<Vec<String>>>) {
     (server, hub, calls)
 }
 
-fn raw(addr: SocketAddr, method: &str, path: &str, headers: &str, body: &str) -> (u16, String) {
-    let mut s = TcpStream::connect(addr).unwrap();
-    s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
-    let req = format!(
-        "{method} {path} HTTP/1.1\r\n{headers}Content-Length: {}\r\nConnection: close\r\n\r\n{body}",
-        body.len()
-    );
-    s.write_all(req.as_bytes()).unwrap();
-    let mut out = String::new();
-    s.read_to_string(&mut out).unwrap();
-    let (head, body) = out.split_once("\r\n\r\n").unwrap();
-    (
-        head.split(' ').nth(1).unwrap().parse().unwrap(),
-        body.to_owned(),
-    )
-}
-
-fn good(addr: SocketAddr) -> String {
-    format!(
-        "Host: {addr}\r\nContent-Type: application/json\r\nX-Exoglove-Token: {}\r\n",
-        token().as_hex()
-    )
-}
-
 fn post(addr: SocketAddr, path: &str, body: &str) -> (u16, String) {
-    raw(addr, "POST", path, &good(addr), body)
+    raw(addr, "POST", path, &good(addr, &token()), body)
 }
 
 fn taken(calls: &Mutex<Vec<String>>) -> Vec<String> {
@@ -252,7 +225,7 @@ fn the_host_origin_and_token_checks_hold_for_every_hand() {
         "Host: evil.example:{port}\r\nContent-Type: application/json\r\nX-Exoglove-Token: {}\r\n",
         token().as_hex()
     );
-    let cross = format!("{}Origin: http://evil.example\r\n", good(addr));
+    let cross = format!("{}Origin: http://evil.example\r\n", good(addr, &token()));
     for hand in ["left", "right"] {
         for (path, body) in [
             (format!("/api/sim/place?hand={hand}"), r#"{"block_deg":30}"#),
@@ -269,26 +242,11 @@ fn the_host_origin_and_token_checks_hold_for_every_hand() {
     assert!(taken(&calls).is_empty());
 }
 
-type Ws = tungstenite::WebSocket<tungstenite::stream::MaybeTlsStream<TcpStream>>;
-
-fn next_json(socket: &mut Ws) -> serde_json::Value {
-    loop {
-        match socket.read().unwrap() {
-            tungstenite::Message::Text(t) => return serde_json::from_str(t.as_str()).unwrap(),
-            tungstenite::Message::Ping(_) | tungstenite::Message::Pong(_) => {}
-            other => panic!("unexpected {other:?}"),
-        }
-    }
-}
-
 #[test]
 fn one_stream_carries_both_hands_each_message_naming_its_hand() {
     let (server, hub, calls) = start();
     let addr = server.local_addr();
-    let (mut ws, _) = tungstenite::connect(format!("ws://{addr}/ws")).unwrap();
-    if let tungstenite::stream::MaybeTlsStream::Plain(s) = ws.get_mut() {
-        s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
-    }
+    let mut ws = support::ws(addr, "");
     // Both hellos (joints named with the hand), then both statuses.
     let greeting: Vec<serde_json::Value> = (0..4).map(|_| next_json(&mut ws)).collect();
     let kinds: Vec<(String, String)> = greeting
@@ -336,7 +294,7 @@ fn one_stream_carries_both_hands_each_message_naming_its_hand() {
             .publish_str(&exoglove_publish::message::sample_json(&s));
     }
     for (h, seq) in [("left", 7), ("right", 8)] {
-        let m = next_json(&mut ws);
+        let m: serde_json::Value = next_json(&mut ws);
         assert_eq!(m["type"], "sample");
         assert_eq!(m["hand"], h);
         assert_eq!(m["seq"], seq);
@@ -345,7 +303,7 @@ fn one_stream_carries_both_hands_each_message_naming_its_hand() {
     // A haptics command on the WebSocket goes to the run's one router.
     ws.send(tungstenite::Message::Text(r#"{"op":"release"}"#.into()))
         .unwrap();
-    assert_eq!(next_json(&mut ws)["ok"], true);
+    assert_eq!(next_json::<serde_json::Value>(&mut ws)["ok"], true);
     let c = taken(&calls);
     assert!(
         c.len() == 1 && c[0].starts_with("haptics ws #") && c[0].ends_with(r#"{"op":"release"}"#),

@@ -2,6 +2,8 @@
 //! socket, token checked by the command model, one holder at a time, and a
 //! closed socket ends its claim.
 
+mod support;
+
 use exoglove_core::JointName;
 use exoglove_haptics::{Haptics, JointInfo};
 use exoglove_live::haptics::HapticsHub;
@@ -10,9 +12,9 @@ use exoglove_server::{
     CalibrateRequest, CalibrateResponse, Control, Hub, ServeConfig, ServerHandle, Token, serve,
 };
 use serde_json::Value;
-use std::net::{SocketAddr, TcpStream};
 use std::sync::Arc;
 use std::time::Duration;
+use support::{Ws, ws};
 
 struct WithHaptics(HapticsHub);
 
@@ -27,11 +29,7 @@ impl Control for WithHaptics {
         Err("no".into())
     }
     fn stillness(&self) -> StillnessMsg {
-        StillnessMsg {
-            window_ms: 150.0,
-            sd_max_deg: 0.2,
-            min_settle_ms: 300.0,
-        }
+        support::stillness()
     }
     fn haptics(&self, client: &str, message: &str) -> String {
         self.0.handle(client, message.as_bytes()).to_json()
@@ -62,16 +60,6 @@ fn start() -> (ServerHandle, HapticsHub) {
     (s, hub)
 }
 
-type Ws = tungstenite::WebSocket<tungstenite::stream::MaybeTlsStream<TcpStream>>;
-
-fn ws(addr: SocketAddr) -> Ws {
-    let (socket, _) = tungstenite::connect(format!("ws://{addr}/ws")).unwrap();
-    if let tungstenite::stream::MaybeTlsStream::Plain(s) = socket.get_ref() {
-        s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
-    }
-    socket
-}
-
 /// Sends `msg` and returns the first answer (a message with `ack`).
 fn ask(ws: &mut Ws, msg: &str) -> Value {
     ws.send(tungstenite::Message::Text(msg.into())).unwrap();
@@ -89,7 +77,7 @@ fn ask(ws: &mut Ws, msg: &str) -> Value {
 fn websocket_haptics_commands_are_answered_owned_and_released_on_close() {
     let (server, hub) = start();
     let addr = server.local_addr();
-    let mut a = ws(addr);
+    let mut a = ws(addr, "");
     let r = ask(&mut a, r#"{"op":"claim","client":"unity","id":1}"#);
     assert_eq!(r["code"], "bad_token", "{r}");
     let r = ask(
@@ -108,7 +96,7 @@ fn websocket_haptics_commands_are_answered_owned_and_released_on_close() {
         &format!(r#"{{"op":"force","joint":"index.pip","force_n":2.5,"token":"{TOKEN}"}}"#),
     );
     assert_eq!(r["ok"], true, "{r}");
-    let mut b = ws(addr);
+    let mut b = ws(addr, "");
     let r = ask(
         &mut b,
         &format!(r#"{{"op":"claim","client":"other","token":"{TOKEN}"}}"#),

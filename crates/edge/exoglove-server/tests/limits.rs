@@ -1,5 +1,7 @@
 //! Bounded work per request and per client, over real loopback sockets.
 
+mod support;
+
 use exoglove_publish::message::sample_json;
 use exoglove_publish::{SampleMsg, StillnessMsg};
 use exoglove_server::request::{
@@ -14,6 +16,7 @@ use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
+use support::{Ws, try_ws};
 
 /// A calibration that works joint by joint until cancelled or released.
 #[derive(Default)]
@@ -61,11 +64,7 @@ impl Control for Slow {
         Err("no".into())
     }
     fn stillness(&self) -> StillnessMsg {
-        StillnessMsg {
-            window_ms: 150.0,
-            sd_max_deg: 0.2,
-            min_settle_ms: 300.0,
-        }
+        support::stillness()
     }
 }
 
@@ -82,8 +81,8 @@ fn send_post(addr: SocketAddr, path: &str, body: &str) -> TcpStream {
     let mut s = TcpStream::connect(addr).unwrap();
     s.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
     let head = format!(
-        "POST {path} HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\nX-Exoglove-Token: {}\r\nContent-Length: {}\r\nConnection: close\r\n\r\n",
-        token().as_hex(),
+        "POST {path} HTTP/1.1\r\n{}Content-Length: {}\r\nConnection: close\r\n\r\n",
+        support::good(addr, &token()),
         body.len()
     );
     s.write_all(head.as_bytes()).unwrap();
@@ -135,23 +134,13 @@ fn sample(seq: u32) -> SampleMsg {
     }
 }
 
-type Ws = tungstenite::WebSocket<tungstenite::stream::MaybeTlsStream<TcpStream>>;
-
-fn ws(addr: SocketAddr, query: &str) -> Result<Ws, tungstenite::Error> {
-    let (socket, _) = tungstenite::connect(format!("ws://{addr}/ws{query}"))?;
-    if let tungstenite::stream::MaybeTlsStream::Plain(s) = socket.get_ref() {
-        s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
-    }
-    Ok(socket)
-}
-
 #[test]
 fn the_forty_thousand_posture_request_is_refused_at_once_and_the_stream_keeps_every_sample() {
     let hub = Hub::new();
     let control = Arc::new(Slow::default());
     let server = start(hub.clone(), control.clone());
     let addr = server.local_addr();
-    let mut client = ws(addr, "").unwrap();
+    let mut client = try_ws(addr, "").unwrap();
     // The client's subscription starts on the server's side after the
     // upgrade: warm-up samples (seq WARM) go out until the client has one,
     // so the measured stream below starts after it is subscribed.
@@ -307,7 +296,7 @@ fn max_rate_hz_out_of_range_is_a_400_naming_it() {
     let server = start(Hub::new(), Arc::new(Slow::default()));
     let addr = server.local_addr();
     for bad in ["1e-300", "0", "-1", "NaN", "inf", "1e5", "10000.5", "abc"] {
-        match ws(addr, &format!("?max_rate_hz={bad}")) {
+        match try_ws(addr, &format!("?max_rate_hz={bad}")) {
             Err(tungstenite::Error::Http(resp)) => {
                 assert_eq!(resp.status(), 400, "{bad}");
                 let body = String::from_utf8_lossy(resp.body().as_deref().unwrap_or_default())
@@ -318,25 +307,27 @@ fn max_rate_hz_out_of_range_is_a_400_naming_it() {
         }
     }
     for ok in ["10000", "0.001", "120"] {
-        ws(addr, &format!("?max_rate_hz={ok}")).unwrap();
+        try_ws(addr, &format!("?max_rate_hz={ok}")).unwrap();
     }
     // The server is still up and serving.
-    ws(addr, "").unwrap();
+    try_ws(addr, "").unwrap();
 }
 
 #[test]
 fn websocket_clients_are_capped() {
     let server = start(Hub::new(), Arc::new(Slow::default()));
     let addr = server.local_addr();
-    let clients: Vec<Ws> = (0..MAX_WS_CLIENTS).map(|_| ws(addr, "").unwrap()).collect();
-    match ws(addr, "") {
+    let clients: Vec<Ws> = (0..MAX_WS_CLIENTS)
+        .map(|_| try_ws(addr, "").unwrap())
+        .collect();
+    match try_ws(addr, "") {
         Err(tungstenite::Error::Http(resp)) => assert_eq!(resp.status(), 503),
         other => panic!("{other:?}"),
     }
     // One leaves: a place is free again.
     drop(clients);
     let deadline = Instant::now() + Duration::from_secs(20);
-    while ws(addr, "").is_err() {
+    while try_ws(addr, "").is_err() {
         assert!(Instant::now() < deadline, "the slots never came back");
         std::thread::sleep(Duration::from_millis(20));
     }
@@ -346,7 +337,7 @@ fn websocket_clients_are_capped() {
 fn a_large_client_frame_closes_that_client_before_it_is_buffered() {
     let server = start(Hub::new(), Arc::new(Slow::default()));
     let addr = server.local_addr();
-    let mut client = ws(addr, "").unwrap();
+    let mut client = try_ws(addr, "").unwrap();
     // A masked binary frame header announcing 15 MB, then a little of it.
     let stream = match client.get_mut() {
         tungstenite::stream::MaybeTlsStream::Plain(s) => s,

@@ -1,6 +1,8 @@
 //! Who may drive the server, over real loopback sockets: the Host
 //! allow-list, the Origin check, the run's token, the run file.
 
+mod support;
+
 use exoglove_publish::StillnessMsg;
 use exoglove_server::{
     CalibrateRequest, CalibrateResponse, Control, Hub, ServeConfig, ServerHandle, Token, serve,
@@ -9,6 +11,7 @@ use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
+use support::{good, raw};
 
 #[derive(Default)]
 struct Recorder {
@@ -40,11 +43,7 @@ impl Control for Recorder {
         Ok(())
     }
     fn stillness(&self) -> StillnessMsg {
-        StillnessMsg {
-            window_ms: 150.0,
-            sd_max_deg: 0.2,
-            min_settle_ms: 300.0,
-        }
+        support::stillness()
     }
 }
 
@@ -85,31 +84,6 @@ const GETS: &[&str] = &[
     "/api/info",
     "/nope",
 ];
-
-/// One HTTP/1.1 exchange with the given extra header lines; returns (code, body).
-fn raw(addr: SocketAddr, method: &str, path: &str, headers: &str, body: &str) -> (u16, String) {
-    let mut s = TcpStream::connect(addr).unwrap();
-    s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
-    let req = format!(
-        "{method} {path} HTTP/1.1\r\n{headers}Content-Length: {}\r\nConnection: close\r\n\r\n{body}",
-        body.len()
-    );
-    s.write_all(req.as_bytes()).unwrap();
-    let mut out = String::new();
-    s.read_to_string(&mut out).unwrap();
-    let (head, body) = out.split_once("\r\n\r\n").unwrap();
-    (
-        head.split(' ').nth(1).unwrap().parse().unwrap(),
-        body.to_owned(),
-    )
-}
-
-fn good(addr: SocketAddr) -> String {
-    format!(
-        "Host: {addr}\r\nContent-Type: application/json\r\nX-Exoglove-Token: {}\r\n",
-        token().as_hex()
-    )
-}
 
 const WS_UPGRADE: &str = "Upgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Version: 13\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n";
 
@@ -187,7 +161,7 @@ fn the_loopback_names_are_allowed_and_a_foreign_origin_is_not() {
         "null",
         &format!("https://evil.example:{port}"),
     ] {
-        let h = format!("{}Origin: {origin}\r\n", good(addr));
+        let h = format!("{}Origin: {origin}\r\n", good(addr, &token()));
         for (path, req) in POSTS {
             let (code, body) = raw(addr, "POST", path, &h, req);
             assert_eq!(code, 403, "{path} from {origin}: {body}");
@@ -196,7 +170,7 @@ fn the_loopback_names_are_allowed_and_a_foreign_origin_is_not() {
     }
     // The page's own origin, and another allowed name of this server.
     for origin in [format!("http://{addr}"), format!("http://localhost:{port}")] {
-        let h = format!("{}Origin: {origin}\r\n", good(addr));
+        let h = format!("{}Origin: {origin}\r\n", good(addr, &token()));
         let (code, body) = raw(addr, "POST", "/api/force/pause", &h, r#"{"for_s":0}"#);
         assert_eq!(code, 200, "{origin}: {body}");
     }
@@ -247,7 +221,7 @@ fn a_state_changing_request_needs_the_token() {
         "nothing reached the pipeline"
     );
     for (path, req) in POSTS {
-        let (code, body) = raw(addr, "POST", path, &good(addr), req);
+        let (code, body) = raw(addr, "POST", path, &good(addr, &token()), req);
         assert_eq!(code, 200, "{path} with the token: {body}");
     }
     assert_eq!(

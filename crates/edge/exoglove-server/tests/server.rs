@@ -1,5 +1,7 @@
 //! The server over real loopback sockets: assets, WebSocket stream, API.
 
+mod support;
+
 use exoglove_publish::message::sample_json;
 use exoglove_publish::{
     HelloMsg, JointInfo, JointValue, Message, Publisher, SampleMsg, StatusMsg, StillnessMsg,
@@ -13,6 +15,7 @@ use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
+use support::{Ws, ws};
 use tungstenite::Message as WsMessage;
 
 #[derive(Default)]
@@ -184,42 +187,20 @@ fn start() -> (exoglove_server::ServerHandle, Hub, Arc<MockControl>) {
     (server, hub, control)
 }
 
-/// A minimal HTTP/1.1 exchange; returns (status code, headers, body).
+/// A minimal HTTP/1.1 exchange that passes every check; returns (status
+/// code, headers, body).
 fn http(addr: SocketAddr, method: &str, path: &str, body: Option<&str>) -> (u16, String, String) {
-    let mut s = TcpStream::connect(addr).unwrap();
-    s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
-    let body = body.unwrap_or("");
-    let req = format!(
-        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\nX-Exoglove-Token: {}\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
-        token().as_hex(),
-        body.len()
-    );
-    s.write_all(req.as_bytes()).unwrap();
-    let mut out = String::new();
-    s.read_to_string(&mut out).unwrap();
-    let (head, body) = out.split_once("\r\n\r\n").unwrap();
-    let code = head.split(' ').nth(1).unwrap().parse().unwrap();
-    (code, head.to_owned(), body.to_owned())
-}
-
-type Ws = tungstenite::WebSocket<tungstenite::stream::MaybeTlsStream<TcpStream>>;
-
-fn ws(addr: SocketAddr, query: &str) -> Ws {
-    let (mut socket, _) = tungstenite::connect(format!("ws://{addr}/ws{query}")).unwrap();
-    if let tungstenite::stream::MaybeTlsStream::Plain(s) = socket.get_mut() {
-        s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
-    }
-    socket
+    support::http(
+        addr,
+        method,
+        path,
+        &support::good(addr, &token()),
+        body.unwrap_or(""),
+    )
 }
 
 fn next_message(socket: &mut Ws) -> Message {
-    loop {
-        match socket.read().unwrap() {
-            WsMessage::Text(t) => return serde_json::from_str(t.as_str()).unwrap(),
-            WsMessage::Ping(_) | WsMessage::Pong(_) => {}
-            other => panic!("unexpected {other:?}"),
-        }
-    }
+    support::next_json(socket)
 }
 
 #[test]
