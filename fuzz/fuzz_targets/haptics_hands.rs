@@ -4,38 +4,36 @@
 #![no_main]
 use exoglove_core::JointName;
 use exoglove_force::ClientForce;
+use exoglove_haptics::hands::PerHand;
 use exoglove_haptics::{Haptics, JointInfo};
 use exoglove_live::haptics::HapticsHub;
 use exoglove_live::haptics_hands::HandsRouter;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let hands = ["left", "right"]
-        .into_iter()
-        .map(|h| {
-            let hub = HapticsHub::default();
-            let joints = ["index.mp", "index.pip"]
-                .iter()
-                .filter_map(|n| JointName::parse(n))
-                .map(|name| JointInfo {
-                    name,
-                    max_force_n: 12.0,
-                    max_torque_nmm: 300.0,
-                })
-                .collect();
-            hub.install(Haptics::new(joints, Some("tok".into())));
-            hub.set_time(1_000);
-            (h.to_owned(), hub)
-        })
-        .collect();
-    let r = HandsRouter::new(hands);
+    let hubs = PerHand::from_fn(|_| {
+        let hub = HapticsHub::default();
+        let joints = ["index.mp", "index.pip"]
+            .iter()
+            .filter_map(|n| JointName::parse(n))
+            .map(|name| JointInfo {
+                name,
+                max_force_n: 12.0,
+                max_torque_nmm: 300.0,
+            })
+            .collect();
+        hub.install(Haptics::new(joints, Some("tok".into())));
+        hub.set_time(1_000);
+        hub
+    });
+    let r = HandsRouter::with_hubs(hubs);
     let _ = r.handle("fuzz", br#"{"op":"claim","client":"f","token":"tok"}"#);
     for line in data.split(|&b| b == b'\n').take(8) {
         let _ = r.handle("fuzz", line);
     }
     let _ = r.handle_osc("fuzz", data);
-    for hand in ["left", "right"] {
-        r.hub(hand).unwrap().with(|h| {
+    for (_, hub) in r.hubs().iter() {
+        hub.with(|h| {
             for o in h.overrides() {
                 if let Some(ClientForce::Newtons(f)) = o.force {
                     assert!(f.is_finite() && (0.0..=12.0).contains(&f), "{f}");

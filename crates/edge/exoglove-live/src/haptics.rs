@@ -15,7 +15,6 @@
 //! every client (its leases dropped, its commands refused saying why); the
 //! glove's own watchdog vents whatever the host does.
 
-use crate::haptics_hands::HandsRouter;
 use crate::haptics_osc::decode_osc;
 use exoglove_force::{ForceLoop, JointOverride, Scene, SceneObject};
 use exoglove_glove::HandModel;
@@ -214,60 +213,68 @@ pub enum Wire {
     Osc,
 }
 
-/// Where a listener's messages go: one glove's hub, or the router of a
-/// two-glove run ([`HandsRouter`]).
-#[derive(Clone)]
-pub enum CommandSink {
-    /// One glove.
-    Hub(HapticsHub),
-    /// Two gloves: names start with the hand (`left.index.pip`).
-    Hands(HandsRouter),
+/// What takes a listener's messages: one glove's [`HapticsHub`], or the
+/// router of a two-glove run (`haptics_hands`, names that start with the
+/// hand: `left.index.pip`).
+pub trait CommandHandler: Send + Sync {
+    /// One JSON message from client `key`; its answer.
+    fn handle(&self, key: &str, bytes: &[u8]) -> Ack;
+
+    /// One OSC packet from client `key`; an answer per message.
+    fn handle_osc(&self, key: &str, bytes: &[u8]) -> Vec<Ack>;
+
+    /// Client `key` is gone: its claim ends.
+    fn disconnect(&self, key: &str);
 }
 
-impl From<HapticsHub> for CommandSink {
-    fn from(h: HapticsHub) -> CommandSink {
-        CommandSink::Hub(h)
+impl CommandHandler for HapticsHub {
+    fn handle(&self, key: &str, bytes: &[u8]) -> Ack {
+        HapticsHub::handle(self, key, bytes)
+    }
+
+    fn handle_osc(&self, key: &str, bytes: &[u8]) -> Vec<Ack> {
+        decode_osc(bytes)
+            .into_iter()
+            .map(|m| self.apply(key, m))
+            .collect()
+    }
+
+    fn disconnect(&self, key: &str) {
+        HapticsHub::disconnect(self, key);
     }
 }
 
-impl From<HandsRouter> for CommandSink {
-    fn from(r: HandsRouter) -> CommandSink {
-        CommandSink::Hands(r)
+/// Where a listener's messages go: any [`CommandHandler`] (a
+/// [`HapticsHub`] or the two-glove router converts into one).
+#[derive(Clone)]
+pub struct CommandSink(Arc<dyn CommandHandler>);
+
+impl<T: CommandHandler + 'static> From<T> for CommandSink {
+    fn from(h: T) -> CommandSink {
+        CommandSink(Arc::new(h))
     }
 }
 
 impl CommandSink {
     /// One JSON message from client `key`; its answer.
     pub fn handle(&self, key: &str, bytes: &[u8]) -> Ack {
-        match self {
-            CommandSink::Hub(h) => h.handle(key, bytes),
-            CommandSink::Hands(r) => r.handle(key, bytes),
-        }
+        self.0.handle(key, bytes)
     }
 
     /// One OSC packet from client `key`; an answer per message.
     pub fn handle_osc(&self, key: &str, bytes: &[u8]) -> Vec<Ack> {
-        match self {
-            CommandSink::Hub(h) => decode_osc(bytes)
-                .into_iter()
-                .map(|m| h.apply(key, m))
-                .collect(),
-            CommandSink::Hands(r) => r.handle_osc(key, bytes),
-        }
+        self.0.handle_osc(key, bytes)
     }
 
     /// Client `key` is gone: its claim ends.
     pub fn disconnect(&self, key: &str) {
-        match self {
-            CommandSink::Hub(h) => h.disconnect(key),
-            CommandSink::Hands(r) => r.disconnect(key),
-        }
+        self.0.disconnect(key);
     }
 }
 
 impl HapticsListener {
-    /// Binds `addr` (loopback only) and serves `hub` (a [`HapticsHub`] or
-    /// a [`HandsRouter`]) until dropped.
+    /// Binds `addr` (loopback only) and serves `hub` (a [`HapticsHub`], the
+    /// two-glove router, any [`CommandHandler`]) until dropped.
     pub fn bind(
         addr: SocketAddr,
         wire: Wire,

@@ -1,63 +1,72 @@
 //! Haptics commands of a two-glove run: one router for the process, in
 //! front of each hand's [`HapticsHub`].
 //!
-//! Every name that belongs to a hand starts with the hand, as on the
-//! streams: joints `left.index.pip`, fingers `left.index` (a curl limit),
-//! objects `left.wall` (a scene object lives in one hand's frame). The
-//! router strips the hand and hands the message to that hand's hub, which
-//! checks it (the token, the claim, the limits, the leases) exactly as in a
-//! one-glove run. A name without a known hand is refused, naming the name
-//! and the hands; nothing reaches either hand.
-//!
-//! `claim` and `release` act on both hands unless they name one
-//! (`"hand":"left"`); a claim of both is all or nothing: when one hand
-//! refuses (another client holds it), a hand it was just given is released
-//! again. Each hand keeps its own holder and its own leases in its own
-//! device time.
-//!
-//! OSC names the hand in the address: `/exoglove/left/haptics/force/index/pip`
-//! (the address of a one-glove run with the hand after `/exoglove/`), or
-//! `/exoglove/haptics/json` with the names prefixed in the JSON;
-//! `/exoglove/haptics/claim` and `/exoglove/haptics/release` act on both.
+//! The routing is pure and lives in [`exoglove_haptics::hands`]: which hand
+//! a message is for (its names start with the hand, `left.index.pip`), the
+//! names as the hand's hub takes them (`index.pip`), the refusal of a name
+//! without a hand, and a claim of both hands all or nothing. This edge holds
+//! the two hubs (each locked on its own, shared with that hand's force
+//! loop), decodes OSC (the hand in the address:
+//! `/exoglove/left/haptics/force/index/pip`, or `/exoglove/haptics/json`
+//! with the names prefixed in the JSON) and serves the listeners
+//! ([`crate::haptics::HapticsListener`]) and the dashboard's WebSocket.
 
-use crate::haptics::HapticsHub;
+use crate::haptics::{CommandHandler, HapticsHub};
 use crate::haptics_osc::{self, OscCommand};
-use exoglove_haptics::command::{Command, MAX_MESSAGE_BYTES, clip, decode_object};
-use exoglove_haptics::{Ack, Code, Refusal};
-use serde_json::{Map, Value};
+use exoglove_core::Hand;
+use exoglove_haptics::hands::{self, HandStates, PerHand, Route};
+use exoglove_haptics::{Ack, Message, Refusal};
 
-/// The router of a two-glove run: each hand's name (`left`, `right`) and hub.
-#[derive(Clone)]
+/// The router of a two-glove run: each hand's hub.
+#[derive(Clone, Default)]
 pub struct HandsRouter {
-    hands: Vec<(String, HapticsHub)>,
+    hubs: PerHand<HapticsHub>,
 }
 
 impl HandsRouter {
-    /// A router over `hands` (name and hub of each).
+    /// A router over each hand's hub.
+    pub fn with_hubs(hubs: PerHand<HapticsHub>) -> HandsRouter {
+        HandsRouter { hubs }
+    }
+
+    /// A router over `hands`, each named by its hand (`left`, `right`); a
+    /// hand not named gets a hub of its own (which refuses every command
+    /// until a force loop installs itself). The spelling of the CLI's
+    /// two-glove run: [`HandsRouter::with_hubs`] takes the hubs by
+    /// [`Hand`].
     pub fn new(hands: Vec<(String, HapticsHub)>) -> HandsRouter {
-        HandsRouter { hands }
+        let mut hubs = PerHand::<HapticsHub>::default();
+        for (name, hub) in hands {
+            if let Some(hand) = Hand::parse(&name) {
+                hubs[hand] = hub;
+            }
+        }
+        HandsRouter { hubs }
     }
 
-    /// The hands' names.
-    pub fn names(&self) -> Vec<&str> {
-        self.hands.iter().map(|(n, _)| n.as_str()).collect()
+    /// The hubs, by hand.
+    pub fn hubs(&self) -> &PerHand<HapticsHub> {
+        &self.hubs
     }
 
-    /// The hub of hand `name`.
+    /// The hub of `hand`.
+    pub fn hub_of(&self, hand: Hand) -> &HapticsHub {
+        &self.hubs[hand]
+    }
+
+    /// The hub of the hand named `name` (`left`, `right`).
     pub fn hub(&self, name: &str) -> Option<&HapticsHub> {
-        self.index(name).map(|i| &self.hands[i].1)
+        Hand::parse(name).map(|h| self.hub_of(h))
     }
 
-    fn index(&self, name: &str) -> Option<usize> {
-        self.hands.iter().position(|(n, _)| n == name)
+    /// The hands' names, left first.
+    pub fn names(&self) -> Vec<&'static str> {
+        Hand::ALL.iter().map(|h| h.as_str()).collect()
     }
 
     /// One JSON message from client `key`: routed, and its answer.
     pub fn handle(&self, key: &str, bytes: &[u8]) -> Ack {
-        match parse_object(bytes) {
-            Ok(obj) => self.route(key, obj, None),
-            Err(r) => Ack::refused(r, None),
-        }
+        self.dispatch(key, hands::route(bytes))
     }
 
     /// One OSC packet from client `key`: every message routed, and its answer.
@@ -66,41 +75,22 @@ impl HandsRouter {
             bytes,
             |m| {
                 // `/exoglove/HAND/haptics/...`: the hand in the address.
-                let mut hand = None;
-                let mut routed;
-                let mut msg = m;
-                if let Some(rest) = m.addr.strip_prefix("/exoglove/")
-                    && let Some((h, tail)) = rest.split_once('/')
-                    && tail.starts_with("haptics/")
-                {
-                    let Some(i) = self.index(h) else {
-                        return Ack::refused(
-                            Refusal::new(
-                                Code::UnknownOp,
-                                format!(
-                                    "address {}: no hand {} in this run ({})",
-                                    clip(&m.addr),
-                                    clip(h),
-                                    self.names().join(", ")
-                                ),
-                            ),
-                            None,
-                        );
-                    };
-                    hand = Some(i);
-                    routed = m.clone();
-                    routed.addr = format!("/exoglove/{tail}");
-                    msg = &routed;
-                }
-                match haptics_osc::command(msg) {
-                    Ok(OscCommand::Object(obj)) => self.route(key, obj, hand),
-                    Ok(OscCommand::Json(s)) => match (hand, parse_object(s.as_bytes())) {
-                        (_, Err(r)) => Ack::refused(r, None),
-                        (Some(i), Ok(obj)) => self.route(key, obj, Some(i)),
-                        (None, Ok(obj)) => self.route(key, obj, None),
-                    },
-                    Err(r) => Ack::refused(r, None),
-                }
+                let (hand, routed) = match hands::osc_hand(&m.addr) {
+                    Ok(None) => (None, None),
+                    Ok(Some((hand, addr))) => {
+                        let mut routed = m.clone();
+                        routed.addr = addr;
+                        (Some(hand), Some(routed))
+                    }
+                    Err(r) => return Ack::refused(r, None),
+                };
+                let route = match haptics_osc::command(routed.as_ref().unwrap_or(m)) {
+                    Ok(OscCommand::Object(obj)) => hands::route_object(obj, hand),
+                    Ok(OscCommand::Json(s)) => hands::parse_object(s.as_bytes())
+                        .and_then(|obj| hands::route_object(obj, hand)),
+                    Err(r) => Err(r),
+                };
+                self.dispatch(key, route)
             },
             |r| Ack::refused(r, None),
         )
@@ -108,181 +98,42 @@ impl HandsRouter {
 
     /// Client `key` is gone: its claim ends on both hands.
     pub fn disconnect(&self, key: &str) {
-        for (_, hub) in &self.hands {
+        for (_, hub) in self.hubs.iter() {
             hub.disconnect(key);
         }
     }
 
-    /// Routes one message object (`hand`: named by an OSC address, its
-    /// names then plain `finger.joint`).
-    fn route(&self, key: &str, mut obj: Map<String, Value>, hand: Option<usize>) -> Ack {
-        let id = obj.get("id").and_then(Value::as_u64);
-        let refuse =
-            |code: Code, reason: String| Ack::refused(Refusal::new(code, reason).with_id(id), None);
-        let named = obj.remove("hand");
-        let op = obj.get("op").and_then(Value::as_str).unwrap_or_default();
-        if matches!(op, "claim" | "release") {
-            let targets: Vec<usize> = match (named, hand) {
-                (None, Some(i)) => vec![i],
-                (None, None) => (0..self.hands.len()).collect(),
-                (Some(Value::String(h)), _) => match self.index(&h) {
-                    Some(i) if hand.is_none_or(|j| j == i) => vec![i],
-                    _ => {
-                        return refuse(
-                            Code::BadField,
-                            format!(
-                                "`hand` {} is not a hand of this run ({})",
-                                clip(&h),
-                                self.names().join(", ")
-                            ),
-                        );
-                    }
-                },
-                (Some(_), _) => {
-                    return refuse(
-                        Code::BadField,
-                        format!("`hand` must be a string: {}", self.names().join(" or ")),
-                    );
-                }
-            };
-            return self.claim_or_release(key, &obj, &targets);
-        }
-        if named.is_some() {
-            return refuse(
-                Code::BadField,
-                format!(
-                    "`hand` is for claim and release only; name the joint with its hand ({})",
-                    self.examples("index.pip")
-                ),
-            );
-        }
-        let i = match hand {
-            Some(i) => i,
-            None => match self.hand_of(&mut obj) {
-                Ok(i) => i,
-                Err(r) => return Ack::refused(r.with_id(id), None),
-            },
-        };
-        self.hands[i].1.apply(key, decode_object(&obj))
-    }
-
-    /// `left.index.pip or right.index.pip`.
-    fn examples(&self, name: &str) -> String {
-        self.hands
-            .iter()
-            .map(|(h, _)| format!("{h}.{name}"))
-            .collect::<Vec<_>>()
-            .join(" or ")
-    }
-
-    /// The hand a message's name starts with; the name left without it.
-    fn hand_of(&self, obj: &mut Map<String, Value>) -> Result<usize, Refusal> {
-        let op = obj
-            .get("op")
-            .and_then(Value::as_str)
-            .unwrap_or_default()
-            .to_owned();
-        let has = |k: &str| obj.contains_key(k);
-        let (what, code, field) = match op.as_str() {
-            "force" | "torque" | "brake" | "curl_limit" if has("joint") => {
-                ("joint", Code::UnknownJoint, "joint")
-            }
-            "curl_limit" if has("finger") => ("finger", Code::UnknownJoint, "finger"),
-            "scene_move" | "scene_remove" => ("object", Code::UnknownObject, "name"),
-            "scene_add" => ("object", Code::UnknownObject, "object.name"),
-            _ => ("", Code::BadField, ""),
-        };
-        let slot = match field {
-            "" => None,
-            "object.name" => obj
-                .get_mut("object")
-                .and_then(Value::as_object_mut)
-                .and_then(|o| o.get_mut("name")),
-            f => obj.get_mut(f),
-        };
-        let Some(Value::String(name)) = slot else {
-            // The message's own refusal: an unknown op, a name missing or
-            // of the wrong type.
-            return Err(decode_object(obj).err().unwrap_or_else(|| {
-                Refusal::new(
-                    Code::BadField,
-                    "the message names no joint, finger or object",
-                )
-            }));
-        };
-        let hand = name
-            .split_once('.')
-            .and_then(|(h, rest)| self.index(h).map(|i| (i, rest.to_owned())));
-        match hand {
-            Some((i, rest)) => {
-                *name = rest;
-                Ok(i)
-            }
-            None => Err(Refusal::new(
-                code,
-                format!(
-                    "{what} {} names no hand: this run has two gloves ({}); name it {}",
-                    clip(name),
-                    self.names().join(", "),
-                    self.examples(&clip(name))
-                ),
-            )),
-        }
-    }
-
-    /// A claim or release on `targets`; a claim of several is all or nothing.
-    fn claim_or_release(&self, key: &str, obj: &Map<String, Value>, targets: &[usize]) -> Ack {
-        let m = match decode_object(obj) {
-            Ok(m) => m,
-            Err(r) => return Ack::refused(r, None),
-        };
-        let claim = matches!(m.command, Command::Claim { .. });
-        let mine = format!("({key})");
-        let mut given: Vec<usize> = Vec::new();
-        let mut first: Option<Ack> = None;
-        for &i in targets {
-            let hub = &self.hands[i].1;
-            let held_before = hub.holder().is_some_and(|h| h.ends_with(&mine));
-            let ack = hub.apply(key, Ok::<_, Refusal>(m.clone()));
-            if !ack.ok {
-                if claim {
-                    // All or nothing: the hands given by this claim go back.
-                    let mut release = m.clone();
-                    release.command = Command::Release;
-                    for &j in &given {
-                        let _ = self.hands[j]
-                            .1
-                            .apply(key, Ok::<_, Refusal>(release.clone()));
-                    }
-                }
-                return ack;
-            }
-            if claim && !held_before {
-                given.push(i);
-            }
-            first.get_or_insert(ack);
-        }
-        first.unwrap_or_else(|| Ack::refused(Refusal::new(Code::BadField, "no hand"), None))
+    /// Applies a route to the hubs, each locked only while it applies its part.
+    fn dispatch(&self, key: &str, route: Result<Route, Refusal>) -> Ack {
+        hands::dispatch(&mut Hubs(&self.hubs), key, route)
     }
 }
 
-/// `bytes` as a JSON object, with the refusals of
-/// [`exoglove_haptics::decode`] (too large, not JSON, not an object).
-fn parse_object(bytes: &[u8]) -> Result<Map<String, Value>, Refusal> {
-    if bytes.len() > MAX_MESSAGE_BYTES {
-        return Err(Refusal::new(
-            Code::TooLarge,
-            format!(
-                "message of {} bytes; at most {MAX_MESSAGE_BYTES}",
-                bytes.len()
-            ),
-        ));
+/// The hubs as the pure router's [`HandStates`].
+struct Hubs<'a>(&'a PerHand<HapticsHub>);
+
+impl HandStates for Hubs<'_> {
+    fn apply(&mut self, hand: Hand, key: &str, m: Result<Message, Refusal>) -> Ack {
+        self.0[hand].apply(key, m)
     }
-    match serde_json::from_slice::<Value>(bytes) {
-        Ok(Value::Object(obj)) => Ok(obj),
-        Ok(_) | Err(_) => Err(exoglove_haptics::decode(bytes)
-            .err()
-            .unwrap_or_else(|| Refusal::new(Code::BadJson, "not a JSON object"))),
+
+    fn holds(&self, hand: Hand, key: &str) -> bool {
+        let mine = format!("({key})");
+        self.0[hand].holder().is_some_and(|h| h.ends_with(&mine))
+    }
+}
+
+impl CommandHandler for HandsRouter {
+    fn handle(&self, key: &str, bytes: &[u8]) -> Ack {
+        HandsRouter::handle(self, key, bytes)
+    }
+
+    fn handle_osc(&self, key: &str, bytes: &[u8]) -> Vec<Ack> {
+        HandsRouter::handle_osc(self, key, bytes)
+    }
+
+    fn disconnect(&self, key: &str) {
+        HandsRouter::disconnect(self, key);
     }
 }
 
@@ -290,36 +141,32 @@ fn parse_object(bytes: &[u8]) -> Result<Map<String, Value>, Refusal> {
 mod tests {
     use super::*;
     use exoglove_core::JointName;
-    use exoglove_haptics::{Haptics, JointInfo};
+    use exoglove_haptics::{Code, Haptics, JointInfo};
     use proptest::prelude::*;
 
     const T: &str = "T";
 
     fn router() -> HandsRouter {
-        let hands = ["left", "right"]
-            .into_iter()
-            .map(|h| {
-                let hub = HapticsHub::default();
-                let joints = ["index.mp", "index.pip"]
-                    .into_iter()
-                    .map(|j| JointInfo {
-                        name: JointName::parse(j).unwrap(),
-                        max_force_n: 12.0,
-                        max_torque_nmm: 200.0,
-                    })
-                    .collect();
-                hub.install(Haptics::new(joints, Some(T.into())));
-                hub.set_time(1_000);
-                (h.to_owned(), hub)
-            })
-            .collect();
-        HandsRouter::new(hands)
+        let hubs = PerHand::from_fn(|_| {
+            let hub = HapticsHub::default();
+            let joints = ["index.mp", "index.pip"]
+                .into_iter()
+                .map(|j| JointInfo {
+                    name: JointName::parse(j).unwrap(),
+                    max_force_n: 12.0,
+                    max_torque_nmm: 200.0,
+                })
+                .collect();
+            hub.install(Haptics::new(joints, Some(T.into())));
+            hub.set_time(1_000);
+            hub
+        });
+        HandsRouter::with_hubs(hubs)
     }
 
     /// The force set-points of `hand`'s joints (None: no client force).
-    fn forces(r: &HandsRouter, hand: &str) -> Vec<Option<f64>> {
-        r.hub(hand)
-            .unwrap()
+    fn forces(r: &HandsRouter, hand: Hand) -> Vec<Option<f64>> {
+        r.hub_of(hand)
             .with(|h| {
                 h.overrides()
                     .iter()
@@ -350,23 +197,23 @@ mod tests {
         );
         assert!(a.ok, "{}", a.to_json());
         assert_eq!(a.ack, Some(4));
-        assert_eq!(forces(&r, "left"), [None, Some(3.0)]);
-        assert_eq!(forces(&r, "right"), [None, None]);
+        assert_eq!(forces(&r, Hand::Left), [None, Some(3.0)]);
+        assert_eq!(forces(&r, Hand::Right), [None, None]);
         let a = send(
             &r,
             "udp a",
             r#"{"op":"force","joint":"right.index.mp","force_n":2,"token":"T"}"#,
         );
         assert!(a.ok, "{}", a.to_json());
-        assert_eq!(forces(&r, "right"), [Some(2.0), None]);
-        assert_eq!(forces(&r, "left"), [None, Some(3.0)]);
+        assert_eq!(forces(&r, Hand::Right), [Some(2.0), None]);
+        assert_eq!(forces(&r, Hand::Left), [None, Some(3.0)]);
         // The leases run out in each hand's own device time.
-        r.hub("left").unwrap().set_time(1_000 + 100_000);
-        assert_eq!(forces(&r, "left"), [None, None]);
-        assert_eq!(forces(&r, "right"), [Some(2.0), None]);
+        r.hub_of(Hand::Left).set_time(1_000 + 100_000);
+        assert_eq!(forces(&r, Hand::Left), [None, None]);
+        assert_eq!(forces(&r, Hand::Right), [Some(2.0), None]);
         // A release of both ends the rest at once.
         assert!(send(&r, "udp a", r#"{"op":"release","token":"T"}"#).ok);
-        assert_eq!(forces(&r, "right"), [None, None]);
+        assert_eq!(forces(&r, Hand::Right), [None, None]);
     }
 
     #[test]
@@ -397,8 +244,8 @@ mod tests {
             let a = send(&r, "udp a", m);
             assert!(!a.ok, "{m}: {}", a.to_json());
         }
-        assert_eq!(forces(&r, "left"), [None, None]);
-        assert_eq!(forces(&r, "right"), [None, None]);
+        assert_eq!(forces(&r, Hand::Left), [None, None]);
+        assert_eq!(forces(&r, Hand::Right), [None, None]);
     }
 
     #[test]
@@ -415,7 +262,7 @@ mod tests {
         assert!(!a.ok);
         assert_eq!(a.code, Some(Code::Held));
         // ... so the left hand was not kept either.
-        assert_eq!(r.hub("left").unwrap().holder(), None);
+        assert_eq!(r.hub_of(Hand::Left).holder(), None);
         let a = send(
             &r,
             "udp a",
@@ -435,10 +282,10 @@ mod tests {
             r#"{"op":"force","joint":"right.index.pip","force_n":3,"token":"T"}"#,
         );
         assert_eq!(a.code, Some(Code::Held), "{}", a.to_json());
-        assert_eq!(forces(&r, "right"), [None, None]);
+        assert_eq!(forces(&r, Hand::Right), [None, None]);
         // Closing a client ends its claims on both hands.
         r.disconnect("udp b");
-        assert_eq!(r.hub("right").unwrap().holder(), None);
+        assert_eq!(r.hub_of(Hand::Right).holder(), None);
     }
 
     #[test]
@@ -469,8 +316,8 @@ mod tests {
             ),
         );
         assert!(a[0].ok, "{}", a[0].to_json());
-        assert_eq!(forces(&r, "right"), [None, Some(2.5)]);
-        assert_eq!(forces(&r, "left"), [None, None]);
+        assert_eq!(forces(&r, Hand::Right), [None, Some(2.5)]);
+        assert_eq!(forces(&r, Hand::Left), [None, None]);
         for addr in [
             "/exoglove/haptics/force/index/pip",
             "/exoglove/up/haptics/force/index/pip",
@@ -484,7 +331,7 @@ mod tests {
             &pkt("/exoglove/haptics/json", vec![OscType::String(json.into())]),
         );
         assert!(a[0].ok, "{}", a[0].to_json());
-        assert_eq!(forces(&r, "left"), [Some(1.0), None]);
+        assert_eq!(forces(&r, Hand::Left), [Some(1.0), None]);
     }
 
     proptest! {
@@ -505,9 +352,9 @@ mod tests {
             prop_assert!(!send(&r, "udp a", &m).ok);
             let m = format!(r#"{{"op":"force","joint":"{joint}","force_n":{force}}}"#);
             prop_assert!(!send(&r, "udp a", &m).ok);
-            prop_assert_eq!(forces(&r, "left"), vec![None, None]);
-            prop_assert_eq!(forces(&r, "right"), vec![None, None]);
-            prop_assert!(r.hub("left").unwrap().holder().unwrap().ends_with("(udp a)"));
+            prop_assert_eq!(forces(&r, Hand::Left), vec![None, None]);
+            prop_assert_eq!(forces(&r, Hand::Right), vec![None, None]);
+            prop_assert!(r.hub_of(Hand::Left).holder().unwrap().ends_with("(udp a)"));
         }
     }
 }

@@ -20,7 +20,8 @@
 //! * [`haptics`]: force feedback commanded by applications at runtime
 //!   (UDP JSON lines, OSC, the dashboard's WebSocket), leased, owned by one
 //!   client at a time, through the same limits as the scene;
-//!   [`haptics_hands`]: the one router of a two-glove run (`left.index.pip`).
+//!   [`haptics_hands`]: the one router of a two-glove run (`left.index.pip`),
+//!   the hubs and listeners around the pure [`exoglove_haptics::hands`].
 //! * [`safety`]: the host's side of the glove's Stop latch: a Stop it did
 //!   not send stops it commanding; only a user's Rearm lifts it.
 //!

@@ -14,6 +14,9 @@
 //!   [`exoglove_force::JointOverride`] per joint for
 //!   [`exoglove_force::ForceLoop::step_with`], which applies the same
 //!   limits, slew and headroom as to the scene.
+//! * [`hands`]: the commands of a two-glove run, each routed to the hand
+//!   its names start with (`left.index.pip`), by [`Hand`](exoglove_core::Hand);
+//!   a name without a hand is refused.
 //! * Every message gets an [`Ack`]: accepted, or refused with a [`Code`]
 //!   and a reason; a refused message changes nothing.
 //!
@@ -42,6 +45,7 @@
 //! ```
 
 pub mod command;
+pub mod hands;
 pub mod refusal;
 pub mod state;
 
