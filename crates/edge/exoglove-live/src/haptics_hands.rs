@@ -29,21 +29,6 @@ impl HandsRouter {
         HandsRouter { hubs }
     }
 
-    /// A router over `hands`, each named by its hand (`left`, `right`); a
-    /// hand not named gets a hub of its own (which refuses every command
-    /// until a force loop installs itself). The spelling of the CLI's
-    /// two-glove run: [`HandsRouter::with_hubs`] takes the hubs by
-    /// [`Hand`].
-    pub fn new(hands: Vec<(String, HapticsHub)>) -> HandsRouter {
-        let mut hubs = PerHand::<HapticsHub>::default();
-        for (name, hub) in hands {
-            if let Some(hand) = Hand::parse(&name) {
-                hubs[hand] = hub;
-            }
-        }
-        HandsRouter { hubs }
-    }
-
     /// The hubs, by hand.
     pub fn hubs(&self) -> &PerHand<HapticsHub> {
         &self.hubs
@@ -52,16 +37,6 @@ impl HandsRouter {
     /// The hub of `hand`.
     pub fn hub_of(&self, hand: Hand) -> &HapticsHub {
         &self.hubs[hand]
-    }
-
-    /// The hub of the hand named `name` (`left`, `right`).
-    pub fn hub(&self, name: &str) -> Option<&HapticsHub> {
-        Hand::parse(name).map(|h| self.hub_of(h))
-    }
-
-    /// The hands' names, left first.
-    pub fn names(&self) -> Vec<&'static str> {
-        Hand::ALL.iter().map(|h| h.as_str()).collect()
     }
 
     /// One JSON message from client `key`: routed, and its answer.

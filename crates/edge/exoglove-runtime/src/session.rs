@@ -15,6 +15,7 @@ use crate::glove_run::{self, Prepared, Shared, Wired};
 use crate::plan::{Plan, ProfileSource, per_hand_path};
 use exoglove_core::Hand;
 use exoglove_device::DeviceSpec;
+use exoglove_haptics::hands::PerHand;
 use exoglove_live::PipelineReport;
 use exoglove_live::haptics::{CommandSink, HapticsHub};
 use exoglove_live::haptics_hands::HandsRouter;
@@ -102,18 +103,14 @@ impl Session {
         }
         let token = Token::generate()?;
         let sink = match gloves.as_slice() {
-            [one] => CommandSink::Hub(one.haptics.clone()),
-            _ => CommandSink::Hands(HandsRouter::new(
+            [one] => CommandSink::from(one.haptics.clone()),
+            _ => CommandSink::from(HandsRouter::with_hubs(PerHand::from_fn(|hand| {
                 gloves
                     .iter()
-                    .map(|p| {
-                        (
-                            p.named.map_or("", Hand::as_str).to_owned(),
-                            p.haptics.clone(),
-                        )
-                    })
-                    .collect(),
-            )),
+                    .find(|p| p.named == Some(hand))
+                    .map(|p| p.haptics.clone())
+                    .unwrap_or_default()
+            }))),
         };
         // Each glove's live state and control, so that the dashboard
         // answers for every glove from its first request.

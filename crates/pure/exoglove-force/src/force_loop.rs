@@ -24,8 +24,8 @@
 use crate::client::{CURL_HYSTERESIS_RAD, ClientForce, JointOverride};
 use crate::controller::{ChannelOutput, ForceChannel};
 use crate::error::{ForceError, finite};
-use crate::hand::FingerLayout;
-use crate::kinematics::{Contact, Finger, Pose};
+use crate::kinematics::{Contact, FingerChain, Pose};
+use crate::layout::FingerLayout;
 use crate::pam::Pam;
 use crate::scene::Scene;
 use crate::settings::{ControllerSettings, ForceSettings};
@@ -140,7 +140,7 @@ struct LoopJoint {
 
 #[derive(Debug, Clone)]
 struct LoopFinger {
-    finger: Finger,
+    finger: FingerChain,
     /// The joint (index into `joints`) of each segment; `None`: rigid at 0.
     joint_of_segment: Vec<Option<usize>>,
     pose: Pose,
@@ -224,7 +224,7 @@ impl ForceLoop {
                     finger_names.push(finger.to_owned());
                     fingers.push(LoopFinger {
                         // Placeholder until every joint of the finger is known.
-                        finger: Finger::new(
+                        finger: FingerChain::new(
                             finger,
                             scene
                                 .hand
@@ -285,7 +285,7 @@ impl ForceLoop {
                 lf.joint_of_segment.push(j);
             }
             let n = lengths.len();
-            lf.finger = Finger::new(name.clone(), layout, lengths)?;
+            lf.finger = FingerChain::new(name.clone(), layout, lengths)?;
             lf.thetas = vec![Angle::ZERO; n];
             lf.rates = vec![0.0; n];
             lf.gaps_mm = vec![f64::INFINITY; n];
@@ -352,7 +352,7 @@ impl ForceLoop {
     }
 
     /// The fingers as placed (for drawing the virtual hand).
-    pub fn fingers(&self) -> impl Iterator<Item = (&Finger, &Pose)> {
+    pub fn fingers(&self) -> impl Iterator<Item = (&FingerChain, &Pose)> {
         self.fingers.iter().map(|f| (&f.finger, &f.pose))
     }
 

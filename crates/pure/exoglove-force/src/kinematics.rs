@@ -20,14 +20,14 @@
 //! end is the fingertip's.
 
 use crate::error::ForceError;
-use crate::hand::FingerLayout;
+use crate::layout::FingerLayout;
 use crate::scene::Scene;
 use crate::vec3::{Vec3, add, dot, lerp, scale, sub};
 use exoglove_core::Angle;
 
 /// One finger as a planar chain placed in the hand frame.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Finger {
+pub struct FingerChain {
     name: String,
     base_mm: Vec3,
     e1: Vec3,
@@ -71,14 +71,14 @@ pub struct Contact {
     pub at_tip: bool,
 }
 
-impl Finger {
+impl FingerChain {
     /// A finger `name` with `layout`'s placement, radius, and these segment
     /// lengths (one per joint of the chain, proximal first).
     pub fn new(
         name: impl Into<String>,
         layout: &FingerLayout,
         lengths_mm: Vec<f64>,
-    ) -> Result<Finger, ForceError> {
+    ) -> Result<FingerChain, ForceError> {
         let name = name.into();
         let layout = layout.validated(&name)?;
         if lengths_mm.is_empty() || lengths_mm.iter().any(|l| !(l.is_finite() && *l > 0.0)) {
@@ -89,7 +89,7 @@ impl Finger {
                 "needs at least one segment, every length finite and > 0",
             ));
         }
-        Ok(Finger {
+        Ok(FingerChain {
             name,
             base_mm: layout.base_mm,
             e1: layout.direction,
@@ -282,7 +282,7 @@ impl Finger {
     }
 
     /// Joint torques (N mm) of all contacts of this finger with the scene,
-    /// without damping: `-dE/dtheta` of [`Finger::penalty_energy_nmm`].
+    /// without damping: `-dE/dtheta` of [`FingerChain::penalty_energy_nmm`].
     pub fn contact_torques_nmm(&self, pose: &Pose, scene: &Scene) -> Vec<f64> {
         let mut contacts = Vec::new();
         let mut gaps = vec![0.0; self.segments()];
@@ -299,12 +299,12 @@ impl Finger {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hand::HandLayout;
+    use crate::layout::HandLayout;
     use crate::scene::{SceneObject, Shape};
 
-    fn index() -> Finger {
+    fn index() -> FingerChain {
         let h = HandLayout::default();
-        Finger::new(
+        FingerChain::new(
             "index",
             h.finger("index").unwrap(),
             vec![42.96, 24.2, 16.72],

@@ -7,7 +7,7 @@
 //!
 //! * [`Scene`]: rigid spheres, boxes and cylinders placed in the hand frame,
 //!   with penalty stiffness (N/mm) and damping (N s/mm), from TOML text.
-//! * [`HandLayout`] and [`Finger`]: planar finger chains from live theta and
+//! * [`HandLayout`] and [`FingerChain`]: planar finger chains from live theta and
 //!   phalanx lengths ([`phalanx_lengths_mm`] is the paper's rule); capsule
 //!   contact of every phalanx and fingertip ([`Contact`]); Jacobian-transpose
 //!   joint torques.
@@ -49,8 +49,8 @@ pub mod client;
 pub mod controller;
 pub mod error;
 pub mod force_loop;
-pub mod hand;
 pub mod kinematics;
+pub mod layout;
 pub mod pam;
 pub mod scene;
 pub mod settings;
@@ -60,8 +60,8 @@ pub use client::{ClientForce, JointOverride};
 pub use controller::{ChannelOutput, ForceChannel, INTEGRAL_HOLD_S};
 pub use error::ForceError;
 pub use force_loop::{ForceLoop, JointForce, LoopMode, SetPoints, StepFault};
-pub use hand::{FingerLayout, HandLayout, phalanx_lengths_mm};
-pub use kinematics::{Contact, Finger, Pose};
+pub use kinematics::{Contact, FingerChain, Pose};
+pub use layout::{FingerLayout, HandLayout, phalanx_lengths_mm};
 pub use pam::Pam;
 pub use scene::{MAX_SCENE_OBJECTS, ObjectSpec, Scene, SceneObject, Shape};
 pub use settings::{ControllerSettings, ForceSettings, MuscleLimits};

@@ -32,7 +32,7 @@
 //! ```
 
 use crate::error::{ForceError, invalid};
-use crate::hand::{FingerLayout, HandLayout};
+use crate::layout::{FingerLayout, HandLayout};
 use crate::vec3::{Vec3, any_perpendicular, dot, lerp, norm, scale, sub};
 use serde::Deserialize;
 use std::collections::{BTreeMap, HashSet};

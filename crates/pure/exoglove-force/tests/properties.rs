@@ -3,7 +3,7 @@
 
 use exoglove_core::{Angle, Geometry, JointModel};
 use exoglove_force::{
-    ControllerSettings, Finger, FingerLayout, ForceChannel, ForceLoop, ForceSettings, Pam,
+    ControllerSettings, FingerChain, FingerLayout, ForceChannel, ForceLoop, ForceSettings, Pam,
     SPHERE_SCENE_TOML, Scene, SceneObject, Shape,
 };
 use exoglove_glove::{GloveDescription, HandModel, JointReading, ReadingStatus};
@@ -46,7 +46,7 @@ proptest! {
         l in layout(), th in thetas(3), seg in 0usize..3, s in 0.0..1.0f64,
         force in prop::array::uniform3(-5.0..5.0f64),
     ) {
-        let f = Finger::new("f", &l, l.phalanx_mm.to_vec()).unwrap();
+        let f = FingerChain::new("f", &l, l.phalanx_mm.to_vec()).unwrap();
         let pose = f.pose(&th);
         let p = f.point_on(&pose, seg, s);
         let mut tau = [0.0; 3];
@@ -78,7 +78,7 @@ proptest! {
         c in prop::array::uniform3(-20.0..20.0f64), size in 8.0..30.0f64, k in 0.5..5.0f64,
     ) {
         let l = exoglove_force::HandLayout::default().finger("index").unwrap().clone();
-        let f = Finger::new("index", &l, l.phalanx_mm.to_vec()).unwrap();
+        let f = FingerChain::new("index", &l, l.phalanx_mm.to_vec()).unwrap();
         let pose = f.pose(&th);
         // Put the object near the middle phalanx so that it touches.
         let mid = f.point_on(&pose, 1, 0.5);

@@ -22,14 +22,14 @@
 
 pub mod description;
 pub mod filter;
-pub mod hand;
+pub mod hand_model;
 
 pub use description::{
     AngleSensor, Finger, ForceSensor, GloveDescription, Hand, JointKind, JointName, JointSpec,
     MuscleSpec,
 };
 pub use filter::OneEuro;
-pub use hand::{HandModel, JointReading, ReadingStatus};
+pub use hand_model::{HandModel, JointReading, ReadingStatus};
 
 /// Errors of the glove description and hand model.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -5,8 +5,8 @@
 //! and carries the frames to and from the line.
 
 use crate::force::{GloveForce, SimForceParams};
-use crate::hand::VirtualHand;
 use crate::hardware::SimHardware;
+use crate::virtual_hand::VirtualHand;
 use exoglove_firmware::{Config, Firmware};
 use exoglove_glove::GloveDescription;
 use exoglove_protocol::{ArrayString, ChannelCounts, ChannelMask, FirmwareVersion, Frame};

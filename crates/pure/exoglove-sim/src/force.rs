@@ -33,8 +33,8 @@
 //! transmission, so the host's feed-forward is off by about 10 % and the
 //! closed loop must remove the difference.
 
-use crate::hand::VirtualHand;
 use crate::noise;
+use crate::virtual_hand::VirtualHand;
 use exoglove_core::{Angle, JointModel};
 use exoglove_force::{ForceError, Pam};
 use exoglove_glove::{AngleSensor, ForceSensor, GloveDescription, MuscleSpec};

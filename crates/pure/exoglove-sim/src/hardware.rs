@@ -5,7 +5,7 @@
 //! angle and force sensors read the hand at the sample's device time.
 
 use crate::force::GloveForce;
-use crate::hand::VirtualHand;
+use crate::virtual_hand::VirtualHand;
 use exoglove_firmware::{AngleSensors, Brakes, Fault, ForceSensors, PressureSensors, Valves};
 use exoglove_protocol::{ArrayVec, ChannelMask, MAX_FORCE_CHANNELS, Pressure};
 

@@ -15,11 +15,11 @@
 
 pub mod device;
 pub mod force;
-pub mod hand;
 pub mod hardware;
 mod noise;
+pub mod virtual_hand;
 
 pub use device::{SimDevice, WatchdogTrip, sim_config};
 pub use force::{GloveForce, SimForceParams};
-pub use hand::{NoiseModel, Script, VirtualHand, default_truth};
 pub use hardware::SimHardware;
+pub use virtual_hand::{NoiseModel, Script, VirtualHand, default_truth};

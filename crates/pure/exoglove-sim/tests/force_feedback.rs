@@ -5,7 +5,7 @@
 use core::num::NonZeroU32;
 use exoglove_core::Angle;
 use exoglove_force::{
-    Finger, ForceChannel, ForceLoop, ForceSettings, LoopMode, Pam, SPHERE_SCENE_TOML, Scene,
+    FingerChain, ForceChannel, ForceLoop, ForceSettings, LoopMode, Pam, SPHERE_SCENE_TOML, Scene,
     SetPoints,
 };
 use exoglove_glove::{GloveDescription, HandModel, JointReading};
@@ -193,7 +193,7 @@ fn finger_gaps_mm(desc: &GloveDescription, scene: &Scene, thetas: &[Angle]) -> V
             .map(|(i, _)| i)
             .collect();
         let first = 3 - idx.len(); // thumb: PIP and DIP only
-        let f = Finger::new(finger, layout, layout.phalanx_mm[first..].to_vec()).unwrap();
+        let f = FingerChain::new(finger, layout, layout.phalanx_mm[first..].to_vec()).unwrap();
         let th: Vec<Angle> = idx.iter().map(|&i| thetas[i]).collect();
         let pose = f.pose(&th);
         let mut contacts = Vec::new();

@@ -100,7 +100,7 @@ proptest! {
         let layout = HandLayout::default();
         for f in [Finger::Index, Finger::Middle, Finger::Thumb] {
             let lengths = m.bone_lengths_mm(f).to_vec();
-            let chain = exoglove_force::Finger::new(f.as_str(), layout.finger(f.as_str()).unwrap(), lengths).unwrap();
+            let chain = exoglove_force::FingerChain::new(f.as_str(), layout.finger(f.as_str()).unwrap(), lengths).unwrap();
             let kinds: &[JointKind] = if f == Finger::Thumb { &[JointKind::Pip, JointKind::Dip] } else { &JointKind::ALL };
             let thetas: Vec<Angle> = kinds.iter().map(|k| angles[&JointName::new(f, *k)]).collect();
             let fk = chain.pose(&thetas);
