@@ -2,19 +2,19 @@
 //! publish, with reconnection and status.
 //!
 //! One thread does it all, synchronously: read what the link has, decode,
-//! evaluate the hand model, serialise once, and hand the sample to every
+//! convert each frame into its sample message (the pure
+//! [`SampleConverter`]: counts -> alpha -> theta through the hand model,
+//! smoothing, forces), serialise once, and hand the sample to every
 //! publisher in turn. Publishers must not block (UDP sends, buffered writes,
 //! channel sends), so the capture-to-publish latency is the time to do the
 //! arithmetic, not the time any client takes.
 
 use crate::safety::{SafetyEvent, SafetyInbox, SafetyRequest, SafetyRequestKind, SafetyState};
-use exoglove_core::Angle;
 use exoglove_device::{Captured, GloveSession, Link, LinkError, SessionConfig, unix_ns};
-use exoglove_glove::{HandModel, OneEuro, ReadingStatus};
+use exoglove_glove::{HandModel, OneEuro};
 use exoglove_protocol::CommandBody;
-use exoglove_publish::message::sample_json;
-use exoglove_publish::{JointValue, Publisher, SampleMsg, StatusMsg};
-use std::collections::BTreeMap;
+use exoglove_publish::Publisher;
+use exoglove_schema::{SampleConverter, StatusMsg, sample_json};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, RwLock};
 use std::time::{Duration, Instant};
@@ -134,7 +134,7 @@ pub trait Actuator: Send {
     /// Stopping, or the link was lost: what makes the glove safe.
     fn on_stop(&mut self, out: &mut Vec<exoglove_protocol::CommandBody>);
     /// State to publish with the latest sample.
-    fn state(&self) -> Option<exoglove_publish::message::ForceMsg>;
+    fn state(&self) -> Option<exoglove_schema::ForceMsg>;
     /// A Stop latched (`true`: vent the set-points and command nothing
     /// until called with `false`) or was lifted by a user's Rearm. While
     /// latched the pipeline drops any Actuate anyway.
@@ -320,6 +320,11 @@ impl Pipeline {
     /// Runs until `stop` is set or the configured duration passes,
     /// reconnecting with back-off whenever the device goes away.
     pub fn run(mut self, mut connect: Connector, stop: &AtomicBool) -> PipelineReport {
+        // The stages are arranged: a two-glove run's prefix stage tells the
+        // publishers behind it their hand.
+        for p in &mut self.publishers {
+            p.start(None);
+        }
         let start = Instant::now();
         let mut report = PipelineReport::default();
         let mut backoff = self.config.min_backoff;
@@ -435,9 +440,11 @@ impl Pipeline {
         start: Instant,
     ) -> Option<String> {
         let mut captured: Vec<Captured> = Vec::with_capacity(256);
-        let mut counts: Vec<u32> = Vec::with_capacity(32);
-        let mut readings = Vec::with_capacity(32);
-        let mut filters: Vec<OneEuro> = Vec::new();
+        let mut convert = SampleConverter::new(
+            self.config
+                .smoothing
+                .map(|s| OneEuro::new(s.min_cutoff_hz, s.beta, 1.0)),
+        );
         let mut last_bytes = Instant::now();
         let mut last_flush = Instant::now();
         let mut cmds = Vec::new();
@@ -476,65 +483,31 @@ impl Pipeline {
                     .hand
                     .read()
                     .unwrap_or_else(std::sync::PoisonError::into_inner);
-                if filters.len() != hand.len() {
-                    filters = match self.config.smoothing {
-                        Some(s) => vec![OneEuro::new(s.min_cutoff_hz, s.beta, 1.0); hand.len()],
-                        None => Vec::new(),
-                    };
-                }
                 for c in &captured {
                     self.safety.on_sample(&c.sample);
-                    counts.clear();
-                    counts.extend(c.sample.angle_counts.iter().map(|&x| u32::from(x)));
-                    if hand.evaluate(&counts, &mut readings).is_err() {
+                    let Ok(mut msg) =
+                        convert.convert(&hand, &c.sample, self.session_no, c.capture_ns)
+                    else {
                         // A frame with too few channels: counted with the rejected frames.
                         continue;
-                    }
-                    let t_s = c.sample.device_time_us as f64 * 1e-6;
-                    let mut joints = BTreeMap::new();
-                    for (i, ((spec, _), r)) in hand.joints().zip(&readings).enumerate() {
-                        let ok = r.status == ReadingStatus::Ok;
-                        let theta = match filters.get_mut(i) {
-                            Some(f) if ok => Angle::from_rad(f.filter(r.theta.rad(), t_s)),
-                            _ => r.theta,
-                        };
-                        joints.insert(
-                            spec.name.to_string(),
-                            JointValue {
-                                theta_rad: theta.rad(),
-                                alpha_rad: r.alpha.rad(),
-                                ok,
-                            },
-                        );
-                    }
-                    let forces_n: Vec<f64> = hand
-                        .joints()
-                        .map(|(spec, _)| {
-                            c.sample
-                                .force_counts
-                                .get(spec.force.channel)
-                                .map_or(0.0, |&f| spec.force.force_n(f))
-                        })
-                        .collect();
+                    };
                     let force = match &mut self.actuator {
                         Some(a) => {
                             let now_us = u64::try_from(self.origin.elapsed().as_micros())
                                 .unwrap_or(u64::MAX);
-                            a.on_sample(now_us, &hand, &c.sample, &readings, &forces_n, &mut cmds);
+                            a.on_sample(
+                                now_us,
+                                &hand,
+                                &c.sample,
+                                convert.readings(),
+                                &msg.forces_n,
+                                &mut cmds,
+                            );
                             a.state()
                         }
                         None => None,
                     };
-                    let mut msg = SampleMsg {
-                        seq: c.sample.seq,
-                        session: self.session_no,
-                        device_time_us: c.sample.device_time_us,
-                        capture_ns: c.capture_ns,
-                        publish_ns: 0,
-                        joints,
-                        forces_n,
-                        force,
-                    };
+                    msg.force = force;
                     msg.publish_ns = unix_ns();
                     let json = sample_json(&msg);
                     for p in &mut self.publishers {

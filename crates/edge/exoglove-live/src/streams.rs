@@ -10,14 +10,23 @@
 //! * [`SkeletonStage`] (`--skeleton openxr`): every sample's OpenXR joint
 //!   poses ([`exoglove_skeleton`]), computed once and handed to every
 //!   publisher with [`Publisher::publish_skeleton`].
+//! * [`PrefixStage`] (two gloves in one run): every message of the
+//!   publishers behind it names its hand ([`exoglove_schema::hand`]:
+//!   `"hand":"left"` on every JSON `sample`, `hello` and `status`,
+//!   `left.index.pip` in every joint name, `/exoglove/left/...` on OSC).
+//!   The hand reaches the datagram streams' [`Announcer`] when the
+//!   pipeline starts ([`Publisher::start`]); until then the announcer
+//!   holds its `hello`, so that no message of a two-glove run goes out
+//!   without its hand.
 
 use crate::state::LiveState;
 use exoglove_core::{Angle, JointName};
 use exoglove_force::HandLayout;
-use exoglove_glove::Hand;
-use exoglove_publish::message::{hello_json, status_json};
-use exoglove_publish::skeleton::with_skeleton_json;
-use exoglove_publish::{HelloMsg, PublishError, Publisher, SampleMsg, SkeletonMsg, StatusMsg};
+use exoglove_publish::{PublishError, Publisher};
+use exoglove_schema::skeleton::with_skeleton_json;
+use exoglove_schema::{
+    Hand, HelloMsg, SampleMsg, SkeletonMsg, StatusMsg, hand, hello_json, sample_json, status_json,
+};
 use exoglove_skeleton::{RestPose, SkeletonError, SkeletonModel};
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex, PoisonError};
@@ -29,13 +38,36 @@ pub const HELLO_INTERVAL: Duration = Duration::from_secs(1);
 
 struct Streams {
     publishers: Vec<Box<dyn Publisher>>,
+    /// The latest `hello` as the glove's description makes it.
+    latest: Option<HelloMsg>,
+    /// `latest` as the streams send it (of the hand, with its JSON).
     hello: Option<(HelloMsg, String)>,
     last_hello: Option<Instant>,
     errors: u64,
+    /// The glove's hand in a two-glove run ([`Publisher::start`]).
+    hand: Option<Hand>,
+    /// Whether the pipeline started ([`Publisher::start`], or a sample or
+    /// status came): `hello` is held until then.
+    started: bool,
 }
 
 impl Streams {
+    /// Makes the `hello` the streams send from `latest`, for the hand.
+    fn make_hello(&mut self) {
+        self.hello = self.latest.as_ref().map(|h| match self.hand {
+            Some(hand) => (h.for_hand(hand), hand::hello_json(h, hand)),
+            None => (h.clone(), hello_json(h)),
+        });
+    }
+
+    fn start(&mut self) {
+        self.started = true;
+    }
+
     fn send_hello(&mut self) {
+        if !self.started {
+            return;
+        }
         if let Some((hello, json)) = &self.hello {
             for p in &mut self.publishers {
                 if p.hello(hello, json).is_err() {
@@ -66,9 +98,12 @@ impl Announcer {
         Announcer {
             inner: Arc::new(Mutex::new(Streams {
                 publishers,
+                latest: None,
                 hello: None,
                 last_hello: None,
                 errors: 0,
+                hand: None,
+                started: false,
             })),
         }
     }
@@ -77,19 +112,26 @@ impl Announcer {
         self.inner.lock().unwrap_or_else(PoisonError::into_inner)
     }
 
-    /// A new `hello` (the start, a connection, a recalibration): sent now.
+    /// A new `hello` (the start, a connection, a recalibration): sent now,
+    /// or, before the pipeline started ([`Publisher::start`]), when it
+    /// starts (the latest only). In a two-glove run it goes out of its hand
+    /// ([`HelloMsg::for_hand`], `"hand"` first).
     pub fn hello(&self, hello: HelloMsg) {
-        let json = hello_json(&hello);
         let mut s = self.lock();
-        s.hello = Some((hello, json));
+        s.latest = Some(hello);
+        s.make_hello();
         s.send_hello();
     }
 
     /// A status tick (about once a second): `status` to every stream, and
-    /// the `hello` again.
+    /// the `hello` again. In a two-glove run, with `"hand"` first.
     pub fn status(&self, status: &StatusMsg) {
-        let json = status_json(status);
         let mut s = self.lock();
+        s.start();
+        let json = match s.hand {
+            Some(h) => hand::status_json(status, h),
+            None => status_json(status),
+        };
         let mut errors = 0;
         for p in &mut s.publishers {
             if p.status(status, &json).is_err() {
@@ -125,6 +167,7 @@ impl AnnouncedPublisher {
         mut f: impl FnMut(&mut dyn Publisher) -> Result<(), PublishError>,
     ) -> Result<(), PublishError> {
         let mut s = self.announcer.lock();
+        s.start();
         if s.hello_due() {
             s.send_hello();
         }
@@ -141,6 +184,22 @@ impl AnnouncedPublisher {
 impl Publisher for AnnouncedPublisher {
     fn name(&self) -> &str {
         "datagrams"
+    }
+
+    /// The pipeline starts: the streams learn their hand (a glove of two)
+    /// and get the `hello` held so far.
+    fn start(&mut self, hand: Option<Hand>) {
+        let mut s = self.announcer.lock();
+        if hand.is_some() {
+            s.hand = hand;
+        }
+        let hand = s.hand;
+        for p in &mut s.publishers {
+            p.start(hand);
+        }
+        s.make_hello();
+        s.start();
+        s.send_hello();
     }
 
     fn publish(&mut self, sample: &SampleMsg, json: &str) -> Result<(), PublishError> {
@@ -265,6 +324,12 @@ impl Publisher for SkeletonStage {
         first_err.map_or(Ok(()), Err)
     }
 
+    fn start(&mut self, hand: Option<Hand>) {
+        for p in &mut self.inner {
+            p.start(hand);
+        }
+    }
+
     fn hello(&mut self, hello: &HelloMsg, json: &str) -> Result<(), PublishError> {
         for p in &mut self.inner {
             p.hello(hello, json)?;
@@ -280,30 +345,74 @@ impl Publisher for SkeletonStage {
     }
 }
 
-/// Two hands in one run: every sample's joint names prefixed by the hand
-/// (`left.index.pip`), so that both hands' streams can share a target.
+/// Two hands in one run: every message of the publishers behind it names
+/// the glove's hand ([`exoglove_schema::hand`]), so that both hands'
+/// streams can share a target: a sample's joint names and `force.joints`
+/// qualified (`left.index.pip`) and `"hand":"left"` first in its JSON; the
+/// hand passed on at [`Publisher::start`] to the publishers behind it (the
+/// datagram streams' `hello` and `status`, the OSC addresses); a `hello` or
+/// `status` passed through it goes out of the hand too.
 pub struct PrefixStage {
+    /// The hand's name, `left` or `right` (or another prefix, whose names
+    /// are qualified with it but whose messages name no hand).
     prefix: String,
+    hand: Option<Hand>,
     inner: Vec<Box<dyn Publisher>>,
 }
 
 impl PrefixStage {
-    /// Joint names `PREFIX.finger.joint` for the publishers `inner`.
-    pub fn new(prefix: impl Into<String>, inner: Vec<Box<dyn Publisher>>) -> PrefixStage {
+    /// The stage of the glove of `hand` in front of the publishers `inner`.
+    pub fn for_hand(hand: Hand, inner: Vec<Box<dyn Publisher>>) -> PrefixStage {
         PrefixStage {
-            prefix: prefix.into(),
+            prefix: hand.as_str().to_owned(),
+            hand: Some(hand),
             inner,
         }
     }
 
-    fn renamed(&self, sample: &SampleMsg) -> SampleMsg {
-        let mut s = sample.clone();
-        s.joints = sample
-            .joints
-            .iter()
-            .map(|(k, v)| (format!("{}.{k}", self.prefix), *v))
-            .collect();
-        s
+    /// The stage of the hand named `prefix` (`left` or `right`:
+    /// [`PrefixStage::for_hand`]); another prefix only qualifies the joint
+    /// names with it (`PREFIX.finger.joint`).
+    pub fn new(prefix: impl Into<String>, inner: Vec<Box<dyn Publisher>>) -> PrefixStage {
+        let prefix = prefix.into();
+        match Hand::parse(&prefix) {
+            Some(h) => PrefixStage::for_hand(h, inner),
+            None => PrefixStage {
+                prefix,
+                hand: None,
+                inner,
+            },
+        }
+    }
+
+    /// `sample` as the publishers behind get it, with its JSON.
+    fn renamed(&self, sample: &SampleMsg) -> (SampleMsg, String) {
+        match self.hand {
+            Some(h) => (sample.for_hand(h), hand::sample_json(sample, h)),
+            None => {
+                let mut s = sample.clone();
+                s.joints = sample
+                    .joints
+                    .iter()
+                    .map(|(k, v)| (format!("{}.{k}", self.prefix), *v))
+                    .collect();
+                let json = sample_json(&s);
+                (s, json)
+            }
+        }
+    }
+
+    fn each(
+        &mut self,
+        mut f: impl FnMut(&mut dyn Publisher) -> Result<(), PublishError>,
+    ) -> Result<(), PublishError> {
+        let mut first_err = None;
+        for p in &mut self.inner {
+            if let Err(e) = f(p.as_mut()) {
+                PublishError::keep(&mut first_err, e);
+            }
+        }
+        first_err.map_or(Ok(()), Err)
     }
 }
 
@@ -312,16 +421,16 @@ impl Publisher for PrefixStage {
         "hand-prefix"
     }
 
-    fn publish(&mut self, sample: &SampleMsg, _json: &str) -> Result<(), PublishError> {
-        let s = self.renamed(sample);
-        let json = exoglove_publish::message::sample_json(&s);
-        let mut first_err = None;
+    fn start(&mut self, _hand: Option<Hand>) {
+        let hand = self.hand;
         for p in &mut self.inner {
-            if let Err(e) = p.publish(&s, &json) {
-                PublishError::keep(&mut first_err, e);
-            }
+            p.start(hand);
         }
-        first_err.map_or(Ok(()), Err)
+    }
+
+    fn publish(&mut self, sample: &SampleMsg, _json: &str) -> Result<(), PublishError> {
+        let (s, json) = self.renamed(sample);
+        self.each(|p| p.publish(&s, &json))
     }
 
     fn publish_skeleton(
@@ -330,24 +439,28 @@ impl Publisher for PrefixStage {
         skeleton: &SkeletonMsg,
         _json: &str,
     ) -> Result<(), PublishError> {
-        let s = self.renamed(sample);
-        let json = with_skeleton_json(&exoglove_publish::message::sample_json(&s), skeleton);
-        let mut first_err = None;
-        for p in &mut self.inner {
-            if let Err(e) = p.publish_skeleton(&s, skeleton, &json) {
-                PublishError::keep(&mut first_err, e);
-            }
-        }
-        first_err.map_or(Ok(()), Err)
+        let (s, json) = self.renamed(sample);
+        let json = with_skeleton_json(&json, skeleton);
+        self.each(|p| p.publish_skeleton(&s, skeleton, &json))
     }
 
     fn flush(&mut self) -> Result<(), PublishError> {
-        let mut first_err = None;
-        for p in &mut self.inner {
-            if let Err(e) = p.flush() {
-                PublishError::keep(&mut first_err, e);
-            }
-        }
-        first_err.map_or(Ok(()), Err)
+        self.each(|p| p.flush())
+    }
+
+    fn hello(&mut self, hello: &HelloMsg, json: &str) -> Result<(), PublishError> {
+        let (hello, json) = match self.hand {
+            Some(h) => (hello.for_hand(h), hand::hello_json(hello, h)),
+            None => (hello.clone(), json.to_owned()),
+        };
+        self.each(|p| p.hello(&hello, &json))
+    }
+
+    fn status(&mut self, status: &StatusMsg, json: &str) -> Result<(), PublishError> {
+        let json = match self.hand {
+            Some(h) => hand::status_json(status, h),
+            None => json.to_owned(),
+        };
+        self.each(|p| p.status(status, &json))
     }
 }

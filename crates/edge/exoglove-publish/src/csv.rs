@@ -54,7 +54,7 @@
 //! back by [`read_recording`] into [`Recording::hello`]. The CSV itself is
 //! the same with or without it. Format, kill safety and checks: [`crate::sidecar`].
 
-use crate::replay::Recording;
+use crate::recording::Recording;
 use crate::sidecar::{self, SidecarError};
 use crate::skeleton::{self, SkeletonMsg};
 use crate::{HelloMsg, JointValue, PublishError, Publisher, SampleMsg};

@@ -1,7 +1,10 @@
 //! # exoglove-publish
 //!
-//! The schema of the live stream ([`message`]) and the [`Publisher`] trait
-//! the pipeline fans samples out through. Edge crate: publishers do I/O.
+//! The [`Publisher`] trait the pipeline fans samples out through, and the
+//! publishers. Edge crate: publishers do I/O. The schema of the live stream
+//! is the pure crate `exoglove-schema`, re-exported here as [`message`]
+//! (and its types at the crate root), so that `exoglove_publish::message::X`
+//! and `exoglove_publish::X` name the schema's `X`.
 //!
 //! Publishers here (the WebSocket one lives in `exoglove-server`):
 //!
@@ -39,19 +42,48 @@
 //! (`index.pip` -> `/exoglove/index/pip`). A joint whose reading is invalid
 //! sends no theta that sample (so a client mapping the address to a value keeps
 //! its last good one) and `ok F`.
+//!
+//! ## Two gloves in one run
+//!
+//! In a two-glove run (`exoglove run --hands FILE`, `exoglove demo --hands
+//! 2`) both gloves may share a target, and every message of every transport
+//! names its hand (`left` or `right`; the one definition is
+//! `exoglove_schema::hand`):
+//!
+//! * JSON (`--udp-out`, the WebSocket): `"hand":"left"` is the first member of
+//!   every `sample`, `hello` and `status`; a sample's `joints` keys and its
+//!   `force.joints` are `left.index.pip`, and so are the names of `hello`'s
+//!   `joints` (its `handedness` is the glove's, as in a one-glove run):
+//!
+//!   ```text
+//!   {"hand":"left","type":"hello","schema_version":1,...,"joints":[{"name":"left.thumb.pip",...},...],...,"handedness":"left"}
+//!   {"hand":"left","type":"sample","seq":812,"session":1,...,"joints":{"left.index.dip":{...},...},...}
+//!   {"hand":"left","type":"status","connected":true,"rate_hz":1000.0,...}
+//!   ```
+//!
+//! * OSC: every address has the hand after `/exoglove`: `/exoglove/left/frame`,
+//!   `/exoglove/left/index/pip` (and `/alpha`, `/ok`),
+//!   `/exoglove/left/force/<channel>`, `/exoglove/left/skeleton/<xr_joint>`,
+//!   `/exoglove/left/hello`, `/exoglove/left/status`; the arguments are as
+//!   above.
+//!
+//! A one-glove run's messages carry no hand, as in the tables above.
+//! Publishers learn the hand from [`Publisher::start`].
 
 pub mod csv;
-pub mod message;
 pub mod osc;
+mod recording;
 pub mod replay;
 pub mod sidecar;
 pub mod skeleton;
 pub mod udp_json;
 
 pub use crate::csv::{CsvRecorder, RecordingError, read_recording};
-pub use message::{
-    HelloMsg, JointInfo, JointValue, Message, PhalanxMmJson, SampleMsg, StatusMsg, StillnessMsg,
-    phalanx_mm_json,
+/// The stream's message schema (`exoglove-schema`), under its old name.
+pub use exoglove_schema as message;
+pub use exoglove_schema::{
+    ForceMsg, Hand, HandedMessage, HelloMsg, JointInfo, JointValue, Message, PhalanxMmJson,
+    SampleMsg, StatusMsg, StillnessMsg, phalanx_mm_json,
 };
 pub use osc::OscPublisher;
 pub use replay::{Recording, ReplayClock, ReplayError};
@@ -83,6 +115,17 @@ pub trait Publisher: Send {
     ) -> Result<(), PublishError> {
         let _ = skeleton;
         self.publish(sample, json)
+    }
+    /// Called once when the pipeline starts, before its first sample, with
+    /// the stages arranged: `hand` is the glove's hand when it is one of two
+    /// in the run (the stage that qualifies the names of a two-glove run,
+    /// `exoglove_live::streams::PrefixStage`, passes it on to the
+    /// publishers behind it), `None` otherwise. From then on a publisher
+    /// of a two-glove run names the hand in every message it sends (the
+    /// OSC addresses `/exoglove/<hand>/...`); stages pass it on. Nothing by
+    /// default.
+    fn start(&mut self, hand: Option<Hand>) {
+        let _ = hand;
     }
     /// Flushes buffered output (called on shutdown and about once a second).
     fn flush(&mut self) -> Result<(), PublishError> {

@@ -2,7 +2,7 @@
 //! [crate docs](crate#osc-address-space)). Encoding is the `rosc` crate's.
 
 use crate::skeleton::{SkeletonMsg, osc_address};
-use crate::{HelloMsg, PublishError, Publisher, SampleMsg, StatusMsg};
+use crate::{Hand, HelloMsg, PublishError, Publisher, SampleMsg, StatusMsg};
 use exoglove_skeleton::XrJoint;
 use rosc::{OscBundle, OscMessage, OscPacket, OscTime, OscType};
 use std::collections::HashMap;
@@ -40,6 +40,13 @@ pub struct OscPublisher {
     skeleton_addrs: Vec<String>,
     /// The hand in `skeleton_addrs`, once a two-glove run's samples showed one.
     skeleton_prefix: Option<String>,
+    /// The glove's hand in a two-glove run ([`Publisher::start`]): in every
+    /// address.
+    hand: Option<Hand>,
+    /// `/exoglove/frame` (`/exoglove/<hand>/frame`).
+    frame_addr: String,
+    /// `/exoglove/force/` (`/exoglove/<hand>/force/`), before the channel.
+    force_addr: String,
     buf: Vec<u8>,
 }
 
@@ -56,8 +63,29 @@ impl OscPublisher {
             addrs: HashMap::new(),
             skeleton_addrs: XrJoint::ALL.iter().map(|j| osc_address(None, *j)).collect(),
             skeleton_prefix: None,
+            hand: None,
+            frame_addr: address(None, "frame"),
+            force_addr: address(None, "force/"),
             buf: Vec::with_capacity(1024),
         })
+    }
+
+    /// Names `hand` in every address from now on (a glove of two;
+    /// [`Publisher::start`] calls it): `/exoglove/<hand>/frame`,
+    /// `/exoglove/<hand>/force/<channel>`, `/exoglove/<hand>/hello`,
+    /// `/exoglove/<hand>/status`, `/exoglove/<hand>/skeleton/<joint>`. The
+    /// joints' addresses follow their names (`left.index.pip` ->
+    /// `/exoglove/left/index/pip`).
+    pub fn set_hand(&mut self, hand: Option<Hand>) {
+        self.hand = hand;
+        self.frame_addr = address(hand, "frame");
+        self.force_addr = address(hand, "force/");
+        let prefix = hand.map(Hand::as_str);
+        self.skeleton_addrs = XrJoint::ALL
+            .iter()
+            .map(|j| osc_address(prefix, *j))
+            .collect();
+        self.skeleton_prefix = prefix.map(str::to_owned);
     }
 
     /// Where the bundles go.
@@ -69,7 +97,7 @@ impl OscPublisher {
     pub fn bundle(&mut self, sample: &SampleMsg) -> OscPacket {
         let mut content = Vec::with_capacity(1 + 3 * sample.joints.len() + sample.forces_n.len());
         content.push(message(
-            "/exoglove/frame".to_owned(),
+            self.frame_addr.clone(),
             vec![
                 OscType::Long(i64::from(sample.seq)),
                 OscType::Long(i64::try_from(sample.device_time_us).unwrap_or(i64::MAX)),
@@ -100,7 +128,7 @@ impl OscPublisher {
         for (i, f) in sample.forces_n.iter().enumerate() {
             #[allow(clippy::cast_possible_truncation)]
             content.push(message(
-                format!("/exoglove/force/{i}"),
+                format!("{}{i}", self.force_addr),
                 vec![OscType::Float(*f as f32)],
             ));
         }
@@ -169,24 +197,42 @@ impl OscPublisher {
     }
 }
 
+/// `/exoglove/<rest>`, or `/exoglove/<hand>/<rest>` for a glove of two.
+fn address(hand: Option<Hand>, rest: &str) -> String {
+    match hand {
+        Some(h) => format!("/exoglove/{h}/{rest}"),
+        None => format!("/exoglove/{rest}"),
+    }
+}
+
 /// `/exoglove/hello` (see the [crate docs](crate#osc-address-space)).
 pub fn hello_message(hello: &HelloMsg) -> OscPacket {
+    hello_message_for(hello, None)
+}
+
+/// `/exoglove/hello`, or `/exoglove/<hand>/hello` for a glove of two.
+pub fn hello_message_for(hello: &HelloMsg, hand: Option<Hand>) -> OscPacket {
     let s = |v: &Option<String>| OscType::String(v.clone().unwrap_or_default());
-    let hand = hello.handedness.map_or("", exoglove_glove::Hand::as_str);
+    let handedness = hello.handedness.map_or("", Hand::as_str);
     message(
-        "/exoglove/hello".to_owned(),
+        address(hand, "hello"),
         vec![
             OscType::Int(i32::try_from(hello.schema_version).unwrap_or(i32::MAX)),
             OscType::String(hello.software_version.clone()),
             s(&hello.device_id),
             s(&hello.firmware),
-            OscType::String(hand.to_owned()),
+            OscType::String(handedness.to_owned()),
         ],
     )
 }
 
 /// `/exoglove/status` (see the [crate docs](crate#osc-address-space)).
 pub fn status_message(status: &StatusMsg) -> OscPacket {
+    status_message_for(status, None)
+}
+
+/// `/exoglove/status`, or `/exoglove/<hand>/status` for a glove of two.
+pub fn status_message_for(status: &StatusMsg, hand: Option<Hand>) -> OscPacket {
     let long = |v: u64| OscType::Long(i64::try_from(v).unwrap_or(i64::MAX));
     // OSC floats are 32-bit: the narrowing is the format's.
     #[allow(clippy::cast_possible_truncation)]
@@ -200,7 +246,7 @@ pub fn status_message(status: &StatusMsg) -> OscPacket {
         long(status.watchdog_trips),
         OscType::Bool(status.stop_latched),
     ];
-    message("/exoglove/status".to_owned(), args)
+    message(address(hand, "status"), args)
 }
 
 fn message(addr: String, args: Vec<OscType>) -> OscPacket {
@@ -236,12 +282,16 @@ impl Publisher for OscPublisher {
         self.send_packet(&packet)
     }
 
+    fn start(&mut self, hand: Option<Hand>) {
+        self.set_hand(hand);
+    }
+
     fn hello(&mut self, hello: &HelloMsg, _json: &str) -> Result<(), PublishError> {
-        self.send_packet(&hello_message(hello))
+        self.send_packet(&hello_message_for(hello, self.hand))
     }
 
     fn status(&mut self, status: &StatusMsg, _json: &str) -> Result<(), PublishError> {
-        self.send_packet(&status_message(status))
+        self.send_packet(&status_message_for(status, self.hand))
     }
 }
 

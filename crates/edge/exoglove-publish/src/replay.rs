@@ -17,32 +17,11 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub use crate::recording::Recording;
 use crate::csv::{RecordingError, read_recording};
-use crate::{HelloMsg, SampleMsg};
+use crate::SampleMsg;
 use std::path::Path;
 use std::time::{Duration, Instant};
-
-/// A recording read back: whole rows only.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Recording {
-    /// Joint names, in column order.
-    pub joints: Vec<String>,
-    /// Number of force channels.
-    pub force_channels: usize,
-    /// The samples, in file order.
-    pub samples: Vec<SampleMsg>,
-    /// Bytes of a trailing partial line that were skipped (0 for a file
-    /// closed normally).
-    pub skipped_partial_bytes: usize,
-    /// The recorded `hello` (calibration, device, phalanx lengths) from the
-    /// recording's sidecar `FILE.hello.json` ([`crate::sidecar`]); `None`
-    /// for a recording without one.
-    pub hello: Option<HelloMsg>,
-    /// Every `hello` of the recording with the first row it applies to,
-    /// from its history `FILE.hellos.jsonl` ([`crate::sidecar`]), in row
-    /// order; empty for a recording without one.
-    pub hellos: Vec<crate::sidecar::RecordedHello>,
-}
 
 /// The slowest replay speed accepted: 1/100 of the recorded pace.
 pub const MIN_SPEED: f64 = 0.01;

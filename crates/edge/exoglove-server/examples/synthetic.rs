@@ -40,9 +40,9 @@
 use exoglove_core::{Angle, Geometry, JointModel, hand::dip_from_pip};
 use exoglove_glove::{GloveDescription, JointKind};
 use exoglove_live::guided::Stillness;
-use exoglove_publish::message::ForceMsg;
-use exoglove_publish::message::sample_json;
-use exoglove_publish::{HelloMsg, JointInfo, JointValue, SampleMsg, StatusMsg, StillnessMsg};
+use exoglove_schema::{
+    ForceMsg, HelloMsg, JointInfo, JointValue, SampleMsg, StatusMsg, StillnessMsg, sample_json,
+};
 use exoglove_server::{
     CalibrateRequest, CalibrateResponse, Control, Hub, JointFit, ServeConfig, Token, serve,
 };

@@ -7,8 +7,8 @@
 //! `hello` and `status` again; it never holds the pipeline back.
 
 use axum::extract::ws::Utf8Bytes;
-use exoglove_publish::message::{hello_json, status_json};
-use exoglove_publish::{HelloMsg, PublishError, Publisher, SampleMsg, StatusMsg};
+use exoglove_publish::{PublishError, Publisher};
+use exoglove_schema::{Hand, HelloMsg, SampleMsg, StatusMsg, hand, hello_json, status_json};
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, RwLock};
@@ -42,7 +42,7 @@ struct Inner {
 pub struct Hub {
     inner: Arc<Inner>,
     /// The hand of a view ([`Hub::for_hand`]); `None`: the one glove.
-    hand: Option<Arc<str>>,
+    hand: Option<Hand>,
 }
 
 impl Default for Hub {
@@ -73,44 +73,38 @@ impl Hub {
     }
 
     /// The view of this hub for one glove of two (`hand`: `left` or
-    /// `right`): its messages go to the same clients, each with `"hand"`,
-    /// and its `hello`'s joints are named `HAND.finger.joint`. The samples
-    /// handed to a view must already name their joints so (the run's
-    /// prefix stage does).
+    /// `right`; another name gives the one glove's view): its messages go
+    /// to the same clients, each as a glove of two sends it
+    /// ([`exoglove_schema::hand`]: `"hand"` first, its `hello`'s joints
+    /// named `HAND.finger.joint`). The samples handed to a view must
+    /// already name their joints so (the run's prefix stage does, and tags
+    /// them too).
     pub fn for_hand(&self, hand: &str) -> Hub {
         Hub {
             inner: Arc::clone(&self.inner),
-            hand: Some(Arc::from(hand)),
+            hand: Hand::parse(hand),
         }
     }
 
     /// The hand of this view ([`Hub::for_hand`]).
     pub fn hand(&self) -> Option<&str> {
-        self.hand.as_deref()
+        self.hand.map(Hand::as_str)
     }
 
     fn key(&self) -> String {
-        self.hand.as_deref().unwrap_or_default().to_owned()
+        self.hand().unwrap_or_default().to_owned()
     }
 
-    /// `json` (a JSON object) with `"hand"` first, for a view.
+    /// `json` (a JSON object) with `"hand"` first, for a view (once).
     fn tagged(&self, json: &str) -> Utf8Bytes {
-        match (&self.hand, json.strip_prefix('{')) {
-            (Some(h), Some(rest)) => {
-                let h = serde_json::to_string(&**h).unwrap_or_default();
-                let sep = if rest.trim_start().starts_with('}') {
-                    ""
-                } else {
-                    ","
-                };
-                Utf8Bytes::from(format!("{{\"hand\":{h}{sep}{rest}"))
-            }
-            _ => Utf8Bytes::from(json),
+        match self.hand {
+            Some(h) => Utf8Bytes::from(hand::tag(json, h)),
+            None => Utf8Bytes::from(json),
         }
     }
 
     /// Publishes one sample, already serialised as tagged JSON
-    /// (`{"type":"sample",...}`, as [`exoglove_publish::message::sample_json`]
+    /// (`{"type":"sample",...}`, as [`exoglove_schema::sample_json`]
     /// makes it). Never blocks; with no client connected it is dropped.
     pub fn publish_json(&self, json: Arc<str>) {
         self.publish_str(&json);
@@ -129,15 +123,9 @@ impl Hub {
     /// Sets the `hello` every client gets on connect, and sends it to the
     /// clients already connected (the calibration changed).
     pub fn set_hello(&self, hello: HelloMsg) {
-        let json = match &self.hand {
+        let json = match self.hand {
             None => Utf8Bytes::from(hello_json(&hello)),
-            Some(h) => {
-                let mut named = hello;
-                for j in &mut named.joints {
-                    j.name = format!("{h}.{}", j.name);
-                }
-                self.tagged(&hello_json(&named))
-            }
+            Some(h) => Utf8Bytes::from(hand::hello_json(&hello, h)),
         };
         store(&self.inner.hello, self.key(), json.clone());
         let _ = self.inner.tx.send(Outgoing::Hello(json));
@@ -145,7 +133,10 @@ impl Hub {
 
     /// Sets the latest `status` (sent on connect too) and sends it.
     pub fn set_status(&self, status: StatusMsg) {
-        let json = self.tagged(&status_json(&status));
+        let json = match self.hand {
+            None => Utf8Bytes::from(status_json(&status)),
+            Some(h) => Utf8Bytes::from(hand::status_json(&status, h)),
+        };
         store(&self.inner.status, self.key(), json.clone());
         let _ = self.inner.tx.send(Outgoing::Status(json));
     }

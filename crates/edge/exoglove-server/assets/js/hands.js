@@ -1,6 +1,7 @@
 // exoglove dashboard: two gloves in one run (`exoglove run --hands`, `demo --hands 2`).
 // Every message of such a run carries its `hand` ("left" or "right") and
-// names its joints with the hand first (`left.index.pip`). The "Both hands"
+// names its joints with the hand first (`left.index.pip`), in a sample's
+// `force.joints` too. The "Both hands"
 // card shows each hand's joints and force state side by side; the skeleton
 // view draws both; the other views (the side view, the table, the plot, the
 // wizard, the force card, the design analysis) show the hand picked on the
@@ -39,6 +40,7 @@ function plainMessage(h, msg) {
   if (msg.type === 'sample') {
     m.joints = {};
     for (const [k, v] of Object.entries(msg.joints || {})) m.joints[unprefixed(h, k)] = v;
+    if (msg.force) m.force = Object.assign({}, msg.force, { joints: (msg.force.joints || []).map((n) => unprefixed(h, n)) });
   } else if (msg.type === 'hello') {
     m.joints = (msg.joints || []).map((j) => Object.assign({}, j, { name: unprefixed(h, j.name) }));
   }
@@ -147,7 +149,8 @@ function renderHands() {
     if (!m) continue;
     const f = m.force;
     const forceAt = {};
-    if (f) f.joints.forEach((n, i) => { forceAt[h + '.' + n] = i; });
+    // The force state names its joints with the hand first, as the samples do.
+    if (f) f.joints.forEach((n, i) => { forceAt[h + '.' + unprefixed(h, n)] = i; });
     for (const tr of col.querySelectorAll('tbody tr[data-joint]')) {
       const v = m.joints[tr.dataset.joint];
       if (!v) continue;

@@ -1,14 +1,36 @@
+//! # exoglove-schema
+//!
 //! The live stream's messages, as every client sees them (WebSocket JSON,
-//! JSON lines over UDP, the CSV columns, the OSC values). Units are in every
-//! key; times are nanoseconds since the Unix epoch (`_ns`) or device
-//! microseconds (`_us`); angles are radians on the wire (`_rad`).
+//! JSON lines over UDP, the CSV columns, the OSC values), and their JSON
+//! forms. Units are in every key; times are nanoseconds since the Unix epoch
+//! (`_ns`) or device microseconds (`_us`); angles are radians on the wire
+//! (`_rad`).
 //!
 //! Each message has a `"type"` tag: `hello` (on connection, on every change,
 //! and on the datagram streams about once a second), `sample` (every frame),
-//! `status` (about once a second).
+//! `status` (about once a second). In a two-glove run every message also
+//! names its hand ([`hand`]: `"hand":"left"` first, joint names
+//! `left.index.pip`).
+//!
+//! * [`skeleton`]: the OpenXR hand skeleton's wire forms (`--skeleton openxr`).
+//! * [`convert`]: one device sample frame (raw counts) into a [`SampleMsg`]
+//!   through the glove's [`HandModel`](exoglove_glove::HandModel).
+//! * [`hand`]: a message of one glove of two (its `hand`, its names).
+//!
+//! **Pure: no I/O, no clock.** Messages are built from values (the caller
+//! passes the capture and publish times) and serialised to strings; sending
+//! them is the publishers' job (`exoglove-publish`).
+
+pub mod convert;
+pub mod hand;
+pub mod skeleton;
+
+pub use convert::SampleConverter;
+pub use exoglove_core::Hand;
+pub use hand::HandedMessage;
+pub use skeleton::{SkeletonJointMsg, SkeletonMsg};
 
 use exoglove_core::{Finger, HandPhalanges, JointName, PhalanxRule};
-pub use exoglove_glove::Hand;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -256,13 +278,13 @@ impl MessageRef<'_> {
 }
 
 /// `hello` as pretty-printed tagged JSON (the recording's sidecar).
-pub(crate) fn hello_json_pretty(hello: &HelloMsg) -> String {
+pub fn hello_json_pretty(hello: &HelloMsg) -> String {
     // As for `Message::to_json`: these plain structs always serialise.
     serde_json::to_string_pretty(&MessageRef::Hello(hello)).unwrap_or_default()
 }
 
 /// `sample` as one line of tagged JSON (`{"type":"sample",...}`), the form
-/// [`Publisher::publish`](crate::Publisher::publish) receives.
+/// `exoglove_publish::Publisher::publish` receives.
 pub fn sample_json(sample: &SampleMsg) -> String {
     MessageRef::Sample(sample).to_json()
 }
