@@ -464,3 +464,152 @@ impl Publisher for PrefixStage {
         self.each(|p| p.status(status, &json))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use exoglove_schema::{ForceMsg, JointInfo, JointValue};
+
+    /// A publisher that keeps every line it is handed (and the OSC-like
+    /// hand it was started with).
+    #[derive(Clone, Default)]
+    struct Lines(Arc<Mutex<Vec<String>>>, Arc<Mutex<Option<Option<Hand>>>>);
+
+    impl Lines {
+        fn take(&self) -> Vec<String> {
+            std::mem::take(&mut *self.0.lock().unwrap())
+        }
+    }
+
+    impl Publisher for Lines {
+        fn name(&self) -> &str {
+            "lines"
+        }
+        fn start(&mut self, hand: Option<Hand>) {
+            *self.1.lock().unwrap() = Some(hand);
+        }
+        fn publish(&mut self, _: &SampleMsg, json: &str) -> Result<(), PublishError> {
+            self.0.lock().unwrap().push(json.to_owned());
+            Ok(())
+        }
+        fn hello(&mut self, _: &HelloMsg, json: &str) -> Result<(), PublishError> {
+            self.0.lock().unwrap().push(json.to_owned());
+            Ok(())
+        }
+        fn status(&mut self, _: &StatusMsg, json: &str) -> Result<(), PublishError> {
+            self.0.lock().unwrap().push(json.to_owned());
+            Ok(())
+        }
+    }
+
+    fn hello() -> HelloMsg {
+        HelloMsg::new(
+            "0.1.0".into(),
+            None,
+            None,
+            vec![JointInfo {
+                name: "index.pip".into(),
+                l1_mm: 30.0,
+                h_mm: [22.0, 7.0, 25.0, 10.5],
+                calibrated: false,
+                e_max_deg: None,
+            }],
+        )
+        .with_handedness(Hand::Left)
+    }
+
+    fn status() -> StatusMsg {
+        StatusMsg {
+            connected: true,
+            rate_hz: 1000.0,
+            drops: 0,
+            corrupt_frames: 0,
+            latency_p50_us: 40.0,
+            latency_p99_us: 90.0,
+            latency_max_us: 120.0,
+            reconnects: 0,
+            note: None,
+            stop_latched: false,
+            watchdog_trips: 0,
+            session: 1,
+        }
+    }
+
+    fn sample() -> SampleMsg {
+        SampleMsg {
+            seq: 5,
+            session: 1,
+            device_time_us: 5000,
+            capture_ns: 10,
+            publish_ns: 20,
+            joints: BTreeMap::from([(
+                "index.pip".to_owned(),
+                JointValue {
+                    theta_rad: 0.5,
+                    alpha_rad: 1.0,
+                    ok: true,
+                },
+            )]),
+            forces_n: vec![0.0],
+            force: Some(ForceMsg {
+                mode: "active".into(),
+                joints: vec!["index.pip".into()],
+                setpoint_n: vec![0.0],
+                measured_n: vec![0.0],
+                pressure_kpa: vec![0.0],
+                braked: vec![false],
+                contacts: vec![],
+                joint_mode: vec!["idle".into()],
+                holder: None,
+            }),
+        }
+    }
+
+    #[test]
+    fn every_datagram_of_a_glove_of_two_names_its_hand() {
+        let lines = Lines::default();
+        let announcer = Announcer::new(vec![Box::new(lines.clone())]);
+        // Before the pipeline starts (a startup calibration): held.
+        announcer.hello(hello());
+        assert!(lines.take().is_empty());
+        let mut stage = PrefixStage::new("left", vec![Box::new(announcer.publisher())]);
+        stage.start(None);
+        assert_eq!(*lines.1.lock().unwrap(), Some(Some(Hand::Left)));
+        stage.publish(&sample(), &sample_json(&sample())).unwrap();
+        announcer.status(&status());
+        let got = lines.take();
+        let v: Vec<serde_json::Value> = got
+            .iter()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        let types: Vec<&str> = v.iter().map(|m| m["type"].as_str().unwrap()).collect();
+        assert_eq!(types, ["hello", "sample", "status", "hello"], "{got:?}");
+        for l in &got {
+            assert!(l.starts_with(r#"{"hand":"left","type":"#), "{l}");
+        }
+        assert_eq!(v[0]["joints"][0]["name"], "left.index.pip");
+        assert!(v[1]["joints"]["left.index.pip"].is_object());
+        assert_eq!(v[1]["force"]["joints"][0], "left.index.pip");
+    }
+
+    #[test]
+    fn a_one_glove_run_sends_the_plain_messages() {
+        let lines = Lines::default();
+        let announcer = Announcer::new(vec![Box::new(lines.clone())]);
+        let mut p = announcer.publisher();
+        p.start(None);
+        announcer.hello(hello());
+        p.publish(&sample(), &sample_json(&sample())).unwrap();
+        announcer.status(&status());
+        assert_eq!(
+            lines.take(),
+            [
+                hello_json(&hello()),
+                sample_json(&sample()),
+                status_json(&status()),
+                hello_json(&hello())
+            ]
+        );
+        assert_eq!(*lines.1.lock().unwrap(), Some(None));
+    }
+}
