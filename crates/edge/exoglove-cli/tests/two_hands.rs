@@ -265,7 +265,8 @@ fn both_profiles_of_one_user_are_saved_by_hand_and_each_hand_loads_its_own() {
                 .as_array()
                 .unwrap()
                 .iter()
-                .find(|i| i["name"] == j.name.as_str())
+                // A two-glove hello names its joints with the hand first.
+                .find(|i| i["name"] == format!("{hand}.{}", j.name).as_str())
                 .unwrap();
             assert_eq!(info["calibrated"], true, "{hand} {}", j.name);
             let h: Vec<f64> = info["h_mm"]
@@ -425,10 +426,11 @@ fn haptics_commands_reach_the_hand_their_joint_names_and_no_other() {
                 .cloned()
                 .unwrap_or_default();
             let names = v["force"]["joints"].as_array().cloned().unwrap_or_default();
+            // The force state names its joints with the hand first.
             for (m, j) in modes.iter().zip(&names) {
                 if m == "client" {
                     s.client_joints
-                        .insert(format!("{hand}.{}", j.as_str().unwrap_or_default()));
+                        .insert(j.as_str().unwrap_or_default().to_owned());
                 }
             }
             s.samples
