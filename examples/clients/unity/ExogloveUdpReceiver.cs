@@ -30,6 +30,14 @@
 // Units: radians everywhere (as on the wire); degrees only at Unity's Quaternion.AngleAxis, which
 // takes degrees.
 //
+// Two gloves in one run (`exoglove run --hands FILE`, `exoglove demo --hands 2`): both hands'
+// messages may arrive on one port, each with "hand": "left" or "right" and its joints named with
+// the hand first (left.index.pip). Set `hand` to the hand this component shows (one component per
+// hand, each on its own port or both on one); it takes only that hand's messages, counts sequence
+// numbers per hand (the two gloves number their samples independently), and strips the hand from
+// the joint names, so that a rig is mapped with index.pip whichever hand it shows. The default
+// (empty) takes a one-glove stream, whose messages carry no hand, and skips a two-glove stream's.
+//
 // OpenXR skeleton (`exoglove run --skeleton openxr`): assign Transforms to OpenXR joint names
 // (index_proximal, index_intermediate, ..., see XR_EXT_hand_tracking) in xrBones, all children of
 // one Transform that stands for exoglove's hand space (origin at the wrist); each gets the joint's
@@ -108,6 +116,8 @@ namespace Exoglove
     /// <summary>One "sample" message. Never changed after the receive thread made it.</summary>
     public sealed class ExogloveSample
     {
+        /// <summary>"left" or "right" in a two-glove run (the message's "hand"), else null.</summary>
+        public string Hand;
         public uint Seq;
         public ulong DeviceTimeUs;
         public ulong CaptureNs;
@@ -130,6 +140,9 @@ namespace Exoglove
         [Tooltip("UDP port: the PORT of exoglove's --udp-out HOST:PORT (0: any free port, see BoundPort)")]
         public int port = 9001;
 
+        [Tooltip("The hand this component shows in a two-glove run: left or right. Empty: a one-glove stream (its messages carry no hand)")]
+        public string hand = "";
+
         [Header("Bones")]
         public List<JointBone> bones = new List<JointBone>();
 
@@ -140,11 +153,11 @@ namespace Exoglove
         // Guarded by gate:
         ExogloveSample latest;
         readonly Dictionary<string, double> lastGoodThetaRad = new Dictionary<string, double>();
-        long sampleCount, drops, malformed, ignored;
+        long sampleCount, drops, malformed, ignored, otherHand;
         string helloJson, statusJson;
 
-        // Receive thread only:
-        readonly SequenceCounter sequence = new SequenceCounter();
+        // Receive thread only: one counter per hand ("" for a one-glove stream).
+        readonly Dictionary<string, SequenceCounter> sequences = new Dictionary<string, SequenceCounter>();
 
         UdpClient client;
         Thread thread;
@@ -161,6 +174,8 @@ namespace Exoglove
         public long Malformed { get { lock (gate) return malformed; } }
         /// <summary>Messages of types this client does not know (skipped).</summary>
         public long Ignored { get { lock (gate) return ignored; } }
+        /// <summary>Messages of another hand than `hand` (skipped; two gloves in one run).</summary>
+        public long OtherHand { get { lock (gate) return otherHand; } }
         /// <summary>The last "hello" line (calibration, device, joints), or null.</summary>
         public string LastHelloJson { get { lock (gate) return helloJson; } }
         /// <summary>The last "status" line (rate, drops, latency), or null.</summary>
@@ -299,6 +314,16 @@ namespace Exoglove
                 lock (gate) malformed++;
                 return;
             }
+            string of;
+            if (!ExogloveJson.TryGetString(msg, "hand", out of)) of = "";
+            if (of != (hand ?? ""))
+            {
+                lock (gate) otherHand++; // the other glove of a two-glove run (or this one's, unset)
+                return;
+            }
+            SequenceCounter sequence;
+            if (!sequences.TryGetValue(of, out sequence)) sequences[of] = sequence = new SequenceCounter();
+            string prefix = of.Length > 0 ? of + "." : "";
             switch (type)
             {
                 case "sample":
@@ -317,13 +342,16 @@ namespace Exoglove
                         drops += missing;
                         foreach (var kv in s.Joints)
                         {
+                            // left.index.pip -> index.pip: the rig is mapped by plain names.
+                            string name = prefix.Length > 0 && kv.Key.StartsWith(prefix, StringComparison.Ordinal)
+                                ? kv.Key.Substring(prefix.Length) : kv.Key;
                             if (kv.Value.Ok && !double.IsNaN(kv.Value.ThetaRad))
-                                lastGoodThetaRad[kv.Key] = kv.Value.ThetaRad;
+                                lastGoodThetaRad[name] = kv.Value.ThetaRad;
                         }
                     }
                     break;
                 case "hello":
-                    sequence.Reset(); // a new stream: its numbering may start over
+                    sequence.Reset(); // a new stream of this hand: its numbering may start over
                     lock (gate) helloJson = line;
                     break;
                 case "status":
@@ -398,8 +426,10 @@ namespace Exoglove
                 return false;
             if (msg.ContainsKey("capture_ns") && !TryGetUInt64(msg, "capture_ns", out captureNs)) return false;
             if (msg.ContainsKey("publish_ns") && !TryGetUInt64(msg, "publish_ns", out publishNs)) return false;
+            string hand;
             var s = new ExogloveSample
             {
+                Hand = TryGetString(msg, "hand", out hand) ? hand : null,
                 Seq = (uint)seq,
                 DeviceTimeUs = deviceUs,
                 CaptureNs = captureNs,
