@@ -26,9 +26,12 @@ address                              type tags  value
 With ``--skeleton openxr`` each sample's line ends with the fingertips'
 positions (``tips index (x y z) ... mm``, OpenXR hand space: +Y up, -Z
 forward; ``fingertips_m`` with ``--json``). Two gloves in one run
-(``exoglove run --hands``) name the hand first: ``/exoglove/left/index/pip``
-and ``/exoglove/left/skeleton/index_tip``; the joints are then named
-``left.index.pip`` and the sample's ``hand`` is ``left``.
+(``exoglove run --hands``) put the hand after ``/exoglove`` in every address
+(``/exoglove/left/frame``, ``/exoglove/left/index/pip``,
+``/exoglove/left/force/0``, ``/exoglove/left/skeleton/index_tip``,
+``/exoglove/left/hello``, ``/exoglove/left/status``); the joints are then
+named ``left.index.pip``, the sample's ``hand`` is ``left``, and drops are
+counted per hand (``trackers``).
 
 An invalid joint sends no theta that sample (a client that maps the address
 to a value keeps its last good one) and ``ok F``. OSC floats are 32-bit, so
@@ -263,6 +266,8 @@ class ExogloveOscReceiver:
         self.sock.settimeout(timeout)
         self.address = self.sock.getsockname()[:2]
         self.tracker = SequenceTracker()
+        #: One tracker per hand of a two-glove run (None: a one-glove stream).
+        self.trackers = {None: self.tracker}
         self.last_theta_rad = {}
         self.samples_received = 0
         self.malformed = 0
@@ -292,14 +297,15 @@ class ExogloveOscReceiver:
                 self.malformed += 1
                 continue
             s = self._sample(packet)
-            if s is not None and self.tracker.observe(s.seq):
+            if s is not None and self.trackers.setdefault(s.hand, SequenceTracker()).observe(s.seq):
                 self.samples_received += 1
                 self.last_theta_rad.update(s.theta_rad)
                 yield s
 
     def _sample(self, packet):
         msgs = list(_messages(packet))
-        frame = next((args for addr, args in msgs if addr == "/exoglove/frame"), None)
+        frames = {"/exoglove/frame"} | {f"/exoglove/{h}/frame" for h in _HANDS}
+        frame = next((args for addr, args in msgs if addr in frames), None)
         if (
             packet[0] != "bundle"
             or frame is None
@@ -313,18 +319,20 @@ class ExogloveOscReceiver:
         forces = {}
         for addr, args in msgs:
             parts = addr.split("/")  # ['', 'exoglove', ...]
-            if addr == "/exoglove/frame":
+            if addr in frames:
+                if len(parts) == 4:
+                    s.hand = parts[2]
                 continue
             if len(parts) < 4 or parts[1] != "exoglove":
                 self._ignore(addr)
-                continue
-            if len(parts) == 4 and parts[2] == "force" and parts[3].isdigit() and _number(args) is not None:
-                forces[int(parts[3])] = _number(args)
                 continue
             rest, prefix = parts[2:], ""
             if rest[0] in _HANDS and len(rest) >= 3:
                 # Two gloves in one run: /exoglove/<hand>/...
                 s.hand, prefix, rest = rest[0], rest[0] + ".", rest[1:]
+            if len(rest) == 2 and rest[0] == "force" and rest[1].isdigit() and _number(args) is not None:
+                forces[int(rest[1])] = _number(args)
+                continue
             if len(rest) == 2 and rest[0] == "skeleton":
                 position = _skeleton_joint(args)
                 if position is None:
@@ -352,15 +360,15 @@ class ExogloveOscReceiver:
         return s
 
     def summary(self):
-        t = self.tracker
+        total = lambda k: sum(getattr(t, k) for t in self.trackers.values())  # noqa: E731
         return {
             "type": "summary",
             "samples": self.samples_received,
-            "drops": t.drops,
-            "gaps": t.gaps,
-            "duplicates": t.duplicates,
-            "late": t.late,
-            "restarts": t.restarts,
+            "drops": total("drops"),
+            "gaps": total("gaps"),
+            "duplicates": total("duplicates"),
+            "late": total("late"),
+            "restarts": total("restarts"),
             "malformed": self.malformed,
             "ignored": dict(self.ignored),
         }

@@ -123,6 +123,7 @@ class Sample:
     meaningful only when ``ok[j]`` (it may be ``None`` or 0 otherwise)."""
 
     __slots__ = (
+        "hand",
         "seq",
         "session",
         "device_time_us",
@@ -140,6 +141,9 @@ class Sample:
     def __init__(self, msg):
         # Raises KeyError/TypeError/ValueError on a message that does not fit
         # the schema; the receiver counts it as malformed.
+        #: The hand of a two-glove run's sample (``left``, ``right``), else None;
+        #: its joints are then named ``left.index.pip``.
+        self.hand = msg.get("hand")
         self.seq = _uint(msg["seq"])
         #: Device session: one more on every reconnect of the glove, whose
         #: seq then starts over; (session, seq) names a sample.
@@ -226,8 +230,11 @@ class ExogloveUdpReceiver:
         self.sock.bind((host, port))
         self.sock.settimeout(timeout)
         self.address = self.sock.getsockname()[:2]
+        #: Drop counting of a one-glove stream; ``trackers`` has one per hand
+        #: of a two-glove run (the gloves number their samples independently).
         self.tracker = SequenceTracker()
-        self._session = None
+        self.trackers = {None: self.tracker}
+        self._session = {}
         self.hello = None
         self.status = None
         self.samples_received = 0
@@ -281,13 +288,14 @@ class ExogloveUdpReceiver:
             except (KeyError, TypeError, ValueError, AttributeError):
                 self.malformed += 1
                 return None
-            if s.session != self._session:
+            tracker = self._tracker(s.hand)
+            if s.session != self._session.get(s.hand):
                 # A new device session (the glove reconnected): its seq
                 # starts over, which is not a gap.
-                if self._session is not None:
-                    self.tracker.reset()
-                self._session = s.session
-            if not self.tracker.observe(s.seq):
+                if s.hand in self._session:
+                    tracker.reset()
+                self._session[s.hand] = s.session
+            if not tracker.observe(s.seq):
                 return None
             self.samples_received += 1
             return ("sample", s)
@@ -295,7 +303,7 @@ class ExogloveUdpReceiver:
             self.hello = msg
             # A hello starts a stream (a new run, a replay): its numbering
             # may start over, so the next seq is taken as the first.
-            self.tracker.reset()
+            self._tracker(msg.get("hand")).reset()
             return ("hello", msg)
         if kind == "status":
             self.status = msg
@@ -304,17 +312,23 @@ class ExogloveUdpReceiver:
         self.ignored[kind] = self.ignored.get(kind, 0) + 1
         return None
 
+    def _tracker(self, hand):
+        """The sequence tracker of ``hand`` (None: a one-glove stream)."""
+        if hand not in self.trackers:
+            self.trackers[hand] = SequenceTracker()
+        return self.trackers[hand]
+
     def summary(self):
-        """Counters as a dict (unit-free counts)."""
-        t = self.tracker
+        """Counters as a dict (unit-free counts), summed over the hands."""
+        total = lambda k: sum(getattr(t, k) for t in self.trackers.values())  # noqa: E731
         return {
             "type": "summary",
             "samples": self.samples_received,
-            "drops": t.drops,
-            "gaps": t.gaps,
-            "duplicates": t.duplicates,
-            "late": t.late,
-            "restarts": t.restarts,
+            "drops": total("drops"),
+            "gaps": total("gaps"),
+            "duplicates": total("duplicates"),
+            "late": total("late"),
+            "restarts": total("restarts"),
             "hello": self.hello is not None,
             "status": self.status is not None,
             "malformed": self.malformed,
@@ -390,6 +404,8 @@ def _sample_json(s):
         "ok": s.ok,
         "forces_n": s.forces_n,
     }
+    if s.hand is not None:
+        out["hand"] = s.hand
     if s.force is not None:
         out["force"] = s.force
     if s.fingertips_m:

@@ -122,7 +122,9 @@ fn every_message_of_a_two_glove_run_names_its_hand_on_udp_json_and_osc() {
         assert_eq!(s.handedness, BTreeSet::from([hand.clone()]), "{hand}");
         // The hello's joints are the samples' joints, named with the hand.
         assert!(
-            s.hello_joints.iter().all(|j| j.starts_with(&format!("{hand}."))),
+            s.hello_joints
+                .iter()
+                .all(|j| j.starts_with(&format!("{hand}."))),
             "{hand}: {:?}",
             s.hello_joints
         );
@@ -144,7 +146,14 @@ fn every_message_of_a_two_glove_run_names_its_hand_on_udp_json_and_osc() {
         "{osc_addrs:?}"
     );
     for hand in ["left", "right"] {
-        for a in ["frame", "hello", "status", "index/pip", "index/pip/ok", "force/0"] {
+        for a in [
+            "frame",
+            "hello",
+            "status",
+            "index/pip",
+            "index/pip/ok",
+            "force/0",
+        ] {
             let want = format!("/exoglove/{hand}/{a}");
             assert!(osc_addrs.contains(&want), "no {want} in {osc_addrs:?}");
         }

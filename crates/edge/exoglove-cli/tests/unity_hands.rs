@@ -81,7 +81,9 @@ fn unity_receiver_of_one_hand_takes_all_of_its_samples_from_a_two_glove_stream()
     let mut samples: BTreeMap<String, Vec<u64>> = BTreeMap::new();
     for l in &lines {
         let v: serde_json::Value = serde_json::from_str(l).unwrap();
-        let hand = v["hand"].as_str().expect("a two-glove message names its hand");
+        let hand = v["hand"]
+            .as_str()
+            .expect("a two-glove message names its hand");
         *messages.entry(hand.to_owned()).or_default() += 1;
         if v["type"] == "sample" {
             samples
@@ -93,7 +95,11 @@ fn unity_receiver_of_one_hand_takes_all_of_its_samples_from_a_two_glove_stream()
     assert_eq!(samples.len(), 2, "both hands stream: {messages:?}");
     let capture = dir.path().join("stream.jsonl");
     std::fs::write(&capture, lines.concat()).unwrap();
-    let out = Command::new("mono").arg(&exe).arg(&capture).output().unwrap();
+    let out = Command::new("mono")
+        .arg(&exe)
+        .arg(&capture)
+        .output()
+        .unwrap();
     let text = String::from_utf8_lossy(&out.stdout).into_owned();
     assert!(
         out.status.success(),
@@ -114,10 +120,7 @@ fn unity_receiver_of_one_hand_takes_all_of_its_samples_from_a_two_glove_stream()
         let r = row(hand);
         let n = |i: usize| r[i].parse::<u64>().unwrap();
         let seqs = &samples[hand];
-        let gaps: u64 = seqs
-            .windows(2)
-            .map(|w| w[1].saturating_sub(w[0] + 1))
-            .sum();
+        let gaps: u64 = seqs.windows(2).map(|w| w[1].saturating_sub(w[0] + 1)).sum();
         // Every sample of its hand taken (none taken for stale by the
         // other glove's numbering), the other hand's skipped, and only
         // its own hand's sample ever the latest.

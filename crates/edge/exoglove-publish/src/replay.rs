@@ -17,9 +17,9 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-pub use crate::recording::Recording;
-use crate::csv::{RecordingError, read_recording};
 use crate::SampleMsg;
+use crate::csv::{RecordingError, read_recording};
+pub use crate::recording::Recording;
 use std::path::Path;
 use std::time::{Duration, Instant};
 

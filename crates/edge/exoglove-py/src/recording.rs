@@ -25,7 +25,7 @@ pub fn read_recording_columns<'py>(
     let cols = PyList::empty(py);
     let s = &rec.samples;
     let u64s =
-        |f: fn(&exoglove_publish::SampleMsg) -> u64| -> Vec<u64> { s.iter().map(f).collect() };
+        |f: fn(&exoglove_schema::SampleMsg) -> u64| -> Vec<u64> { s.iter().map(f).collect() };
     cols.append(("seq", u64s(|m| u64::from(m.seq)).into_pyarray(py)))?;
     cols.append((
         "device_time_us",
@@ -35,7 +35,7 @@ pub fn read_recording_columns<'py>(
     cols.append(("publish_ns", u64s(|m| m.publish_ns).into_pyarray(py)))?;
     cols.append(("session", u64s(|m| u64::from(m.session)).into_pyarray(py)))?;
     for name in &rec.joints {
-        let get = |m: &exoglove_publish::SampleMsg| m.joints.get(name).copied();
+        let get = |m: &exoglove_schema::SampleMsg| m.joints.get(name).copied();
         let theta: Vec<f64> = s
             .iter()
             .map(|m| get(m).map_or(f64::NAN, |v| v.theta_rad))

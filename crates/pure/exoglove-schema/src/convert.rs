@@ -175,7 +175,11 @@ mod tests {
         assert!((theta.deg() - 29.8698).abs() < 0.05, "{}", theta.deg());
         // 150 counts at 0.01 N per count, for every joint.
         assert_eq!(s.forces_n.len(), desc.joints.len());
-        assert!(s.forces_n.iter().all(|f| (f - 1.5).abs() < 1e-12), "{:?}", s.forces_n);
+        assert!(
+            s.forces_n.iter().all(|f| (f - 1.5).abs() < 1e-12),
+            "{:?}",
+            s.forces_n
+        );
         assert_eq!(c.readings().len(), desc.joints.len());
     }
 
@@ -212,8 +216,13 @@ mod tests {
         let (desc, m) = model();
         let mut f = frame(&desc, 664, 0);
         f.angle_counts.truncate(2);
-        let e = SampleConverter::new(None).convert(&m, &f, 1, 0).unwrap_err();
-        assert!(matches!(e, GloveError::MissingChannels { got: 2, .. }), "{e}");
+        let e = SampleConverter::new(None)
+            .convert(&m, &f, 1, 0)
+            .unwrap_err();
+        assert!(
+            matches!(e, GloveError::MissingChannels { got: 2, .. }),
+            "{e}"
+        );
     }
 
     #[test]

@@ -196,7 +196,10 @@ mod tests {
         // and writes the same bytes.
         let back = HandedMessage::from_json(&line).unwrap();
         assert_eq!(back.hand, Some(Hand::Right));
-        assert_eq!(back.message, Message::Sample(sample().for_hand(Hand::Right)));
+        assert_eq!(
+            back.message,
+            Message::Sample(sample().for_hand(Hand::Right))
+        );
         assert_eq!(back.to_json(), line);
     }
 
@@ -224,7 +227,10 @@ mod tests {
         )
         .with_handedness(Hand::Left);
         let line = hello_json(&hello, Hand::Left);
-        assert!(line.starts_with(r#"{"hand":"left","type":"hello","#), "{line}");
+        assert!(
+            line.starts_with(r#"{"hand":"left","type":"hello","#),
+            "{line}"
+        );
         let v: serde_json::Value = serde_json::from_str(&line).unwrap();
         assert_eq!(v["joints"][0]["name"], "left.index.pip");
         assert_eq!(v["handedness"], "left");
