@@ -30,7 +30,7 @@ impl Commands for SinkCommands {
 /// glove, the view of `hand` (every message with `"hand"`) for two.
 pub fn hub_for(hub: &Hub, named: Option<Hand>) -> Hub {
     match named {
-        Some(h) => hub.for_hand(h.as_str()),
+        Some(h) => hub.for_hand(h),
         None => hub.clone(),
     }
 }
@@ -56,7 +56,7 @@ pub fn serve(
             hub.clone(),
             controls
                 .into_iter()
-                .map(|(h, c)| (h.map_or("", Hand::as_str).to_owned(), c))
+                .map(|(h, c)| (h.unwrap_or(Hand::Right), c))
                 .collect(),
             Arc::new(SinkCommands(commands)),
         ),

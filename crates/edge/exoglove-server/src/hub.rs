@@ -79,10 +79,10 @@ impl Hub {
     /// named `HAND.finger.joint`). The samples handed to a view must
     /// already name their joints so (the run's prefix stage does, and tags
     /// them too).
-    pub fn for_hand(&self, hand: &str) -> Hub {
+    pub fn for_hand(&self, hand: Hand) -> Hub {
         Hub {
             inner: Arc::clone(&self.inner),
-            hand: Hand::parse(hand),
+            hand: Some(hand),
         }
     }
 

@@ -264,7 +264,7 @@ pub fn serve(
 pub fn serve_hands(
     config: ServeConfig,
     hub: Hub,
-    hands: Vec<(String, Arc<dyn Control>)>,
+    hands: Vec<(exoglove_schema::Hand, Arc<dyn Control>)>,
     commands: Arc<dyn Commands>,
 ) -> Result<ServerHandle, ServerError> {
     assert!(!hands.is_empty(), "serve_hands: no hands to serve");

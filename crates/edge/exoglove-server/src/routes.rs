@@ -14,6 +14,7 @@ use axum::http::{HeaderMap, StatusCode, header};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
+use exoglove_schema::Hand;
 use futures_util::{SinkExt, StreamExt};
 use serde::Deserialize;
 use serde_json::json;
@@ -49,7 +50,7 @@ pub(crate) struct AppState {
 pub(crate) enum Controls {
     One(Arc<dyn Control>),
     Hands {
-        hands: Vec<(String, Arc<dyn Control>)>,
+        hands: Vec<(Hand, Arc<dyn Control>)>,
         commands: Arc<dyn Commands>,
     },
 }
@@ -81,7 +82,7 @@ impl Controls {
                     )),
                     Some(h) => hands
                         .iter()
-                        .find(|(n, _)| n == h)
+                        .find(|(n, _)| Hand::parse(h) == Some(*n))
                         .map(|(_, c)| Arc::clone(c))
                         .ok_or_else(|| {
                             error(
@@ -110,7 +111,7 @@ impl Controls {
     fn hands(&self) -> Vec<String> {
         match self {
             Controls::One(_) => Vec::new(),
-            Controls::Hands { hands, .. } => hands.iter().map(|(n, _)| n.clone()).collect(),
+            Controls::Hands { hands, .. } => hands.iter().map(|(n, _)| n.to_string()).collect(),
         }
     }
 
@@ -493,7 +494,10 @@ async fn force_pause(
 /// refused only because it names no glove.
 async fn stop(State(app): State<AppState>, Query(hand): Query<HandQuery>) -> Response {
     let all: Vec<(String, Arc<dyn Control>)> = match (&*app.controls, &hand.hand) {
-        (Controls::Hands { hands, .. }, None) => hands.clone(),
+        (Controls::Hands { hands, .. }, None) => hands
+            .iter()
+            .map(|(h, c)| (h.to_string(), Arc::clone(c)))
+            .collect(),
         _ => match app.controls.pick("stop", &hand) {
             Ok(c) => vec![(String::new(), c)],
             Err(r) => return r,

@@ -116,14 +116,14 @@ fn status() -> StatusMsg {
 fn start() -> (ServerHandle, Hub, Arc<Mutex<Vec<String>>>) {
     let calls = Arc::new(Mutex::new(Vec::new()));
     let hub = Hub::new();
-    let hands: Vec<(String, Arc<dyn Control>)> = ["left", "right"]
+    let hands: Vec<(exoglove_core::Hand, Arc<dyn Control>)> = ["left", "right"]
         .into_iter()
         .map(|name| {
             let c: Arc<dyn Control> = Arc::new(Hand {
                 name,
                 calls: Arc::clone(&calls),
             });
-            (name.to_owned(), c)
+            (exoglove_core::Hand::parse(name).unwrap(), c)
         })
         .collect();
     let config = ServeConfig::new("127.0.0.1:0".parse().unwrap(), token(), "a b").run_dir(None);
@@ -135,6 +135,7 @@ fn start() -> (ServerHandle, Hub, Arc<Mutex<Vec<String>>>) {
     )
     .unwrap();
     for h in ["left", "right"] {
+        let h = exoglove_core::Hand::parse(h).unwrap();
         hub.for_hand(h).set_hello(hello());
         hub.for_hand(h).set_status(status());
     }
@@ -290,7 +291,7 @@ fn one_stream_carries_both_hands_each_message_naming_its_hand() {
             forces_n: vec![],
             force: None,
         };
-        hub.for_hand(h)
+        hub.for_hand(exoglove_core::Hand::parse(h).unwrap())
             .publish_str(&exoglove_publish::message::sample_json(&s));
     }
     for (h, seq) in [("left", 7), ("right", 8)] {
