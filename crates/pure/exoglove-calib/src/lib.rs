@@ -72,6 +72,7 @@ pub mod fit;
 mod ga;
 mod lp;
 pub mod map;
+mod method;
 pub mod plausibility;
 pub mod problem;
 pub mod report;
