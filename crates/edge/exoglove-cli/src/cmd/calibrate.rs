@@ -1,22 +1,23 @@
 //! `exoglove calibrate FILE`: four-posture calibration of every joint in a
-//! TOML file (`exoglove_calib::file` parses it; see the README), with the
-//! identifiability report, optimality certificate and, for complete fingers,
-//! phalanx lengths.
+//! TOML file (`exoglove_calib::file` parses and calibrates it into its report;
+//! see the README), with the identifiability report, optimality certificate
+//! and, for complete fingers, phalanx lengths. This module turns the
+//! arguments into the run and renders the report (the table, or `--json`).
 //!
 //! Everything is computed before anything is printed: an error in any joint
 //! leaves stdout empty (exit status 2).
 
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
-use exoglove_calib::file::parse_calibration_file;
-use exoglove_calib::finger::Phalanges;
-use exoglove_calib::{GaOptions, JointCalibration, MapOptions, Method, Objective, Options};
-use exoglove_core::{Angle, Finger};
-use serde::Serialize;
-use std::collections::BTreeMap;
+use exoglove_calib::file::{
+    FileReport, FileRun, PriorReport, Stopwatch, calibrate_file, parse_calibration_file,
+};
+use exoglove_calib::{GaOptions, MapOptions, Method, Objective, Options};
+use exoglove_core::Angle;
 use std::path::PathBuf;
+use std::time::Instant;
 
-use crate::cmd::calibrate_all::calibrate_all;
+use crate::accuracy::ExpectedOut;
 use crate::out;
 
 /// Calibration method.
@@ -136,116 +137,6 @@ pub struct CalibrateArgs {
     pub threads: Option<usize>,
 }
 
-#[derive(Debug, Serialize)]
-struct PostureOut {
-    theta_deg: f64,
-    alpha_deg: f64,
-    samples_used: usize,
-    samples_rejected: usize,
-    spread_deg: f64,
-}
-
-#[derive(Debug, Serialize)]
-struct CertificateOut {
-    kind: &'static str,
-    lower_bound_deg: f64,
-    certified_gap_deg: f64,
-    closed: bool,
-    boxes: usize,
-}
-
-#[derive(Debug, Serialize)]
-struct GaOut {
-    seed: u64,
-    generations: usize,
-    evaluations: usize,
-}
-
-#[derive(Debug, Serialize)]
-struct MarginsOut {
-    eq7_mm: f64,
-    eq8_mm: f64,
-    eq9_mm: f64,
-    eq10_mm: f64,
-}
-
-#[derive(Debug, Serialize)]
-struct JointOut {
-    name: String,
-    method: &'static str,
-    objective: &'static str,
-    l1_mm: f64,
-    h_mm: [f64; 4],
-    r1_mm: f64,
-    r2_mm: f64,
-    phi_deg: f64,
-    e_max_deg: f64,
-    e_rms_deg: f64,
-    residuals_deg: Vec<f64>,
-    h_range_mm: [[f64; 2]; 4],
-    constraints_satisfied: bool,
-    constraint_margins_mm: MarginsOut,
-    postures: Vec<PostureOut>,
-    certificate: Option<CertificateOut>,
-    ga: Option<GaOut>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    phalanx_mm: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    phalanx_range_mm: Option<[f64; 2]>,
-    /// With --expected-error.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    expected_error: Option<crate::accuracy::ExpectedOut>,
-    solve_time_us: u64,
-}
-
-#[derive(Debug, Serialize)]
-struct FingerOut {
-    finger: String,
-    phalanx_mm: BTreeMap<&'static str, f64>,
-    phalanx_range_mm: BTreeMap<&'static str, [f64; 2]>,
-}
-
-#[derive(Debug, Serialize)]
-struct Output {
-    method: &'static str,
-    objective: &'static str,
-    /// With `map`: the noise model the prior weighs with.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    prior: Option<PriorOut>,
-    seed: u64,
-    joints: Vec<JointOut>,
-    fingers: Vec<FingerOut>,
-    /// Joints whose E_max is implausible for block postures (absent when
-    /// none is, so the outputs of good data are unchanged).
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    warnings: Vec<WarningOut>,
-}
-
-/// An implausible joint ([`exoglove_calib::plausibility`]).
-#[derive(Debug, Serialize)]
-struct WarningOut {
-    joint: String,
-    e_max_deg: f64,
-    threshold_deg: f64,
-    message: String,
-}
-
-#[derive(Debug, Serialize)]
-struct PriorOut {
-    placement_sd_deg: f64,
-    sensor_sd_deg: f64,
-    ruler_sd_mm: f64,
-}
-
-fn method_name(m: MethodArg) -> &'static str {
-    match m {
-        MethodArg::Optimal => "optimal",
-        MethodArg::Ga => "ga",
-        MethodArg::TwoPosture => "two-posture",
-        MethodArg::Map => "map",
-    }
-}
-
 /// Runs `exoglove calibrate`.
 pub fn run(args: &CalibrateArgs) -> Result<()> {
     if let (Some(device), Some(user)) = (&args.device, &args.user) {
@@ -276,7 +167,8 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
         None => std::thread::available_parallelism().map_or(1, usize::from),
     };
     // A large file's joint tables are decoded on the same number of threads.
-    let parsed = crate::cmd::common::pool(Some(threads))?
+    let pool = crate::cmd::common::pool(Some(threads))?;
+    let parsed = pool
         .install(|| parse_calibration_file(&text))
         .with_context(|| file.display().to_string())?;
     let objective = match args.objective {
@@ -308,96 +200,62 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
         MethodArg::Map => Method::Map(noise(args)),
     };
 
-    let solved = calibrate_all(&parsed.joints, &method, &options, threads)?;
-    let mut calibrated: Vec<JointCalibration> = Vec::with_capacity(solved.len());
-    let mut solve_us: Vec<u64> = Vec::with_capacity(solved.len());
-    // The problems as solved (chained bounds included), for --expected-error.
-    let mut problems = Vec::with_capacity(solved.len());
-    for s in solved {
-        calibrated.push(s.calibration);
-        solve_us.push(s.solve_us);
-        problems.push(s.problem);
-    }
-
-    let fingers = parsed.complete_fingers(&calibrated)?;
-    let mut joints: Vec<JointOut> = calibrated
-        .iter()
-        .zip(&solve_us)
-        .map(|(c, us)| joint_out(c, *us))
-        .collect();
-    for (j, fj) in joints.iter_mut().zip(&parsed.joints) {
-        let Some(hand) = fj.hand else { continue };
-        if let Some((_, ph)) = fingers.iter().find(|(f, _)| *f == hand.finger)
-            && let Some(l) = ph.of(hand.kind)
-        {
-            j.phalanx_mm = Some(l.value_mm);
-            j.phalanx_range_mm = Some([l.range_mm.0, l.range_mm.1]);
-        }
-    }
+    let run = FileRun {
+        method,
+        options,
+        seed: args.seed,
+        prior: PriorReport {
+            placement_sd_deg: args.placement_sd_deg,
+            sensor_sd_deg: args.sensor_sd_deg,
+            ruler_sd_mm: args.ruler_sd_mm,
+        },
+    };
+    // The joints are calibrated on the same threads.
+    let mut report: FileReport<ExpectedOut> =
+        pool.install(|| calibrate_file(&parsed, &run, &WallClock))?;
     if args.expected_error {
         let noise = noise(args);
-        for ((j, cal), problem) in joints.iter_mut().zip(&calibrated).zip(&problems) {
+        for j in &mut report.joints {
             let e = exoglove_eval::expected_error(
-                cal,
-                problem,
-                &method,
+                &j.calibration,
+                &j.problem,
+                &run.method,
                 objective,
                 &noise,
                 args.expected_error_trials,
                 args.seed,
             )
-            .with_context(|| format!("{}: --expected-error", cal.name))?;
-            j.expected_error = Some(crate::accuracy::ExpectedOut::stated(
+            .with_context(|| format!("{}: --expected-error", j.name))?;
+            j.expected_error = Some(ExpectedOut::stated(
                 &e,
                 args.placement_sd_deg,
                 args.sensor_sd_deg,
             ));
         }
     }
-    let warnings = implausible(&calibrated);
-    let map = args.method == MethodArg::Map;
-    let output = Output {
-        method: method_name(args.method),
-        // Map minimises the posterior: squared theta errors and squared
-        // ruler deviations, each over its variance.
-        objective: if map {
-            "lsq + ruler prior"
-        } else {
-            objective.name()
-        },
-        prior: map.then_some(PriorOut {
-            placement_sd_deg: args.placement_sd_deg,
-            sensor_sd_deg: args.sensor_sd_deg,
-            ruler_sd_mm: args.ruler_sd_mm,
-        }),
-        seed: args.seed,
-        joints,
-        fingers: fingers.iter().map(|(f, ph)| finger_out(*f, ph)).collect(),
-        warnings,
-    };
-    for w in &output.warnings {
+    // The joints whose E_max is implausible for block postures, with the
+    // likely cause (in `--json` also as `warnings`).
+    for w in &report.warnings {
         eprintln!("warning: {}", w.message);
     }
     if args.json {
-        out::json(&output)
+        out::json(&report)
     } else {
-        out::line(&human(&output, args))
+        out::line(&human(&report, args))
     }
 }
 
-/// The joints whose E_max is implausible for block postures, with the
-/// likely cause (printed on stderr; in `--json` also as `warnings`).
-fn implausible(calibrated: &[JointCalibration]) -> Vec<WarningOut> {
-    calibrated
-        .iter()
-        .filter_map(exoglove_calib::plausibility::check)
-        .map(|w| WarningOut {
-            joint: w.joint.clone(),
-            e_max_deg: w.e_max.deg(),
-            threshold_deg: exoglove_calib::plausibility::IMPLAUSIBLE_E_MAX_DEG,
-            message: w.message(),
-        })
-        .collect()
+/// The wall time of each joint's solve (`solve_time_us`).
+struct WallClock;
+
+impl Stopwatch for WallClock {
+    type Started = Instant;
+    fn start(&self) -> Instant {
+        Instant::now()
+    }
+    fn elapsed_us(&self, started: Instant) -> Option<u64> {
+        Some(u64::try_from(started.elapsed().as_micros()).unwrap_or(u64::MAX))
+    }
 }
 
 /// The noise of `--placement-sd-deg`, `--sensor-sd-deg` and `--ruler-sd-mm`.
@@ -409,74 +267,7 @@ fn noise(args: &CalibrateArgs) -> MapOptions {
     }
 }
 
-fn joint_out(c: &JointCalibration, us: u64) -> JointOut {
-    let id = c.identifiable;
-    let m = c.constraints;
-    JointOut {
-        name: c.name.clone(),
-        method: c.method,
-        objective: c.objective.name(),
-        l1_mm: c.geometry.l1_mm,
-        h_mm: c.geometry.h_mm,
-        r1_mm: id.r1_mm,
-        r2_mm: id.r2_mm,
-        phi_deg: id.phi.deg(),
-        e_max_deg: c.e_max.deg(),
-        e_rms_deg: c.e_rms.deg(),
-        residuals_deg: c.residuals.iter().map(|r| r.deg()).collect(),
-        h_range_mm: c.h_range_mm.map(|(a, b)| [a, b]),
-        constraints_satisfied: m.all_hold(),
-        constraint_margins_mm: MarginsOut {
-            eq7_mm: m.eq7_margin_mm,
-            eq8_mm: m.eq8_margin_mm,
-            eq9_mm: m.eq9_margin_mm,
-            eq10_mm: m.eq10_margin_mm,
-        },
-        postures: c
-            .postures
-            .iter()
-            .map(|p| PostureOut {
-                theta_deg: p.theta.deg(),
-                alpha_deg: p.alpha.deg(),
-                samples_used: p.samples_used,
-                samples_rejected: p.samples_rejected,
-                spread_deg: p.spread.deg(),
-            })
-            .collect(),
-        certificate: c.certificate.map(|k| CertificateOut {
-            kind: k.kind.name(),
-            lower_bound_deg: k.lower_bound.deg(),
-            certified_gap_deg: k.gap.deg(),
-            closed: k.closed,
-            boxes: k.boxes,
-        }),
-        ga: c.ga.map(|g| GaOut {
-            seed: g.seed,
-            generations: g.generations,
-            evaluations: g.evaluations,
-        }),
-        phalanx_mm: None,
-        phalanx_range_mm: None,
-        expected_error: None,
-        solve_time_us: us,
-    }
-}
-
-fn finger_out(f: Finger, ph: &Phalanges) -> FingerOut {
-    let mut v = BTreeMap::new();
-    let mut r = BTreeMap::new();
-    for (kind, l) in ph.by_kind() {
-        v.insert(kind.as_str(), l.value_mm);
-        r.insert(kind.as_str(), [l.range_mm.0, l.range_mm.1]);
-    }
-    FingerOut {
-        finger: f.as_str().to_owned(),
-        phalanx_mm: v,
-        phalanx_range_mm: r,
-    }
-}
-
-fn human(o: &Output, args: &CalibrateArgs) -> String {
+fn human(o: &FileReport<ExpectedOut>, args: &CalibrateArgs) -> String {
     use std::fmt::Write;
     let mut s = String::new();
     let _ = write!(
@@ -582,11 +373,15 @@ fn human(o: &Output, args: &CalibrateArgs) -> String {
             );
         }
         let m = &j.constraint_margins_mm;
-        let _ = writeln!(
+        let _ = write!(
             s,
-            "  bounds, relations, Eqs 7-10 hold (margins mm: Eq7 {:.3}, Eq8 {:.3}, Eq9 {:.3}, Eq10 {:.3}); {} us",
-            m.eq7_mm, m.eq8_mm, m.eq9_mm, m.eq10_mm, j.solve_time_us
+            "  bounds, relations, Eqs 7-10 hold (margins mm: Eq7 {:.3}, Eq8 {:.3}, Eq9 {:.3}, Eq10 {:.3})",
+            m.eq7_mm, m.eq8_mm, m.eq9_mm, m.eq10_mm
         );
+        if let Some(us) = j.solve_time_us {
+            let _ = write!(s, "; {us} us");
+        }
+        s.push('\n');
         if let Some(e) = &j.expected_error {
             let _ = writeln!(s, "  {}", e.describe());
         }

@@ -2,7 +2,6 @@
 //! parsed) and a `run` that builds the real objects from it.
 
 pub mod calibrate;
-pub mod calibrate_all;
 pub mod calibrate_live;
 pub mod common;
 pub mod demo;

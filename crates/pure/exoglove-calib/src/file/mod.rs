@@ -55,6 +55,15 @@
 //! # Ok::<(), exoglove_calib::CalibError>(())
 //! ```
 
+mod calibrate;
+mod report;
+
+pub use calibrate::{FileRun, Stopwatch, Untimed, calibrate_file};
+pub use report::{
+    CertificateReport, FileReport, FingerReport, GaReport, JointReport, MarginsReport,
+    PostureReport, PriorReport, WarningReport,
+};
+
 use crate::error::CalibError;
 use crate::finger::{chain_bounds, dip_posture};
 use crate::problem::{Bounds, HParam, JointProblem, Posture, Relation};
