@@ -1,16 +1,15 @@
 //! `calibrate_toml`: `exoglove calibrate FILE --json` as a function, on the
-//! text of a calibration file, through the parser the CLI uses
-//! (`exoglove_calib::file`).
+//! text of a calibration file, through the parser and the whole-file
+//! calibration the CLI uses (`exoglove_calib::file`): this module only turns
+//! the keyword arguments into the run.
 
 use crate::value_error;
-use exoglove_calib::file::parse_calibration_file;
-use exoglove_calib::finger::Phalanges;
-use exoglove_calib::{
-    GaOptions, JointCalibration, MapOptions, Method, Objective, Options, calibrate_joint,
+use exoglove_calib::file::{
+    FileReport, FileRun, PriorReport, Untimed, calibrate_file, parse_calibration_file,
 };
-use exoglove_core::{Angle, Finger};
+use exoglove_calib::{GaOptions, MapOptions, Method, Objective, Options};
+use exoglove_core::Angle;
 use pyo3::prelude::*;
-use serde_json::{Value, json};
 
 /// The options of `exoglove calibrate`, with its defaults.
 #[derive(Debug, Clone)]
@@ -29,8 +28,9 @@ struct Settings {
 }
 
 /// Calibrates every joint of a calibration file's text; returns the CLI's
-/// `--json` document (`method`, `objective`, `seed`, `joints`, `fingers`,
-/// `warnings`) as a JSON string. `source` names the file in messages (as
+/// `--json` document ([`FileReport`]: `method`, `objective`, `prior` with
+/// `map`, `seed`, `joints`, `fingers`, `warnings` when there are any),
+/// without the solve times, as a JSON string. `source` names the file in messages (as
 /// the CLI prefixes parse errors with the path); every error is a
 /// `ValueError`.
 #[pyfunction]
@@ -123,109 +123,18 @@ fn run(text: &str, source: &str, s: &Settings) -> Result<String, String> {
         max_boxes: s.max_boxes.max(1),
         ..Options::default()
     };
-    let mut calibrated: Vec<JointCalibration> = Vec::with_capacity(parsed.joints.len());
-    for joint in &parsed.joints {
-        let problem = joint
-            .chained_problem(&calibrated)
-            .map_err(|e| e.to_string())?;
-        let cal = calibrate_joint(&problem, &method, &options).map_err(|e| e.to_string())?;
-        calibrated.push(cal);
-    }
-    let fingers = parsed
-        .complete_fingers(&calibrated)
-        .map_err(|e| e.to_string())?;
-    let mut joints: Vec<Value> = calibrated.iter().map(joint_json).collect();
-    for (j, fj) in joints.iter_mut().zip(&parsed.joints) {
-        let Some(hand) = fj.hand else { continue };
-        if let Some((_, ph)) = fingers.iter().find(|(f, _)| *f == hand.finger)
-            && let Some(l) = ph.of(hand.kind)
-        {
-            j["phalanx_mm"] = json!(l.value_mm);
-            j["phalanx_range_mm"] = json!([l.range_mm.0, l.range_mm.1]);
-        }
-    }
-    let warnings: Vec<Value> = calibrated
-        .iter()
-        .filter_map(exoglove_calib::plausibility::check)
-        .map(|w| {
-            json!({
-                "joint": w.joint,
-                "e_max_deg": w.e_max.deg(),
-                "threshold_deg": exoglove_calib::plausibility::IMPLAUSIBLE_E_MAX_DEG,
-                "message": w.message(),
-            })
-        })
-        .collect();
-    let map = s.method == "map";
-    let out = json!({
-        "method": s.method,
-        "objective": if map { "lsq + ruler prior" } else { objective.name() },
-        "seed": s.seed,
-        "joints": joints,
-        "fingers": fingers.iter().map(|(f, ph)| finger_json(*f, ph)).collect::<Vec<_>>(),
-        "warnings": warnings,
-    });
-    Ok(out.to_string())
-}
-
-fn joint_json(c: &JointCalibration) -> Value {
-    let id = c.identifiable;
-    let m = c.constraints;
-    json!({
-        "name": c.name,
-        "method": c.method,
-        "objective": c.objective.name(),
-        "l1_mm": c.geometry.l1_mm,
-        "h_mm": c.geometry.h_mm,
-        "r1_mm": id.r1_mm,
-        "r2_mm": id.r2_mm,
-        "phi_deg": id.phi.deg(),
-        "e_max_deg": c.e_max.deg(),
-        "e_rms_deg": c.e_rms.deg(),
-        "residuals_deg": c.residuals.iter().map(|r| r.deg()).collect::<Vec<_>>(),
-        "h_range_mm": c.h_range_mm.map(|(a, b)| [a, b]),
-        "constraints_satisfied": m.all_hold(),
-        "constraint_margins_mm": {
-            "eq7_mm": m.eq7_margin_mm,
-            "eq8_mm": m.eq8_margin_mm,
-            "eq9_mm": m.eq9_margin_mm,
-            "eq10_mm": m.eq10_margin_mm,
+    let run = FileRun {
+        method,
+        options,
+        seed: s.seed,
+        prior: PriorReport {
+            placement_sd_deg: s.placement_sd_deg,
+            sensor_sd_deg: s.sensor_sd_deg,
+            ruler_sd_mm: s.ruler_sd_mm,
         },
-        "postures": c.postures.iter().map(|p| json!({
-            "theta_deg": p.theta.deg(),
-            "alpha_deg": p.alpha.deg(),
-            "samples_used": p.samples_used,
-            "samples_rejected": p.samples_rejected,
-            "spread_deg": p.spread.deg(),
-        })).collect::<Vec<_>>(),
-        "certificate": c.certificate.map(|k| json!({
-            "kind": k.kind.name(),
-            "lower_bound_deg": k.lower_bound.deg(),
-            "certified_gap_deg": k.gap.deg(),
-            "closed": k.closed,
-            "boxes": k.boxes,
-        })),
-        "ga": c.ga.map(|g| json!({
-            "seed": g.seed,
-            "generations": g.generations,
-            "evaluations": g.evaluations,
-        })),
-        "phalanx_mm": null,
-        "phalanx_range_mm": null,
-    })
-}
-
-fn finger_json(f: Finger, ph: &Phalanges) -> Value {
-    let mut v = serde_json::Map::new();
-    let mut r = serde_json::Map::new();
-    for (kind, l) in ph.by_kind() {
-        v.insert(kind.as_str().to_owned(), json!(l.value_mm));
-        r.insert(
-            kind.as_str().to_owned(),
-            json!([l.range_mm.0, l.range_mm.1]),
-        );
-    }
-    json!({ "finger": f.as_str(), "phalanx_mm": v, "phalanx_range_mm": r })
+    };
+    let report: FileReport = calibrate_file(&parsed, &run, &Untimed).map_err(|e| e.to_string())?;
+    serde_json::to_string(&report).map_err(|e| e.to_string())
 }
 
 /// The TOML text of a calibration file given as the JSON of a Python dict

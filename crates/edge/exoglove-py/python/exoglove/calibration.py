@@ -154,5 +154,5 @@ def calibrate(
         seed=out["seed"],
         joints=[_joint(j) for j in out["joints"]],
         fingers={f["finger"]: {"phalanx_mm": f["phalanx_mm"], "phalanx_range_mm": f["phalanx_range_mm"]} for f in out["fingers"]},
-        warnings=list(out["warnings"]),
+        warnings=list(out.get("warnings", [])),
     )
