@@ -2,6 +2,11 @@
 //! `exoglove calibrate FILE --json` prints, byte for byte, the same for any
 //! number of threads, with the first error in file order.
 
+#![allow(
+    clippy::float_cmp,
+    reason = "the same computation must give the same bits: the report is compared byte for byte"
+)]
+
 use exoglove_calib::file::{
     CalibrationFile, FileReport, FileRun, PriorReport, Stopwatch, Untimed, calibrate_file,
 };
