@@ -69,6 +69,32 @@ impl Stopwatch for Untimed {
 /// With the `parallel` feature the joints are solved on the current rayon
 /// pool; the report (but for the times) is the same for any number of
 /// threads. Errors name the joint: the first failing joint in file order.
+///
+/// ```
+/// use exoglove_calib::file::{FileReport, FileRun, PriorReport, Untimed, calibrate_file, parse_calibration_file};
+/// use exoglove_calib::{MapOptions, Method, Options};
+///
+/// let text = r#"
+/// [[joint]]
+/// name = "index.pip"
+/// l1_mm = 30.0
+/// relations = ["h1 < h3", "h2 < h4"]
+/// bounds_mm = { h1 = [20.0, 30.0], h2 = [5.0, 12.0], h3 = [20.0, 30.0], h4 = [7.0, 15.0] }
+/// posture = [ { theta_deg = 0.0, alpha_deg = [34.43] }, { theta_deg = 30.0, alpha_deg = [58.34] },
+///             { theta_deg = 60.0, alpha_deg = [81.04] }, { theta_deg = 90.0, alpha_deg = [100.01] } ]
+/// "#;
+/// let run = FileRun {
+///     method: Method::Optimal,
+///     options: Options::default(),
+///     seed: 2008,
+///     prior: PriorReport::from(&MapOptions::REFERENCE), // reported with `map` only
+/// };
+/// let report: FileReport = calibrate_file(&parse_calibration_file(text)?, &run, &Untimed)?;
+/// assert_eq!((report.method, report.objective), ("optimal", "minimax"));
+/// assert!((report.joints[0].e_max_deg - 0.1192).abs() < 1e-4); // the paper's index PIP
+/// assert!(report.joints[0].solve_time_us.is_none()); // no stopwatch, no time
+/// # Ok::<(), exoglove_calib::CalibError>(())
+/// ```
 pub fn calibrate_file<X, S: Stopwatch>(
     file: &CalibrationFile,
     run: &FileRun,

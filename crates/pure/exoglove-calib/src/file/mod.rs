@@ -1,7 +1,8 @@
 //! The calibration file (TOML): its text decoded into typed joint problems,
 //! every structural check made, every error naming the joint and the field.
 //! Degrees are converted to [`Angle`] here; reading the file from disk is the
-//! caller's.
+//! caller's. [`calibrate_file`] calibrates every joint of a decoded file into
+//! its [`FileReport`] (the document of `exoglove calibrate FILE --json`).
 //!
 //! ```toml
 //! [phalanx]                 # optional
