@@ -1,7 +1,8 @@
 //! The calibration file (TOML): its text decoded into typed joint problems,
 //! every structural check made, every error naming the joint and the field.
 //! Degrees are converted to [`Angle`] here; reading the file from disk is the
-//! caller's.
+//! caller's. [`calibrate_file`] calibrates every joint of a decoded file into
+//! its [`FileReport`] (the document of `exoglove calibrate FILE --json`).
 //!
 //! ```toml
 //! [phalanx]                 # optional
@@ -54,6 +55,15 @@
 //! assert!(e.to_string().starts_with("joint[0] (Index.PIP): name \"Index.PIP\" is not a joint of the hand"));
 //! # Ok::<(), exoglove_calib::CalibError>(())
 //! ```
+
+mod calibrate;
+mod report;
+
+pub use calibrate::{FileRun, Stopwatch, Untimed, calibrate_file};
+pub use report::{
+    CertificateReport, FileReport, FingerReport, GaReport, JointReport, MarginsReport,
+    PostureReport, PriorReport, WarningReport,
+};
 
 use crate::error::CalibError;
 use crate::finger::{chain_bounds, dip_posture};
