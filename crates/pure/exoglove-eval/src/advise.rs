@@ -47,6 +47,16 @@ pub enum AdviceEstimator {
     RulerMap,
 }
 
+impl AdviceEstimator {
+    /// Its estimator's name in a method id (`lsq@...`, `map@...`).
+    pub fn id(self) -> &'static str {
+        match self {
+            AdviceEstimator::LeastSquares => "lsq",
+            AdviceEstimator::RulerMap => "map",
+        }
+    }
+}
+
 /// What to search.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AdviceSpec {

@@ -28,6 +28,8 @@
 //! * [`mod@reference`]: the reference figures (an independent cross-check,
 //!   `crates/pure/exoglove-eval/cross-check/reference_mc.py`), and how our order of
 //!   the methods compares with theirs.
+//! * [`report`]: the documents of a comparison and of an advice (what
+//!   `exoglove evaluate --json` prints), built from the results.
 //! * [`uncertainty`]: bootstrap intervals of the medians and paired
 //!   comparisons; the ranking says which neighbours the data cannot order.
 //!
@@ -61,6 +63,7 @@ pub use exoglove_calib::map;
 pub mod method;
 pub mod montecarlo;
 pub mod reference;
+pub mod report;
 pub mod setting;
 pub mod simulate;
 pub mod stats;

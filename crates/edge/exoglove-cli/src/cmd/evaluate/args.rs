@@ -6,6 +6,7 @@ use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 use exoglove_core::{Angle, Geometry};
 use exoglove_eval::advise::{AdviceEstimator, AdviceSpec};
+use exoglove_eval::report::AdviceAsGiven;
 use exoglove_eval::{BoundsRule, MethodSpec, NoiseModel, Setting, Truth};
 use std::path::PathBuf;
 
@@ -187,8 +188,9 @@ impl EvaluateArgs {
         Ok(out)
     }
 
-    /// The search of `--advise-postures`.
-    pub fn advice(&self) -> Result<AdviceInput> {
+    /// The search of `--advise-postures`, and its block range and gap as
+    /// given.
+    pub fn advice(&self) -> Result<(AdviceSpec, AdviceAsGiven)> {
         let (from, to) = range("--block-range-deg", &self.block_range_deg)?;
         let spec = AdviceSpec {
             sizes: self.sizes.clone(),
@@ -202,23 +204,13 @@ impl EvaluateArgs {
             keep: self.keep,
             ..AdviceSpec::new(self.trials)
         };
-        Ok(AdviceInput {
-            spec,
+        let given = AdviceAsGiven {
             block_from_deg: from,
             block_to_deg: to,
-        })
+            min_gap_deg: self.min_gap_deg,
+        };
+        Ok((spec, given))
     }
-}
-
-/// The advice's search, with the block range as the user gave it (deg, for
-/// the output).
-pub struct AdviceInput {
-    /// What to search.
-    pub spec: AdviceSpec,
-    /// Lowest allowed block, deg, as given.
-    pub block_from_deg: f64,
-    /// Highest allowed block, deg, as given.
-    pub block_to_deg: f64,
 }
 
 /// A setting drawing a true hand per trial from `--truth-ranges`.

@@ -4,12 +4,12 @@
 
 use anyhow::{Context, Result};
 use exoglove_eval::method::blocks_text;
+use exoglove_eval::report::WrittenFiles;
 use exoglove_eval::{
     Evaluation, MethodSpec, MethodSummary, Outcome, Plan, TrialOutcome, reference,
 };
 use std::path::Path;
 
-use super::json::{FilesOut, fin};
 use super::plots;
 use crate::cmd::common::OutDir;
 
@@ -51,14 +51,14 @@ const SUMMARY_HEADER: [&str; 16] = [
 ];
 
 /// Writes the CSV files and the plots into `dir`.
-pub fn write_files(dir: &Path, plan: &Plan, eval: &Evaluation) -> Result<FilesOut> {
+pub fn write_files(dir: &Path, plan: &Plan, eval: &Evaluation) -> Result<WrittenFiles> {
     let trials_csv = trials_csv(plan, eval)?;
     let summary_csv = summary_csv(plan, eval)?;
     let fig = plots::box_figure(plan, eval);
     let svg = exoglove_plot::render_svg(&fig)?;
     let png = exoglove_plot::render_png(&fig)?;
     let dir = OutDir::create(dir)?;
-    Ok(FilesOut {
+    Ok(WrittenFiles {
         csv: vec![
             dir.write("evaluate-trials.csv", &trials_csv)?,
             dir.write("evaluate-summary.csv", &summary_csv)?,
@@ -107,7 +107,11 @@ fn summary_csv(plan: &Plan, eval: &Evaluation) -> Result<Vec<u8>> {
 }
 
 fn summary_record(plan: &Plan, m: &MethodSpec, s: &MethodSummary) -> [String; 16] {
-    let c = |r: f64| fin(r).map(|d| format!("{d:.6}")).unwrap_or_default();
+    let c = |r: f64| {
+        (r.is_finite())
+            .then(|| format!("{:.6}", r.to_degrees()))
+            .unwrap_or_default()
+    };
     let r = reference::figure(&plan.setting, m);
     [
         m.id.clone(),

@@ -8,8 +8,8 @@
 //! degrees and builds the setting, methods and search; [`run`] runs the
 //! trials on a rayon pool (results do not depend on the thread count: each
 //! trial has its own random streams) with a progress bar on a terminal;
-//! [`json`] and [`advice`] turn the results into typed, printable structs,
-//! rendered as JSON, as text ([`table`]), or as CSV and box plots
+//! the library's `report` turns the results into the documents, rendered
+//! as JSON, as text ([`table`], [`advice`]), or as CSV and box plots
 //! ([`files`], [`plots`]).
 //!
 //! The reference figures the output compares with are those of a reference
@@ -19,11 +19,11 @@
 mod advice;
 mod args;
 mod files;
-mod json;
 mod plots;
 mod table;
 
 use anyhow::Result;
+use exoglove_eval::report::{AdviceReport, EvaluateReport};
 use exoglove_eval::{Plan, Setting, advise};
 use std::io::IsTerminal;
 
@@ -44,36 +44,28 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
     let pb = bar(args.trials as u64, "evaluate");
     let eval = pool.install(|| exoglove_eval::evaluate_parallel(&plan, &|| pb.inc(1)))?;
     pb.finish_and_clear();
-    let files = match &args.out {
-        Some(dir) => Some(files::write_files(dir, &plan, &eval)?),
-        None => None,
-    };
-    let summary = json::EvaluateOut::new(&plan, &eval, files);
+    let mut report = EvaluateReport::new(&plan, &eval);
+    if let Some(dir) = &args.out {
+        report.files = Some(files::write_files(dir, &plan, &eval)?);
+    }
     if args.json {
-        out::json(&summary)
+        out::json(&report)
     } else {
-        out::line(&table::render(&summary))
+        out::line(&table::render(&report))
     }
 }
 
 fn run_advice(args: &EvaluateArgs, setting: &Setting) -> Result<()> {
-    let input = args.advice()?;
+    let (spec, given) = args.advice()?;
     let pool = common::pool(args.threads)?;
     let pb = bar(0, "advise (block sets scored)");
     let found = pool.install(|| {
-        advise::advise(setting, &input.spec, args.seed, &|n| {
+        advise::advise(setting, &spec, args.seed, &|n| {
             pb.set_position(n as u64);
         })
     })?;
     pb.finish_and_clear();
-    let o = advice::AdviceOut::new(
-        setting,
-        &input,
-        &found,
-        args.min_gap_deg,
-        args.seed,
-        args.trials,
-    );
+    let o = AdviceReport::new(setting, &spec, given, &found, args.seed);
     if args.json {
         out::json(&o)
     } else {

@@ -1,24 +1,34 @@
 //! The text output of `exoglove evaluate`: the setting line, the table of
 //! methods with the cross-check's reference figures, the ranking and the
-//! pairs whose order differs from the reference's. Rendered from the typed
-//! results in [`super::json`].
+//! pairs whose order differs from the reference's. Rendered from the
+//! library's report.
 
+use exoglove_core::Angle;
 use exoglove_eval::reference::Verdict;
-
-use super::json::{EvaluateOut, FilesOut, MethodOut, OrderCheckOut, ReferenceOut, SettingOut};
+use exoglove_eval::report::{
+    EvaluateReport, MethodReport, OrderCheckReport, ReferenceReport, SettingReport, WrittenFiles,
+};
 
 /// A figure in deg to three decimals, or `fail` for a failed trial.
-pub fn cell(deg: Option<f64>) -> String {
-    deg.map_or_else(|| "fail".into(), |d| format!("{d:.3}"))
+pub fn cell(a: Angle) -> String {
+    if a.is_finite() {
+        format!("{:.3}", a.deg())
+    } else {
+        "fail".into()
+    }
 }
 
 /// A signed difference in deg to three decimals, or `fail`.
-fn signed_cell(deg: Option<f64>) -> String {
-    deg.map_or_else(|| "fail".into(), |d| format!("{d:+.3}"))
+fn signed_cell(a: Angle) -> String {
+    if a.is_finite() {
+        format!("{:+.3}", a.deg())
+    } else {
+        "fail".into()
+    }
 }
 
 /// One line on the setting: seed, truth, noise, bounds, trials, scored range.
-pub fn describe(o: &SettingOut, trials: usize, seed: u64) -> String {
+pub fn describe(o: &SettingReport, trials: usize, seed: u64) -> String {
     let truth = match (o.l1_mm, o.h_mm) {
         (Some(l1), Some(h)) => format!(
             "{} (l1 {l1} mm, h {} mm)",
@@ -29,8 +39,8 @@ pub fn describe(o: &SettingOut, trials: usize, seed: u64) -> String {
     };
     format!(
         "seed {seed}; truth {truth}; placement sd {} deg, sensor sd {} deg x {} samples, ruler sd {} mm; bounds {}{}; {trials} trials; scored over {}..{} deg every {} deg",
-        o.placement_sd_deg,
-        o.sensor_sd_deg,
+        o.placement_sd.deg(),
+        o.sensor_sd.deg(),
         o.samples,
         o.ruler_sd_mm,
         o.bounds,
@@ -39,14 +49,14 @@ pub fn describe(o: &SettingOut, trials: usize, seed: u64) -> String {
         } else {
             format!(", {}", o.relations.join(", "))
         },
-        o.scored_from_deg,
-        o.scored_to_deg,
-        o.score_step_deg
+        o.scored_from.deg(),
+        o.scored_to.deg(),
+        o.score_step.deg()
     )
 }
 
 /// The whole text output of a comparison of methods.
-pub fn render(o: &EvaluateOut) -> String {
+pub fn render(o: &EvaluateReport) -> String {
     let mut text = describe(&o.setting, o.trials, o.seed);
     text += "\nfull-range theta error of the calibrated theta(alpha), deg (median over trials; CI = 95% bootstrap interval of the median; IQR = quartiles)";
     text += &row(
@@ -73,14 +83,14 @@ fn row(id: &str, cells: [String; 6], vs: &str) -> String {
     format!("\n{id:<22} {rms:>7} {ci:>13} {iqr:>15} {p90:>7} {max:>8} {fail:>6}  {vs}")
 }
 
-fn method_row(m: &MethodOut) -> String {
-    let [lo, hi] = m.rms_median_ci95_deg;
+fn method_row(m: &MethodReport) -> String {
+    let [lo, hi] = m.rms_median_ci95;
     let cells = [
-        cell(m.rms.median_deg),
+        cell(m.rms.median),
         format!("{}..{}", cell(lo), cell(hi)),
-        format!("{}..{}", cell(m.rms.q1_deg), cell(m.rms.q3_deg)),
-        cell(m.rms.p90_deg),
-        cell(m.max.median_deg),
+        format!("{}..{}", cell(m.rms.q1), cell(m.rms.q3)),
+        cell(m.rms.p90),
+        cell(m.max.median),
         m.failures.to_string(),
     ];
     let vs = m.reference.as_ref().map_or_else(|| "-".into(), versus);
@@ -88,7 +98,7 @@ fn method_row(m: &MethodOut) -> String {
 }
 
 /// `4 postures: 0.29 / 0.52; RMS beats it by 5%, max 3% worse`.
-fn versus(r: &ReferenceOut) -> String {
+fn versus(r: &ReferenceReport) -> String {
     let word = |p: Option<f64>| match p {
         Some(p) if p >= 0.0 => format!("beats it by {p:.0}%"),
         Some(p) => format!("{:.0}% worse", -p),
@@ -105,7 +115,7 @@ fn versus(r: &ReferenceOut) -> String {
 }
 
 /// How many reference pairs agree, and each that does not.
-fn reference_order(checks: &[OrderCheckOut]) -> String {
+fn reference_order(checks: &[OrderCheckReport]) -> String {
     if checks.is_empty() {
         return String::new();
     }
@@ -124,16 +134,16 @@ fn reference_order(checks: &[OrderCheckOut]) -> String {
             c.worse_by_reference,
             c.reference_gap_deg,
             c.reference_error_deg,
-            signed_cell(c.ours_difference_deg),
-            signed_cell(c.ours_ci95_deg[0]),
-            signed_cell(c.ours_ci95_deg[1]),
+            signed_cell(c.ours_difference),
+            signed_cell(c.ours_ci95[0]),
+            signed_cell(c.ours_ci95[1]),
             c.verdict.text()
         );
     }
     text
 }
 
-fn files(f: &FilesOut) -> String {
+fn files(f: &WrittenFiles) -> String {
     format!(
         "\nwrote {}\n      {}\n      {}",
         f.csv.join("\n      "),
