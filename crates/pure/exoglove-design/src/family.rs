@@ -8,6 +8,7 @@
 use exoglove_core::Geometry;
 
 use crate::error::DesignError;
+use crate::preset::Preset;
 use crate::sweep::Curve;
 use crate::trend::{Trend, trend};
 
@@ -52,6 +53,26 @@ pub struct CrossFamily {
     /// trend over all of them makes sense).
     pub ordered: bool,
     /// With several l1 and several h sets: the groups; otherwise empty.
+    pub groups: Vec<Group>,
+}
+
+/// The curves of a sweep, named and titled: what a sweep's report
+/// describes, whether from a preset, a [`CrossFamily`] or a caller's list.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Family {
+    /// The sweep's name (the file stem of its outputs).
+    pub name: String,
+    /// The figure's title.
+    pub title: String,
+    /// `(label, geometry)` per curve.
+    pub members: Vec<(String, Geometry)>,
+    /// Whether the curves are ordered by one growing parameter (one trend
+    /// over all of them makes sense).
+    pub ordered: bool,
+    /// The paper's figure, if the family is one.
+    pub preset: Option<Preset>,
+    /// For a sweep over l1 x h: the groups of curves that differ in one
+    /// parameter, each with its own trend.
     pub groups: Vec<Group>,
 }
 

@@ -12,6 +12,8 @@
 //!   parameter: the paper's statements checked angle by angle.
 //! * [`checks`]: Eqs 7-10 as printed (at 0 and 90 deg) and along theta.
 //! * [`optimize`]: the Pareto front of (min k, min torque per newton, size).
+//! * [`report`]: the documents of a sweep and of a search (what
+//!   `exoglove design --json` prints), built from the results.
 //!
 //! **This crate does no I/O, reads no clock, and uses only randomness the
 //! caller seeded** (the search takes `&mut impl rand::Rng`).
@@ -35,6 +37,7 @@ pub mod grid;
 pub mod linkage;
 pub mod optimize;
 pub mod preset;
+pub mod report;
 pub mod sweep;
 pub mod trend;
 

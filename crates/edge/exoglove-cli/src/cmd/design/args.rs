@@ -5,8 +5,9 @@
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use exoglove_core::{Angle, Geometry};
-use exoglove_design::family::{self, Group};
+use exoglove_design::family::{self, Family};
 use exoglove_design::optimize::SearchSpec;
+use exoglove_design::report::FlexionAsGiven;
 use exoglove_design::{ParamRange, Preset, ThetaGrid};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -45,6 +46,15 @@ impl FlexionArgs {
             Angle::from_deg(self.theta_to_deg),
             Angle::from_deg(step_deg),
         )?)
+    }
+
+    /// The range with `step_deg`, as given (for the report).
+    pub fn as_given(&self, step_deg: f64) -> FlexionAsGiven {
+        FlexionAsGiven {
+            from_deg: self.theta_from_deg,
+            to_deg: self.theta_to_deg,
+            step_deg,
+        }
     }
 }
 
@@ -194,23 +204,6 @@ pub struct OptimizeArgs {
     /// Machine-readable output on stdout (unit-suffixed keys).
     #[arg(long)]
     pub json: bool,
-}
-
-/// The curves of a sweep, named and titled.
-pub struct Family {
-    /// File name stem.
-    pub name: String,
-    /// Figure title.
-    pub title: String,
-    /// `(label, geometry)` per curve.
-    pub members: Vec<(String, Geometry)>,
-    /// Whether the curves are ordered by one growing parameter (trend makes sense).
-    pub ordered: bool,
-    /// The paper's figure, if the family is one.
-    pub preset: Option<Preset>,
-    /// For a sweep over l1 x h: the groups of curves that differ in one
-    /// parameter, each with its own trend.
-    pub groups: Vec<Group>,
 }
 
 /// Most curves one sweep may draw (beyond this the legend is unreadable).

@@ -1,11 +1,11 @@
 //! The files of `exoglove design`: a CSV, the figure as SVG and PNG.
 
 use anyhow::{Context, Result};
+use exoglove_design::report::{DesignReport, WrittenFiles};
 use exoglove_design::{Curve, Front, SweepPoint};
 use std::path::Path;
 
 use super::args::fmt_mm;
-use super::json::{DesignOut, FilesOut};
 use crate::cmd::common::OutDir;
 
 /// Writes `stem.csv`, `stem.svg`, `stem.png` into `dir`.
@@ -14,16 +14,21 @@ pub fn write_outputs(
     stem: &str,
     csv: &[u8],
     figure: &exoglove_plot::Figure,
-) -> Result<FilesOut> {
+) -> Result<WrittenFiles> {
     let svg = exoglove_plot::render_svg(figure)?;
     let png = exoglove_plot::render_png(figure)?;
     let dir = OutDir::create(dir)?;
     let write = |ext: &str, bytes: &[u8]| dir.write(&format!("{stem}.{ext}"), bytes);
-    Ok(FilesOut {
+    Ok(WrittenFiles {
         csv: write("csv", csv)?,
         svg: write("svg", svg.as_bytes())?,
         png: write("png", &png)?,
     })
+}
+
+/// `wrote CSV` and the figures, one per line.
+pub fn wrote(f: &WrittenFiles) -> String {
+    format!("\nwrote {}\n      {}\n      {}", f.csv, f.svg, f.png)
 }
 
 const SWEEP_HEADER: [&str; 15] = [
@@ -107,12 +112,12 @@ pub fn front_csv(front: &Front) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(FRONT_HEADER)?;
     for (i, d) in front.designs.iter().enumerate() {
-        w.write_record(front_record(&DesignOut::new(i + 1, d)))?;
+        w.write_record(front_record(&DesignReport::new(i + 1, d)))?;
     }
     w.into_inner().context("CSV buffer")
 }
 
-fn front_record(r: &DesignOut) -> [String; 13] {
+fn front_record(r: &DesignReport) -> [String; 13] {
     [
         r.rank.to_string(),
         format!("{:.6}", r.l1_mm),
@@ -121,11 +126,11 @@ fn front_record(r: &DesignOut) -> [String; 13] {
         format!("{:.6}", r.h_mm[2]),
         format!("{:.6}", r.h_mm[3]),
         format!("{:.9}", r.min_k),
-        format!("{:.3}", r.theta_at_min_k_deg),
+        format!("{:.3}", r.theta_at_min_k.deg()),
         format!("{:.9}", r.min_torque_per_newton_nmm),
-        format!("{:.3}", r.theta_at_min_torque_deg),
+        format!("{:.3}", r.theta_at_min_torque.deg()),
         format!("{:.6}", r.size_mm),
-        format!("{:.4}", r.alpha_from_deg),
-        format!("{:.4}", r.alpha_to_deg),
+        format!("{:.4}", r.alpha_from.deg()),
+        format!("{:.4}", r.alpha_to.deg()),
     ]
 }

@@ -9,13 +9,11 @@
 //!   flexion range, as a table (or JSON), CSV, SVG and PNG.
 //!
 //! In layers: [`args`] parses and builds the family or the search; the
-//! analysis is `exoglove-design`'s; [`json`] holds the typed results as
-//! printed, rendered as JSON or text ([`sweep`], [`optimize`]) and as files
-//! ([`files`]).
+//! analysis and its reports are `exoglove-design`'s, rendered here as JSON
+//! or text ([`sweep`], [`optimize`]) and as files ([`files`]).
 
 mod args;
 mod files;
-mod json;
 mod optimize;
 mod sweep;
 

@@ -1,14 +1,13 @@
 //! `exoglove design optimize`: run the search, render the front.
 
 use anyhow::Result;
-use exoglove_design::Front;
 use exoglove_design::optimize::{self, Progress};
+use exoglove_design::report::{self, DesignReport, OptimizeReport};
 use rand::SeedableRng;
 use std::time::{Duration, Instant};
 
 use super::args::OptimizeArgs;
-use super::files::{front_csv, write_outputs};
-use super::json::{DesignOut, OptimizeOut, RangeOut};
+use super::files::{front_csv, write_outputs, wrote};
 use crate::out;
 
 /// Shows an indicatif bar on stderr once the search has run for a second
@@ -55,49 +54,17 @@ pub fn run(args: &OptimizeArgs) -> Result<()> {
     let mut bar = LateBar::new();
     let front = optimize::search(&spec, &mut rng, &mut |p| bar.update(p))?;
     bar.bar.finish_and_clear();
-    let shown = shown(&front, args.points);
+    let shown = report::shown(&front, args.points);
     let figure = exoglove_plot::design::front_figure(&title(args), &front, &shown);
     let files = write_outputs(&args.out, "front", &front_csv(&front)?, &figure)?;
-    let summary = OptimizeOut {
-        seed: args.seed,
-        l1_mm: RangeOut::new(&spec.l1_mm),
-        h_mm: spec.h_mm.each_ref().map(RangeOut::new),
-        theta_from_deg: args.flexion.theta_from_deg,
-        theta_to_deg: args.flexion.theta_to_deg,
-        theta_step_deg: args.step_deg,
-        margin_mm: args.margin_mm,
-        evaluated: front.evaluated,
-        feasible: front.feasible,
-        front_size: front.designs.len(),
-        shown: shown
-            .iter()
-            .enumerate()
-            .map(|(i, &j)| DesignOut::new(i + 1, &front.designs[j]))
-            .collect(),
-        files,
-    };
+    let flexion = args.flexion.as_given(args.step_deg);
+    let mut summary = OptimizeReport::new(&spec, flexion, args.seed, &front, &shown);
+    summary.files = Some(files);
     if args.json {
         out::json(&summary)
     } else {
         out::line(&render(args, &summary))
     }
-}
-
-/// Indices of `points` designs spread over the front (all for 0), by size.
-fn shown(front: &Front, points: usize) -> Vec<usize> {
-    let n = if points == 0 {
-        front.designs.len()
-    } else {
-        points
-    };
-    let mut shown = optimize::spread(&front.designs, n);
-    shown.sort_by(|&a, &b| {
-        front.designs[a]
-            .objectives
-            .size_mm
-            .total_cmp(&front.designs[b].objectives.size_mm)
-    });
-    shown
 }
 
 fn title(args: &OptimizeArgs) -> String {
@@ -116,7 +83,7 @@ fn title(args: &OptimizeArgs) -> String {
 }
 
 /// The text summary: the search, the counts, the table of shown designs.
-fn render(args: &OptimizeArgs, s: &OptimizeOut) -> String {
+fn render(args: &OptimizeArgs, s: &OptimizeReport) -> String {
     let mut text = format!(
         "seed {}; l1 {} mm, h1 {} mm, h2 {} mm, h3 {} mm, h4 {} mm; flexion {}..{} deg in {} deg steps; margin {} mm",
         args.seed,
@@ -156,14 +123,11 @@ fn render(args: &OptimizeArgs, s: &OptimizeOut) -> String {
         text += &design_row(d);
     }
     text += "\nmin_tau/F: smallest torque per newton of muscle force over the range, N mm/N; size: 2 l1 + h1 + h2 + h3 + h4";
-    text += &format!(
-        "\nwrote {}\n      {}\n      {}",
-        s.files.csv, s.files.svg, s.files.png
-    );
+    text += &s.files.as_ref().map(wrote).unwrap_or_default();
     text
 }
 
-fn design_row(d: &DesignOut) -> String {
+fn design_row(d: &DesignReport) -> String {
     format!(
         "\n{:>3} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.4} {:>6.1} {:>11.3} {:>6.1} {:>8.2} {:>6.1}..{:<6.1}",
         d.rank,
@@ -173,11 +137,11 @@ fn design_row(d: &DesignOut) -> String {
         d.h_mm[2],
         d.h_mm[3],
         d.min_k,
-        d.theta_at_min_k_deg,
+        d.theta_at_min_k.deg(),
         d.min_torque_per_newton_nmm,
-        d.theta_at_min_torque_deg,
+        d.theta_at_min_torque.deg(),
         d.size_mm,
-        d.alpha_from_deg,
-        d.alpha_to_deg
+        d.alpha_from.deg(),
+        d.alpha_to.deg()
     )
 }
