@@ -76,6 +76,46 @@ pub struct Family {
     pub groups: Vec<Group>,
 }
 
+impl Family {
+    /// One of the paper's figures, named by its id and titled as the paper.
+    pub fn preset(p: Preset) -> Family {
+        Family {
+            name: p.id().to_owned(),
+            title: p.title().to_owned(),
+            members: p.members(),
+            ordered: true,
+            preset: Some(p),
+            groups: Vec::new(),
+        }
+    }
+
+    /// Curves in the order given (one trend over them), named `sweep`.
+    pub fn listed(title: String, members: Vec<(String, Geometry)>) -> Family {
+        Family {
+            name: "sweep".to_owned(),
+            title,
+            members,
+            ordered: true,
+            preset: None,
+            groups: Vec::new(),
+        }
+    }
+}
+
+impl From<CrossFamily> for Family {
+    /// Every l1 with every h set, named `sweep`.
+    fn from(f: CrossFamily) -> Family {
+        Family {
+            name: "sweep".to_owned(),
+            title: f.title,
+            members: f.members,
+            ordered: f.ordered,
+            preset: None,
+            groups: f.groups,
+        }
+    }
+}
+
 /// Shortest round-trip form of a length: 25 rather than 25.0, 22.4364 as given.
 fn mm(v: f64) -> String {
     format!("{v}")

@@ -548,3 +548,245 @@ impl AdviceReport {
             .min_by(|a, b| a.mean_rms.rad().total_cmp(&b.mean_rms.rad()))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(
+        clippy::float_cmp,
+        reason = "the document carries the library's figures bit for bit"
+    )]
+
+    use super::*;
+    use crate::advise::SizeAdvice;
+    use crate::{NoiseModel, evaluate_serial};
+    use serde_json::{Value, json};
+
+    /// The keys of a JSON object, in the order written.
+    struct Keys(Vec<String>);
+
+    impl<'de> serde::Deserialize<'de> for Keys {
+        fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+            struct Visit;
+            impl<'de> serde::de::Visitor<'de> for Visit {
+                type Value = Keys;
+                fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                    f.write_str("an object")
+                }
+                fn visit_map<A: serde::de::MapAccess<'de>>(
+                    self,
+                    mut m: A,
+                ) -> Result<Keys, A::Error> {
+                    let mut keys = Vec::new();
+                    while let Some((k, _)) = m.next_entry::<String, serde::de::IgnoredAny>()? {
+                        keys.push(k);
+                    }
+                    Ok(Keys(keys))
+                }
+            }
+            d.deserialize_map(Visit)
+        }
+    }
+
+    /// The keys of `t`'s document in order (a `Value` would sort them).
+    fn keys<T: Serialize>(t: &T) -> Vec<String> {
+        let text = serde_json::to_string(t).unwrap();
+        serde_json::from_str::<Keys>(&text).unwrap().0
+    }
+
+    fn setting() -> Setting {
+        Setting::paper_pip(NoiseModel::reference(Angle::from_deg(0.5)))
+    }
+
+    #[test]
+    fn quantiles_are_degrees_and_a_failure_is_null() {
+        let s = Summary {
+            median: 0.01,
+            q1: 0.005,
+            q3: 0.02,
+            p10: 0.001,
+            p90: f64::INFINITY,
+            mean: 0.012,
+            worst: 0.03,
+        };
+        let r = SummaryReport::new(&s);
+        let v = serde_json::to_value(&r).unwrap();
+        assert_eq!(
+            keys(&r),
+            [
+                "median_deg",
+                "q1_deg",
+                "q3_deg",
+                "p10_deg",
+                "p90_deg",
+                "mean_of_scored_deg",
+                "worst_scored_deg"
+            ]
+        );
+        assert_eq!(v["median_deg"], json!(0.01f64.to_degrees()));
+        assert_eq!(v["worst_scored_deg"], json!(0.03f64.to_degrees()));
+        assert_eq!(v["p90_deg"], Value::Null);
+    }
+
+    #[test]
+    fn the_setting_in_degrees_and_text() {
+        let v = serde_json::to_value(SettingReport::new(&setting())).unwrap();
+        assert_eq!(v["truth"], "pip");
+        assert_eq!(v["l1_mm"], json!(30.0));
+        assert_eq!(v["bounds"], "fixed 20<h1<30, 5<h2<12, 20<h3<30, 7<h4<15");
+        assert_eq!(v["relations"], json!(["h1 < h3", "h2 < h4"]));
+        assert_eq!(v["placement_sd_deg"], json!(0.5));
+        assert_eq!(v["sensor_sd_deg"], json!(0.1));
+        assert_eq!(v["scored_to_deg"], json!(90.0));
+        let ranges = Setting {
+            truth: Truth::Ranges {
+                l1_mm: (28.0, 32.0),
+                h_mm: [(20.0, 24.0), (7.0, 7.0), (24.0, 26.0), (10.0, 11.0)],
+            },
+            bounds: BoundsRule::AroundRuler { half_width_mm: 5.0 },
+            ..setting()
+        };
+        let v = serde_json::to_value(SettingReport::new(&ranges)).unwrap();
+        assert_eq!(
+            v["truth"],
+            "ranges l1 28..32, h 20..24, 7..7, 24..26, 10..11 mm"
+        );
+        assert_eq!((&v["l1_mm"], &v["h_mm"]), (&Value::Null, &Value::Null));
+        assert_eq!(v["bounds"], "ruler +- 5 mm");
+    }
+
+    #[test]
+    fn a_comparison_carries_the_summaries_in_degrees() {
+        let methods = ["optimal-lsq", "three-posture"]
+            .map(|m| MethodSpec::parse(m).unwrap())
+            .to_vec();
+        let plan = Plan::new(setting(), methods, 6, 3);
+        let eval = evaluate_serial(&plan, &|| {}).unwrap();
+        let report = EvaluateReport::new(&plan, &eval);
+        let v = serde_json::to_value(&report).unwrap();
+        assert_eq!(
+            keys(&report),
+            [
+                "seed",
+                "trials",
+                "setting",
+                "methods",
+                "ranking_by_rms",
+                "ranking_by_rms_text",
+                "ranking_steps",
+                "reference_order",
+                "files"
+            ]
+        );
+        assert_eq!(
+            (v["seed"].as_u64(), v["trials"].as_u64()),
+            (Some(3), Some(6))
+        );
+        assert_eq!(v["files"], Value::Null);
+        let m = &v["methods"][0];
+        assert_eq!(m["id"], "optimal-lsq");
+        // Blocks to 1e-9 deg: 30, not 29.999999999999996.
+        assert_eq!(m["blocks_deg"], json!([0.0, 30.0, 60.0, 90.0]));
+        let s = &eval.summaries[0];
+        assert_eq!(m["rms"]["median_deg"], json!(s.rms.median.to_degrees()));
+        let ci = [s.rms_median_interval.lo, s.rms_median_interval.hi].map(f64::to_degrees);
+        assert_eq!(m["rms_median_ci95_deg"], json!(ci));
+        // The reference's 4-posture figures, and ours against them.
+        let r = &m["reference"];
+        assert_eq!(r["column"], "4 postures");
+        let reference = r["rms_median_deg"].as_f64().unwrap();
+        let beats = 100.0 * (reference - s.rms.median.to_degrees()) / reference;
+        assert_eq!(r["rms_beats_by_percent"], json!(beats));
+        assert_eq!(v["ranking_by_rms"].as_array().unwrap().len(), 2);
+        assert_eq!(
+            keys(&report.ranking_steps[0]),
+            [
+                "better",
+                "worse",
+                "median_rms_difference_deg",
+                "ci95_deg",
+                "tied",
+                "share_of_trials_better"
+            ]
+        );
+        // optimal-lsq against three-posture is one of the reference's pairs.
+        let check = &v["reference_order"][0];
+        assert_eq!(check["better_by_reference"], "optimal-lsq");
+        assert_eq!(check["worse_by_reference"], "three-posture");
+        let text = report.reference_order[0].verdict.text();
+        assert_eq!(check["verdict"], text);
+    }
+
+    fn candidate(blocks_deg: &[f64], objective_rad: f64, failures: usize) -> Candidate {
+        let rms = Summary::of(&[objective_rad * 0.9, objective_rad, f64::INFINITY]);
+        Candidate {
+            blocks: blocks_deg.iter().map(|&b| Angle::from_deg(b)).collect(),
+            objective_rad,
+            rms,
+            max: Summary::of(&[2.0 * objective_rad]),
+            failures,
+        }
+    }
+
+    #[test]
+    fn an_advice_against_the_paper_blocks() {
+        let advice = Advice {
+            paper: candidate(&[0.0, 30.0, 60.0, 90.0], 0.010, 0),
+            sizes: vec![SizeAdvice {
+                size: 3,
+                best: vec![candidate(&[10.0, 65.0, 90.0], 0.008, 1)],
+                evenly_spaced: candidate(&[0.0, 45.0, 90.0], 0.011, 0),
+                evaluated: 155,
+            }],
+        };
+        let spec = AdviceSpec {
+            estimator: AdviceEstimator::RulerMap,
+            ..AdviceSpec::new(8)
+        };
+        let given = AdviceAsGiven {
+            block_from_deg: 0.0,
+            block_to_deg: 60.0,
+            min_gap_deg: 7.5,
+        };
+        let report = AdviceReport::new(&setting(), &spec, given, &advice, 5);
+        let v = serde_json::to_value(&report).unwrap();
+        assert_eq!(
+            keys(&report),
+            [
+                "seed",
+                "setting",
+                "estimator",
+                "block_from_deg",
+                "block_to_deg",
+                "min_gap_deg",
+                "search_trials",
+                "validation_trials",
+                "paper_0_30_60_90",
+                "sizes"
+            ]
+        );
+        assert_eq!(v["estimator"], "map");
+        // As given: 60 and 7.5, not 59.99999999999999 and 7.499999999999999.
+        assert_eq!(
+            (&v["block_to_deg"], &v["min_gap_deg"]),
+            (&json!(60.0), &json!(7.5))
+        );
+        assert_eq!(v["search_trials"], json!(8));
+        let paper = &v["paper_0_30_60_90"];
+        assert_eq!(paper["better_than_paper_percent"], json!(0.0));
+        assert_eq!(paper["mean_rms_deg"], json!(0.010f64.to_degrees()));
+        assert_eq!(paper["rms"]["p90_deg"], Value::Null);
+        let size = &v["sizes"][0];
+        assert_eq!(
+            (size["blocks"].as_u64(), size["sets_scored"].as_u64()),
+            (Some(3), Some(155))
+        );
+        let best = &size["best"][0];
+        assert_eq!(best["blocks_deg"][1], json!(Angle::from_deg(65.0).deg()));
+        assert_eq!(
+            best["better_than_paper_percent"],
+            json!(100.0 * (0.010 - 0.008) / 0.010)
+        );
+        assert_eq!(best["failures"], json!(1));
+        assert_eq!(report.best(), Some(&report.sizes[0].best[0]));
+    }
+}

@@ -233,13 +233,25 @@ impl SweepArgs {
     /// The family to sweep, checked: one to [`MAX_CURVES`] curves and a
     /// usable file stem.
     pub fn family(&self) -> Result<Family> {
-        let fam = if let Some(id) = &self.preset {
-            self.preset_family(id)?
+        let mut fam = if let Some(id) = &self.preset {
+            let p = Preset::from_id(id).with_context(|| format!("unknown preset {id:?}"))?;
+            Family::preset(p)
         } else if let Some(path) = &self.file {
-            self.file_family(path)?
+            file_family(path)?
         } else {
-            self.cross_family()?
+            let hs: Vec<[f64; 4]> = self
+                .h_sets
+                .iter()
+                .map(|s| parse_h(s))
+                .collect::<Result<_>>()?;
+            Family::from(family::cross(&self.l1_mm, &hs))
         };
+        if let Some(name) = &self.name {
+            fam.name.clone_from(name);
+        }
+        if let Some(title) = &self.title {
+            fam.title.clone_from(title);
+        }
         if fam.members.is_empty() {
             bail!("the sweep has no curves");
         }
@@ -252,59 +264,21 @@ impl SweepArgs {
         check_stem(&fam.name)?;
         Ok(fam)
     }
+}
 
-    fn named(&self, default: &str) -> String {
-        self.name.clone().unwrap_or_else(|| default.to_owned())
-    }
-
-    fn preset_family(&self, id: &str) -> Result<Family> {
-        let p = Preset::from_id(id).with_context(|| format!("unknown preset {id:?}"))?;
-        Ok(Family {
-            name: self.named(p.id()),
-            title: self.title.clone().unwrap_or_else(|| p.title().to_owned()),
-            members: p.members(),
-            ordered: true,
-            preset: Some(p),
-            groups: Vec::new(),
-        })
-    }
-
-    fn file_family(&self, path: &Path) -> Result<Family> {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read sweep file {}", path.display()))?;
-        let f: SweepFile = toml::from_str(&text)
-            .with_context(|| format!("sweep file {} is not valid", path.display()))?;
-        let members = f.curve.iter().enumerate().map(file_member).collect();
-        Ok(Family {
-            name: self.named("sweep"),
-            title: self
-                .title
-                .clone()
-                .or(f.title)
-                .unwrap_or_else(|| format!("Sweep from {}", path.display())),
-            members,
-            ordered: true,
-            preset: None,
-            groups: Vec::new(),
-        })
-    }
-
-    fn cross_family(&self) -> Result<Family> {
-        let hs: Vec<[f64; 4]> = self
-            .h_sets
-            .iter()
-            .map(|s| parse_h(s))
-            .collect::<Result<_>>()?;
-        let f = family::cross(&self.l1_mm, &hs);
-        Ok(Family {
-            name: self.named("sweep"),
-            title: self.title.clone().unwrap_or(f.title),
-            members: f.members,
-            ordered: f.ordered,
-            preset: None,
-            groups: f.groups,
-        })
-    }
+/// The curves of a sweep file, titled by the file unless it has a title.
+fn file_family(path: &Path) -> Result<Family> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read sweep file {}", path.display()))?;
+    let f: SweepFile = toml::from_str(&text)
+        .with_context(|| format!("sweep file {} is not valid", path.display()))?;
+    let title = f
+        .title
+        .unwrap_or_else(|| format!("Sweep from {}", path.display()));
+    Ok(Family::listed(
+        title,
+        f.curve.iter().enumerate().map(file_member).collect(),
+    ))
 }
 
 fn file_member((i, c): (usize, &FileCurve)) -> (String, Geometry) {
