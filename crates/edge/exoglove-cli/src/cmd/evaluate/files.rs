@@ -108,9 +108,11 @@ fn summary_csv(plan: &Plan, eval: &Evaluation) -> Result<Vec<u8>> {
 
 fn summary_record(plan: &Plan, m: &MethodSpec, s: &MethodSummary) -> [String; 16] {
     let c = |r: f64| {
-        (r.is_finite())
-            .then(|| format!("{:.6}", r.to_degrees()))
-            .unwrap_or_default()
+        if r.is_finite() {
+            format!("{:.6}", r.to_degrees())
+        } else {
+            String::new()
+        }
     };
     let r = reference::figure(&plan.setting, m);
     [
