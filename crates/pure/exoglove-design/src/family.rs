@@ -8,6 +8,7 @@
 use exoglove_core::Geometry;
 
 use crate::error::DesignError;
+use crate::preset::Preset;
 use crate::sweep::Curve;
 use crate::trend::{Trend, trend};
 
@@ -53,6 +54,66 @@ pub struct CrossFamily {
     pub ordered: bool,
     /// With several l1 and several h sets: the groups; otherwise empty.
     pub groups: Vec<Group>,
+}
+
+/// The curves of a sweep, named and titled: what a sweep's report
+/// describes, whether from a preset, a [`CrossFamily`] or a caller's list.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Family {
+    /// The sweep's name (the file stem of its outputs).
+    pub name: String,
+    /// The figure's title.
+    pub title: String,
+    /// `(label, geometry)` per curve.
+    pub members: Vec<(String, Geometry)>,
+    /// Whether the curves are ordered by one growing parameter (one trend
+    /// over all of them makes sense).
+    pub ordered: bool,
+    /// The paper's figure, if the family is one.
+    pub preset: Option<Preset>,
+    /// For a sweep over l1 x h: the groups of curves that differ in one
+    /// parameter, each with its own trend.
+    pub groups: Vec<Group>,
+}
+
+impl Family {
+    /// One of the paper's figures, named by its id and titled as the paper.
+    pub fn preset(p: Preset) -> Family {
+        Family {
+            name: p.id().to_owned(),
+            title: p.title().to_owned(),
+            members: p.members(),
+            ordered: true,
+            preset: Some(p),
+            groups: Vec::new(),
+        }
+    }
+
+    /// Curves in the order given (one trend over them), named `sweep`.
+    pub fn listed(title: String, members: Vec<(String, Geometry)>) -> Family {
+        Family {
+            name: "sweep".to_owned(),
+            title,
+            members,
+            ordered: true,
+            preset: None,
+            groups: Vec::new(),
+        }
+    }
+}
+
+impl From<CrossFamily> for Family {
+    /// Every l1 with every h set, named `sweep`.
+    fn from(f: CrossFamily) -> Family {
+        Family {
+            name: "sweep".to_owned(),
+            title: f.title,
+            members: f.members,
+            ordered: f.ordered,
+            preset: None,
+            groups: f.groups,
+        }
+    }
 }
 
 /// Shortest round-trip form of a length: 25 rather than 25.0, 22.4364 as given.
