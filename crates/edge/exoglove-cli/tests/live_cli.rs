@@ -185,7 +185,7 @@ fn run_device_sim_calibrates_itself_and_measures_within_the_calibration_error() 
         ("middle.pip", 45.0),
         (
             "index.dip",
-            exoglove_core::hand::dip_from_pip(Angle::from_deg(45.0)).deg(),
+            exoglove_core::anatomy::dip_from_pip(Angle::from_deg(45.0)).deg(),
         ),
     ] {
         let mean: f64 = last.iter().map(|m| theta_deg(m, joint)).sum::<f64>() / last.len() as f64;

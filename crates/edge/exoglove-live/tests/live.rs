@@ -70,7 +70,7 @@ fn guided_calibration_then_live_angles_match_the_hidden_truth() {
     for (spec, cal) in d.joints.iter().zip(&result.joints) {
         let truth = sim.device().hand().truth(&spec.name.to_string()).unwrap();
         let hi = if spec.name.kind == exoglove_glove::JointKind::Dip {
-            exoglove_core::hand::dip_from_pip(Angle::from_deg(90.0))
+            exoglove_core::anatomy::dip_from_pip(Angle::from_deg(90.0))
         } else {
             Angle::from_deg(90.0)
         };

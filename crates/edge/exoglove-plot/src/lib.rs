@@ -5,7 +5,8 @@
 //! A [`Figure`] is one or more side-by-side [`Panel`]s of lines, scatter
 //! points and shaded x-ranges. [`render_svg`] and [`render_png`] draw it;
 //! [`design`] builds the figures of the design analysis (Figs 4-6 sweeps and
-//! the Pareto front).
+//! the Pareto front) and [`evaluate`] the box plots of a calibration Monte
+//! Carlo.
 //!
 //! **Fonts.** PNG text is rasterised from DejaVu Sans, embedded in the binary
 //! (`fonts/DejaVuSans.ttf`, Bitstream Vera licence in
@@ -16,6 +17,7 @@
 //! This is an edge crate: it is the only one that depends on plotters.
 
 pub mod design;
+pub mod evaluate;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;

@@ -5,10 +5,9 @@
 
 use crate::value_error;
 use exoglove_calib::file::{
-    FileReport, FileRun, PriorReport, Untimed, calibrate_file, parse_calibration_file,
+    FileReport, FileRequest, MethodName, Untimed, calibrate_file, parse_calibration_file,
 };
-use exoglove_calib::{GaOptions, MapOptions, Method, Objective, Options};
-use exoglove_core::Angle;
+use exoglove_calib::{GaOptions, MapOptions, Objective, Options};
 use pyo3::prelude::*;
 
 /// The options of `exoglove calibrate`, with its defaults.
@@ -89,50 +88,26 @@ fn run(text: &str, source: &str, s: &Settings) -> Result<String, String> {
             ));
         }
     };
-    if !(s.gap_tol_deg.is_finite() && s.gap_tol_deg > 0.0) {
-        return Err(format!(
-            "gap_tol_deg = {} must be finite and > 0",
-            s.gap_tol_deg
-        ));
-    }
-    let noise = MapOptions {
-        placement_sd: Angle::from_deg(s.placement_sd_deg),
-        sensor_sd: Angle::from_deg(s.sensor_sd_deg),
+    let method = MethodName::parse(&s.method).ok_or_else(|| {
+        format!(
+            "method = {:?} is not one of \"optimal\", \"ga\", \"two-posture\", \"map\"",
+            s.method
+        )
+    })?;
+    let request = FileRequest {
+        method,
+        objective,
+        seed: s.seed,
+        generations: s.generations,
+        population: s.population,
+        max_spread_deg: s.max_spread_deg,
+        gap_tol_deg: s.gap_tol_deg,
+        max_boxes: s.max_boxes,
+        placement_sd_deg: s.placement_sd_deg,
+        sensor_sd_deg: s.sensor_sd_deg,
         ruler_sd_mm: s.ruler_sd_mm,
     };
-    let method = match s.method.as_str() {
-        "optimal" => Method::Optimal,
-        "ga" => Method::Ga(GaOptions {
-            seed: s.seed,
-            generations: s.generations,
-            population: s.population,
-            ..GaOptions::default()
-        }),
-        "two-posture" => Method::TwoPosture,
-        "map" => Method::Map(noise),
-        other => {
-            return Err(format!(
-                "method = {other:?} is not one of \"optimal\", \"ga\", \"two-posture\", \"map\""
-            ));
-        }
-    };
-    let options = Options {
-        objective,
-        max_spread: Angle::from_deg(s.max_spread_deg),
-        gap_tol: Angle::from_deg(s.gap_tol_deg),
-        max_boxes: s.max_boxes.max(1),
-        ..Options::default()
-    };
-    let run = FileRun {
-        method,
-        options,
-        seed: s.seed,
-        prior: PriorReport {
-            placement_sd_deg: s.placement_sd_deg,
-            sensor_sd_deg: s.sensor_sd_deg,
-            ruler_sd_mm: s.ruler_sd_mm,
-        },
-    };
+    let run = request.run().map_err(|e| e.to_string())?;
     let report: FileReport = calibrate_file(&parsed, &run, &Untimed).map_err(|e| e.to_string())?;
     serde_json::to_string(&report).map_err(|e| e.to_string())
 }

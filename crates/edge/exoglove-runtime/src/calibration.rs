@@ -15,7 +15,7 @@ use std::sync::Arc;
 /// The flexion range over which to score a joint: 0..90 deg, DIP 0..Eq 16(90 deg).
 pub fn scoring_range(kind: JointKind) -> (Angle, Angle) {
     let hi = match kind {
-        JointKind::Dip => exoglove_core::hand::dip_from_pip(Angle::from_deg(90.0)),
+        JointKind::Dip => exoglove_core::anatomy::dip_from_pip(Angle::from_deg(90.0)),
         _ => Angle::from_deg(90.0),
     };
     (Angle::ZERO, hi)

@@ -43,6 +43,7 @@ mod events;
 pub mod files;
 mod glove_run;
 pub mod plan;
+pub mod profiles;
 mod publishers;
 pub mod replay;
 mod run_file;

@@ -119,3 +119,73 @@ pub fn start_at_rest(desc: &GloveDescription, seed: u64) -> Result<SimHandle> {
         LineFaults::default(),
     )
 }
+
+/// How a served simulator ended ([`serve_until`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Served {
+    /// How long it ran.
+    pub elapsed: std::time::Duration,
+    /// Its watchdog's trips.
+    pub watchdog_trips: usize,
+    /// Whether its Stop was latched at the end.
+    pub stop_latched: bool,
+}
+
+/// Serves `sim` until `stop` is set or `limit` has passed, then stops it.
+pub fn serve_until(
+    sim: SimHandle,
+    stop: &std::sync::atomic::AtomicBool,
+    limit: Option<std::time::Duration>,
+) -> Result<Served> {
+    let start = std::time::Instant::now();
+    while !stop.load(std::sync::atomic::Ordering::Relaxed)
+        && limit.is_none_or(|l| start.elapsed() < l)
+    {
+        if !sim.is_running() {
+            return Err(RuntimeError::Failed {
+                what: "the simulator thread stopped".into(),
+            });
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let (watchdog_trips, status) = {
+        let d = sim.device();
+        (d.watchdog_trips().len(), d.status())
+    };
+    sim.stop()
+        .map_err(|e| RuntimeError::step("cannot stop the simulated glove", e))?;
+    Ok(Served {
+        elapsed: start.elapsed(),
+        watchdog_trips,
+        stop_latched: status.contains(exoglove_protocol::StatusFlags::STOP_LATCHED),
+    })
+}
+
+/// The noise and line faults of a simulated glove, checked: sds are
+/// non-negative degrees, probabilities within [0, 1] (each named as the
+/// command line names it).
+pub fn check_settings(
+    sensor_sd_deg: f64,
+    placement_sd_deg: f64,
+    line_corrupt: f64,
+    line_drop: f64,
+) -> Result<()> {
+    for (name, v) in [
+        ("--sensor-sd-deg", sensor_sd_deg),
+        ("--placement-sd-deg", placement_sd_deg),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(RuntimeError::plan(format!(
+                "{name} must be a non-negative number of degrees, got {v}"
+            )));
+        }
+    }
+    for (name, p) in [("--line-corrupt", line_corrupt), ("--line-drop", line_drop)] {
+        if !(0.0..=1.0).contains(&p) {
+            return Err(RuntimeError::plan(format!(
+                "{name} must be a probability in [0, 1], got {p}"
+            )));
+        }
+    }
+    Ok(())
+}

@@ -37,7 +37,7 @@
 //! Chou-Hannaford muscle's (6 mm, 25 deg braid, 5 % contraction: 5.16 kPa
 //! per N).
 
-use exoglove_core::{Angle, Geometry, JointModel, hand::dip_from_pip};
+use exoglove_core::{Angle, Geometry, JointModel, anatomy::dip_from_pip};
 use exoglove_glove::{GloveDescription, JointKind};
 use exoglove_live::guided::Stillness;
 use exoglove_schema::{

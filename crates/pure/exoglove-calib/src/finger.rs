@@ -11,7 +11,7 @@
 use crate::error::CalibError;
 use crate::problem::{Bounds, HParam, Posture};
 use crate::report::JointCalibration;
-use exoglove_core::hand::dip_from_pip;
+use exoglove_core::anatomy::dip_from_pip;
 use exoglove_core::{Angle, Finger, JointKind, JointName, PhalanxRule};
 use std::collections::BTreeMap;
 

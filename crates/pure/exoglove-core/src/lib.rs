@@ -22,18 +22,18 @@
 //! # Ok::<(), exoglove_core::ModelError>(())
 //! ```
 
+pub mod anatomy;
 pub mod angle;
 pub mod constraints;
 pub mod error;
 pub mod geometry;
-pub mod hand;
 pub mod joint;
 pub mod phalanx;
 
+pub use anatomy::{BadHand, Finger, Hand, HandJoint, JointKind, JointName};
 pub use angle::Angle;
 pub use constraints::{Constraint, ConstraintReport};
 pub use error::ModelError;
 pub use geometry::{Geometry, Identifiable, LinearForm};
-pub use hand::{BadHand, Finger, Hand, HandJoint, JointKind, JointName};
 pub use joint::{JointModel, LinkagePoints};
 pub use phalanx::{HandPhalanges, PhalanxLengths, PhalanxRule};

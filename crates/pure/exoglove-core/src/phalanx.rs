@@ -17,8 +17,8 @@
 //! `h2` and `h4` (the model depends on h1..h4 only through those three), so
 //! these lengths inherit that ambiguity.
 
+use crate::anatomy::{Finger, JointKind, JointName};
 use crate::error::ModelError;
-use crate::hand::{Finger, JointKind, JointName};
 use std::collections::BTreeMap;
 
 /// Phalanx lengths of every finger of a hand that has them, by finger: the

@@ -156,6 +156,59 @@ pub fn expected_error(
     })
 }
 
+/// The Monte Carlo estimate of a joint's full-range error as documents
+/// carry it (`calibrate --expected-error --json`): degrees, the noise's sds
+/// as the caller stated them.
+#[derive(Debug, Clone, serde::Serialize, PartialEq)]
+pub struct ExpectedReport {
+    /// Start of the flexion range scored (the blocks' range), deg.
+    pub scored_from_deg: f64,
+    /// End of the range scored, deg.
+    pub scored_to_deg: f64,
+    /// Simulated sessions.
+    pub trials: usize,
+    /// Their seed.
+    pub seed: u64,
+    /// Placement sd simulated, deg.
+    pub placement_sd_deg: f64,
+    /// Sensor sd simulated, deg.
+    pub sensor_sd_deg: f64,
+    /// Samples per posture simulated (the fewest kept in the real session).
+    pub samples_per_posture: usize,
+    /// Median full-range RMS, deg.
+    pub rms_median_deg: Option<f64>,
+    /// 90th percentile of the full-range RMS, deg.
+    pub rms_p90_deg: Option<f64>,
+    /// Median full-range max, deg.
+    pub max_median_deg: Option<f64>,
+    /// 90th percentile of the full-range max, deg.
+    pub max_p90_deg: Option<f64>,
+    /// Sessions whose calibration failed.
+    pub failures: usize,
+}
+
+impl ExpectedReport {
+    /// The estimate in degrees, the noise's sds as the user stated them
+    /// (degrees as given, not converted back from radians).
+    pub fn stated(e: &ExpectedError, placement_sd_deg: f64, sensor_sd_deg: f64) -> ExpectedReport {
+        let deg = |a: Option<exoglove_core::Angle>| a.map(exoglove_core::Angle::deg);
+        ExpectedReport {
+            scored_from_deg: e.scored_from.deg(),
+            scored_to_deg: e.scored_to.deg(),
+            trials: e.trials,
+            seed: e.seed,
+            placement_sd_deg,
+            sensor_sd_deg,
+            samples_per_posture: e.samples_per_posture,
+            rms_median_deg: deg(e.rms_median),
+            rms_p90_deg: deg(e.rms_p90),
+            max_median_deg: deg(e.max_median),
+            max_p90_deg: deg(e.max_p90),
+            failures: e.failures,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

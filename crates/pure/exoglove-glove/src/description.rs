@@ -9,7 +9,7 @@ use serde::Deserialize;
 /// The default description shipped with exoglove (`config/glove.toml`).
 pub const DEFAULT_GLOVE_TOML: &str = include_str!("../../../../config/glove.toml");
 
-pub use exoglove_core::hand::{Finger, Hand, JointKind, JointName};
+pub use exoglove_core::anatomy::{Finger, Hand, JointKind, JointName};
 
 /// The magnetoresistive angle sensor of one joint:
 /// `alpha = offset + direction * gain * counts`.

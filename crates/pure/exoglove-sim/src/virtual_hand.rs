@@ -6,7 +6,7 @@
 //! host's timing.
 
 use crate::noise;
-use exoglove_core::hand::dip_from_pip;
+use exoglove_core::anatomy::dip_from_pip;
 use exoglove_core::{Angle, Geometry, JointModel};
 use exoglove_glove::{AngleSensor, GloveDescription, GloveError, JointKind};
 use rand::{RngExt, SeedableRng};

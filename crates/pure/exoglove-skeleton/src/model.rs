@@ -4,7 +4,7 @@
 use crate::SkeletonError;
 use crate::joint::{JOINT_COUNT, XrJoint};
 use crate::math::{Quat, Vec3, add, cross, dot, norm, quat_from_axes, scale, sub};
-use exoglove_core::hand::dip_from_pip;
+use exoglove_core::anatomy::dip_from_pip;
 use exoglove_core::{Angle, Finger, HandPhalanges, JointKind, JointName};
 use exoglove_force::HandLayout;
 use exoglove_glove::Hand;

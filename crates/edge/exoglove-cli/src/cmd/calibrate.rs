@@ -10,15 +10,14 @@
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use exoglove_calib::file::{
-    FileReport, FileRun, PriorReport, Stopwatch, calibrate_file, parse_calibration_file,
+    FileReport, FileRequest, MethodName, Stopwatch, calibrate_file, parse_calibration_file,
 };
-use exoglove_calib::{GaOptions, MapOptions, Method, Objective, Options};
-use exoglove_core::Angle;
+use exoglove_calib::{GaOptions, MapOptions, Objective, Options};
 use std::path::PathBuf;
 use std::time::Instant;
 
-use crate::accuracy::ExpectedOut;
 use crate::out;
+use exoglove_eval::expected::ExpectedReport;
 
 /// Calibration method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -153,7 +152,7 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
             samples: args.samples,
             expected: args
                 .expected_error
-                .then_some((noise(args), args.expected_error_trials)),
+                .then_some((request(args).noise(), args.expected_error_trials)),
         });
     }
     let Some(file) = &args.file else {
@@ -171,62 +170,27 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
     let parsed = pool
         .install(|| parse_calibration_file(&text))
         .with_context(|| file.display().to_string())?;
-    let objective = match args.objective {
-        ObjectiveArg::Minimax => Objective::Minimax,
-        ObjectiveArg::Lsq => Objective::LeastSquares,
-    };
-    if !(args.gap_tol_deg.is_finite() && args.gap_tol_deg > 0.0) {
-        anyhow::bail!(
-            "--gap-tol-deg = {} must be finite and > 0",
-            args.gap_tol_deg
-        );
-    }
-    let options = Options {
-        objective,
-        max_spread: Angle::from_deg(args.max_spread_deg),
-        gap_tol: Angle::from_deg(args.gap_tol_deg),
-        max_boxes: args.max_boxes.max(1),
-        ..Options::default()
-    };
-    let method = match args.method {
-        MethodArg::Optimal => Method::Optimal,
-        MethodArg::Ga => Method::Ga(GaOptions {
-            seed: args.seed,
-            generations: args.generations,
-            population: args.population,
-            ..GaOptions::default()
-        }),
-        MethodArg::TwoPosture => Method::TwoPosture,
-        MethodArg::Map => Method::Map(noise(args)),
-    };
-
-    let run = FileRun {
-        method,
-        options,
-        seed: args.seed,
-        prior: PriorReport {
-            placement_sd_deg: args.placement_sd_deg,
-            sensor_sd_deg: args.sensor_sd_deg,
-            ruler_sd_mm: args.ruler_sd_mm,
-        },
-    };
+    let request = request(args);
+    let run = request
+        .run()
+        .map_err(|e| anyhow::anyhow!("--{}", e.to_string().replace('_', "-")))?;
     // The joints are calibrated on the same threads.
-    let mut report: FileReport<ExpectedOut> =
+    let mut report: FileReport<ExpectedReport> =
         pool.install(|| calibrate_file(&parsed, &run, &WallClock))?;
     if args.expected_error {
-        let noise = noise(args);
+        let noise = request.noise();
         for j in &mut report.joints {
             let e = exoglove_eval::expected_error(
                 &j.calibration,
                 &j.problem,
                 &run.method,
-                objective,
+                request.objective,
                 &noise,
                 args.expected_error_trials,
                 args.seed,
             )
             .with_context(|| format!("{}: --expected-error", j.name))?;
-            j.expected_error = Some(ExpectedOut::stated(
+            j.expected_error = Some(ExpectedReport::stated(
                 &e,
                 args.placement_sd_deg,
                 args.sensor_sd_deg,
@@ -258,16 +222,32 @@ impl Stopwatch for WallClock {
     }
 }
 
-/// The noise of `--placement-sd-deg`, `--sensor-sd-deg` and `--ruler-sd-mm`.
-fn noise(args: &CalibrateArgs) -> MapOptions {
-    MapOptions {
-        placement_sd: Angle::from_deg(args.placement_sd_deg),
-        sensor_sd: Angle::from_deg(args.sensor_sd_deg),
+/// The whole-file calibration the arguments ask for.
+fn request(args: &CalibrateArgs) -> FileRequest {
+    FileRequest {
+        method: match args.method {
+            MethodArg::Optimal => MethodName::Optimal,
+            MethodArg::Ga => MethodName::Ga,
+            MethodArg::TwoPosture => MethodName::TwoPosture,
+            MethodArg::Map => MethodName::Map,
+        },
+        objective: match args.objective {
+            ObjectiveArg::Minimax => Objective::Minimax,
+            ObjectiveArg::Lsq => Objective::LeastSquares,
+        },
+        seed: args.seed,
+        generations: args.generations,
+        population: args.population,
+        max_spread_deg: args.max_spread_deg,
+        gap_tol_deg: args.gap_tol_deg,
+        max_boxes: args.max_boxes,
+        placement_sd_deg: args.placement_sd_deg,
+        sensor_sd_deg: args.sensor_sd_deg,
         ruler_sd_mm: args.ruler_sd_mm,
     }
 }
 
-fn human(o: &FileReport<ExpectedOut>, args: &CalibrateArgs) -> String {
+fn human(o: &FileReport<ExpectedReport>, args: &CalibrateArgs) -> String {
     use std::fmt::Write;
     let mut s = String::new();
     let _ = write!(
@@ -383,7 +363,7 @@ fn human(o: &FileReport<ExpectedOut>, args: &CalibrateArgs) -> String {
         }
         s.push('\n');
         if let Some(e) = &j.expected_error {
-            let _ = writeln!(s, "  {}", e.describe());
+            let _ = writeln!(s, "  {}", crate::accuracy::describe(e));
         }
     }
     for f in &o.fingers {

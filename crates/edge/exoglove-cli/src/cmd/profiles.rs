@@ -7,8 +7,7 @@
 use crate::out;
 use anyhow::Result;
 use clap::Args;
-use exoglove_runtime::{Profile, ProfileStore};
-use serde::Serialize;
+use exoglove_runtime::{ProfileStore, profiles};
 use std::path::PathBuf;
 
 /// Arguments of `exoglove profiles`.
@@ -28,52 +27,6 @@ pub struct ProfilesArgs {
     pub json: bool,
 }
 
-#[derive(Serialize)]
-struct UserOut {
-    user: String,
-    /// The hand, for one of two gloves (absent for a one-glove profile).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    hand: Option<String>,
-    wearings: usize,
-    latest: Option<LatestOut>,
-    /// Why the latest profile could not be read, if it could not.
-    error: Option<String>,
-}
-
-#[derive(Serialize)]
-struct LatestOut {
-    path: String,
-    created: String,
-    device_id: String,
-    glove: String,
-    joints: usize,
-    /// The largest E_max over the joints, deg.
-    worst_e_max_deg: f64,
-}
-
-#[derive(Serialize)]
-struct WearingOut {
-    path: String,
-    created: Option<String>,
-    worst_e_max_deg: Option<f64>,
-    error: Option<String>,
-}
-
-#[derive(Serialize)]
-struct UserDetailOut {
-    user: String,
-    /// The hand, for one of two gloves (absent for a one-glove profile).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    hand: Option<String>,
-    root: String,
-    wearings: Vec<WearingOut>,
-    latest: Profile,
-}
-
-fn worst(p: &Profile) -> f64 {
-    p.joints.iter().map(|j| j.e_max_deg).fold(0.0, f64::max)
-}
-
 /// Runs `exoglove profiles`.
 pub fn run(args: &ProfilesArgs) -> Result<()> {
     let store = ProfileStore::new(args.profile_dir.clone());
@@ -85,52 +38,14 @@ pub fn run(args: &ProfilesArgs) -> Result<()> {
 }
 
 fn list(store: &ProfileStore, json: bool) -> Result<()> {
-    let mut users = Vec::new();
-    for user in store.users()? {
-        let hands = store.hands(&user)?;
-        // A user with two gloves' profiles only has no one-glove row.
-        let hands_only = !hands.is_empty() && store.history(&user).is_ok_and(|h| h.is_empty());
-        if !hands_only {
-            users.push(row(store, &user, None)?);
-        }
-        for h in hands {
-            users.push(row(&store.clone().with_hand(&h)?, &user, Some(h))?);
-        }
-    }
+    let users = profiles::users(store)?;
     if json {
         return out::json(&users);
     }
     render_list(store, &users)
 }
 
-/// One row of the list: `user`'s profiles in `store` (`hand`: its hand).
-fn row(store: &ProfileStore, user: &str, hand: Option<String>) -> Result<UserOut> {
-    let user = user.to_owned();
-    let wearings = store.history(&user)?.len();
-    let (latest, error) = match store.latest(&user) {
-        Ok((path, p)) => (
-            Some(LatestOut {
-                path: path.display().to_string(),
-                worst_e_max_deg: worst(&p),
-                created: p.created,
-                device_id: p.device_id,
-                glove: p.glove,
-                joints: p.joints.len(),
-            }),
-            None,
-        ),
-        Err(e) => (None, Some(e.to_string())),
-    };
-    Ok(UserOut {
-        user,
-        hand,
-        wearings,
-        latest,
-        error,
-    })
-}
-
-fn render_list(store: &ProfileStore, users: &[UserOut]) -> Result<()> {
+fn render_list(store: &ProfileStore, users: &[profiles::UserRow]) -> Result<()> {
     if users.is_empty() {
         return out::line(&format!(
             "no profiles in {} (make one: exoglove calibrate --device DEVICE --user NAME)",
@@ -173,34 +88,11 @@ fn render_list(store: &ProfileStore, users: &[UserOut]) -> Result<()> {
 }
 
 fn show(store: &ProfileStore, user: &str, json: bool) -> Result<()> {
-    let (path, latest) = store.latest(user)?;
-    let wearings: Vec<WearingOut> = store
-        .history(user)?
-        .into_iter()
-        .map(|p| match Profile::load(&p) {
-            Ok(w) => WearingOut {
-                path: p.display().to_string(),
-                worst_e_max_deg: Some(worst(&w)),
-                created: Some(w.created),
-                error: None,
-            },
-            Err(e) => WearingOut {
-                path: p.display().to_string(),
-                created: None,
-                worst_e_max_deg: None,
-                error: Some(e.to_string()),
-            },
-        })
-        .collect();
+    let d = profiles::user(store, user)?;
     if json {
-        return out::json(&UserDetailOut {
-            user: user.to_owned(),
-            hand: store.hand().map(str::to_owned),
-            root: store.root().display().to_string(),
-            wearings,
-            latest,
-        });
+        return out::json(&d);
     }
+    let (wearings, latest) = (&d.wearings, &d.latest);
     let who = match store.hand() {
         Some(h) => format!("{user} ({h})"),
         None => user.to_owned(),
@@ -209,7 +101,7 @@ fn show(store: &ProfileStore, user: &str, json: bool) -> Result<()> {
         "{who}: {} wearing(s); latest {} ({}), device {}, glove {}",
         wearings.len(),
         latest.created,
-        path.display(),
+        d.latest_path,
         latest.device_id,
         latest.glove
     );
@@ -229,7 +121,7 @@ fn show(store: &ProfileStore, user: &str, json: bool) -> Result<()> {
     }
     if wearings.len() > 1 {
         t += "\nwearings (oldest first):";
-        for w in &wearings {
+        for w in wearings {
             t += &match (&w.created, w.worst_e_max_deg, &w.error) {
                 (Some(c), Some(e), _) => format!("\n  {c}  worst E_max {e:.3} deg  {}", w.path),
                 (_, _, Some(err)) => format!("\n  unreadable: {err}"),

@@ -1,13 +1,13 @@
 //! `exoglove sim`: the simulated glove as its own process, on a
 //! pseudo-terminal (what a USB-serial glove looks like) or a UDP port.
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::Args;
 use exoglove_runtime::simulator::{self, CommandLog, LineFaults, SimEndpoint, SimSettings};
-use exoglove_runtime::{Angle, NoiseModel, StatusFlags};
+use exoglove_runtime::{Angle, NoiseModel};
 use std::net::SocketAddr;
 use std::path::PathBuf;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// Arguments of `exoglove sim`.
 #[derive(Debug, Args)]
@@ -79,22 +79,12 @@ pub struct SimArgs {
 
 /// Runs `exoglove sim`.
 pub fn run(args: &SimArgs) -> Result<()> {
-    for (name, v) in [
-        ("--sensor-sd-deg", args.sensor_sd_deg),
-        ("--placement-sd-deg", args.placement_sd_deg),
-    ] {
-        if !(v.is_finite() && v >= 0.0) {
-            bail!("{name} must be a non-negative number of degrees, got {v}");
-        }
-    }
-    for (name, p) in [
-        ("--line-corrupt", args.line_corrupt),
-        ("--line-drop", args.line_drop),
-    ] {
-        if !(0.0..=1.0).contains(&p) {
-            bail!("{name} must be a probability in [0, 1], got {p}");
-        }
-    }
+    simulator::check_settings(
+        args.sensor_sd_deg,
+        args.placement_sd_deg,
+        args.line_corrupt,
+        args.line_drop,
+    )?;
     let desc = exoglove_runtime::files::load_glove(args.glove.as_deref())?;
     let settings = SimSettings {
         script: simulator::parse_script(
@@ -144,25 +134,12 @@ pub fn run(args: &SimArgs) -> Result<()> {
         simulator::sim_device_id(desc.handedness)
     );
     let stop = exoglove_runtime::signals::stop_flag();
-    let start = Instant::now();
-    let limit = args.duration_s.map(Duration::from_secs_f64);
-    while !stop.load(std::sync::atomic::Ordering::Relaxed)
-        && limit.is_none_or(|l| start.elapsed() < l)
-    {
-        if !sim.is_running() {
-            bail!("the simulator thread stopped");
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    let (trips, status) = {
-        let d = sim.device();
-        (d.watchdog_trips().len(), d.status())
-    };
-    sim.stop()?;
+    let served = simulator::serve_until(sim, &stop, args.duration_s.map(Duration::from_secs_f64))?;
     eprintln!(
-        "exoglove sim: stopped after {:.1} s; watchdog trips: {trips}; stop latched: {}",
-        start.elapsed().as_secs_f64(),
-        status.contains(StatusFlags::STOP_LATCHED)
+        "exoglove sim: stopped after {:.1} s; watchdog trips: {}; stop latched: {}",
+        served.elapsed.as_secs_f64(),
+        served.watchdog_trips,
+        served.stop_latched
     );
     Ok(())
 }

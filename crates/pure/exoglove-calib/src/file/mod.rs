@@ -58,12 +58,14 @@
 
 mod calibrate;
 mod report;
+mod request;
 
 pub use calibrate::{FileRun, Stopwatch, Untimed, calibrate_file};
 pub use report::{
     CertificateReport, FileReport, FingerReport, GaReport, JointReport, MarginsReport,
     PostureReport, PriorReport, WarningReport,
 };
+pub use request::{BadRequest, FileRequest, MethodName};
 
 use crate::error::CalibError;
 use crate::finger::{chain_bounds, dip_posture};

@@ -10,7 +10,6 @@ use exoglove_eval::{
 };
 use std::path::Path;
 
-use super::plots;
 use crate::cmd::common::OutDir;
 
 const TRIALS_HEADER: [&str; 15] = [
@@ -54,7 +53,7 @@ const SUMMARY_HEADER: [&str; 16] = [
 pub fn write_files(dir: &Path, plan: &Plan, eval: &Evaluation) -> Result<WrittenFiles> {
     let trials_csv = trials_csv(plan, eval)?;
     let summary_csv = summary_csv(plan, eval)?;
-    let fig = plots::box_figure(plan, eval);
+    let fig = exoglove_plot::evaluate::box_figure(plan, eval);
     let svg = exoglove_plot::render_svg(&fig)?;
     let png = exoglove_plot::render_png(&fig)?;
     let dir = OutDir::create(dir)?;

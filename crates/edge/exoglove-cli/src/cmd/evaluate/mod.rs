@@ -10,7 +10,7 @@
 //! trial has its own random streams) with a progress bar on a terminal;
 //! the library's `report` turns the results into the documents, rendered
 //! as JSON, as text ([`table`], [`advice`]), or as CSV and box plots
-//! ([`files`], [`plots`]).
+//! ([`files`], with `exoglove_plot::evaluate`'s box plots).
 //!
 //! The reference figures the output compares with are those of a reference
 //! Monte Carlo table, checked by an independent numpy/scipy
@@ -19,7 +19,6 @@
 mod advice;
 mod args;
 mod files;
-mod plots;
 mod table;
 
 use anyhow::Result;

@@ -1,9 +1,11 @@
-//! The hand's vocabulary, one for every crate: fingers, joint kinds and joint
-//! names (`index.pip`), and the DIP-PIP coupling of Eq 16.
+//! The hand's vocabulary, one for every crate: hands, fingers, joint kinds,
+//! joint names (`index.pip`) and a hand's joint names (`left.index.pip`),
+//! and the DIP-PIP coupling of Eq 16.
 //!
 //! Names are lower case on every edge (TOML, JSON, CSV, OSC addresses):
-//! fingers `thumb`, `index`, `middle`, `ring`, `little`; joints `mp`, `pip`,
-//! `dip`; a joint name is `finger.joint`.
+//! hands `left`, `right`; fingers `thumb`, `index`, `middle`, `ring`,
+//! `little`; joints `mp`, `pip`, `dip`; a joint name is `finger.joint`, and
+//! with its hand `hand.finger.joint`.
 
 use crate::angle::Angle;
 use std::fmt;

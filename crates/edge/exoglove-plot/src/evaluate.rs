@@ -1,12 +1,12 @@
-//! The box plots of `exoglove evaluate --out`: per method, the p10,
+//! The box plots of a calibration Monte Carlo (`exoglove evaluate --out`): per method, the p10,
 //! quartiles, median and p90 of the full-range RMS and max, notched at the
 //! median's 95% bootstrap interval, with the cross-check's reference
 //! medians as points.
 
+use crate::{Figure, LegendAt, Line, Panel, Scatter};
 use exoglove_eval::stats::Summary;
 use exoglove_eval::uncertainty::Interval;
 use exoglove_eval::{Evaluation, MethodSummary, Plan, reference};
-use exoglove_plot::{Figure, LegendAt, Line, Panel, Scatter};
 
 /// Which figure of a method a panel shows: its quantiles and the median's
 /// interval (rad), and the reference's median (deg).
