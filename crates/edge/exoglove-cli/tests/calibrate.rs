@@ -3,30 +3,15 @@
 //! bad input (exit status 2, one line on stderr naming joint and field,
 //! nothing on stdout).
 
+mod support;
+
 use exoglove_core::{Angle, Geometry, JointModel};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use support::{exoglove, json};
 
 fn examples() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../examples/calibration")
-}
-
-fn exoglove(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_exoglove"))
-        .args(args)
-        .output()
-        .expect("run exoglove")
-}
-
-fn json(args: &[&str]) -> Value {
-    let o = exoglove(args);
-    assert!(
-        o.status.success(),
-        "{args:?} failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    serde_json::from_slice(&o.stdout).unwrap()
 }
 
 fn example(name: &str) -> String {

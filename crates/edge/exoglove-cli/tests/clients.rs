@@ -9,6 +9,8 @@
 //! Python 3 is required: a missing `python3` fails these tests (scripts/test
 //! already needs it).
 
+mod support;
+
 use exoglove_publish::message::{hello_json, sample_json, status_json};
 use exoglove_publish::{HelloMsg, JointInfo, JointValue, SampleMsg, StatusMsg};
 use serde_json::Value;
@@ -16,9 +18,10 @@ use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader, Read};
 use std::net::UdpSocket;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitStatus, Stdio};
+use std::process::{Command, ExitStatus, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
+use support::Kill;
 
 /// The joints of the hand-made recording, in name order (the CSV's).
 const JOINTS: [&str; 2] = ["index.pip", "thumb.dip"];
@@ -30,10 +33,6 @@ const DROPS: u64 = 4;
 const T0_NS: u64 = 1_765_752_000_000_000_000;
 /// A process that does not end by itself within this is killed and fails the test.
 const DEADLINE: Duration = Duration::from_secs(60);
-
-fn exoglove() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_exoglove"))
-}
 
 fn clients_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../examples/clients")
@@ -205,15 +204,6 @@ fn osc_int_message(address: &str, value: i32) -> Vec<u8> {
     m
 }
 
-/// A child process killed when dropped.
-struct Kill(Child);
-impl Drop for Kill {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
 /// Fails the test with a clear message when `python3` cannot run.
 fn python3() -> Command {
     let ok = Command::new("python3")
@@ -353,7 +343,7 @@ impl Client {
 /// that it succeeded.
 fn run_exoglove(args: &[&str]) {
     let mut child = Kill(
-        exoglove()
+        support::command()
             .args(args)
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
@@ -516,7 +506,7 @@ fn python_clients_follow_the_live_pipeline() {
     // (however long a loaded machine takes), then stops on SIGINT as a user's
     // Ctrl-C stops it.
     let mut run = Kill(
-        exoglove()
+        support::command()
             .args([
                 "run",
                 "--device",
@@ -766,7 +756,7 @@ fn unity_receiver_compiles_and_follows_a_replay() {
 /// stopped as a user's Ctrl-C stops it.
 fn skeleton_run<T>(udp_port: u16, osc_port: u16, wait: impl FnOnce() -> T) -> T {
     let mut run = Kill(
-        exoglove()
+        support::command()
             .args(["run", "--device", "sim", "--no-web", "-q"])
             .args(["--skeleton", "openxr"])
             .args(["--udp-out", &format!("127.0.0.1:{udp_port}")])
