@@ -7,7 +7,7 @@ use rand::SeedableRng;
 use std::time::{Duration, Instant};
 
 use super::args::OptimizeArgs;
-use super::files::{front_csv, write_outputs, wrote};
+use super::files::{write_outputs, wrote};
 use crate::out;
 
 /// Shows an indicatif bar on stderr once the search has run for a second
@@ -56,7 +56,8 @@ pub fn run(args: &OptimizeArgs) -> Result<()> {
     bar.bar.finish_and_clear();
     let shown = report::shown(&front, args.points);
     let figure = exoglove_plot::design::front_figure(&title(args), &front, &shown);
-    let files = write_outputs(&args.out, "front", &front_csv(&front)?, &figure)?;
+    let table = (report::FRONT_HEADER, report::front_rows(&front));
+    let files = write_outputs(&args.out, "front", table, &figure)?;
     let flexion = args.flexion.as_given(args.step_deg);
     let mut summary = OptimizeReport::new(&spec, flexion, args.seed, &front, &shown);
     summary.files = Some(files);

@@ -1,11 +1,11 @@
 //! `exoglove design sweep`: build the family, sweep it, render the report.
 
 use anyhow::Result;
-use exoglove_design::report::{CurveReport, SpanReport, SweepReport, TrendReport};
+use exoglove_design::report::{self, CurveReport, SpanReport, SweepReport, TrendReport};
 use exoglove_design::sweep_all;
 
 use super::args::SweepArgs;
-use super::files::{sweep_csv, write_outputs, wrote};
+use super::files::{write_outputs, wrote};
 use crate::out;
 
 /// Runs `exoglove design sweep`.
@@ -15,12 +15,8 @@ pub fn run(args: &SweepArgs) -> Result<()> {
     let curves = sweep_all(&fam.members, &grid)?;
     let mut summary = SweepReport::new(&fam, args.flexion.as_given(args.step_deg), &curves)?;
     let figure = exoglove_plot::design::sweep_figure(&fam.title, &curves);
-    summary.files = Some(write_outputs(
-        &args.out,
-        &fam.name,
-        &sweep_csv(&curves)?,
-        &figure,
-    )?);
+    let table = (report::SWEEP_HEADER, report::sweep_rows(&curves));
+    summary.files = Some(write_outputs(&args.out, &fam.name, table, &figure)?);
     if args.json {
         out::json(&summary)
     } else {

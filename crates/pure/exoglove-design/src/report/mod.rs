@@ -6,9 +6,16 @@
 //! under keys ending in `_deg`. The flexion range the caller asked for is
 //! echoed as given ([`FlexionAsGiven`], degrees: 60 deg through radians
 //! and back would print as 59.99999999999999).
+//!
+//! The same results as tables of text cells ([`sweep_rows`],
+//! [`front_rows`]) are what `exoglove design` writes as CSV.
+
+mod tables;
 
 use exoglove_core::Angle;
 use serde::{Serialize, Serializer};
+
+pub use tables::{FRONT_HEADER, SWEEP_HEADER, front_rows, sweep_rows};
 
 use crate::checks::{Check, Violation};
 use crate::error::DesignError;

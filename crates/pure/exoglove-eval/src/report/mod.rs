@@ -8,9 +8,16 @@
 //! in degrees, [`reference::Figure`]) and the caller's own request
 //! ([`AdviceAsGiven`]), echoed as given (60 deg through radians and back
 //! would print as 59.99999999999999).
+//!
+//! The same results as tables of text cells ([`trials_rows`],
+//! [`summary_rows`]) are what `exoglove evaluate --out` writes as CSV.
+
+mod tables;
 
 use exoglove_core::Angle;
 use serde::{Serialize, Serializer};
+
+pub use tables::{SUMMARY_HEADER, TRIALS_HEADER, summary_rows, trials_rows};
 
 use crate::advise::{Advice, AdviceEstimator, AdviceSpec, Candidate};
 use crate::reference::{self, PairCheck, Verdict};
