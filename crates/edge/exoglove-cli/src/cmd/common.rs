@@ -77,6 +77,16 @@ pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
         .map_err(|e| RuntimeFailure(format!("cannot start worker threads: {e}")).into())
 }
 
+/// The table `header` + `rows` as CSV (a library's table, written).
+pub fn csv_bytes<const N: usize>(header: [&str; N], rows: Vec<[String; N]>) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(header)?;
+    for row in rows {
+        w.write_record(row)?;
+    }
+    w.into_inner().context("CSV buffer")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
