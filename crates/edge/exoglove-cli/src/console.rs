@@ -11,12 +11,71 @@ use exoglove_runtime::{
     device_id_hex,
 };
 use indicatif::{ProgressBar, ProgressStyle};
+use std::collections::BTreeSet;
+use std::sync::{Mutex, PoisonError};
 
 /// Prints a session's events.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Default)]
 pub struct Console {
     /// Less output.
-    pub quiet: bool,
+    quiet: bool,
+    /// Whether the run drives the muscles: then a latched Stop is loud on
+    /// every status line. Without force feedback the glove's latch is the
+    /// run's own (its startup calibration or profile check ended with a
+    /// Stop) and says so quietly, until a Stop the host did not expect.
+    force_feedback: bool,
+    /// The gloves that saw a real Stop (a safety event) since their last
+    /// re-arm: their latch is loud whatever the run.
+    stopped: Mutex<BTreeSet<Option<Hand>>>,
+    /// The calibration table on stderr (stdout carries a JSON document).
+    table_on_stderr: bool,
+}
+
+impl Console {
+    /// A console, `quiet` or not, for a run with or without force feedback.
+    pub fn new(quiet: bool, force_feedback: bool) -> Console {
+        Console {
+            quiet,
+            force_feedback,
+            stopped: Mutex::default(),
+            table_on_stderr: false,
+        }
+    }
+
+    /// The calibration table on stderr when `yes` (stdout then carries a
+    /// JSON document).
+    pub fn table_on_stderr(mut self, yes: bool) -> Console {
+        self.table_on_stderr = yes;
+        self
+    }
+
+    /// The latch on `hand`'s status line: loud (`STOP LATCHED`) with force
+    /// feedback or after a real Stop, else what it means there.
+    fn latch_note(&self, hand: Option<Hand>) -> &'static str {
+        let stopped = self
+            .stopped
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .contains(&hand);
+        if self.force_feedback || stopped {
+            ", STOP LATCHED"
+        } else {
+            ", glove: latched (force feedback off)"
+        }
+    }
+
+    fn note_safety(&self, hand: Option<Hand>, event: &SafetyEvent) {
+        let mut stopped = self.stopped.lock().unwrap_or_else(PoisonError::into_inner);
+        match event {
+            SafetyEvent::Rearmed => {
+                stopped.remove(&hand);
+            }
+            SafetyEvent::WatchdogTrip { .. } => {}
+            _ => {
+                stopped.insert(hand);
+            }
+        }
+    }
 }
 
 impl Reporter for Console {
@@ -89,12 +148,13 @@ impl Reporter for Console {
             ),
             Event::Calibrated(table) => {
                 let head = hand.map(|h| format!("calibration of the {h} hand:\n"));
-                // A closed stdout is not an error here: the run goes on.
-                let _ = crate::out::line(&format!(
-                    "{}{}",
-                    head.unwrap_or_default(),
-                    render_table(table)
-                ));
+                let text = format!("{}{}", head.unwrap_or_default(), render_table(table));
+                if self.table_on_stderr {
+                    eprintln!("{text}");
+                } else {
+                    // A closed stdout is not an error here: the run goes on.
+                    let _ = crate::out::line(&text);
+                }
                 // After the table, on stderr: joints whose fit block
                 // placement and sensor noise cannot explain.
                 for w in &table.warnings {
@@ -114,9 +174,12 @@ impl Reporter for Console {
             )),
             Event::Warning(w) => always(format!("warning: {w}")),
             Event::Note(n) => always(n.to_owned()),
-            Event::Status(s) => info(status_line(s)),
+            Event::Status(s) => info(status_line(s, self.latch_note(hand))),
             // Always printed, even with --quiet: these change what the glove does.
-            Event::Safety(e) => always(safety_line(e)),
+            Event::Safety(e) => {
+                self.note_safety(hand, e);
+                always(safety_line(e));
+            }
             Event::Connected {
                 device_id,
                 firmware,
@@ -148,13 +211,13 @@ impl Reporter for Console {
     }
 }
 
-/// The status line of a glove.
-fn status_line(s: &StatusMsg) -> String {
+/// The status line of a glove, with `latch` for a latched Stop.
+fn status_line(s: &StatusMsg, latch: &str) -> String {
     let safety = match (s.stop_latched, s.watchdog_trips) {
         (false, 0) => String::new(),
         (latched, trips) => format!(
             "{}, watchdog trips {trips}",
-            if latched { ", STOP LATCHED" } else { "" }
+            if latched { latch } else { "" }
         ),
     };
     match (&s.note, s.connected) {

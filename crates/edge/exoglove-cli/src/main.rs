@@ -2,6 +2,16 @@
 //! structs first (clap), then each subcommand builds the real objects.
 //! This is the edge: degrees are parsed and printed here, and only here.
 
+/// `eprintln!` that never panics: a closed stderr (`exoglove ... 2>&1 |
+/// head`) silences the rest of the messages instead of ending the command
+/// with a panic. It shadows the standard macro in every module below.
+macro_rules! eprintln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
 mod accuracy;
 mod cmd;
 mod console;
@@ -48,6 +58,17 @@ enum Command {
     Profiles(cmd::profiles::ProfilesArgs),
     /// Monte Carlo of calibration protocols (full-range theta error per method) and posture advice.
     Evaluate(cmd::evaluate::EvaluateArgs),
+    /// Shell completions for bash, zsh, fish, elvish or PowerShell, on stdout.
+    Completions(CompletionsArgs),
+    /// The manual page (roff), on stdout: `exoglove man > exoglove.1`.
+    Man,
+}
+
+/// Arguments of `exoglove completions`.
+#[derive(Debug, clap::Args)]
+struct CompletionsArgs {
+    /// The shell: bash, zsh, fish, elvish or powershell.
+    shell: clap_complete::Shell,
 }
 
 fn main() -> ExitCode {
@@ -66,6 +87,24 @@ fn main() -> ExitCode {
         Command::Profiles(args) => cmd::profiles::run(&args),
         Command::Evaluate(args) => cmd::evaluate::run(&args),
         Command::Calibrate(args) => cmd::calibrate::run(&args),
+        Command::Completions(args) => completions(args.shell),
+        Command::Man => man(),
     };
     exit::report(result)
+}
+
+/// The completions of `shell` on stdout.
+fn completions(shell: clap_complete::Shell) -> anyhow::Result<()> {
+    use clap::CommandFactory;
+    let mut out = Vec::new();
+    clap_complete::generate(shell, &mut Cli::command(), "exoglove", &mut out);
+    out::bytes(&out)
+}
+
+/// The manual page on stdout.
+fn man() -> anyhow::Result<()> {
+    use clap::CommandFactory;
+    let mut page = Vec::new();
+    clap_mangen::Man::new(Cli::command()).render(&mut page)?;
+    out::bytes(&page)
 }

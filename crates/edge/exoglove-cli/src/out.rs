@@ -10,6 +10,12 @@ pub fn line(text: &str) -> anyhow::Result<()> {
     unless_closed(writeln!(out, "{text}").and_then(|()| out.flush()))
 }
 
+/// Writes `bytes` as they are to stdout. A closed pipe is not an error.
+pub fn bytes(bytes: &[u8]) -> anyhow::Result<()> {
+    let mut out = std::io::stdout().lock();
+    unless_closed(out.write_all(bytes).and_then(|()| out.flush()))
+}
+
 /// A write's result, where a closed pipe is success.
 fn unless_closed(written: std::io::Result<()>) -> anyhow::Result<()> {
     match written {

@@ -60,6 +60,8 @@ def test_udp_stream_of_a_live_sim_glove_has_no_gaps(sim_run):
         assert "index.pip" in names and len(names) == 8
         assert last["index.pip.theta_rad"].dtype == np.float64 and last["index.pip.ok"].all()
         assert last["forces_n"].shape == (len(last["seq"]), 8)
+        # UDP carries hello too: the calibration and the joints.
+        assert stream.hello is not None and len(stream.hello["joints"]) == 8
 
 
 def test_websocket_stream_gets_hello_and_samples(sim_run):

@@ -307,7 +307,7 @@ fn prepare(plan: &Plan, i: usize, named: Option<Hand>) -> Result<Prepared> {
     }
     let profile = match &plan.profile {
         ProfileSource::File(p) => Some((p.clone(), Profile::load(p)?)),
-        ProfileSource::User(u) => Some(store.latest(u)?),
+        ProfileSource::User(u) => Some(latest_of(&store, u, named)?),
         ProfileSource::None => None,
     };
     if let Some((path, p)) = &profile {
@@ -325,4 +325,37 @@ fn prepare(plan: &Plan, i: usize, named: Option<Hand>) -> Result<Prepared> {
         seed: plan.sim.seed.wrapping_add(i as u64),
         haptics: HapticsHub::default(),
     })
+}
+
+/// The latest profile of `user` in `store`; for one glove of a user who has
+/// only per-hand profiles, an error that names them and how to use one.
+fn latest_of(
+    store: &ProfileStore,
+    user: &str,
+    named: Option<Hand>,
+) -> Result<(std::path::PathBuf, Profile)> {
+    let e = match store.latest(user) {
+        Ok(found) => return Ok(found),
+        Err(e) => e,
+    };
+    let hands = if named.is_none() {
+        store.hands(user).unwrap_or_default()
+    } else {
+        Vec::new()
+    };
+    let found: Vec<String> = hands
+        .iter()
+        .filter_map(|h| {
+            let (path, _) = store.clone().with_hand(h).ok()?.latest(user).ok()?;
+            Some(format!("{h}: {}", path.display()))
+        })
+        .collect();
+    if found.is_empty() {
+        return Err(e.into());
+    }
+    Err(RuntimeError::plan(format!(
+        "{user} has no one-glove profile in {}, only profiles of one of two gloves ({}): measure with one of them (--profile FILE), run both gloves (--hands FILE with --user {user}), or calibrate this glove (exoglove calibrate --device DEVICE --user {user})",
+        store.root().display(),
+        found.join("; ")
+    )))
 }

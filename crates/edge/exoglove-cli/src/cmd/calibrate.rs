@@ -179,7 +179,13 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
         pool.install(|| calibrate_file(&parsed, &run, &WallClock))?;
     if args.expected_error {
         let noise = request.noise();
+        let bar = crate::cmd::common::progress(
+            report.joints.len() as u64,
+            "expected error (joints)",
+            args.json,
+        );
         for j in &mut report.joints {
+            bar.inc(1);
             let e = exoglove_eval::expected_error(
                 &j.calibration,
                 &j.problem,
@@ -196,6 +202,7 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
                 args.sensor_sd_deg,
             ));
         }
+        bar.finish_and_clear();
     }
     // The joints whose E_max is implausible for block postures, with the
     // likely cause (in `--json` also as `warnings`).

@@ -46,6 +46,6 @@ pub fn run(c: &LiveCalibration) -> Result<()> {
         samples: c.samples,
         expected: c.expected,
     };
-    let path = calibrate_device(&plan, &Console { quiet: false })?;
+    let path = calibrate_device(&plan, &Console::new(false, false))?;
     crate::out::line(&format!("profile saved: {}", path.display()))
 }

@@ -87,9 +87,31 @@ pub fn csv_bytes<const N: usize>(header: [&str; N], rows: Vec<[String; N]>) -> R
     w.into_inner().context("CSV buffer")
 }
 
+/// A progress bar of `len` steps on stderr, drawn only on a terminal and
+/// unless `quiet`: long work says how far it is.
+pub fn progress(len: u64, what: &str, quiet: bool) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    let target = if std::io::stderr().is_terminal() && !quiet {
+        indicatif::ProgressDrawTarget::stderr()
+    } else {
+        indicatif::ProgressDrawTarget::hidden()
+    };
+    let bar = indicatif::ProgressBar::with_draw_target(Some(len), target);
+    let template = format!("{{spinner}} {what} [{{elapsed_precise}}] {{wide_bar}} {{pos}}/{{len}}");
+    if let Ok(style) = indicatif::ProgressStyle::with_template(&template) {
+        bar.set_style(style);
+    }
+    bar
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_quiet_bar_is_hidden() {
+        assert!(progress(10, "x", true).is_hidden());
+    }
 
     fn end(p: &str) -> Result<f64> {
         number(p, || format!("{p:?} is not a number"))

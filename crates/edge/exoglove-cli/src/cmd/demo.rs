@@ -27,6 +27,10 @@ pub struct DemoArgs {
     /// Simulated gloves: 1 (a right hand) or 2 (both hands, on one dashboard).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
     pub hands: u8,
+    /// The run's summary as one JSON document on stdout (the calibration
+    /// table goes to stderr).
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Fails early, with advice that fits `demo` (which always serves the
@@ -72,5 +76,9 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         )?,
         expected_error: true,
     };
-    crate::cmd::run::execute(plan, false, stop)
+    let shown = crate::cmd::run::Shown {
+        quiet: false,
+        json: args.json,
+    };
+    crate::cmd::run::execute(plan, shown, stop)
 }

@@ -62,6 +62,9 @@ pub struct ReplayArgs {
     /// hello sidecar); default: the shipped one.
     #[arg(long, value_name = "FILE")]
     pub glove: Option<PathBuf>,
+    /// The outcome as JSON on stdout (`replayed`: the samples played).
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Runs `exoglove replay`.
@@ -77,6 +80,9 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
             .map(|port| exoglove_runtime::plan::dashboard_on(args.bind, port)),
         glove: args.glove.clone(),
     };
-    let n = replay(&plan, &Console { quiet: false }, &stop)?;
+    let n = replay(&plan, &Console::new(false, false), &stop)?;
+    if args.json {
+        return crate::out::json(&serde_json::json!({ "file": args.file, "replayed": n }));
+    }
     crate::out::line(&format!("replayed {n} samples"))
 }

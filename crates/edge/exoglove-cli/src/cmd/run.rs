@@ -9,11 +9,13 @@ use crate::console::Console;
 use crate::exit::RuntimeFailure;
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
+use exoglove_runtime::Hand;
 use exoglove_runtime::plan::{dashboard_on, gloves_from_toml};
 use exoglove_runtime::{
     Angle, DeviceSpec, ForcePlan, GlovePlan, HapticsPlan, PipelineReport, Plan, ProfileSource,
     Session, SimPlan, Smoothing, StreamsPlan,
 };
+use serde::Serialize;
 use std::net::{IpAddr, SocketAddr};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -94,6 +96,10 @@ pub struct RunArgs {
     /// Less output.
     #[arg(long, short)]
     pub quiet: bool,
+    /// The run's summary as one JSON document on stdout (each glove's
+    /// samples, drops, latency, error); the calibration table goes to stderr.
+    #[arg(long)]
+    pub json: bool,
     /// With --device sim and no profile: add the expected full-range error
     /// (a Monte Carlo of the protocol on each calibrated linkage, 100
     /// sessions, placement sd 0.5 deg) to the startup calibration's table,
@@ -133,13 +139,59 @@ pub fn run(args: &RunArgs) -> Result<()> {
     // ends without the vent path; then the plan, checked before any work.
     let stop = exoglove_runtime::signals::stop_flag();
     let plan = plan(args)?;
-    execute(plan, args.quiet, stop)
+    let shown = Shown {
+        quiet: args.quiet,
+        json: args.json,
+    };
+    execute(plan, shown, stop)
+}
+
+/// How a run is shown on the terminal.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Shown {
+    /// Less output.
+    pub quiet: bool,
+    /// The summary as JSON on stdout.
+    pub json: bool,
+}
+
+/// The run's summary in `--json`.
+#[derive(Debug, Serialize)]
+struct RunSummary {
+    /// Each glove's, in plan order.
+    gloves: Vec<GloveSummary>,
+}
+
+/// One glove's summary in `--json`.
+#[derive(Debug, Serialize)]
+struct GloveSummary {
+    /// Its hand, in a two-glove run.
+    hand: Option<Hand>,
+    /// Its device, as given.
+    device: String,
+    /// The pipeline's report (absent when the glove could not be built).
+    #[serde(flatten)]
+    report: Option<ReportOut>,
+    /// Why the glove's run failed, if it did.
+    error: Option<String>,
+}
+
+#[derive(Debug, Serialize)]
+struct ReportOut {
+    published: u64,
+    drops: u64,
+    corrupt_frames: u64,
+    reconnects: u64,
+    latency_p50_us: f64,
+    latency_p99_us: f64,
+    latency_max_us: f64,
 }
 
 /// Builds and runs `plan`, rendering its events on the console; the one
 /// path of `run` and `demo`.
-pub fn execute(plan: Plan, quiet: bool, stop: Arc<std::sync::atomic::AtomicBool>) -> Result<()> {
-    let session = Session::build(plan, Arc::new(Console { quiet }))
+pub fn execute(plan: Plan, shown: Shown, stop: Arc<std::sync::atomic::AtomicBool>) -> Result<()> {
+    let console = Console::new(shown.quiet, plan.force.is_some()).table_on_stderr(shown.json);
+    let session = Session::build(plan, Arc::new(console))
         .map_err(crate::exit::from_runtime)?
         .with_stop_flag(stop);
     let outcomes = session.run();
@@ -151,13 +203,25 @@ pub fn execute(plan: Plan, quiet: bool, stop: Arc<std::sync::atomic::AtomicBool>
     }
     let named = outcomes.len() > 1;
     let mut first_err = None;
+    let mut summary = Vec::new();
     for o in outcomes {
-        let hand = o.hand;
-        if let Ok(report) = &o.result {
-            render(hand, report)?;
+        let (hand, device) = (o.hand, o.device.clone());
+        let report = o.result.as_ref().ok().map(|r| ReportOut {
+            published: r.published,
+            drops: r.drops,
+            corrupt_frames: r.corrupt_frames,
+            reconnects: r.reconnects,
+            latency_p50_us: r.latency_p50_us,
+            latency_p99_us: r.latency_p99_us,
+            latency_max_us: r.latency_max_us,
+        });
+        if let (Ok(r), false) = (&o.result, shown.json) {
+            render(hand, r)?;
         }
+        let mut error = None;
         if let Err(e) = o.into_result() {
             let e = crate::exit::from_runtime(e);
+            error = Some(format!("{e:#}"));
             match hand.filter(|_| named) {
                 Some(h) => {
                     eprintln!("error: {h} hand: {e:#}");
@@ -168,6 +232,15 @@ pub fn execute(plan: Plan, quiet: bool, stop: Arc<std::sync::atomic::AtomicBool>
                 }
             }
         }
+        summary.push(GloveSummary {
+            hand,
+            device,
+            report,
+            error,
+        });
+    }
+    if shown.json {
+        crate::out::json(&RunSummary { gloves: summary })?;
     }
     first_err.map_or(Ok(()), Err)
 }

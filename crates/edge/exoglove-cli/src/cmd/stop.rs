@@ -17,11 +17,29 @@ pub struct StopArgs {
     /// The glove: serial:PATH or udp:HOST:PORT.
     #[arg(long, value_name = "DEVICE")]
     pub device: String,
+    /// The outcome as JSON on stdout (`confirmed`: `acked`,
+    /// `latched_in_sample` or `through_host`).
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Sends Stop and waits for the glove's answer; exit status 1 without one.
 pub fn run(args: &StopArgs) -> Result<()> {
-    let line = match stop_glove(&args.device)? {
+    let stopped = stop_glove(&args.device)?;
+    if args.json {
+        return crate::out::json(&match &stopped {
+            Stopped::ThroughHost { pid, detail } => serde_json::json!({
+                "device": args.device, "confirmed": "through_host", "pid": pid, "detail": detail
+            }),
+            Stopped::Acked { link, waited_ms } => serde_json::json!({
+                "device": args.device, "confirmed": "acked", "link": link, "waited_ms": waited_ms
+            }),
+            Stopped::LatchedInSample { link, waited_ms } => serde_json::json!({
+                "device": args.device, "confirmed": "latched_in_sample", "link": link, "waited_ms": waited_ms
+            }),
+        });
+    }
+    let line = match stopped {
         Stopped::ThroughHost { pid, detail } => {
             format!(
                 "{} (through exoglove run, pid {pid}): {detail}",

@@ -7,7 +7,7 @@ Two outlets:
 - ``NAME`` (default ``exoglove``), type ``Mocap``: one ``double64`` channel
   per joint flexion angle, radians, labelled ``<finger>.<joint>.theta_rad``
   (``index.pip.theta_rad``), in the glove description's joint order (sorted
-  by name without a ``hello``, i.e. over UDP). The XML description has each
+  by name when no ``hello`` arrived within ``hello_wait_s``). The XML description has each
   channel's label, unit (``radians``) and type, the device id and firmware,
   and each joint's l1, h1..h4 and calibration. A reading the glove marks
   invalid (``ok`` false) is NaN. The nominal rate is the device's: the

@@ -6,7 +6,9 @@ Two transports, the messages of both being the live stream's JSON
 
 - UDP JSON lines: :meth:`Stream.udp` binds a loopback port; start
   ``exoglove run --udp-out 127.0.0.1:PORT`` with :attr:`Stream.port`. One
-  datagram per sample, no ``hello``.
+  datagram per sample; ``hello`` when the run starts streaming, with each
+  ``status`` (about once a second), and on every reconnection and
+  recalibration.
 - WebSocket: :meth:`Stream.websocket` connects to ``ws://HOST:PORT/ws`` of
   ``exoglove run`` (its dashboard port); ``hello`` (the joints and their
   calibration) comes on connect and again on every recalibration. The
@@ -70,7 +72,7 @@ class Stream:
         self._closed = False
         self._error: Optional[BaseException] = None
         self.hello: Optional[Dict[str, Any]] = None
-        """The latest ``hello`` (WebSocket only), or ``None``."""
+        """The latest ``hello`` (over either transport), or ``None``."""
         self.hellos: List[Tuple[float, Dict[str, Any]]] = []
         """Every ``hello`` with the local time it arrived (``time.time()``)."""
         self.status: Optional[Dict[str, Any]] = None
@@ -205,7 +207,7 @@ class Stream:
         return True
 
     def wait_for_hello(self, timeout_s: float) -> Optional[Dict[str, Any]]:
-        """Waits for a ``hello`` (WebSocket); returns it, or ``None`` on timeout."""
+        """Waits for a ``hello``; returns it, or ``None`` on timeout."""
         deadline = time.monotonic() + timeout_s
         with self._cond:
             while self.hello is None and not self._closed:

@@ -97,6 +97,9 @@ pub struct EvaluateArgs {
     /// Machine-readable output on stdout (unit-suffixed keys).
     #[arg(long)]
     pub json: bool,
+    /// No progress bar (it is drawn only on a terminal anyway).
+    #[arg(long, short)]
+    pub quiet: bool,
     /// Directory for CSV, SVG and PNG (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,

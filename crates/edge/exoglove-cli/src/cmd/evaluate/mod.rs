@@ -24,7 +24,6 @@ mod table;
 use anyhow::Result;
 use exoglove_eval::report::{AdviceReport, EvaluateReport};
 use exoglove_eval::{Plan, Setting, advise};
-use std::io::IsTerminal;
 
 pub use args::EvaluateArgs;
 
@@ -40,7 +39,7 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
     let plan = Plan::new(setting, args.methods()?, args.trials, args.seed);
     plan.validate()?;
     let pool = common::pool(args.threads)?;
-    let pb = bar(args.trials as u64, "evaluate");
+    let pb = common::progress(args.trials as u64, "evaluate", args.quiet);
     let eval = pool.install(|| exoglove_eval::evaluate_parallel(&plan, &|| pb.inc(1)))?;
     pb.finish_and_clear();
     let mut report = EvaluateReport::new(&plan, &eval);
@@ -57,7 +56,7 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
 fn run_advice(args: &EvaluateArgs, setting: &Setting) -> Result<()> {
     let (spec, given) = args.advice()?;
     let pool = common::pool(args.threads)?;
-    let pb = bar(0, "advise (block sets scored)");
+    let pb = common::progress(0, "advise (block sets scored)", args.quiet);
     let found = pool.install(|| {
         advise::advise(setting, &spec, args.seed, &|n| {
             pb.set_position(n as u64);
@@ -70,19 +69,4 @@ fn run_advice(args: &EvaluateArgs, setting: &Setting) -> Result<()> {
     } else {
         out::line(&advice::render(&o))
     }
-}
-
-/// A progress bar on stderr, drawn only on a terminal.
-fn bar(len: u64, what: &str) -> indicatif::ProgressBar {
-    let target = if std::io::stderr().is_terminal() {
-        indicatif::ProgressDrawTarget::stderr()
-    } else {
-        indicatif::ProgressDrawTarget::hidden()
-    };
-    let bar = indicatif::ProgressBar::with_draw_target(Some(len), target);
-    let template = format!("{{spinner}} {what} [{{elapsed_precise}}] {{wide_bar}} {{pos}}/{{len}}");
-    if let Ok(style) = indicatif::ProgressStyle::with_template(&template) {
-        bar.set_style(style);
-    }
-    bar
 }
