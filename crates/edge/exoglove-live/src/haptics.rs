@@ -11,6 +11,16 @@
 //!   lines; `--osc-in`, OSC), loopback only, every message answered with one
 //!   JSON line to its sender.
 //!
+//! **Traffic without the token cannot starve the holder.** A listener
+//! drains its socket in batches. A datagram that may carry the run's token
+//! (its text occurs in it: [`Haptics::may_carry_token`], a scan, no
+//! decoding) is handled at once, the holder's renewals among them. A
+//! datagram that cannot is charged to its source address's budget
+//! ([`SOURCE_BURST`] messages, refilled at [`SOURCE_RATE_HZ`]), kept to be
+//! handled (and answered, e.g. `bad_token` or `bad_json`) after the batch,
+//! or, over the budget or the batch's room, dropped unanswered and counted
+//! ([`HapticsHub::counters`], `dropped_unauthenticated`).
+//!
 //! The Stop latch, the dashboard's pause, a stale stream and a vent inhibit
 //! every client (its leases dropped, its commands refused saying why); the
 //! glove's own watchdog vents whatever the host does.
@@ -18,15 +28,31 @@
 use crate::haptics_osc::decode_osc;
 use exoglove_force::{ForceLoop, JointOverride, Scene, SceneObject};
 use exoglove_glove::HandModel;
-use exoglove_haptics::{Ack, Code, Haptics, JointInfo, MAX_MESSAGE_BYTES, Refusal};
+use exoglove_haptics::{Ack, Code, Counters, Haptics, JointInfo, MAX_MESSAGE_BYTES, Refusal};
+use std::collections::HashMap;
 use std::net::{SocketAddr, UdpSocket};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// Most JSON lines one UDP datagram may carry; the rest are refused.
 pub const MAX_LINES_PER_DATAGRAM: usize = 64;
+/// Messages without the token one source address may send at once before
+/// its datagrams are dropped unanswered.
+pub const SOURCE_BURST: f64 = 256.0;
+/// Messages without the token per second one source address is answered
+/// on average (its budget refills at this rate, in wall time).
+pub const SOURCE_RATE_HZ: f64 = 256.0;
+/// Source addresses a listener keeps a budget for; a new one beyond this,
+/// while every budget is in use, has none.
+pub const MAX_SOURCES: usize = 1024;
+/// Most datagrams a listener takes off its socket before it handles the
+/// ones without the token that it kept.
+const MAX_BATCH: usize = 256;
+/// Most datagrams without the token kept per batch, and their bytes.
+const MAX_KEPT: usize = 16;
+const MAX_KEPT_BYTES: usize = 512 * 1024;
 
 /// The haptics state shared by the transports and the force loop. Empty
 /// (every command refused, saying force feedback is off) until a force
@@ -92,6 +118,29 @@ impl HapticsHub {
         self.lock()
             .as_ref()
             .and_then(|h| h.holder().map(exoglove_haptics::Holder::describe))
+    }
+
+    /// The message counters (accepted, refused, refused for the token,
+    /// dropped unanswered without it); `None` before a force loop installs
+    /// its state.
+    pub fn counters(&self) -> Option<Counters> {
+        self.lock().as_ref().map(Haptics::counters)
+    }
+
+    /// Whether `bytes` may carry the run's token (see
+    /// [`Haptics::may_carry_token`]); true before a force loop installs its
+    /// state (every message is then refused anyway).
+    pub fn may_carry_token(&self, bytes: &[u8]) -> bool {
+        self.lock()
+            .as_ref()
+            .is_none_or(|h| h.may_carry_token(bytes))
+    }
+
+    /// A transport dropped `n` messages without the token unanswered.
+    pub fn note_dropped(&self, n: u64) {
+        if let Some(h) = self.lock().as_mut() {
+            h.note_dropped(n);
+        }
     }
 
     /// Runs `f` on the state (the force loop's side).
@@ -225,6 +274,15 @@ pub trait CommandHandler: Send + Sync {
 
     /// Client `key` is gone: its claim ends.
     fn disconnect(&self, key: &str);
+
+    /// False when `bytes` cannot carry the run's token (a cheap scan, no
+    /// decoding): a listener puts such traffic last and budgets it.
+    fn may_carry_token(&self, _bytes: &[u8]) -> bool {
+        true
+    }
+
+    /// A listener dropped `n` messages without the token unanswered.
+    fn note_dropped(&self, _n: u64) {}
 }
 
 impl CommandHandler for HapticsHub {
@@ -241,6 +299,14 @@ impl CommandHandler for HapticsHub {
 
     fn disconnect(&self, key: &str) {
         HapticsHub::disconnect(self, key);
+    }
+
+    fn may_carry_token(&self, bytes: &[u8]) -> bool {
+        HapticsHub::may_carry_token(self, bytes)
+    }
+
+    fn note_dropped(&self, n: u64) {
+        HapticsHub::note_dropped(self, n);
     }
 }
 
@@ -269,6 +335,16 @@ impl CommandSink {
     /// Client `key` is gone: its claim ends.
     pub fn disconnect(&self, key: &str) {
         self.0.disconnect(key);
+    }
+
+    /// Whether `bytes` may carry the run's token.
+    pub fn may_carry_token(&self, bytes: &[u8]) -> bool {
+        self.0.may_carry_token(bytes)
+    }
+
+    /// A listener dropped `n` messages without the token unanswered.
+    pub fn note_dropped(&self, n: u64) {
+        self.0.note_dropped(n);
     }
 }
 
@@ -319,57 +395,162 @@ impl Drop for HapticsListener {
     }
 }
 
+/// The budgets of the source addresses that sent datagrams without the
+/// token: a token bucket each, in wall time (the listener's own pacing; the
+/// glove's leases run in device time).
+#[derive(Default)]
+struct Budgets {
+    by_source: HashMap<SocketAddr, (f64, Instant)>,
+}
+
+impl Budgets {
+    /// Takes `cost` messages from `from`'s budget; false when it has not
+    /// that many left.
+    fn take(&mut self, from: SocketAddr, cost: f64, now: Instant) -> bool {
+        let level = |(level, at): (f64, Instant)| {
+            (level + now.saturating_duration_since(at).as_secs_f64() * SOURCE_RATE_HZ)
+                .min(SOURCE_BURST)
+        };
+        if !self.by_source.contains_key(&from) && self.by_source.len() >= MAX_SOURCES {
+            // A full budget is the same as a new one: forget those.
+            self.by_source.retain(|_, b| level(*b) < SOURCE_BURST);
+            if self.by_source.len() >= MAX_SOURCES {
+                return false;
+            }
+        }
+        let b = self
+            .by_source
+            .entry(from)
+            .or_insert((SOURCE_BURST, now));
+        let have = level(*b);
+        if have < cost {
+            *b = (have, now);
+            return false;
+        }
+        *b = (have - cost, now);
+        true
+    }
+}
+
+/// How many messages a datagram without the token costs its source: its
+/// lines (JSON), or one per 64 bytes (OSC), at most a datagram's answers.
+fn cost(wire: Wire, bytes: &[u8]) -> usize {
+    let n = match wire {
+        Wire::JsonLines => bytes.iter().filter(|&&b| b == b'\n').count() + 1,
+        Wire::Osc => bytes.len().div_ceil(64),
+    };
+    n.clamp(1, MAX_LINES_PER_DATAGRAM + 1)
+}
+
 fn serve(sock: &UdpSocket, wire: Wire, hub: &CommandSink, stop: &AtomicBool) {
     // One byte more than the largest message: a datagram that fills it is too large.
     let mut buf = vec![0u8; MAX_MESSAGE_BYTES * MAX_LINES_PER_DATAGRAM + 1];
     let mut reply = String::with_capacity(256);
+    let mut budgets = Budgets::default();
+    let mut kept: Vec<(SocketAddr, Vec<u8>)> = Vec::new();
     while !stop.load(Ordering::Relaxed) {
-        let (n, from) = match sock.recv_from(&mut buf) {
-            Ok(x) => x,
-            Err(_) => continue, // timeout (checks stop) or a transient error
+        let Ok(first) = sock.recv_from(&mut buf) else {
+            continue; // timeout (checks stop) or a transient error
         };
-        let key = format!("udp {from}");
-        reply.clear();
-        let answer = |a: Ack, reply: &mut String| {
-            reply.push_str(&a.to_json());
-            reply.push('\n');
-        };
-        match wire {
-            Wire::JsonLines if n == buf.len() => answer(
-                Ack::refused(Refusal::new(Code::TooLarge, "datagram too large"), None),
-                &mut reply,
-            ),
-            Wire::JsonLines => {
-                let mut lines = buf[..n]
-                    .split(|&b| b == b'\n')
-                    .filter(|l| !l.iter().all(u8::is_ascii_whitespace));
-                for line in lines.by_ref().take(MAX_LINES_PER_DATAGRAM) {
-                    answer(hub.handle(&key, line), &mut reply);
+        // Take what is waiting without blocking: the traffic that may carry
+        // the token is handled as it comes, the rest after the batch.
+        let nonblocking = sock.set_nonblocking(true).is_ok();
+        let mut got = Some(first);
+        let mut dropped = 0u64;
+        let mut kept_bytes = 0;
+        for _ in 0..MAX_BATCH {
+            let Some((n, from)) = got.take() else { break };
+            let bytes = &buf[..n];
+            if hub.may_carry_token(bytes) {
+                handle(sock, wire, hub, bytes, n == buf.len(), from, &mut reply);
+            } else {
+                let c = cost(wire, bytes);
+                let room = kept.len() < MAX_KEPT && kept_bytes + n <= MAX_KEPT_BYTES;
+                if room && budgets.take(from, c as f64, Instant::now()) {
+                    kept_bytes += n;
+                    kept.push((from, bytes.to_vec()));
+                } else {
+                    dropped += c as u64;
                 }
-                if lines.next().is_some() {
-                    answer(
-                        Ack::refused(
-                            Refusal::new(
-                                Code::TooLarge,
-                                format!(
-                                    "more than {MAX_LINES_PER_DATAGRAM} lines in one datagram: the rest ignored"
-                                ),
+            }
+            if !nonblocking {
+                break;
+            }
+            got = sock.recv_from(&mut buf).ok();
+        }
+        if nonblocking {
+            let _ = sock.set_nonblocking(false);
+        }
+        if let Some((n, from)) = got {
+            // The batch was full: the datagram taken last is handled like the rest.
+            let bytes = &buf[..n];
+            if hub.may_carry_token(bytes) {
+                handle(sock, wire, hub, bytes, n == buf.len(), from, &mut reply);
+            } else {
+                dropped += cost(wire, bytes) as u64;
+            }
+        }
+        if dropped > 0 {
+            hub.note_dropped(dropped);
+        }
+        for (from, bytes) in kept.drain(..) {
+            let full = bytes.len() == buf.len();
+            handle(sock, wire, hub, &bytes, full, from, &mut reply);
+        }
+    }
+}
+
+/// Handles one datagram from `from` and sends its answers back.
+fn handle(
+    sock: &UdpSocket,
+    wire: Wire,
+    hub: &CommandSink,
+    bytes: &[u8],
+    full: bool,
+    from: SocketAddr,
+    reply: &mut String,
+) {
+    let key = format!("udp {from}");
+    reply.clear();
+    let answer = |a: Ack, reply: &mut String| {
+        reply.push_str(&a.to_json());
+        reply.push('\n');
+    };
+    match wire {
+        Wire::JsonLines if full => answer(
+            Ack::refused(Refusal::new(Code::TooLarge, "datagram too large"), None),
+            reply,
+        ),
+        Wire::JsonLines => {
+            let mut lines = bytes
+                .split(|&b| b == b'\n')
+                .filter(|l| !l.iter().all(u8::is_ascii_whitespace));
+            for line in lines.by_ref().take(MAX_LINES_PER_DATAGRAM) {
+                answer(hub.handle(&key, line), reply);
+            }
+            if lines.next().is_some() {
+                answer(
+                    Ack::refused(
+                        Refusal::new(
+                            Code::TooLarge,
+                            format!(
+                                "more than {MAX_LINES_PER_DATAGRAM} lines in one datagram: the rest ignored"
                             ),
-                            None,
                         ),
-                        &mut reply,
-                    );
-                }
-            }
-            Wire::Osc => {
-                for a in hub.handle_osc(&key, &buf[..n]) {
-                    answer(a, &mut reply);
-                }
+                        None,
+                    ),
+                    reply,
+                );
             }
         }
-        // Best effort: a client that does not read its answers loses them.
-        if !reply.is_empty() {
-            let _ = sock.send_to(reply.as_bytes(), from);
+        Wire::Osc => {
+            for a in hub.handle_osc(&key, bytes) {
+                answer(a, reply);
+            }
         }
+    }
+    // Best effort: a client that does not read its answers loses them.
+    if !reply.is_empty() {
+        let _ = sock.send_to(reply.as_bytes(), from);
     }
 }

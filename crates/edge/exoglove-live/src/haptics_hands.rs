@@ -110,6 +110,18 @@ impl CommandHandler for HandsRouter {
     fn disconnect(&self, key: &str) {
         HandsRouter::disconnect(self, key);
     }
+
+    /// The run has one token: either hub's test is the run's.
+    fn may_carry_token(&self, bytes: &[u8]) -> bool {
+        self.hubs.iter().any(|(_, hub)| hub.may_carry_token(bytes))
+    }
+
+    /// A datagram names no hand before it is decoded: both hands count it.
+    fn note_dropped(&self, n: u64) {
+        for (_, hub) in self.hubs.iter() {
+            hub.note_dropped(n);
+        }
+    }
 }
 
 #[cfg(test)]

@@ -18,7 +18,17 @@
 //! | `/exoglove/haptics/json` | one JSON message as a string (any op, e.g. `scene_add`) |
 //!
 //! A packet (at most [`exoglove_haptics::MAX_MESSAGE_BYTES`]) may be a bundle of at
-//! most [`MAX_BUNDLE_MESSAGES`] messages; nested bundles count their messages.
+//! most [`MAX_BUNDLE_MESSAGES`] messages; nested bundles (at most
+//! [`MAX_BUNDLE_DEPTH`] deep) count their messages.
+//!
+//! **Every packet is answered.** The bundle structure is walked here, not
+//! left to `rosc` (which stops at the first element it cannot read and
+//! returns the bundle so far, so a broken bundle got no answer at all): a
+//! packet is checked whole before any of its messages is applied, and one
+//! that is not well-formed (an element's size zero, negative, not a multiple
+//! of 4 or past the end; an empty bundle; bundles nested too deep; a
+//! message that does not decode or has bytes after it) gets one refusal,
+//! `bad_osc`, naming what and at which byte, and changes nothing.
 
 use exoglove_haptics::command::{MAX_MESSAGE_BYTES, Message, clip, decode, decode_object};
 use exoglove_haptics::{Code, Refusal};
@@ -29,6 +39,13 @@ use serde_json::{Map, Value};
 pub const OSC_PREFIX: &str = "/exoglove/haptics/";
 /// Most messages one packet may carry.
 pub const MAX_BUNDLE_MESSAGES: usize = 64;
+/// Deepest nesting of bundles (a bundle in a bundle is depth 2).
+pub const MAX_BUNDLE_DEPTH: usize = 8;
+
+/// The tag a bundle starts with.
+const BUNDLE_TAG: &[u8] = b"#bundle\0";
+/// A bundle's header: the tag and the time tag.
+const BUNDLE_HEADER: usize = 16;
 
 /// Decodes one OSC packet into its messages (each decoded or refused), at
 /// most [`MAX_BUNDLE_MESSAGES`] answers. Never panics.
@@ -64,18 +81,12 @@ pub fn each_message<R>(
             ),
         ))];
     }
-    let packet = match rosc::decoder::decode_udp(bytes) {
-        Ok((_, p)) => p,
-        Err(e) => {
-            return vec![refuse(Refusal::new(
-                Code::BadJson,
-                format!("not an OSC packet: {e}"),
-            ))];
-        }
+    let messages = match messages(bytes) {
+        Ok(m) => m,
+        Err(r) => return vec![refuse(r)],
     };
-    let mut out = Vec::new();
-    let mut stack = vec![packet];
-    while let Some(p) = stack.pop() {
+    let mut out = Vec::with_capacity(messages.len().min(MAX_BUNDLE_MESSAGES + 1));
+    for m in &messages {
         if out.len() >= MAX_BUNDLE_MESSAGES {
             out.push(refuse(Refusal::new(
                 Code::TooLarge,
@@ -83,12 +94,103 @@ pub fn each_message<R>(
             )));
             break;
         }
-        match p {
-            OscPacket::Message(m) => out.push(f(&m)),
-            OscPacket::Bundle(b) => stack.extend(b.content.into_iter().rev()),
-        }
+        out.push(f(m));
     }
     out
+}
+
+fn bad_osc(what: String) -> Refusal {
+    Refusal::new(Code::BadOsc, what)
+}
+
+/// Every message of a packet, in order, or the refusal of the packet when
+/// any part of it is not well-formed. The work is one pass over at most
+/// [`MAX_MESSAGE_BYTES`] bytes (every element has at least 4 bytes of
+/// size), the nesting at most [`MAX_BUNDLE_DEPTH`].
+fn messages(bytes: &[u8]) -> Result<Vec<OscMessage>, Refusal> {
+    if !bytes.starts_with(BUNDLE_TAG) {
+        return Ok(vec![one_message(bytes, 0, "not an OSC packet")?]);
+    }
+    let mut out = Vec::new();
+    // The open bundles: the bytes of each not yet read, and where they start.
+    let mut open: Vec<(&[u8], usize)> = vec![bundle_body(bytes, 0, 1)?];
+    while let Some(&(rest, here)) = open.last() {
+        if rest.is_empty() {
+            open.pop();
+            continue;
+        }
+        let Some((size, tail)) = rest.split_first_chunk::<4>() else {
+            return Err(bad_osc(format!(
+                "bundle element at byte {here}: {} bytes left, too few for its size (4 bytes)",
+                rest.len()
+            )));
+        };
+        let size = i32::from_be_bytes(*size);
+        let Ok(len) = usize::try_from(size) else {
+            return Err(bad_osc(format!(
+                "bundle element at byte {here}: size {size} is negative"
+            )));
+        };
+        if len == 0 || len % 4 != 0 {
+            return Err(bad_osc(format!(
+                "bundle element at byte {here}: size {size} is not a positive multiple of 4"
+            )));
+        }
+        if len > tail.len() {
+            return Err(bad_osc(format!(
+                "bundle element at byte {here}: size {size} runs past the end of the packet ({} bytes left)",
+                tail.len()
+            )));
+        }
+        let (element, after) = tail.split_at(len);
+        if let Some(top) = open.last_mut() {
+            *top = (after, here + 4 + len);
+        }
+        let start = here + 4;
+        if element.starts_with(BUNDLE_TAG) {
+            let depth = open.len() + 1;
+            open.push(bundle_body(element, start, depth)?);
+        } else {
+            out.push(one_message(element, start, "bundle element")?);
+        }
+    }
+    Ok(out)
+}
+
+/// The elements of the bundle `b` (at byte `at`, nested `depth` deep).
+fn bundle_body(b: &[u8], at: usize, depth: usize) -> Result<(&[u8], usize), Refusal> {
+    if depth > MAX_BUNDLE_DEPTH {
+        return Err(bad_osc(format!(
+            "bundle at byte {at}: bundles nested deeper than {MAX_BUNDLE_DEPTH}"
+        )));
+    }
+    if b.len() < BUNDLE_HEADER {
+        return Err(bad_osc(format!(
+            "bundle at byte {at}: {} bytes, shorter than its header ({BUNDLE_HEADER} bytes)",
+            b.len()
+        )));
+    }
+    if b.len() == BUNDLE_HEADER {
+        return Err(bad_osc(format!(
+            "bundle at byte {at}: empty (a bundle carries at least one message)"
+        )));
+    }
+    Ok((&b[BUNDLE_HEADER..], at + BUNDLE_HEADER))
+}
+
+/// The OSC message that is exactly `b` (at byte `at`).
+fn one_message(b: &[u8], at: usize, what: &str) -> Result<OscMessage, Refusal> {
+    match rosc::decoder::decode_udp(b) {
+        Ok(([], OscPacket::Message(m))) => Ok(m),
+        Ok((rest, OscPacket::Message(_))) => Err(bad_osc(format!(
+            "message at byte {at}: {} bytes after its end",
+            rest.len()
+        ))),
+        Ok((_, OscPacket::Bundle(_))) => Err(bad_osc(format!(
+            "{what} at byte {at}: a bundle where a message was expected"
+        ))),
+        Err(e) => Err(bad_osc(format!("{what} at byte {at}: {e}"))),
+    }
 }
 
 fn arg_str(a: &OscType) -> Option<&str> {

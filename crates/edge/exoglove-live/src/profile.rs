@@ -35,6 +35,20 @@ pub enum ProfileError {
         /// What the parser said.
         message: String,
     },
+    /// A key twice in one object (a reader could take either value).
+    #[error("profile {path}: duplicate key `{key}` in {at} (line {line}, column {column})")]
+    DuplicateKey {
+        /// The file.
+        path: PathBuf,
+        /// The repeated key.
+        key: String,
+        /// The object it is repeated in (`the top-level object`, `` `joints[2]` ``).
+        at: String,
+        /// Line just after the repeated key, 1-based.
+        line: usize,
+        /// Column just after the repeated key, 1-based.
+        column: usize,
+    },
     /// Written by a format version this build does not know.
     #[error(
         "profile {path}: format version {found} is not supported (this build reads version {supported})"
@@ -208,12 +222,29 @@ impl Profile {
         Profile::from_json_str(&text, path)
     }
 
-    /// Parses profile JSON; `path` only names the source in errors.
+    /// Parses profile JSON; `path` only names the source in errors. A key
+    /// twice in one object is an error ([`ProfileError::DuplicateKey`]),
+    /// not the last one silently taken.
     pub fn from_json_str(text: &str, path: &Path) -> Result<Profile, ProfileError> {
+        use exoglove_haptics::json::{JsonError, parse_unique_str};
         // Check the version before the shape, so a future format says so.
-        let v: serde_json::Value = serde_json::from_str(text).map_err(|e| ProfileError::Parse {
-            path: path.to_owned(),
-            message: e.to_string(),
+        let v = parse_unique_str(text).map_err(|e| match e {
+            JsonError::DuplicateKey {
+                key,
+                at,
+                line,
+                column,
+            } => ProfileError::DuplicateKey {
+                path: path.to_owned(),
+                key,
+                at,
+                line,
+                column,
+            },
+            e => ProfileError::Parse {
+                path: path.to_owned(),
+                message: e.to_string(),
+            },
         })?;
         let found = v
             .get("profile_version")

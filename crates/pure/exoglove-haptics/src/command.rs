@@ -18,11 +18,12 @@
 //!
 //! Decoding checks the shape and the plain ranges (finite, non-negative, a
 //! `finger.joint` name, a lease in range, a message of at most
-//! [`MAX_MESSAGE_BYTES`]); whether the joint exists and the force is within
+//! [`MAX_MESSAGE_BYTES`], no key twice in any object); whether the joint exists and the force is within
 //! its limit is checked against the glove when the command is applied
 //! ([`crate::Haptics::apply`]). Every failure is a [`Refusal`] naming what
 //! and where; decoding never panics on any input.
 
+use crate::json::JsonError;
 use crate::refusal::{Code, Refusal};
 use exoglove_core::{Angle, Finger, JointName};
 use exoglove_force::{ObjectSpec, SceneObject};
@@ -272,8 +273,7 @@ pub fn decode(bytes: &[u8]) -> Result<Message, Refusal> {
             ),
         ));
     }
-    let v: Value = serde_json::from_slice(bytes)
-        .map_err(|e| Refusal::new(Code::BadJson, format!("not a JSON object: {e}")))?;
+    let v = parse(bytes)?;
     let Value::Object(obj) = v else {
         return Err(Refusal::new(
             Code::BadJson,
@@ -281,6 +281,16 @@ pub fn decode(bytes: &[u8]) -> Result<Message, Refusal> {
         ));
     };
     decode_object(&obj)
+}
+
+/// `bytes` as one JSON value, with a key repeated in any object refused
+/// (`bad_json` naming the key): the refusals of [`decode`] for bytes that
+/// are not JSON.
+pub fn parse(bytes: &[u8]) -> Result<Value, Refusal> {
+    crate::json::parse_unique(bytes).map_err(|e| match e {
+        JsonError::Syntax(e) => Refusal::new(Code::BadJson, format!("not a JSON object: {e}")),
+        e => Refusal::new(Code::BadJson, format!("not a valid message: {e}")),
+    })
 }
 
 /// Decodes one message already parsed as a JSON object.

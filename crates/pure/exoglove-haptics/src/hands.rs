@@ -144,7 +144,7 @@ pub fn parse_object(bytes: &[u8]) -> Result<Map<String, Value>, Refusal> {
             ),
         ));
     }
-    match serde_json::from_slice::<Value>(bytes) {
+    match crate::command::parse(bytes) {
         Ok(Value::Object(obj)) => Ok(obj),
         Ok(_) | Err(_) => Err(decode(bytes)
             .err()

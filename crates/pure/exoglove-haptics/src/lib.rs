@@ -17,6 +17,8 @@
 //! * [`hands`]: the commands of a two-glove run, each routed to the hand
 //!   its names start with (`left.index.pip`), by [`Hand`](exoglove_core::Hand);
 //!   a name without a hand is refused.
+//! * [`json`]: the JSON parser of the messages, which refuses a key
+//!   repeated in any object (`{"force_n":3,"force_n":14}`) naming it.
 //! * Every message gets an [`Ack`]: accepted, or refused with a [`Code`]
 //!   and a reason; a refused message changes nothing.
 //!
@@ -46,6 +48,7 @@
 
 pub mod command;
 pub mod hands;
+pub mod json;
 pub mod refusal;
 pub mod state;
 
@@ -53,4 +56,4 @@ pub use command::{
     Command, DEFAULT_TTL_MS, MAX_MESSAGE_BYTES, MAX_TTL_MS, Message, Target, decode,
 };
 pub use refusal::{Ack, Code, Refusal};
-pub use state::{Haptics, Holder, JointInfo, MAX_CLIENT_OBJECTS};
+pub use state::{Counters, Haptics, Holder, JointInfo, MAX_CLIENT_OBJECTS};

@@ -6,8 +6,11 @@ use serde::Serialize;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Code {
-    /// Not JSON, or not an object.
+    /// Not JSON, not an object, or a key twice in one object.
     BadJson,
+    /// Not a well-formed OSC packet (a bundle element's size, an empty
+    /// bundle, bundles nested too deep, bytes past the end).
+    BadOsc,
     /// Larger than the message limit.
     TooLarge,
     /// An `op` that does not exist.

@@ -15,6 +15,13 @@
 //! returns to idle at once. A command refused only because the host
 //! inhibits clients (below) still keeps the holder's claim alive.
 //!
+//! **Overrides keep the claim.** While [`Haptics::inhibit`] holds a reason
+//! the claim does not lapse (the host may stop giving samples, as during a
+//! latched Stop); once it is lifted, the claim runs for at least the
+//! holder's latest lease (`ttl_ms`) from the first [`Haptics::set_time`]
+//! after, so the holder's next renewal is accepted. Its leases were dropped
+//! when the override began: nothing moves until it commands again.
+//!
 //! **Safety.** Nothing here can exceed a limit: a force above the joint's
 //! limit is refused (not clipped), and whatever is accepted still passes the
 //! force loop's limits, slew and headroom. While [`Haptics::inhibit`] holds a
@@ -107,10 +114,33 @@ pub struct Haptics {
     scene_names: Vec<String>,
     bucket: f64,
     bucket_at_us: u64,
+    /// The lease of the holder's latest command, microseconds.
+    holder_ttl_us: u64,
+    /// An override was lifted and no sample has come since.
+    resumed: bool,
     /// Messages accepted.
     pub accepted: u64,
     /// Messages refused.
     pub refused: u64,
+    /// Messages refused for a missing or wrong token (counted in `refused` too).
+    pub refused_bad_token: u64,
+    /// Messages without the token a transport dropped unanswered (over
+    /// their source's budget), as the transport reports them
+    /// ([`Haptics::note_dropped`]).
+    pub dropped_unauthenticated: u64,
+}
+
+/// The message counters of one glove's haptics, as a status reports them.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Counters {
+    /// Messages accepted.
+    pub accepted: u64,
+    /// Messages refused (every code).
+    pub refused: u64,
+    /// Of those, refused for a missing or wrong token.
+    pub refused_bad_token: u64,
+    /// Messages without the token dropped unanswered over their source's budget.
+    pub dropped_unauthenticated: u64,
 }
 
 impl Haptics {
@@ -134,8 +164,12 @@ impl Haptics {
             scene_names: Vec::new(),
             bucket: RATE_BURST,
             bucket_at_us: 0,
+            holder_ttl_us: 0,
+            resumed: false,
             accepted: 0,
             refused: 0,
+            refused_bad_token: 0,
+            dropped_unauthenticated: 0,
         }
     }
 
@@ -165,7 +199,35 @@ impl Haptics {
         self.inhibit
     }
 
+    /// The message counters.
+    pub fn counters(&self) -> Counters {
+        Counters {
+            accepted: self.accepted,
+            refused: self.refused,
+            refused_bad_token: self.refused_bad_token,
+            dropped_unauthenticated: self.dropped_unauthenticated,
+        }
+    }
+
+    /// A transport dropped `n` messages without the token unanswered.
+    pub fn note_dropped(&mut self, n: u64) {
+        self.dropped_unauthenticated = self.dropped_unauthenticated.saturating_add(n);
+    }
+
+    /// False when `bytes` cannot carry the run's token: its text does not
+    /// occur in them (as JSON and OSC carry it, unescaped). A cheap test
+    /// before any decoding, for a transport to put traffic that may be
+    /// authentic first; true when no token is needed.
+    pub fn may_carry_token(&self, bytes: &[u8]) -> bool {
+        match &self.token {
+            None => true,
+            Some(t) => contains(bytes, t.as_bytes()),
+        }
+    }
+
     /// Advances to `now_us` (device time) and ends every lease that is over.
+    /// While inhibited the claim does not lapse; at the first call after
+    /// the override is lifted it runs for at least the holder's latest lease.
     pub fn set_time(&mut self, now_us: u64) {
         if now_us < self.now_us {
             // A new device clock: nothing from before carries over.
@@ -173,8 +235,17 @@ impl Haptics {
         }
         self.now_us = now_us;
         self.started = true;
-        if self.holder.as_ref().is_some_and(|h| now_us >= h.expires_us) {
-            self.drop_holder();
+        if self.inhibit.is_none() {
+            if std::mem::take(&mut self.resumed)
+                && let Some(h) = &mut self.holder
+            {
+                h.expires_us = h
+                    .expires_us
+                    .max(now_us.saturating_add(self.holder_ttl_us));
+            }
+            if self.holder.as_ref().is_some_and(|h| now_us >= h.expires_us) {
+                self.drop_holder();
+            }
         }
         for (slot, ov) in self.slots.iter_mut().zip(&mut self.overrides) {
             *ov = JointOverride {
@@ -216,6 +287,8 @@ impl Haptics {
     pub fn inhibit(&mut self, why: Option<&'static str>) {
         if why.is_some() {
             self.clear_leases();
+        } else if self.inhibit.is_some() {
+            self.resumed = true;
         }
         self.inhibit = why;
     }
@@ -268,6 +341,9 @@ impl Haptics {
             }
             Err(r) => {
                 self.refused += 1;
+                if r.code == Code::BadToken {
+                    self.refused_bad_token += 1;
+                }
                 let held = r.code == Code::Held;
                 let mut ack = Ack::refused(r.with_id(id), Some(op));
                 if held {
@@ -327,6 +403,7 @@ impl Haptics {
                 ack.holder = Some(h.describe());
                 ack.expires_us = Some(h.expires_us);
                 self.holder = Some(h);
+                self.holder_ttl_us = m.ttl_us;
                 return Ok(ack);
             }
             Command::Release => {
@@ -351,6 +428,7 @@ impl Haptics {
             if let Some(h) = &mut self.holder {
                 h.expires_us = h.expires_us.max(expires_us);
             }
+            self.holder_ttl_us = m.ttl_us;
             return Err(Refusal::new(Code::Inhibited, why));
         }
         self.rate()?;
@@ -359,6 +437,7 @@ impl Haptics {
         if let Some(h) = &mut self.holder {
             h.expires_us = h.expires_us.max(expires_us);
         }
+        self.holder_ttl_us = m.ttl_us;
         let mut ack = Ack::accepted(None, op);
         ack.expires_us = Some(expires_us);
         Ok(ack)
@@ -524,6 +603,22 @@ impl Haptics {
                 )
             })
     }
+}
+
+/// Whether `needle` occurs in `hay` (a first-byte scan; the token is short).
+fn contains(hay: &[u8], needle: &[u8]) -> bool {
+    let Some((&first, rest)) = needle.split_first() else {
+        return true;
+    };
+    let mut at = 0;
+    while let Some(i) = hay[at..].iter().position(|&b| b == first) {
+        let start = at + i + 1;
+        if hay[start..].starts_with(rest) {
+            return true;
+        }
+        at = start;
+    }
+    false
 }
 
 /// Compares without an early exit on the first differing byte.
