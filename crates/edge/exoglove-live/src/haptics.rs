@@ -436,7 +436,10 @@ impl Budgets {
 /// lines (JSON), or one per 64 bytes (OSC), at most a datagram's answers.
 fn cost(wire: Wire, bytes: &[u8]) -> usize {
     let n = match wire {
-        Wire::JsonLines => bytes.iter().filter(|&&b| b == b'\n').count() + 1,
+        Wire::JsonLines => {
+            let newlines = bytes.iter().filter(|&&b| b == b'\n').count();
+            newlines + usize::from(bytes.last().is_some_and(|&b| b != b'\n'))
+        }
         Wire::Osc => bytes.len().div_ceil(64),
     };
     n.clamp(1, MAX_LINES_PER_DATAGRAM + 1)
