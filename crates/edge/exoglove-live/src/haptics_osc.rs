@@ -131,15 +131,15 @@ fn messages(bytes: &[u8]) -> Result<Vec<OscMessage>, Refusal> {
                 "bundle element at byte {here}: size {size} is negative"
             )));
         };
-        if len == 0 || len % 4 != 0 {
-            return Err(bad_osc(format!(
-                "bundle element at byte {here}: size {size} is not a positive multiple of 4"
-            )));
-        }
         if len > tail.len() {
             return Err(bad_osc(format!(
                 "bundle element at byte {here}: size {size} runs past the end of the packet ({} bytes left)",
                 tail.len()
+            )));
+        }
+        if len == 0 || len % 4 != 0 {
+            return Err(bad_osc(format!(
+                "bundle element at byte {here}: size {size} is not a positive multiple of 4"
             )));
         }
         let (element, after) = tail.split_at(len);
