@@ -418,10 +418,7 @@ impl Budgets {
                 return false;
             }
         }
-        let b = self
-            .by_source
-            .entry(from)
-            .or_insert((SOURCE_BURST, now));
+        let b = self.by_source.entry(from).or_insert((SOURCE_BURST, now));
         let have = level(*b);
         if have < cost {
             *b = (have, now);

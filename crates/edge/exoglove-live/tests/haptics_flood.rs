@@ -170,7 +170,8 @@ fn a_source_without_the_token_is_still_answered_within_its_budget() {
     let s = UdpSocket::bind("127.0.0.1:0").unwrap();
     s.connect(l.local_addr()).unwrap();
     s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
-    s.send(b"not json\n{\"op\":\"release\",\"id\":4}\n").unwrap();
+    s.send(b"not json\n{\"op\":\"release\",\"id\":4}\n")
+        .unwrap();
     let mut buf = vec![0u8; 65_536];
     let n = s.recv(&mut buf).unwrap();
     let a: Vec<Value> = String::from_utf8_lossy(&buf[..n])
@@ -182,5 +183,8 @@ fn a_source_without_the_token_is_still_answered_within_its_budget() {
     assert_eq!(a[1]["code"], "bad_token");
     assert_eq!(a[1]["ack"], 4);
     let c = hub.counters().unwrap();
-    assert_eq!((c.refused, c.refused_bad_token, c.dropped_unauthenticated), (2, 1, 0));
+    assert_eq!(
+        (c.refused, c.refused_bad_token, c.dropped_unauthenticated),
+        (2, 1, 0)
+    );
 }

@@ -65,20 +65,48 @@ fn nested_whole() -> Vec<u8> {
 
 fn cases() -> Vec<(&'static str, Vec<u8>, &'static str)> {
     vec![
-        ("size 0x7fffffff", with_element(0x7fff_ffff, 8), "past the end"),
+        (
+            "size 0x7fffffff",
+            with_element(0x7fff_ffff, 8),
+            "past the end",
+        ),
         ("size -1", with_element(0xffff_ffff, 8), "negative"),
         ("size i32::MIN", with_element(0x8000_0000, 8), "negative"),
         ("size past the end", with_element(64, 20), "past the end"),
         ("size 0", with_element(0, 8), "positive multiple of 4"),
-        ("size 0x7ffffffc", with_element(0x7fff_fffc, 8), "past the end"),
+        (
+            "size 0x7ffffffc",
+            with_element(0x7fff_fffc, 8),
+            "past the end",
+        ),
         ("size 6", with_element(6, 8), "positive multiple of 4"),
-        ("a size cut short", with_element(16, 0)[..].split_last().unwrap().1.to_vec(), "too few"),
+        (
+            "a size cut short",
+            with_element(16, 0)[..].split_last().unwrap().1.to_vec(),
+            "too few",
+        ),
         ("an empty bundle", header(), "empty"),
-        ("a short bundle", header()[..12].to_vec(), "shorter than its header"),
-        ("1000 nested bundles cut at 4096 bytes", nested(), "past the end"),
-        ("nested bundles that fit 4096 bytes", nested_whole(), "nested deeper"),
+        (
+            "a short bundle",
+            header()[..12].to_vec(),
+            "shorter than its header",
+        ),
+        (
+            "1000 nested bundles cut at 4096 bytes",
+            nested(),
+            "past the end",
+        ),
+        (
+            "nested bundles that fit 4096 bytes",
+            nested_whole(),
+            "nested deeper",
+        ),
         ("not OSC", b"\xff\xfe not osc".to_vec(), "not an OSC packet"),
-        ("bytes after a message", [force_message(), vec![0, 0, 0, 0]].concat(), "after its end"),
+        (
+            "bytes after a message",
+            [force_message(), vec![0, 0, 0, 0]].concat(),
+            "after its end",
+        ),
     ]
 }
 
@@ -91,6 +119,16 @@ fn every_malformed_bundle_gets_one_bad_osc_refusal_naming_it() {
         assert_eq!(r.code, Code::BadOsc, "{what}: {r:?}");
         assert!(r.reason.contains(says), "{what}: {}", r.reason);
     }
+}
+
+#[test]
+fn the_refusal_reads_as_the_docs_show_it() {
+    let out = decode_osc(&with_element(0x7fff_ffff, 8));
+    let r = out[0].as_ref().unwrap_err();
+    assert_eq!(
+        r.reason,
+        "bundle element at byte 68: size 2147483647 runs past the end of the packet (8 bytes left)"
+    );
 }
 
 #[test]

@@ -96,10 +96,18 @@ fn the_old_holders_renewal_after_a_stop_and_a_rearm_is_accepted() {
     // The rearm: the next samples come, and the old holder renews.
     ff.on_latch(false);
     step(&mut ff, 1);
-    assert_eq!(pip_force(&hub), None, "nothing moves by itself after a rearm");
+    assert_eq!(
+        pip_force(&hub),
+        None,
+        "nothing moves by itself after a rearm"
+    );
     let a = renew(&hub, 9);
     assert!(a.ok, "the documented answer is acceptance: {}", a.to_json());
-    assert!(hub.holder().unwrap().starts_with("app (udp 127.0.0.1:50123)"));
+    assert!(
+        hub.holder()
+            .unwrap()
+            .starts_with("app (udp 127.0.0.1:50123)")
+    );
     step(&mut ff, 1);
     assert_eq!(pip_force(&hub), Some(ClientForce::Newtons(3.0)));
     let state = ff.state().unwrap();

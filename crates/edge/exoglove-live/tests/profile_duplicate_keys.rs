@@ -44,7 +44,10 @@ fn a_duplicate_key_is_refused_naming_the_file_and_the_key() {
     assert_eq!(key, "user");
     assert_eq!(at, "the top-level object");
     let msg = e.to_string();
-    assert!(msg.contains("/profiles/frank.json") && msg.contains("`user`"), "{msg}");
+    assert!(
+        msg.contains("/profiles/frank.json") && msg.contains("`user`"),
+        "{msg}"
+    );
 
     let e = load(&text("\n      \"l1_mm\": 31.0,", "")).unwrap_err();
     let ProfileError::DuplicateKey { key, at, line, .. } = &e else {

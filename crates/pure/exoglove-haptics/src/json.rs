@@ -236,9 +236,8 @@ mod tests {
         assert_eq!(at, "the top-level object");
         assert_eq!(*line, 1);
         assert!(e.to_string().contains("`force_n`"), "{e}");
-        let e =
-            parse_unique(br#"{"op":"scene_add","object":{"a":[{"name":"x","name":"y"}]}}"#)
-                .unwrap_err();
+        let e = parse_unique(br#"{"op":"scene_add","object":{"a":[{"name":"x","name":"y"}]}}"#)
+            .unwrap_err();
         assert_eq!(e.duplicate_key(), Some("name"));
         assert!(e.to_string().contains("`object.a[0]`"), "{e}");
     }
@@ -248,7 +247,10 @@ mod tests {
         let v = parse_unique(br#"{"a":{"k":1},"b":{"k":2},"k":[{"k":3},{"k":4}]}"#).unwrap();
         assert_eq!(v["k"][1]["k"], 4);
         let same: Value = serde_json::from_str(r#"{"x":[1,2.5,-3,null,true,"s"]}"#).unwrap();
-        assert_eq!(parse_unique(br#"{"x":[1,2.5,-3,null,true,"s"]}"#).unwrap(), same);
+        assert_eq!(
+            parse_unique(br#"{"x":[1,2.5,-3,null,true,"s"]}"#).unwrap(),
+            same
+        );
     }
 
     #[test]

@@ -239,9 +239,7 @@ impl Haptics {
             if std::mem::take(&mut self.resumed)
                 && let Some(h) = &mut self.holder
             {
-                h.expires_us = h
-                    .expires_us
-                    .max(now_us.saturating_add(self.holder_ttl_us));
+                h.expires_us = h.expires_us.max(now_us.saturating_add(self.holder_ttl_us));
             }
             if self.holder.as_ref().is_some_and(|h| now_us >= h.expires_us) {
                 self.drop_holder();

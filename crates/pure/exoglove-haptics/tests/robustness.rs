@@ -45,7 +45,10 @@ fn a_repeated_key_is_refused_naming_it_and_changes_nothing() {
     assert_eq!(a.code, Some(Code::BadJson), "{}", a.to_json());
     let why = a.reason.unwrap();
     assert!(why.contains("`force_n`"), "{why}");
-    assert!(h.overrides()[1].is_empty(), "no force from a refused message");
+    assert!(
+        h.overrides()[1].is_empty(),
+        "no force from a refused message"
+    );
     // Nested: a key twice in the scene object.
     let a = send(
         &mut h,
@@ -69,6 +72,19 @@ fn a_repeated_key_is_refused_naming_it_and_changes_nothing() {
     );
     assert!(a.ok, "{}", a.to_json());
     assert_eq!(h.overrides()[1].force, Some(ClientForce::Newtons(3.0)));
+}
+
+#[test]
+fn the_refusal_of_a_repeated_key_reads_as_the_docs_show_it() {
+    let mut h = haptics();
+    let a = send(
+        &mut h,
+        r#"{"op":"force","joint":"index.pip","force_n":3,"force_n":14,"token":"T"}"#,
+    );
+    assert_eq!(
+        a.to_json(),
+        r#"{"ack":null,"ok":false,"code":"bad_json","reason":"not a valid message: duplicate key `force_n` in the top-level object (line 1, column 55)"}"#
+    );
 }
 
 /// Valid messages (each accepted by [`haptics`]'s holder).
@@ -216,7 +232,10 @@ fn a_claim_stays_across_a_stop_and_its_rearm() {
     assert_eq!(a.code, Some(Code::Inhibited), "{}", a.to_json());
     // Long past every lease (the host may give samples or not while latched).
     h.set_time(5_000_000);
-    assert!(h.holder().is_some(), "the claim does not lapse while latched");
+    assert!(
+        h.holder().is_some(),
+        "the claim does not lapse while latched"
+    );
     assert!(h.overrides()[1].is_empty());
     // The rearm; the first sample comes much later in device time.
     h.inhibit(None);
@@ -227,7 +246,11 @@ fn a_claim_stays_across_a_stop_and_its_rearm() {
         &mut h,
         r#"{"op":"force","joint":"index.pip","force_n":3,"token":"tok","id":7}"#,
     );
-    assert!(a.ok, "the old holder's renewal is accepted: {}", a.to_json());
+    assert!(
+        a.ok,
+        "the old holder's renewal is accepted: {}",
+        a.to_json()
+    );
     assert_eq!(h.overrides()[1].force, Some(ClientForce::Newtons(3.0)));
     // ... and if it had gone quiet, its claim would lapse one lease later.
     h.set_time(9_000_000 + 100_000);
