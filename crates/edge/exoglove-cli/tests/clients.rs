@@ -143,6 +143,7 @@ fn status() -> StatusMsg {
     StatusMsg {
         connected: true,
         session: 1,
+        haptics: None,
         rate_hz: 1000.0,
         drops: 0,
         corrupt_frames: 0,

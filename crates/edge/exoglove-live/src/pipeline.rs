@@ -583,6 +583,7 @@ impl Pipeline {
             stop_latched: self.safety.latched(),
             watchdog_trips: self.safety.watchdog_trips(),
             session: self.session_no,
+            haptics: None,
         };
         // Keep at most a million latencies for the run's percentiles.
         if stats.all_latency_us.len() < 1_000_000 {

@@ -532,6 +532,7 @@ mod tests {
             stop_latched: false,
             watchdog_trips: 0,
             session: 1,
+            haptics: None,
         }
     }
 

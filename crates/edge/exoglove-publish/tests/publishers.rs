@@ -158,6 +158,7 @@ fn udp_json_sends_one_tagged_line_per_datagram() {
     };
     let status = StatusMsg {
         session: 1,
+        haptics: None,
         connected: true,
         rate_hz: 1000.0,
         drops: 0,

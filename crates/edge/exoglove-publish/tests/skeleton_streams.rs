@@ -63,6 +63,7 @@ fn hello() -> HelloMsg {
 fn status() -> StatusMsg {
     StatusMsg {
         session: 1,
+        haptics: None,
         connected: true,
         rate_hz: 1000.0,
         drops: 3,

@@ -23,6 +23,7 @@ use exoglove_live::{
     Connector, DeviceIdentity, LiveState, Pipeline, PipelineConfig, PipelineReport, guided,
 };
 use exoglove_publish::StatusMsg;
+use exoglove_publish::message::HapticsCounts;
 use exoglove_server::Hub;
 use exoglove_sim_runner::SimHandle;
 use std::path::{Path, PathBuf};
@@ -127,15 +128,24 @@ struct StatusObserver {
     hub: Option<Hub>,
     state: Arc<LiveState>,
     announcer: Announcer,
+    /// The glove's haptics state, whose counts every status carries.
+    haptics: HapticsHub,
 }
 
 impl Observer for StatusObserver {
     fn status(&mut self, s: &StatusMsg) {
+        let mut s = s.clone();
+        s.haptics = self.haptics.counters().map(|c| HapticsCounts {
+            accepted: c.accepted,
+            refused: c.refused,
+            refused_bad_token: c.refused_bad_token,
+            dropped_unauthenticated: c.dropped_unauthenticated,
+        });
         if let Some(h) = &self.hub {
             h.set_status(s.clone());
         }
-        self.announcer.status(s);
-        self.reporter.event(self.named, Event::Status(s));
+        self.announcer.status(&s);
+        self.reporter.event(self.named, Event::Status(&s));
     }
     fn safety(&mut self, event: &SafetyEvent) {
         self.reporter.event(self.named, Event::Safety(event));
@@ -260,6 +270,7 @@ pub(crate) fn run(shared: &Shared<'_>, w: Wired, stop: &AtomicBool) -> Result<Pi
         hub,
         state: Arc::clone(&state),
         announcer,
+        haptics: p.haptics.clone(),
     };
     let mut pipeline = Pipeline::new(
         Arc::clone(state.hand()),

@@ -59,25 +59,52 @@ fn plan(rx: &UdpSocket) -> Plan {
     plan
 }
 
-/// The joint names of the samples received (datagrams of JSON lines).
-fn sample_joint_names(rx: &UdpSocket) -> Vec<String> {
-    rx.set_read_timeout(Some(Duration::from_millis(200)))
-        .unwrap();
-    let mut names = Vec::new();
-    let mut buf = vec![0u8; 65536];
-    while let Ok(n) = rx.recv(&mut buf) {
-        for line in String::from_utf8_lossy(&buf[..n]).lines() {
-            let Ok(v) = serde_json::from_str::<serde_json::Value>(line) else {
-                continue;
-            };
-            if v["type"] == "sample"
-                && let Some(j) = v["joints"].as_object()
-            {
-                names.extend(j.keys().cloned());
+/// Collects the joint names of the samples `rx` receives (datagrams of
+/// JSON lines) on a thread while the run goes on, so that the socket's
+/// buffer never holds only the glove that finished last; `finish` stops it
+/// once the datagrams in flight have arrived and returns the names.
+struct Names {
+    done: Arc<std::sync::atomic::AtomicBool>,
+    thread: std::thread::JoinHandle<Vec<String>>,
+}
+
+impl Names {
+    fn collect(rx: &UdpSocket) -> Names {
+        let rx = rx.try_clone().unwrap();
+        rx.set_read_timeout(Some(Duration::from_millis(200)))
+            .unwrap();
+        let done = Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let flag = Arc::clone(&done);
+        let thread = std::thread::spawn(move || {
+            let mut names = std::collections::BTreeSet::new();
+            let mut buf = vec![0u8; 65536];
+            loop {
+                match rx.recv(&mut buf) {
+                    Ok(n) => {
+                        for line in String::from_utf8_lossy(&buf[..n]).lines() {
+                            let Ok(v) = serde_json::from_str::<serde_json::Value>(line) else {
+                                continue;
+                            };
+                            if v["type"] == "sample"
+                                && let Some(j) = v["joints"].as_object()
+                            {
+                                names.extend(j.keys().cloned());
+                            }
+                        }
+                    }
+                    Err(_) if flag.load(std::sync::atomic::Ordering::Relaxed) => break,
+                    Err(_) => {}
+                }
             }
-        }
+            names.into_iter().collect()
+        });
+        Names { done, thread }
     }
-    names
+
+    fn finish(self) -> Vec<String> {
+        self.done.store(true, std::sync::atomic::Ordering::Relaxed);
+        self.thread.join().unwrap()
+    }
 }
 
 #[test]
@@ -86,6 +113,7 @@ fn one_glove_calibrates_on_the_simulator_and_streams() {
     let rec = Arc::new(Recorder::default());
     let session = Session::build(plan(&rx), rec.clone()).unwrap();
     assert!(session.dashboard_url().is_none());
+    let names = Names::collect(&rx);
     let outcomes = session.run();
     assert_eq!(outcomes.len(), 1);
     assert_eq!(outcomes[0].hand, None, "one glove names no hand");
@@ -96,7 +124,7 @@ fn one_glove_calibrates_on_the_simulator_and_streams() {
     }
     let desc = exoglove_glove::GloveDescription::default_glove();
     assert_eq!(*rec.table_rows.lock().unwrap(), [desc.joints.len()]);
-    let names = sample_joint_names(&rx);
+    let names = names.finish();
     assert!(names.iter().any(|n| n == "index.pip"), "{names:?}");
     assert!(
         names
@@ -111,6 +139,7 @@ fn two_gloves_take_the_same_steps_and_name_their_hands() {
     let rec = Arc::new(Recorder::default());
     let mut plan = plan(&rx);
     plan.gloves = two_simulated_gloves();
+    let names = Names::collect(&rx);
     let outcomes = Session::build(plan, rec.clone()).unwrap().run();
     let hands: Vec<_> = outcomes.iter().map(|o| o.hand).collect();
     assert_eq!(hands, [Some(Hand::Right), Some(Hand::Left)]);
@@ -127,7 +156,7 @@ fn two_gloves_take_the_same_steps_and_name_their_hands() {
     }
     // Every event of a glove names its hand.
     assert!(!rec.saw(None, "connected") && !rec.saw(None, "calibrated"));
-    let names = sample_joint_names(&rx);
+    let names = names.finish();
     for hand in Hand::ALL {
         assert!(
             names.iter().any(|n| n == &format!("{hand}.index.pip")),

@@ -640,6 +640,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut last_status = Instant::now();
     hub.set_status(StatusMsg {
         session: 1,
+        haptics: None,
         connected: true,
         rate_hz: 0.0,
         drops: 0,
@@ -731,6 +732,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let secs = now.duration_since(last_status).as_secs_f64().max(1e-3);
             hub.set_status(StatusMsg {
                 session: 1,
+                haptics: None,
                 connected,
                 rate_hz: f64::from(sent_in_interval) / secs,
                 drops: 0,

@@ -127,6 +127,7 @@ fn hello() -> HelloMsg {
 fn status(connected: bool) -> StatusMsg {
     StatusMsg {
         session: 1,
+        haptics: None,
         connected,
         rate_hz: 1000.0,
         drops: 1,

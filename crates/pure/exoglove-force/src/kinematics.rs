@@ -2,7 +2,7 @@
 //! Jacobian-transpose joint torques.
 //!
 //! A finger is a planar serial chain in its flexion plane (see
-//! [`crate::hand`]): segment `k` starts at joint `k` and is `lengths_mm[k]`
+//! [`crate::layout`]): segment `k` starts at joint `k` and is `lengths_mm[k]`
 //! long; its direction is `q_k = theta_0 + ... + theta_k` from the finger's
 //! `direction` towards its `palmar` axis. Plane coordinates `(u, v)` are along
 //! `direction` and `palmar`.

@@ -1,5 +1,5 @@
 //! The virtual scene: rigid convex objects (spheres, boxes, cylinders) placed
-//! in the hand frame (see [`crate::hand`]), each with a penalty stiffness and
+//! in the hand frame (see [`crate::layout`]), each with a penalty stiffness and
 //! damping; parsed from TOML text.
 //!
 //! ```toml

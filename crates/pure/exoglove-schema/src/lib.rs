@@ -239,6 +239,24 @@ pub struct StatusMsg {
     /// the first connection.
     #[serde(default)]
     pub session: u32,
+    /// Applications' haptics commands since the run started, with force
+    /// feedback on (absent without).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub haptics: Option<HapticsCounts>,
+}
+
+/// What became of applications' haptics commands (`status.haptics`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct HapticsCounts {
+    /// Messages accepted.
+    pub accepted: u64,
+    /// Messages refused, with an answer naming why.
+    pub refused: u64,
+    /// Of those, refused for a missing or wrong token.
+    pub refused_bad_token: u64,
+    /// Messages without the token dropped unanswered, over their source's
+    /// budget (a flood that does not cost the holder its commands).
+    pub dropped_unauthenticated: u64,
 }
 
 /// Any message, tagged by `"type"`.
