@@ -316,7 +316,7 @@ fn kill_during_record(after: usize) {
     );
     for (i, (session, seq, us)) in &missing {
         assert!(
-            n - 1 - i < FLUSH_ROWS as usize,
+            ((n - 1 - i) as u64) < FLUSH_ROWS,
             "killed after {after}: sample {seq} ({} before the last received) is not in the file",
             n - 1 - i
         );

@@ -12,7 +12,7 @@
 //! |---|---|---|
 //! | [`OscPublisher`] | [`OscPublisher::new`]`(target)` | one OSC bundle per sample over UDP (address space below) |
 //! | [`UdpJsonPublisher`] | [`UdpJsonPublisher::new`]`(target)` | one JSON line per datagram (`sample`, and `hello`/`status` when the pipeline passes them on) |
-//! | [`CsvRecorder`] | [`CsvRecorder::create`]`(path)` | a CSV recording, whole rows only, and its `hello` in a [`sidecar`] `FILE.hello.json`; [`replay`] reads both back |
+//! | [`CsvRecorder`] | [`CsvRecorder::create`]`(path)` | a CSV recording, whole rows only (a hard kill loses at most the last 63, within 50 ms of device time; [`csv`] says how), and its `hello` in a [`sidecar`] `FILE.hello.json`; [`replay`] reads both back |
 //!
 //! ## OSC address space
 //!
