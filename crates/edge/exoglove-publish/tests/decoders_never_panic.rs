@@ -91,7 +91,7 @@ fn record(samples: &[SampleMsg]) -> Result<Vec<u8>, exoglove_publish::PublishErr
 static VALID_CSV: LazyLock<Vec<u8>> =
     LazyLock::new(|| record(&(0..5).map(sample).collect::<Vec<_>>()).unwrap());
 
-/// Same bits, or both NaN (the recorder writes every NaN as `NaN`).
+/// Same bits, or both NaN (neither the reader nor the recorder takes a NaN now).
 fn same_f64(a: f64, b: f64) -> bool {
     a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
 }
