@@ -65,6 +65,18 @@ pub enum Phase {
     Capturing,
 }
 
+/// From when a placement counts ([`Participant::place_at`]): the settling
+/// time ([`Stillness::min_settle`]) and the settling timeout are measured from
+/// it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Placed {
+    /// From when the participant said ready, on the host's clock (a person).
+    Now,
+    /// From this device time: samples up to it are from before the
+    /// placement, and a sample's time since it is its device time minus this.
+    At(u64),
+}
+
 /// Whoever places the fingers: a person at a terminal or on the dashboard,
 /// or the simulated user.
 pub trait Participant {
@@ -72,6 +84,26 @@ pub trait Participant {
     /// Returns when the participant is ready (a person presses Enter; the
     /// simulated user places the fingers and returns at once).
     fn place(&mut self, block: Angle, k: usize, n: usize) -> Result<(), GuidedError>;
+    /// Posture `k` of `n`, asked when the newest sample the calibration has
+    /// used is from device time `seen_us`: asks for the fingers on the block
+    /// and says from when the placement counts. The default asks
+    /// [`place`](Self::place) and returns [`Placed::Now`] (a person: from
+    /// their Enter, on the host's clock). A participant that moves the
+    /// fingers itself places them at `seen_us` and returns
+    /// [`Placed::At`]`(seen_us)`: settling, stillness and capture are then
+    /// functions of the samples and their device times alone, so a seeded
+    /// simulator gives the same calibration whatever the host's timing.
+    fn place_at(
+        &mut self,
+        block: Angle,
+        k: usize,
+        n: usize,
+        seen_us: u64,
+    ) -> Result<Placed, GuidedError> {
+        let _ = seen_us;
+        self.place(block, k, n)?;
+        Ok(Placed::Now)
+    }
     /// Progress of the current posture: phase and fraction done (0..1), and
     /// the stillness measure (largest alpha sd over the window).
     fn progress(&mut self, _phase: Phase, _fraction: f64, _stillness_sd: Angle) {}
@@ -136,7 +168,8 @@ pub struct Stillness {
     /// Still when every joint's alpha sd over the window is below this.
     pub sd_max: Angle,
     /// Never still sooner than this after a placement (samples from before
-    /// it may still be on the line, and a finger takes time to arrive).
+    /// it may still be on the line, and a finger takes time to arrive); in
+    /// device time when the placement has one ([`Placed::At`]).
     pub min_settle: Duration,
 }
 
@@ -318,6 +351,12 @@ pub fn joint_problem(
 }
 
 /// Runs guided calibration on a streaming session.
+///
+/// The samples are taken one by one in device-time order, whatever batches
+/// the line delivers them in: the stillness decision is made after each
+/// sample, and a capture is the samples that follow the one found still.
+/// With a participant that places at a device time ([`Placed::At`]) the
+/// result is a function of the samples and their device times alone.
 pub fn run(
     session: &mut GloveSession,
     desc: &GloveDescription,
@@ -327,15 +366,19 @@ pub fn run(
     let n_joints = desc.joints.len();
     // per joint: list of (block, samples)
     let mut captured: Vec<Vec<(Angle, Vec<Angle>)>> = vec![Vec::new(); n_joints];
-    let mut batch = Vec::new();
+    let mut feed = Feed::new(session);
     for (k, &block) in cfg.blocks.iter().enumerate() {
-        participant.place(block, k, cfg.blocks.len())?;
-        let placed = Instant::now();
+        let seen_us = feed.seen_us()?;
+        let placed = participant.place_at(block, k, cfg.blocks.len(), seen_us)?;
+        feed.participant_returned();
+        let placed = match placed {
+            Placed::Now => Origin::Host(Instant::now()),
+            Placed::At(t_us) => Origin::Device(t_us),
+        };
         let mut attempt = 0;
         let samples = loop {
             attempt += 1;
-            let samples =
-                settle_and_capture(session, desc, participant, cfg, block, placed, &mut batch)?;
+            let samples = settle_and_capture(&mut feed, desc, participant, cfg, block, placed)?;
             // A capture whose samples spread (the finger was still moving, or
             // samples from before the placement were still on the line) is
             // taken again, up to MAX_CAPTURE_ATTEMPTS times.
@@ -375,68 +418,150 @@ pub fn run(
 /// posture is given up as "the finger moved".
 const MAX_CAPTURE_ATTEMPTS: usize = 3;
 
+/// The calibration gives up when no sample arrived for this long.
+const NO_SAMPLES_AFTER: Duration = Duration::from_secs(2);
+
+/// Where time is measured from: a host instant (a person's Enter) or a
+/// device time (a placement at a sample's time, or the start of a settling).
+#[derive(Debug, Clone, Copy)]
+enum Origin {
+    Host(Instant),
+    Device(u64),
+}
+
+impl Origin {
+    /// The time from the origin to the sample of device time `t_us`; `None`
+    /// for a sample at or before a device-time origin.
+    fn to_sample(self, t_us: u64) -> Option<Duration> {
+        match self {
+            Origin::Host(at) => Some(at.elapsed()),
+            Origin::Device(at) => (t_us > at).then(|| Duration::from_micros(t_us - at)),
+        }
+    }
+}
+
+/// The session's samples one at a time, in the order they arrive, however
+/// the line batches them.
+struct Feed<'a> {
+    session: &'a mut GloveSession,
+    queue: VecDeque<Captured>,
+    batch: Vec<Captured>,
+    /// When a sample last arrived (or the participant last returned).
+    last_arrival: Instant,
+    /// Device time of the newest sample taken.
+    seen_us: Option<u64>,
+}
+
+impl<'a> Feed<'a> {
+    fn new(session: &'a mut GloveSession) -> Feed<'a> {
+        Feed {
+            session,
+            queue: VecDeque::new(),
+            batch: Vec::new(),
+            last_arrival: Instant::now(),
+            seen_us: None,
+        }
+    }
+
+    /// The next sample that has arrived, if any.
+    fn pop(&mut self) -> Option<Captured> {
+        let c = self.queue.pop_front()?;
+        self.seen_us = Some(c.sample.device_time_us);
+        Some(c)
+    }
+
+    /// Polls until at least one more sample has arrived.
+    fn refill(&mut self) -> Result<(), GuidedError> {
+        loop {
+            self.batch.clear();
+            self.session.poll(&mut self.batch)?;
+            if !self.batch.is_empty() {
+                self.last_arrival = Instant::now();
+                self.queue.extend(self.batch.drain(..));
+                return Ok(());
+            }
+            let waited = self.last_arrival.elapsed();
+            if waited > NO_SAMPLES_AFTER {
+                return Err(GuidedError::NoSamples(waited.as_secs_f64()));
+            }
+        }
+    }
+
+    /// Device time of the newest sample taken; before the first, the first
+    /// sample's (waiting for it).
+    fn seen_us(&mut self) -> Result<u64, GuidedError> {
+        while self.seen_us.is_none() {
+            if self.pop().is_none() {
+                self.refill()?;
+            }
+        }
+        Ok(self.seen_us.unwrap_or_default())
+    }
+
+    /// The participant returned (a person may have taken a while): the wait
+    /// for samples starts now.
+    fn participant_returned(&mut self) {
+        self.last_arrival = Instant::now();
+    }
+}
+
 /// Waits until every joint is still (and at least `min_settle` after the
-/// placement), then captures `samples_per_posture` samples per joint.
+/// placement), then captures the next `samples_per_posture` samples per
+/// joint.
 fn settle_and_capture(
-    session: &mut GloveSession,
+    feed: &mut Feed<'_>,
     desc: &GloveDescription,
     participant: &mut dyn Participant,
     cfg: &GuidedConfig,
     block: Angle,
-    placed: Instant,
-    batch: &mut Vec<Captured>,
+    placed: Origin,
 ) -> Result<Vec<Vec<Angle>>, GuidedError> {
     let n_joints = desc.joints.len();
-    let start = Instant::now();
+    // The settling timeout counts from here, on the placement's clock.
+    let start = match placed {
+        Origin::Host(_) => Origin::Host(Instant::now()),
+        Origin::Device(_) => Origin::Device(feed.seen_us()?),
+    };
     let mut window = StillnessWindow::new(&cfg.stillness, n_joints);
-    let mut last_sample = Instant::now();
-    // Settle.
-    loop {
-        batch.clear();
-        session.poll(batch)?;
-        if batch.is_empty() {
-            if last_sample.elapsed() > Duration::from_secs(2) {
-                return Err(GuidedError::NoSamples(last_sample.elapsed().as_secs_f64()));
+    // Settle: the stillness decision after every sample.
+    'settle: loop {
+        while let Some(c) = feed.pop() {
+            let t_us = c.sample.device_time_us;
+            let Some(since_placement) = placed.to_sample(t_us) else {
+                continue; // from before the placement
+            };
+            window.push(t_us, &alphas(desc, &c));
+            if cfg.stillness.is_still(&window, since_placement) {
+                break 'settle;
             }
-            continue;
+            let waited = start.to_sample(t_us).unwrap_or_default();
+            if waited > cfg.settle_timeout {
+                let (worst, worst_sd) = window.worst();
+                return Err(GuidedError::NotStill {
+                    block,
+                    waited_s: waited.as_secs_f64(),
+                    joint: desc
+                        .joints
+                        .get(worst)
+                        .map(|j| j.name.to_string())
+                        .unwrap_or_default(),
+                    sd: worst_sd,
+                    limit: cfg.stillness.sd_max,
+                });
+            }
         }
-        last_sample = Instant::now();
-        for c in batch.iter() {
-            window.push(c.sample.device_time_us, &alphas(desc, c));
-        }
-        let (worst, worst_sd) = window.worst();
-        participant.progress(Phase::Settling, window.fill(), worst_sd);
-        if cfg.stillness.is_still(&window, placed.elapsed()) {
-            break;
-        }
-        if start.elapsed() > cfg.settle_timeout {
-            return Err(GuidedError::NotStill {
-                block,
-                waited_s: start.elapsed().as_secs_f64(),
-                joint: desc
-                    .joints
-                    .get(worst)
-                    .map(|j| j.name.to_string())
-                    .unwrap_or_default(),
-                sd: worst_sd,
-                limit: cfg.stillness.sd_max,
-            });
-        }
+        participant.progress(Phase::Settling, window.fill(), window.worst().1);
+        feed.refill()?;
     }
-    // Capture.
+    let (_, still_sd) = window.worst();
+    participant.progress(Phase::Settling, 1.0, still_sd);
+    // Capture: the samples after the one found still.
     let mut samples: Vec<Vec<Angle>> = vec![Vec::with_capacity(cfg.samples_per_posture); n_joints];
     while samples[0].len() < cfg.samples_per_posture {
-        batch.clear();
-        session.poll(batch)?;
-        if batch.is_empty() && last_sample.elapsed() > Duration::from_secs(2) {
-            return Err(GuidedError::NoSamples(last_sample.elapsed().as_secs_f64()));
-        }
-        for c in batch.iter() {
-            last_sample = Instant::now();
-            if samples[0].len() >= cfg.samples_per_posture {
-                break;
-            }
-            for (s, a) in samples.iter_mut().zip(alphas(desc, c)) {
+        while samples[0].len() < cfg.samples_per_posture
+            && let Some(c) = feed.pop()
+        {
+            for (s, a) in samples.iter_mut().zip(alphas(desc, &c)) {
                 s.push(a);
             }
         }
@@ -445,6 +570,9 @@ fn settle_and_capture(
             samples[0].len() as f64 / cfg.samples_per_posture as f64,
             Angle::ZERO,
         );
+        if samples[0].len() < cfg.samples_per_posture {
+            feed.refill()?;
+        }
     }
     Ok(samples)
 }

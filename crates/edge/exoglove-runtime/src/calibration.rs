@@ -8,7 +8,7 @@ use crate::error::{Result, RuntimeError};
 use exoglove_core::Angle;
 use exoglove_eval::expected::ExpectedError;
 use exoglove_glove::{GloveDescription, JointKind};
-use exoglove_live::guided::{self, GuidedError, GuidedResult, Participant, Phase};
+use exoglove_live::guided::{self, GuidedError, GuidedResult, Participant, Phase, Placed};
 use exoglove_sim_runner::SimHandle;
 use std::sync::Arc;
 
@@ -153,6 +153,12 @@ impl CalibrationTable {
 
 /// The simulated user: places the simulated fingers on each block as the
 /// calibration asks, and lets `shown` show the progress.
+///
+/// It places at the device time of the last sample the calibration used
+/// ([`Participant::place_at`]), not at the glove's device time when the host
+/// gets round to asking, which depends on the host's timing: with the
+/// simulator's seed, the whole calibration is then a function of device
+/// time, and the same seed gives the same table run after run.
 pub struct SimulatedUser {
     sim: Arc<SimHandle>,
     shown: Box<dyn Participant + Send>,
@@ -167,10 +173,20 @@ impl SimulatedUser {
 
 impl Participant for SimulatedUser {
     fn place(&mut self, block: Angle, k: usize, n: usize) -> Result<(), GuidedError> {
-        self.shown.place(block, k, n)?;
+        // Asked without a sample's time: the glove's time now.
         let now = self.sim.now_us();
-        self.sim.device().hand_mut().place(block, now);
-        Ok(())
+        self.place_at(block, k, n, now).map(|_| ())
+    }
+    fn place_at(
+        &mut self,
+        block: Angle,
+        k: usize,
+        n: usize,
+        seen_us: u64,
+    ) -> Result<Placed, GuidedError> {
+        self.shown.place(block, k, n)?;
+        self.sim.device().hand_mut().place(block, seen_us);
+        Ok(Placed::At(seen_us))
     }
     fn progress(&mut self, phase: Phase, fraction: f64, stillness_sd: Angle) {
         self.shown.progress(phase, fraction, stillness_sd);

@@ -169,10 +169,17 @@ impl SimDevice {
         self.hw.step_pressures(now_us - 1);
     }
 
-    /// Handles one frame from the host at device time `now_us`; replies go to `out`.
+    /// Handles one frame from the host at device time `now_us`; replies go to
+    /// `out`. A frame that starts a stream starts the hand's clock at
+    /// `now_us` ([`VirtualHand::start_clock`]): the stream's first sample reads
+    /// the hand at its time 0, whenever the host started it.
     pub fn handle(&mut self, frame: &Frame, now_us: u64, out: &mut Vec<Frame>) {
+        let streaming = self.firmware.streaming();
         self.firmware
             .handle(frame, now_us, &mut self.hw, &mut |f| out.push(f));
+        if !streaming && self.firmware.streaming() {
+            self.hw.hand.start_clock(now_us);
+        }
     }
 
     /// Advances the device to `now_us`: runs the watchdog and the pressure

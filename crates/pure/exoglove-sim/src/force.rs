@@ -230,7 +230,12 @@ impl GloveForce {
             let Ok(alpha) = model.alpha(lock) else {
                 continue;
             };
-            let z = noise::normal(self.seed, noise::STOP_STREAM, t_us, j.sensor.channel as u64);
+            let z = noise::normal(
+                self.seed,
+                noise::STOP_STREAM,
+                hand.clock_us(t_us),
+                j.sensor.channel as u64,
+            );
             let noisy = alpha + Angle::from_rad(sd * z);
             if let (Ok(c), Some(slot)) = (j.sensor.counts(noisy), counts.get_mut(j.sensor.channel))
             {
@@ -283,9 +288,11 @@ impl GloveForce {
         self.params.sheath_efficiency * self.muscle_force_n(i, p)
     }
 
-    /// The force sensors' counts at device time `t_us` for `channels` force
-    /// channels (sensor noise, a function of seed, `t_us` and joint,
-    /// included); channels without a joint read their zero-force offset.
+    /// The force sensors' counts at `t_us` for `channels` force channels
+    /// (sensor noise, a function of seed, `t_us` and joint, included);
+    /// channels without a joint read their zero-force offset. The glove
+    /// passes the time on the hand's clock ([`VirtualHand::clock_us`]), as
+    /// for the angle sensors' noise.
     pub fn force_counts(
         &self,
         t_us: u64,

@@ -100,7 +100,7 @@ impl AngleSensors for SimHardware {
         self.force.sync_brakes(self.brakes, &self.hand, t_us);
         self.force.apply_stops(&self.hand, t_us, &mut self.counts);
         self.force.force_counts(
-            t_us,
+            self.hand.clock_us(t_us),
             &self.pressures_kpa,
             self.brakes,
             self.force_channels,

@@ -9,9 +9,12 @@
 //! on that simulated hardware ([`SimHardware`]).
 //!
 //! **Pure: time is an argument; noise is a function of the caller's seed,
-//! the device time and the channel**, so a seed gives the same stream
-//! whatever the host's timing. The runner that puts it on a pseudo-terminal
-//! or a UDP port is an edge crate.
+//! the time on the simulated hand's clock (device time since the stream
+//! started) and the channel**, so a seed gives the same stream whatever the
+//! host's timing: the same device time after the same stream start gives the
+//! same counts however the host polls, and a stream started later by the
+//! host is the same stream, shifted. The runner that puts it on a
+//! pseudo-terminal or a UDP port is an edge crate.
 
 pub mod device;
 pub mod force;

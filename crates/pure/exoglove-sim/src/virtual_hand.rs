@@ -1,9 +1,17 @@
 //! The simulated hand: hidden true geometry per joint, motion scripts, the
 //! finger placement of a simulated user on the standard block, sensor noise
 //! and quantisation. Pure: time is an argument (microseconds of device time),
-//! noise a function of the caller's seed, the device time (or placement
-//! number) and the channel, so a seed gives the same session whatever the
-//! host's timing.
+//! noise a function of the caller's seed, the time on the hand's clock (or
+//! the placement number) and the channel, so a seed gives the same session
+//! whatever the host's timing.
+//!
+//! **The hand's clock** is device time since the glove's stream started
+//! ([`VirtualHand::start_clock`], which [`crate::SimDevice`] calls when a
+//! `StartStreaming` starts a stream): the motion script, the tremor and the
+//! sensor noise play on it. A host starts the stream whenever its handshake
+//! is done, at a device time that depends on the host's timing; on the
+//! hand's clock every stream starts at 0, so the `k`-th sample of a stream
+//! reads the same hand however late the host asked for it.
 
 use crate::noise;
 use exoglove_core::anatomy::dip_from_pip;
@@ -99,9 +107,11 @@ pub struct VirtualHand {
     /// Placements so far (the key of the next placement's errors).
     placements: u64,
     rng: ChaCha8Rng,
-    /// Posture chosen by `place` (block angle), the time it was chosen and the
-    /// flexion the fingers moved from.
+    /// Posture chosen by `place` (block angle), the device time it was
+    /// chosen at and the flexion the fingers moved from.
     placed: Option<(Angle, u64, Vec<Angle>)>,
+    /// Device time at which the hand's clock reads 0 (the stream's start).
+    epoch_us: u64,
     channels: usize,
 }
 
@@ -169,8 +179,23 @@ impl VirtualHand {
             placements: 0,
             rng: ChaCha8Rng::seed_from_u64(seed),
             placed: None,
+            epoch_us: 0,
             channels: desc.angle_channels(),
         })
+    }
+
+    /// Restarts the hand's clock: from device time `device_time_us` on, the
+    /// motion script, the tremor and the sensor noise play from their time 0
+    /// (see the module docs). [`crate::SimDevice`] calls it at the start of
+    /// every stream. A placement keeps its device time.
+    pub fn start_clock(&mut self, device_time_us: u64) {
+        self.epoch_us = device_time_us;
+    }
+
+    /// The hand's clock at device time `device_time_us`: microseconds since
+    /// the clock was last started (0 before it).
+    pub fn clock_us(&self, device_time_us: u64) -> u64 {
+        device_time_us.saturating_sub(self.epoch_us)
     }
 
     /// Joint names in description order.
@@ -194,6 +219,13 @@ impl VirtualHand {
     /// [`MOVE_TIME_US`]) to `block` plus its own placement error, DIP joints to
     /// Eq 16 of the block angle plus theirs. The placement errors are drawn
     /// from the seed and the number of the placement, not from the time.
+    ///
+    /// A sample of a device time before `now_us` sees the fingers as they
+    /// were; one at or after it sees the move, also when it is read later. A
+    /// caller that wants the same session from the same seed places at a
+    /// device time its protocol determines (the guided calibration's
+    /// simulated user: the device time of the last sample the calibration
+    /// saw), not at whatever time it is when it gets round to it.
     pub fn place(&mut self, block: Angle, now_us: u64) {
         let from: Vec<Angle> = (0..self.joints.len())
             .map(|i| self.target_theta(i, now_us))
@@ -220,7 +252,7 @@ impl VirtualHand {
         }
     }
 
-    /// The true flexion of joint `i` at `t_us`, without tremor.
+    /// The true flexion of joint `i` at device time `t_us`, without tremor.
     fn target_theta(&self, i: usize, t_us: u64) -> Angle {
         let j = &self.joints[i];
         // A placement acts from its device time on: a sample for an earlier
@@ -231,6 +263,8 @@ impl VirtualHand {
             let s = 0.5 - 0.5 * (core::f64::consts::PI * u).cos();
             return from[i] + (goal - from[i]) * s;
         }
+        // The script plays on the hand's clock.
+        let t_us = self.clock_us(t_us);
         let t = t_us as f64 * 1e-6;
         let pip = match &self.script {
             Script::Hold { theta } => *theta,
@@ -265,10 +299,11 @@ impl VirtualHand {
         Self::nominal_of(j.kind, pip)
     }
 
-    /// The true flexion of every joint at `t_us` (with tremor), description order.
+    /// The true flexion of every joint at device time `t_us` (with tremor,
+    /// on the hand's clock), description order.
     pub fn true_theta(&self, t_us: u64, out: &mut Vec<Angle>) {
         out.clear();
-        let t = t_us as f64 * 1e-6;
+        let t = self.clock_us(t_us) as f64 * 1e-6;
         for (i, j) in self.joints.iter().enumerate() {
             let tremor =
                 self.noise.tremor * (core::f64::consts::TAU * 8.3 * t + 3.0 * j.phase).sin();
@@ -276,11 +311,12 @@ impl VirtualHand {
         }
     }
 
-    /// The raw angle-sensor counts at `t_us`: true theta through the true
-    /// linkage to alpha, plus sensor noise, quantised by the sensor. A
-    /// flexion outside the linkage's reach saturates at the end of the reach.
-    /// The noise is a function of (seed, `t_us`, channel): the same time
-    /// gives the same counts, however often and in whatever order it is asked.
+    /// The raw angle-sensor counts at device time `t_us`: true theta through
+    /// the true linkage to alpha, plus sensor noise, quantised by the sensor.
+    /// A flexion outside the linkage's reach saturates at the end of the
+    /// reach. The noise is a function of (seed, the hand's clock at `t_us`,
+    /// channel): the same time gives the same counts, however often and in
+    /// whatever order it is asked.
     pub fn sample_counts(&mut self, t_us: u64, counts: &mut Vec<u32>) {
         let mut thetas = Vec::with_capacity(self.joints.len());
         self.true_theta(t_us, &mut thetas);
@@ -296,7 +332,7 @@ impl VirtualHand {
             let z = noise::normal(
                 self.seed,
                 noise::ANGLE_STREAM,
-                t_us,
+                self.clock_us(t_us),
                 j.sensor.channel as u64,
             );
             let noisy = alpha + Angle::from_rad(sd * z);

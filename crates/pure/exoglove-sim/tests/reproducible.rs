@@ -1,6 +1,7 @@
 //! The same seed gives the same stream whatever the host's timing: sensor
-//! noise is drawn from (seed, device time, channel) and placement errors from
-//! (seed, placement number, joint), never from the order of draws.
+//! noise is drawn from (seed, the hand's clock, channel) and placement errors
+//! from (seed, placement number, joint), never from the order of draws; the
+//! hand's clock starts with the stream.
 
 use exoglove_core::Angle;
 use exoglove_glove::GloveDescription;
@@ -100,4 +101,59 @@ fn session_chunked(seed: u64, k: u64) -> Vec<Row> {
             _ => None,
         })
         .collect()
+}
+
+/// A stream started at device time `start_us`, the fingers placed on the
+/// 30 deg block 400 ms into it and the muscles pressed at 700 ms; every
+/// sample's counts (angles, forces, pressures), by sample number.
+fn stream_started_at(seed: u64, start_us: u64) -> Vec<(Vec<u16>, Vec<i32>, Vec<u16>)> {
+    let mut dev = device(seed);
+    let mut out = Vec::new();
+    dev.handle(&cmd(1, CommandBody::Identify), start_us / 2, &mut out);
+    dev.handle(&cmd(2, CommandBody::StartStreaming), start_us, &mut out);
+    let mut pressures = ArrayVec::new();
+    for _ in 0..8 {
+        pressures.push(Pressure::from_kpa(120.0).unwrap());
+    }
+    let act = CommandBody::Actuate(Actuate {
+        brakes: ChannelMask::from_bits(0b11),
+        pressures,
+    });
+    let mut seq = 3;
+    for ms in 0..=1500u64 {
+        let t = start_us + ms * 1000;
+        if ms == 400 {
+            dev.hand_mut().place(Angle::from_deg(30.0), t);
+        }
+        if ms >= 700 && ms % 10 == 0 {
+            dev.catch_up(t, &mut out);
+            dev.handle(&cmd(seq, act.clone()), t, &mut out);
+            seq += 1;
+        }
+        dev.poll(t, &mut out, 1000);
+    }
+    out.iter()
+        .filter_map(|f| match f {
+            Frame::Sample(s) => Some((
+                s.angle_counts.to_vec(),
+                s.force_counts.to_vec(),
+                s.pressures.iter().map(|p| p.deci_kpa()).collect(),
+            )),
+            _ => None,
+        })
+        .collect()
+}
+
+/// The host starts the stream when its handshake is done, at a device time
+/// that depends on its timing: the hand's clock starts with the stream, so
+/// the same seed gives the same samples, by sample number, whenever that is.
+#[test]
+fn a_stream_started_later_is_the_same_stream() {
+    let a = stream_started_at(7, 0);
+    let b = stream_started_at(7, 12_345);
+    let c = stream_started_at(7, 3_000_017);
+    assert!(a.len() > 1500, "{}", a.len());
+    assert_eq!(a, b);
+    assert_eq!(a, c);
+    assert_ne!(a, stream_started_at(8, 12_345), "another seed, another stream");
 }
