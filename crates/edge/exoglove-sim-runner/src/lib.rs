@@ -4,6 +4,13 @@
 //! slave side of a pseudo-terminal (what a USB-serial glove looks like to the
 //! host) or a UDP port, in real time, on its own thread. The host opens it
 //! with `exoglove-device`'s transports exactly as it opens a real glove.
+//!
+//! Its device time is the wall clock since the runner started, so a command
+//! lands at a device time that depends on the host's timing. What the glove
+//! streams does not: the simulated hand's clock starts with each stream
+//! (`exoglove_sim::VirtualHand::start_clock`), and a sample is read at its
+//! own device time however late this thread runs, so the same seed gives the
+//! same samples, sample by sample.
 
 use exoglove_protocol::{AckResult, Command, CommandBody, Decoder, Frame, FrameKind, encode};
 use exoglove_sim::SimDevice;

@@ -155,5 +155,9 @@ fn a_stream_started_later_is_the_same_stream() {
     assert!(a.len() > 1500, "{}", a.len());
     assert_eq!(a, b);
     assert_eq!(a, c);
-    assert_ne!(a, stream_started_at(8, 12_345), "another seed, another stream");
+    assert_ne!(
+        a,
+        stream_started_at(8, 12_345),
+        "another seed, another stream"
+    );
 }
