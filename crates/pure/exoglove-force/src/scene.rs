@@ -30,6 +30,12 @@
 //! [hand.index]                # optional: override a finger of the default layout
 //! phalanx_mm = [42.96, 24.2, 16.72]
 //! ```
+//!
+//! Physical plausibility is checked on load, each failure an error naming
+//! the object and the key: stiffness in (0, 1000] N/mm, damping in
+//! [0, 1] N s/mm, every size in (0, 1000] mm, every coordinate of a centre
+//! within +-1000 mm ([`MAX_STIFFNESS_N_PER_MM`], [`MAX_DAMPING_N_S_PER_MM`],
+//! [`MAX_OBJECT_SIZE_MM`], [`MAX_OBJECT_DISTANCE_MM`]).
 
 use crate::error::{ForceError, invalid};
 use crate::layout::{FingerLayout, HandLayout};
@@ -43,6 +49,25 @@ use std::collections::{BTreeMap, HashSet};
 /// to 15 ms), and 256 keep it well inside the 1 ms sample period. A scene
 /// for a glove is a handful of objects; more is a mistake or an attack.
 pub const MAX_SCENE_OBJECTS: usize = 256;
+
+/// Largest penalty stiffness a scene object may have, N/mm: 1 N per
+/// micrometre of penetration, far stiffer than a fingertip's pad (a few N/mm)
+/// and than anything the muscles can render; a larger value is a typing
+/// mistake or a unit error.
+pub const MAX_STIFFNESS_N_PER_MM: f64 = 1000.0;
+
+/// Largest penalty damping a scene object may have, N s/mm: at a finger's
+/// 100 mm/s it asks 100 N, beyond any muscle of the glove.
+pub const MAX_DAMPING_N_S_PER_MM: f64 = 1.0;
+
+/// Largest size (radius, half edge length, half length) of a scene object,
+/// mm: a metre, larger than anything a hand in the glove reaches round.
+pub const MAX_OBJECT_SIZE_MM: f64 = 1000.0;
+
+/// Farthest a scene object's centre may lie from the hand frame's origin
+/// along each axis, mm: a metre, beyond the reach of the fingers of the
+/// glove (whose index MP joint is the origin) by far.
+pub const MAX_OBJECT_DISTANCE_MM: f64 = 1000.0;
 
 /// The shape of a rigid object, in the hand frame (mm).
 #[derive(Debug, Clone, PartialEq)]
@@ -418,6 +443,20 @@ fn positive(loc: &str, field: &'static str, v: f64) -> Result<f64, ForceError> {
     }
 }
 
+/// A size of an object: finite, > 0 and at most [`MAX_OBJECT_SIZE_MM`].
+fn size(loc: &str, field: &'static str, v: f64) -> Result<f64, ForceError> {
+    positive(loc, field, v)?;
+    if v > MAX_OBJECT_SIZE_MM {
+        return Err(invalid(
+            loc,
+            field,
+            v,
+            "must be at most 1000 mm (a scene object is within a metre's size)",
+        ));
+    }
+    Ok(v)
+}
+
 fn need<T>(loc: &str, field: &'static str, shape: &str, v: Option<T>) -> Result<T, ForceError> {
     v.ok_or_else(|| {
         invalid(
@@ -468,9 +507,13 @@ impl Scene {
         Ok(s)
     }
 
-    /// Checks every object (at most [`MAX_SCENE_OBJECTS`], finite, positive
-    /// sizes and stiffness, unit axis, damping >= 0, unique names), in time
-    /// linear in the objects.
+    /// Checks every object (at most [`MAX_SCENE_OBJECTS`], unique names, a
+    /// unit axis, and values a physical object near the hand can have:
+    /// stiffness in (0, [`MAX_STIFFNESS_N_PER_MM`]], damping in
+    /// [0, [`MAX_DAMPING_N_S_PER_MM`]], sizes in (0,
+    /// [`MAX_OBJECT_SIZE_MM`]], every coordinate of the centre within
+    /// [`MAX_OBJECT_DISTANCE_MM`] of the origin), in time linear in the
+    /// objects. An error names the object and the key.
     pub fn validate(&self) -> Result<(), ForceError> {
         too_many(self.objects.len())?;
         let mut names = HashSet::with_capacity(self.objects.len());
@@ -483,12 +526,28 @@ impl Scene {
                 });
             }
             positive(&loc, "stiffness_n_per_mm", o.stiffness_n_per_mm)?;
+            if o.stiffness_n_per_mm > MAX_STIFFNESS_N_PER_MM {
+                return Err(invalid(
+                    &loc,
+                    "stiffness_n_per_mm",
+                    o.stiffness_n_per_mm,
+                    "must be at most 1000 N/mm (1 N per micrometre of penetration)",
+                ));
+            }
             if !(o.damping_n_s_per_mm.is_finite() && o.damping_n_s_per_mm >= 0.0) {
                 return Err(invalid(
                     &loc,
                     "damping_n_s_per_mm",
                     o.damping_n_s_per_mm,
                     "must be finite and >= 0",
+                ));
+            }
+            if o.damping_n_s_per_mm > MAX_DAMPING_N_S_PER_MM {
+                return Err(invalid(
+                    &loc,
+                    "damping_n_s_per_mm",
+                    o.damping_n_s_per_mm,
+                    "must be at most 1 N s/mm (100 N at a finger's 100 mm/s)",
                 ));
             }
             let c = o.shape.center_mm();
@@ -500,15 +559,23 @@ impl Scene {
                     "must be finite",
                 ));
             }
+            if c.iter().any(|x| x.abs() > MAX_OBJECT_DISTANCE_MM) {
+                return Err(invalid(
+                    &loc,
+                    "center_mm",
+                    format!("{c:?}"),
+                    "must be within 1000 mm of the hand frame's origin along each axis",
+                ));
+            }
             match &o.shape {
                 Shape::Sphere { radius_mm, .. } => {
-                    positive(&loc, "radius_mm", *radius_mm)?;
+                    size(&loc, "radius_mm", *radius_mm)?;
                 }
                 Shape::Box {
                     half_extents_mm, ..
                 } => {
                     for h in half_extents_mm {
-                        positive(&loc, "half_extents_mm", *h)?;
+                        size(&loc, "half_extents_mm", *h)?;
                     }
                 }
                 Shape::Cylinder {
@@ -517,8 +584,8 @@ impl Scene {
                     half_length_mm,
                     ..
                 } => {
-                    positive(&loc, "radius_mm", *radius_mm)?;
-                    positive(&loc, "half_length_mm", *half_length_mm)?;
+                    size(&loc, "radius_mm", *radius_mm)?;
+                    size(&loc, "half_length_mm", *half_length_mm)?;
                     let unit = (norm(*axis) - 1.0).abs() < 1e-9;
                     if !unit {
                         return Err(invalid(
@@ -661,6 +728,99 @@ phalanx_mm = [40.0, 25.0, 18.0]
             let e = Scene::from_toml_str(text).unwrap_err().to_string();
             assert!(e.contains(needle), "{needle}: {e}");
         }
+    }
+
+    /// A sphere with one key replaced.
+    fn ball_with(key: &str, value: &str) -> String {
+        let mut fields = vec![
+            ("name", "\"ball\"".to_owned()),
+            ("shape", "\"sphere\"".to_owned()),
+            ("center_mm", "[30.0, 65.0, -10.0]".to_owned()),
+            ("radius_mm", "30.0".to_owned()),
+            ("stiffness_n_per_mm", "1.5".to_owned()),
+            ("damping_n_s_per_mm", "0.002".to_owned()),
+        ];
+        for f in &mut fields {
+            if f.0 == key {
+                f.1 = value.to_owned();
+            }
+        }
+        let mut t = String::from("[[object]]\n");
+        for (k, v) in fields {
+            t += &format!("{k} = {v}\n");
+        }
+        t
+    }
+
+    fn refused(text: &str) -> (String, &'static str) {
+        match Scene::from_toml_str(text) {
+            Err(ForceError::Invalid {
+                location, field, ..
+            }) => (location, field),
+            other => panic!("not refused as invalid: {other:?}\n{text}"),
+        }
+    }
+
+    /// Every physical range is checked on load: a value beyond it is
+    /// refused naming the object and the key, the edge of the range loads.
+    #[test]
+    fn implausible_values_are_refused_naming_the_object_and_the_key() {
+        for (key, bad, edge) in [
+            ("stiffness_n_per_mm", "1e300", "1000.0"),
+            ("stiffness_n_per_mm", "1000.001", "0.001"),
+            ("damping_n_s_per_mm", "1e300", "1.0"),
+            ("damping_n_s_per_mm", "1.5", "0.0"),
+            ("radius_mm", "1e300", "1000.0"),
+            ("radius_mm", "1000.5", "0.01"),
+            ("center_mm", "[30.0, 1e300, 0.0]", "[1000.0, -1000.0, 0.0]"),
+            ("center_mm", "[-1000.1, 0.0, 0.0]", "[0.0, 0.0, 1000.0]"),
+        ] {
+            let (location, field) = refused(&ball_with(key, bad));
+            assert_eq!((location.as_str(), field), ("object ball", key), "{key} = {bad}");
+            Scene::from_toml_str(&ball_with(key, edge))
+                .unwrap_or_else(|e| panic!("{key} = {edge}: {e}"));
+        }
+        let e = Scene::from_toml_str(&ball_with("stiffness_n_per_mm", "1e300"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("object ball: stiffness_n_per_mm") && e.contains("1000 N/mm"), "{e}");
+        let block = "[[object]]\nname = \"block\"\nshape = \"box\"\ncenter_mm = [60.0, 60.0, 0.0]\nhalf_extents_mm = [20.0, 1e300, 30.0]\nstiffness_n_per_mm = 3.0\n";
+        assert_eq!(
+            refused(block),
+            ("object block".to_owned(), "half_extents_mm")
+        );
+        let handle = "[[object]]\nname = \"handle\"\nshape = \"cylinder\"\ncenter_mm = [50.0, 35.0, -20.0]\naxis = [0.0, 0.0, 1.0]\nradius_mm = 15.0\nhalf_length_mm = 2000.0\nstiffness_n_per_mm = 2.0\n";
+        assert_eq!(
+            refused(handle),
+            ("object handle".to_owned(), "half_length_mm")
+        );
+        // The same ranges hold for an object built in code (a client's scene_add).
+        let mut o = Scene::from_toml_str(&ball_with("radius_mm", "30.0"))
+            .unwrap()
+            .objects
+            .remove(0);
+        o.stiffness_n_per_mm = 5e3;
+        assert!(matches!(
+            Scene::new(vec![o]),
+            Err(ForceError::Invalid {
+                field: "stiffness_n_per_mm",
+                ..
+            })
+        ));
+    }
+
+    /// The shipped scene (`examples/scenes/sphere.toml`, the built-in
+    /// default) and the module's example load.
+    #[test]
+    fn the_shipped_scenes_load() {
+        assert_eq!(
+            Scene::from_toml_str(crate::SPHERE_SCENE_TOML)
+                .unwrap()
+                .objects
+                .len(),
+            1
+        );
+        Scene::from_toml_str(ALL).unwrap();
     }
 
     #[test]
