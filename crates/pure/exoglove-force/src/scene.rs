@@ -450,7 +450,7 @@ fn size(loc: &str, field: &'static str, v: f64) -> Result<f64, ForceError> {
         return Err(invalid(
             loc,
             field,
-            v,
+            format!("{v:?}"),
             "must be at most 1000 mm (a scene object is within a metre's size)",
         ));
     }
@@ -530,7 +530,7 @@ impl Scene {
                 return Err(invalid(
                     &loc,
                     "stiffness_n_per_mm",
-                    o.stiffness_n_per_mm,
+                    format!("{:?}", o.stiffness_n_per_mm),
                     "must be at most 1000 N/mm (1 N per micrometre of penetration)",
                 ));
             }
@@ -546,7 +546,7 @@ impl Scene {
                 return Err(invalid(
                     &loc,
                     "damping_n_s_per_mm",
-                    o.damping_n_s_per_mm,
+                    format!("{:?}", o.damping_n_s_per_mm),
                     "must be at most 1 N s/mm (100 N at a finger's 100 mm/s)",
                 ));
             }
@@ -776,14 +776,21 @@ phalanx_mm = [40.0, 25.0, 18.0]
             ("center_mm", "[-1000.1, 0.0, 0.0]", "[0.0, 0.0, 1000.0]"),
         ] {
             let (location, field) = refused(&ball_with(key, bad));
-            assert_eq!((location.as_str(), field), ("object ball", key), "{key} = {bad}");
+            assert_eq!(
+                (location.as_str(), field),
+                ("object ball", key),
+                "{key} = {bad}"
+            );
             Scene::from_toml_str(&ball_with(key, edge))
                 .unwrap_or_else(|e| panic!("{key} = {edge}: {e}"));
         }
         let e = Scene::from_toml_str(&ball_with("stiffness_n_per_mm", "1e300"))
             .unwrap_err()
             .to_string();
-        assert!(e.contains("object ball: stiffness_n_per_mm") && e.contains("1000 N/mm"), "{e}");
+        assert!(
+            e.contains("object ball: stiffness_n_per_mm") && e.contains("1000 N/mm"),
+            "{e}"
+        );
         let block = "[[object]]\nname = \"block\"\nshape = \"box\"\ncenter_mm = [60.0, 60.0, 0.0]\nhalf_extents_mm = [20.0, 1e300, 30.0]\nstiffness_n_per_mm = 3.0\n";
         assert_eq!(
             refused(block),

@@ -31,9 +31,25 @@
 //!
 //! What the parser checks is structure: the TOML shape, names, relations,
 //! chains (each naming a joint earlier in the file), the `[phalanx]` rule and
-//! the DIP postures' PIP block angles. The numbers of a joint (l1, bounds,
-//! angles, ruler values) are checked by [`calibrate_joint`](crate::calibrate_joint),
-//! with the same field names.
+//! the DIP postures' PIP block angles; and that every number a joint gives
+//! is physically plausible, each failure a [`CalibError::InvalidValue`]
+//! naming the joint and the key:
+//!
+//! | key | range |
+//! |---|---|
+//! | `l1_mm`, `nominal_mm[k]` | > 0 and at most [`MAX_LENGTH_MM`] (500 mm) |
+//! | `bounds_mm.hN[0]`, `bounds_mm.hN[1]`, `chain[k].margin_mm`, `phalanx.base_mm` | 0 to 500 mm |
+//! | `posture[i].theta_deg`, `posture[i].pip_theta_deg` | [`MIN_FLEXION_DEG`] to [`MAX_FLEXION_DEG`] (-90 to 150 deg) |
+//!
+//! A value that is not a finite number is left to the checks that name it
+//! so (the PIP block angle here; the rest in
+//! [`calibrate_joint`](crate::calibrate_joint), with the same field names),
+//! as are the relations between numbers (a lower bound below its upper
+//! bound, an alpha within the linkage's reach) and the samples: a posture's
+//! `alpha_deg[k]` must lie in (0, 180] deg, its physical range (the angle of
+//! a triangle's corner, `|AC| = 2 l1 sin(alpha / 2)`), which the engine
+//! checks when it combines the samples of each joint in turn (so that a
+//! file's first error is the first joint's in file order).
 //!
 //! ```
 //! use exoglove_calib::file::parse_calibration_file;
@@ -73,6 +89,20 @@ use crate::problem::{Bounds, HParam, JointProblem, Posture, Relation};
 use crate::report::JointCalibration;
 use exoglove_core::{Angle, Finger, JointName, PhalanxRule};
 use serde::Deserialize;
+
+/// The longest length a finger linkage of the glove can have, mm: `l1`,
+/// a ruler value, a bound on h1..h4, a chain's margin, a phalanx base. A
+/// finger is about 100 mm long; 500 mm leaves room for any rig, and a value
+/// beyond it is a typing or a unit mistake.
+pub const MAX_LENGTH_MM: f64 = 500.0;
+
+/// The most a block posture may extend a joint, degrees (a negative flexion:
+/// hyperextension). No finger joint extends further than about 45 deg.
+pub const MIN_FLEXION_DEG: f64 = -90.0;
+
+/// The most a block posture may flex a joint, degrees. No finger joint
+/// flexes further than about 120 deg.
+pub const MAX_FLEXION_DEG: f64 = 150.0;
 
 /// A calibration file, decoded and checked.
 #[derive(Debug, Clone, PartialEq)]
@@ -432,6 +462,13 @@ fn phalanx_rule(dto: Option<PhalanxDto>) -> Result<PhalanxRule, CalibError> {
                 requirement: "finite and >= 0",
             });
         }
+        if b > MAX_LENGTH_MM {
+            return Err(CalibError::InvalidPhalanxRule {
+                field: "base_mm",
+                value: b,
+                requirement: "at most 500 mm (a length a finger can have)",
+            });
+        }
         rule.base_mm = b;
     }
     if let Some(r) = p.dip_to_pip_ratio {
@@ -455,11 +492,95 @@ fn parse_param(joint: &str, field: String, text: &str) -> Result<HParam, CalibEr
     })
 }
 
+/// Which side of a range may be reached.
+#[derive(Clone, Copy)]
+enum Low {
+    /// The lowest value is allowed.
+    Closed,
+    /// Only values above it.
+    Open,
+}
+
+/// Refuses a finite `value` of `field` outside `lo..=hi` (above `lo` when
+/// `low` is open); a NaN or infinite one is left to the checks that name it
+/// so.
+fn in_range(
+    joint: &str,
+    field: impl FnOnce() -> String,
+    value: f64,
+    (lo, low, hi): (f64, Low, f64),
+    requirement: &'static str,
+) -> Result<(), CalibError> {
+    let above = match low {
+        Low::Closed => value >= lo,
+        Low::Open => value > lo,
+    };
+    if !value.is_finite() || (above && value <= hi) {
+        return Ok(());
+    }
+    Err(CalibError::InvalidValue {
+        joint: joint.to_owned(),
+        field: field(),
+        value,
+        requirement: requirement.to_owned(),
+    })
+}
+
+/// A length a linkage part can have: (0, 500] mm.
+const LENGTH: (f64, Low, f64) = (0.0, Low::Open, MAX_LENGTH_MM);
+const LENGTH_SAYS: &str = "must be > 0 and at most 500 mm (a length a finger linkage can have)";
+/// A bound or a margin: [0, 500] mm.
+const BOUND: (f64, Low, f64) = (0.0, Low::Closed, MAX_LENGTH_MM);
+const BOUND_SAYS: &str = "must be 0 to 500 mm (a length a finger linkage can have)";
+/// A joint's flexion on the block: [-90, 150] deg.
+const FLEXION: (f64, Low, f64) = (MIN_FLEXION_DEG, Low::Closed, MAX_FLEXION_DEG);
+const FLEXION_SAYS: &str = "must be -90 to 150 deg (a flexion a finger joint can have)";
+
+/// Checks that every number of a joint table is physically plausible (see
+/// the module documentation).
+fn check_ranges(dto: &JointDto) -> Result<(), CalibError> {
+    let j = dto.name.as_str();
+    in_range(j, || "l1_mm".into(), dto.l1_mm, LENGTH, LENGTH_SAYS)?;
+    let b = &dto.bounds_mm;
+    for (p, pair) in ["h1", "h2", "h3", "h4"]
+        .iter()
+        .zip([b.h1, b.h2, b.h3, b.h4])
+    {
+        for (end, v) in pair.iter().enumerate() {
+            in_range(j, || format!("bounds_mm.{p}[{end}]"), *v, BOUND, BOUND_SAYS)?;
+        }
+    }
+    for (k, v) in dto.nominal_mm.iter().flatten().enumerate() {
+        in_range(j, || format!("nominal_mm[{k}]"), *v, LENGTH, LENGTH_SAYS)?;
+    }
+    for (i, p) in dto.posture.iter().enumerate() {
+        if let Some(t) = p.theta_deg {
+            in_range(
+                j,
+                || format!("posture[{i}].theta_deg"),
+                t,
+                FLEXION,
+                FLEXION_SAYS,
+            )?;
+        }
+        if let Some(t) = p.pip_theta_deg {
+            let field = || format!("posture[{i}].pip_theta_deg");
+            in_range(j, field, t, FLEXION, FLEXION_SAYS)?;
+        }
+    }
+    for (k, c) in dto.chain.iter().enumerate() {
+        let field = || format!("chain[{k}].margin_mm");
+        in_range(j, field, c.margin_mm, BOUND, BOUND_SAYS)?;
+    }
+    Ok(())
+}
+
 fn convert(
     dto: JointDto,
     hand: Option<JointName>,
     earlier: &[FileJoint],
 ) -> Result<FileJoint, CalibError> {
+    check_ranges(&dto)?;
     let j = dto.name.as_str();
     let mut relations = Vec::with_capacity(dto.relations.len());
     for (index, text) in dto.relations.iter().enumerate() {

@@ -335,3 +335,182 @@ fn postures_give_exactly_one_block_angle() {
         "index.dip: posture[1].pip_theta_deg = inf is not a finite angle"
     );
 }
+
+/// The `InvalidValue` of `text`'s parse: (joint, field, value).
+fn refused(text: &str) -> (String, String, f64) {
+    match parse_calibration_file(text) {
+        Err(CalibError::InvalidValue {
+            joint,
+            field,
+            value,
+            ..
+        }) => (joint, field, value),
+        other => panic!("not refused as an invalid value: {other:?}\n{text}"),
+    }
+}
+
+/// Every number of a joint is checked on load against the range a finger
+/// linkage can have: beyond it the file is refused, naming the joint and the
+/// key; at the edge of the range it loads.
+#[test]
+fn implausible_numbers_are_refused_naming_the_joint_and_the_key() {
+    let ruler = PIP.replace(
+        "relations = [",
+        "nominal_mm = [25.0, 8.0, 25.0, 11.0]\nrelations = [",
+    );
+    let dip = PIP
+        .replace("index.pip", "index.dip")
+        .replace("theta_deg = 30.0", "pip_theta_deg = 30.0");
+    for (base, from, bad, edge, field) in [
+        (
+            PIP,
+            "l1_mm = 30.0",
+            "l1_mm = 1e300",
+            "l1_mm = 500.0",
+            "l1_mm",
+        ),
+        (
+            PIP,
+            "l1_mm = 30.0",
+            "l1_mm = 500.5",
+            "l1_mm = 0.001",
+            "l1_mm",
+        ),
+        (
+            PIP,
+            "h2 = [5.0, 12.0]",
+            "h2 = [5.0, 1e300]",
+            "h2 = [5.0, 500.0]",
+            "bounds_mm.h2[1]",
+        ),
+        (
+            PIP,
+            "h3 = [20.0, 30.0]",
+            "h3 = [-1.0, 30.0]",
+            "h3 = [0.0, 30.0]",
+            "bounds_mm.h3[0]",
+        ),
+        (
+            &ruler,
+            "[25.0, 8.0, 25.0, 11.0]",
+            "[25.0, 8.0, 1e300, 11.0]",
+            "[25.0, 8.0, 500.0, 11.0]",
+            "nominal_mm[2]",
+        ),
+        (
+            &ruler,
+            "[25.0, 8.0,",
+            "[0.0, 8.0,",
+            "[0.01, 8.0,",
+            "nominal_mm[0]",
+        ),
+        (
+            PIP,
+            "theta_deg = 90.0",
+            "theta_deg = 1e300",
+            "theta_deg = 150.0",
+            "posture[3].theta_deg",
+        ),
+        (
+            PIP,
+            "theta_deg = 0.0",
+            "theta_deg = -90.5",
+            "theta_deg = -90.0",
+            "posture[0].theta_deg",
+        ),
+        (
+            &dip,
+            "pip_theta_deg = 30.0",
+            "pip_theta_deg = 151.0",
+            "pip_theta_deg = 150.0",
+            "posture[1].pip_theta_deg",
+        ),
+    ] {
+        assert!(base.contains(from), "{from}");
+        let (joint, got, _) = refused(&base.replace(from, bad));
+        let name = if base.contains("index.dip") {
+            "index.dip"
+        } else {
+            "index.pip"
+        };
+        assert_eq!((joint.as_str(), got.as_str()), (name, field), "{bad}");
+        parse_calibration_file(&base.replace(from, edge)).unwrap_or_else(|e| panic!("{edge}: {e}"));
+    }
+    let e = parse_calibration_file(&PIP.replace("h2 = [5.0, 12.0]", "h2 = [5.0, 1e6]"))
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        e,
+        "index.pip: bounds_mm.h2[1] = 1000000 is invalid: must be 0 to 500 mm (a length a finger linkage can have)"
+    );
+    // A chain's margin, in the second joint of a file.
+    let chained = format!(
+        "{PIP}{}",
+        PIP.replace("\"index.pip\"", "\"index.dip\"").replace(
+            "posture =",
+            "chain = [ { from = \"index.pip\", param = \"h3\", to = \"h1\", margin_mm = 0.5 } ]\nposture ="
+        )
+    );
+    parse_calibration_file(&chained).unwrap();
+    let (joint, field, value) = refused(&chained.replace("margin_mm = 0.5", "margin_mm = 1e300"));
+    assert_eq!(
+        (joint.as_str(), field.as_str(), value),
+        ("index.dip", "chain[0].margin_mm", 1e300)
+    );
+    // The phalanx rule's base is a length too.
+    let e = parse_calibration_file(&format!("[phalanx]\nbase_mm = 1e300\n{PIP}")).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            CalibError::InvalidPhalanxRule {
+                field: "base_mm",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    parse_calibration_file(&format!("[phalanx]\nbase_mm = 500.0\n{PIP}")).unwrap();
+}
+
+/// A value that is not a number at all keeps the error that says so.
+#[test]
+fn non_finite_numbers_keep_their_own_errors() {
+    let p = parse_calibration_file(&PIP.replace("l1_mm = 30.0", "l1_mm = nan")).unwrap();
+    assert!(p.joints[0].problem.l1_mm.is_nan());
+    let e = crate::calibrate_joint(
+        &p.joints[0].problem,
+        &crate::Method::Optimal,
+        &crate::Options::default(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, CalibError::InvalidValue { ref field, .. } if field == "l1_mm"),
+        "{e:?}"
+    );
+}
+
+/// The shipped calibration files load.
+#[test]
+fn the_shipped_examples_load() {
+    for (name, text) in [
+        (
+            "index_finger",
+            include_str!("../../../../../examples/calibration/index_finger.toml"),
+        ),
+        (
+            "index_mp",
+            include_str!("../../../../../examples/calibration/index_mp.toml"),
+        ),
+        (
+            "index_pip",
+            include_str!("../../../../../examples/calibration/index_pip.toml"),
+        ),
+        (
+            "index_pip_ruler",
+            include_str!("../../../../../examples/calibration/index_pip_ruler.toml"),
+        ),
+    ] {
+        let f = parse_calibration_file(text).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(!f.joints.is_empty(), "{name}");
+    }
+}
