@@ -72,6 +72,10 @@ pub fn replay(plan: &ReplayPlan, reporter: &dyn Reporter, stop: &AtomicBool) -> 
                 e,
             ));
         }
+        // The error names the file (a reader's error names only its line).
+        Err(e) if !e.to_string().contains(&plan.file.display().to_string()) => {
+            return Err(RuntimeError::step(plan.file.display().to_string(), e));
+        }
         Err(e) => return Err(e.into()),
     };
     for n in damage_notes(&rec, &plan.file) {
