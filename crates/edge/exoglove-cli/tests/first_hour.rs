@@ -48,6 +48,35 @@ fn a_taken_haptics_port_is_refused_before_the_startup_calibration() {
 }
 
 #[test]
+fn a_bad_scene_is_refused_before_the_startup_calibration() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("dup.toml");
+    std::fs::write(
+        &scene,
+        "[[object]]\nname = \"ball\"\nshape = \"sphere\"\nradius_mm = 30.0\nradius_mm = 40.0\ncenter_mm = [0.0, 60.0, 0.0]\nstiffness_n_per_mm = 2.0\n",
+    )
+    .unwrap();
+    let o = command()
+        .args([
+            "run",
+            "--device",
+            "sim",
+            "--no-web",
+            "--force-feedback",
+            "--duration",
+            "30",
+            "--scene",
+        ])
+        .arg(&scene)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("dup.toml") && e.contains("duplicate key"), "{e}");
+    assert!(!e.contains("calibrating") && !e.contains("sim: "), "{e}");
+}
+
+#[test]
 fn a_plain_run_says_its_latch_is_its_own_and_its_summary_is_json() {
     let dir = tempfile::tempdir().unwrap();
     let rec = dir.path().join("r.csv");

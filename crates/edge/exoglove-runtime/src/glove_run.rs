@@ -117,6 +117,8 @@ pub(crate) struct Shared<'a> {
     pub reporter: &'a Arc<dyn Reporter>,
     /// The run's token, which haptics commands carry.
     pub token_hex: &'a str,
+    /// The scene and settings of force feedback, when it is on.
+    pub force: Option<ForceFiles>,
 }
 
 /// Prints a glove's status, safety events and connections through the
@@ -241,7 +243,7 @@ pub(crate) fn run(shared: &Shared<'_>, w: Wired, stop: &AtomicBool) -> Result<Pi
         p.record.as_deref(),
         p.named,
     )?;
-    let mut force = match &plan.force {
+    let mut force = match &shared.force {
         Some(f) => Some(force_loop(f, &state, force_pause)?),
         None => None,
     };
@@ -374,44 +376,63 @@ fn calibrate_on_sim(
     Ok(table)
 }
 
-/// The force loop: the scene and settings read, on the model in use now,
-/// paused through `pause` by the wizard; with the scene's object count.
+/// The scene and force-loop settings a plan names, read and checked before
+/// anything starts (a bad scene must not wait for the startup calibration).
+#[derive(Debug, Clone)]
+pub(crate) struct ForceFiles {
+    scene: exoglove_force::Scene,
+    settings: exoglove_force::ForceSettings,
+    objects: usize,
+}
+
+impl ForceFiles {
+    /// Reads the scene and settings of `plan`.
+    pub(crate) fn read(plan: &ForcePlan) -> Result<ForceFiles> {
+        let scene_text = match &plan.scene {
+            Some(p) => std::fs::read_to_string(p)
+                .map_err(|e| RuntimeError::file("cannot read scene", p, e))?,
+            None => exoglove_force::SPHERE_SCENE_TOML.to_owned(),
+        };
+        let scene = exoglove_force::Scene::from_toml_str(&scene_text).map_err(|e| {
+            RuntimeError::step(
+                plan.scene
+                    .as_ref()
+                    .map_or("built-in scene".into(), |p| p.display().to_string()),
+                e,
+            )
+        })?;
+        let settings = match &plan.settings {
+            Some(p) => exoglove_force::ForceSettings::from_toml_str(&crate::files::read_text(
+                "cannot read",
+                p,
+            )?)?,
+            None => exoglove_force::ForceSettings::default(),
+        };
+        Ok(ForceFiles {
+            scene,
+            settings,
+            objects: scene_text.matches("[[object]]").count(),
+        })
+    }
+}
+
+/// The force loop on the model in use now, paused through `pause` by the
+/// wizard; with the scene's object count.
 fn force_loop(
-    plan: &ForcePlan,
+    files: &ForceFiles,
     state: &LiveState,
     pause: Option<PauseLease>,
 ) -> Result<(ForceFeedback, usize)> {
-    let scene_text = match &plan.scene {
-        Some(p) => {
-            std::fs::read_to_string(p).map_err(|e| RuntimeError::file("cannot read scene", p, e))?
-        }
-        None => exoglove_force::SPHERE_SCENE_TOML.to_owned(),
-    };
-    let scene = exoglove_force::Scene::from_toml_str(&scene_text).map_err(|e| {
-        RuntimeError::step(
-            plan.scene
-                .as_ref()
-                .map_or("built-in scene".into(), |p| p.display().to_string()),
-            e,
-        )
-    })?;
-    let settings = match &plan.settings {
-        Some(p) => exoglove_force::ForceSettings::from_toml_str(&crate::files::read_text(
-            "cannot read",
-            p,
-        )?)?,
-        None => exoglove_force::ForceSettings::default(),
-    };
     let model = state
         .hand()
         .read()
         .unwrap_or_else(std::sync::PoisonError::into_inner)
         .clone();
-    let mut ff = ForceFeedback::new(&model, scene, &settings)?;
+    let mut ff = ForceFeedback::new(&model, files.scene.clone(), &files.settings)?;
     if let Some(lease) = pause {
         ff = ff.with_pause(lease);
     }
-    Ok((ff, scene_text.matches("[[object]]").count()))
+    Ok((ff, files.objects))
 }
 
 /// Best effort after a fatal error: one more Stop straight to the device

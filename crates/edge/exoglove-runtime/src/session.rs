@@ -11,7 +11,7 @@
 use crate::commands::Listeners;
 use crate::error::{Result, RuntimeError};
 use crate::events::{Event, Reporter};
-use crate::glove_run::{self, Prepared, Shared, Wired};
+use crate::glove_run::{self, ForceFiles, Prepared, Shared, Wired};
 use crate::plan::{Plan, ProfileSource, per_hand_path};
 use exoglove_core::Hand;
 use exoglove_device::DeviceSpec;
@@ -31,6 +31,8 @@ pub struct Session {
     reporter: Arc<dyn Reporter>,
     gloves: Vec<Wired>,
     token: Token,
+    /// Force feedback's scene and settings, read at build.
+    force: Option<ForceFiles>,
     /// Served until the run ends.
     dashboard: Option<ServerHandle>,
     /// Served until the run ends.
@@ -78,6 +80,7 @@ impl Session {
     /// to a glove yet; an error here has moved no muscle.
     pub fn build(plan: Plan, reporter: Arc<dyn Reporter>) -> Result<Session> {
         plan.check()?;
+        let force = plan.force.as_ref().map(ForceFiles::read).transpose()?;
         let named = plan.names_hands();
         let mut gloves = Vec::with_capacity(plan.gloves.len());
         for (i, g) in plan.gloves.iter().enumerate() {
@@ -119,6 +122,7 @@ impl Session {
             plan: &plan,
             reporter: &reporter,
             token_hex: token.as_hex(),
+            force: force.clone(),
         };
         let mut wired = Vec::with_capacity(gloves.len());
         let mut controls: Vec<(Option<Hand>, Arc<dyn Control>)> = Vec::new();
@@ -182,6 +186,7 @@ impl Session {
             reporter,
             gloves: wired,
             token,
+            force,
             dashboard,
             _listeners: listeners,
             stop: Arc::new(AtomicBool::new(false)),
@@ -221,6 +226,7 @@ impl Session {
             reporter,
             gloves,
             token,
+            force,
             dashboard,
             _listeners,
             stop,
@@ -229,6 +235,7 @@ impl Session {
             plan: &plan,
             reporter: &reporter,
             token_hex: token.as_hex(),
+            force,
         };
         let outcomes = std::thread::scope(|s| {
             let running: Vec<_> = gloves
