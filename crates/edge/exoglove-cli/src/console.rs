@@ -5,7 +5,6 @@
 //! calibration asks to place the fingers (or shows the simulated user's
 //! progress). In a two-glove run every line of a glove starts with its hand.
 
-use exoglove_runtime::calibration::CalibrationTable;
 use exoglove_runtime::{
     Angle, Event, GuidedError, Hand, Participant, Phase, Reporter, SafetyEvent, StatusMsg,
     device_id_hex,
@@ -148,7 +147,7 @@ impl Reporter for Console {
             ),
             Event::Calibrated(table) => {
                 let head = hand.map(|h| format!("calibration of the {h} hand:\n"));
-                let text = format!("{}{}", head.unwrap_or_default(), render_table(table));
+                let text = format!("{}{table}", head.unwrap_or_default());
                 if self.table_on_stderr {
                     eprintln!("{text}");
                 } else {
@@ -248,62 +247,6 @@ fn safety_line(event: &SafetyEvent) -> String {
             "safety: the glove's watchdog tripped and vented everything (device time {device_time_us} us; trips so far {total})"
         ),
     }
-}
-
-/// The table of a guided calibration (like the paper's Table 1), with the
-/// error against the simulator's hidden truth and, when asked, the
-/// expected full-range error.
-pub fn render_table(table: &CalibrationTable) -> String {
-    let mut t = format!(
-        "{:<11} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9}",
-        "joint", "h1_mm", "h2_mm", "h3_mm", "h4_mm", "E_max_deg", "rms_deg"
-    );
-    if table.expected {
-        t += &format!(" {:>16} {:>16}", "expected_rms_deg", "expected_p90_deg");
-    }
-    if table.simulated {
-        t += &format!(" {:>15} {:>15}", "truth_rms_deg", "truth_max_deg");
-    }
-    for r in &table.rows {
-        let h = r.h_mm;
-        t += &format!(
-            "\n{:<11} {:>8.4} {:>8.4} {:>8.4} {:>8.4} {:>9.3} {:>9.3}",
-            r.name,
-            h[0],
-            h[1],
-            h[2],
-            h[3],
-            r.e_max.deg(),
-            r.e_rms.deg()
-        );
-        if let Some(e) = &r.expected {
-            let d = |v| crate::accuracy::deg_cell(v, 3);
-            let deg = |a: Option<Angle>| a.map(Angle::deg);
-            t += &format!(" {:>16} {:>16}", d(deg(e.rms_median)), d(deg(e.rms_p90)));
-        }
-        match r.truth {
-            Some(Some((rms, max))) => t += &format!(" {:>15.3} {:>15.3}", rms.deg(), max.deg()),
-            Some(None) => t += &format!(" {:>15} {:>15}", "n/a", "n/a"),
-            None => {}
-        }
-    }
-    if let Some(e) = table.rows.iter().find_map(|r| r.expected.as_ref()) {
-        t += &format!(
-            "\n(expected_*: median and 90th percentile of the full-range RMS over {} simulated sessions of this protocol on each calibrated linkage, placement sd {} deg, sensor sd {} deg, seed {})",
-            e.trials,
-            e.noise.placement_sd.deg(),
-            e.noise.sensor_sd.deg(),
-            e.seed
-        );
-    }
-    if table.simulated {
-        t += "\n(truth_*: error of the calibrated theta(alpha) against the simulator's hidden geometry over the whole flexion range)";
-    }
-    for (finger, m) in &table.phalanges {
-        let parts: Vec<String> = m.iter().map(|(k, v)| format!("{k} {v:.2}")).collect();
-        t += &format!("\nphalanges {finger}: {} mm", parts.join(", "));
-    }
-    t
 }
 
 /// Guided calibration's participant at a terminal: prompts, Enter, a

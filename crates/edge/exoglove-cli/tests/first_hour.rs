@@ -135,6 +135,7 @@ fn stop_answers_in_json_when_asked() {
     assert!(o.status.success(), "{}", stderr(&o));
     let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(v["device"], device.as_str());
+    let v = &v["stopped"];
     assert!(
         v["confirmed"] == "acked" || v["confirmed"] == "latched_in_sample",
         "{v}"

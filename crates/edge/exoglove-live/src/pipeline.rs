@@ -72,7 +72,7 @@ impl Default for PipelineConfig {
 }
 
 /// What a run did, for the final summary and benchmarks.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct PipelineReport {
     /// Samples published.
     pub published: u64,

@@ -195,3 +195,62 @@ impl Participant for SimulatedUser {
         self.shown.captured(block);
     }
 }
+
+/// The table as text, like the paper's Table 1, with the
+/// error against the simulator's hidden truth and, when asked, the
+/// expected full-range error.
+impl std::fmt::Display for CalibrationTable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let table = self;
+        let mut t = format!(
+            "{:<11} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9}",
+            "joint", "h1_mm", "h2_mm", "h3_mm", "h4_mm", "E_max_deg", "rms_deg"
+        );
+        if table.expected {
+            t += &format!(" {:>16} {:>16}", "expected_rms_deg", "expected_p90_deg");
+        }
+        if table.simulated {
+            t += &format!(" {:>15} {:>15}", "truth_rms_deg", "truth_max_deg");
+        }
+        for r in &table.rows {
+            let h = r.h_mm;
+            t += &format!(
+                "\n{:<11} {:>8.4} {:>8.4} {:>8.4} {:>8.4} {:>9.3} {:>9.3}",
+                r.name,
+                h[0],
+                h[1],
+                h[2],
+                h[3],
+                r.e_max.deg(),
+                r.e_rms.deg()
+            );
+            if let Some(e) = &r.expected {
+                let d = |v: Option<f64>| v.map_or_else(|| "fail".to_owned(), |v| format!("{v:.3}"));
+                let deg = |a: Option<Angle>| a.map(Angle::deg);
+                t += &format!(" {:>16} {:>16}", d(deg(e.rms_median)), d(deg(e.rms_p90)));
+            }
+            match r.truth {
+                Some(Some((rms, max))) => t += &format!(" {:>15.3} {:>15.3}", rms.deg(), max.deg()),
+                Some(None) => t += &format!(" {:>15} {:>15}", "n/a", "n/a"),
+                None => {}
+            }
+        }
+        if let Some(e) = table.rows.iter().find_map(|r| r.expected.as_ref()) {
+            t += &format!(
+                "\n(expected_*: median and 90th percentile of the full-range RMS over {} simulated sessions of this protocol on each calibrated linkage, placement sd {} deg, sensor sd {} deg, seed {})",
+                e.trials,
+                e.noise.placement_sd.deg(),
+                e.noise.sensor_sd.deg(),
+                e.seed
+            );
+        }
+        if table.simulated {
+            t += "\n(truth_*: error of the calibrated theta(alpha) against the simulator's hidden geometry over the whole flexion range)";
+        }
+        for (finger, m) in &table.phalanges {
+            let parts: Vec<String> = m.iter().map(|(k, v)| format!("{k} {v:.2}")).collect();
+            t += &format!("\nphalanges {finger}: {} mm", parts.join(", "));
+        }
+        f.write_str(&t)
+    }
+}

@@ -57,7 +57,7 @@ pub use events::{Event, Reporter, Silent, Unattended};
 pub use plan::{
     DashboardPlan, ForcePlan, GlovePlan, HapticsPlan, Plan, ProfileSource, SimPlan, StreamsPlan,
 };
-pub use session::{GloveOutcome, Session};
+pub use session::{GloveOutcome, GloveSummary, RunSummary, Session};
 
 // The vocabulary a face needs to fill a plan and render events, so that it
 // depends on this crate alone.

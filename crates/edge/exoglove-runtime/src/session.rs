@@ -40,6 +40,27 @@ pub struct Session {
     stop: Arc<AtomicBool>,
 }
 
+/// A run's summary, as a face prints it (`exoglove run --json`).
+#[derive(Debug, serde::Serialize)]
+pub struct RunSummary {
+    /// Each glove's, in plan order.
+    pub gloves: Vec<GloveSummary>,
+}
+
+/// One glove's summary.
+#[derive(Debug, serde::Serialize)]
+pub struct GloveSummary {
+    /// Its hand, in a two-glove run.
+    pub hand: Option<Hand>,
+    /// Its device, as given.
+    pub device: String,
+    /// The pipeline's report (absent when the glove could not be built).
+    #[serde(flatten)]
+    pub report: Option<PipelineReport>,
+    /// Why the glove's run failed, if it did.
+    pub error: Option<String>,
+}
+
 /// How one glove's run ended.
 #[derive(Debug)]
 pub struct GloveOutcome {

@@ -18,8 +18,10 @@ const WAIT_EACH: Duration = Duration::from_millis(350);
 /// How long a running host has to answer (it retries the glove itself).
 const HOST_TIMEOUT: Duration = Duration::from_secs(8);
 
-/// How the glove confirmed the Stop.
-#[derive(Debug, Clone, PartialEq)]
+/// How the glove confirmed the Stop (as JSON: `confirmed` is `through_host`,
+/// `acked` or `latched_in_sample`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(tag = "confirmed", rename_all = "snake_case")]
 pub enum Stopped {
     /// The running host that owns the device stopped it on its own link.
     ThroughHost {

@@ -9,13 +9,12 @@ use crate::console::Console;
 use crate::exit::RuntimeFailure;
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
-use exoglove_runtime::Hand;
 use exoglove_runtime::plan::{dashboard_on, gloves_from_toml};
 use exoglove_runtime::{
     Angle, DeviceSpec, ForcePlan, GlovePlan, HapticsPlan, PipelineReport, Plan, ProfileSource,
     Session, SimPlan, Smoothing, StreamsPlan,
 };
-use serde::Serialize;
+use exoglove_runtime::{GloveSummary, RunSummary};
 use std::net::{IpAddr, SocketAddr};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -155,38 +154,6 @@ pub struct Shown {
     pub json: bool,
 }
 
-/// The run's summary in `--json`.
-#[derive(Debug, Serialize)]
-struct RunSummary {
-    /// Each glove's, in plan order.
-    gloves: Vec<GloveSummary>,
-}
-
-/// One glove's summary in `--json`.
-#[derive(Debug, Serialize)]
-struct GloveSummary {
-    /// Its hand, in a two-glove run.
-    hand: Option<Hand>,
-    /// Its device, as given.
-    device: String,
-    /// The pipeline's report (absent when the glove could not be built).
-    #[serde(flatten)]
-    report: Option<ReportOut>,
-    /// Why the glove's run failed, if it did.
-    error: Option<String>,
-}
-
-#[derive(Debug, Serialize)]
-struct ReportOut {
-    published: u64,
-    drops: u64,
-    corrupt_frames: u64,
-    reconnects: u64,
-    latency_p50_us: f64,
-    latency_p99_us: f64,
-    latency_max_us: f64,
-}
-
 /// Builds and runs `plan`, rendering its events on the console; the one
 /// path of `run` and `demo`.
 pub fn execute(plan: Plan, shown: Shown, stop: Arc<std::sync::atomic::AtomicBool>) -> Result<()> {
@@ -206,15 +173,7 @@ pub fn execute(plan: Plan, shown: Shown, stop: Arc<std::sync::atomic::AtomicBool
     let mut summary = Vec::new();
     for o in outcomes {
         let (hand, device) = (o.hand, o.device.clone());
-        let report = o.result.as_ref().ok().map(|r| ReportOut {
-            published: r.published,
-            drops: r.drops,
-            corrupt_frames: r.corrupt_frames,
-            reconnects: r.reconnects,
-            latency_p50_us: r.latency_p50_us,
-            latency_p99_us: r.latency_p99_us,
-            latency_max_us: r.latency_max_us,
-        });
+        let report = o.result.as_ref().ok().cloned();
         if let (Ok(r), false) = (&o.result, shown.json) {
             render(hand, r)?;
         }

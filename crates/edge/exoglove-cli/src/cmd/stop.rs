@@ -27,17 +27,8 @@ pub struct StopArgs {
 pub fn run(args: &StopArgs) -> Result<()> {
     let stopped = stop_glove(&args.device)?;
     if args.json {
-        return crate::out::json(&match &stopped {
-            Stopped::ThroughHost { pid, detail } => serde_json::json!({
-                "device": args.device, "confirmed": "through_host", "pid": pid, "detail": detail
-            }),
-            Stopped::Acked { link, waited_ms } => serde_json::json!({
-                "device": args.device, "confirmed": "acked", "link": link, "waited_ms": waited_ms
-            }),
-            Stopped::LatchedInSample { link, waited_ms } => serde_json::json!({
-                "device": args.device, "confirmed": "latched_in_sample", "link": link, "waited_ms": waited_ms
-            }),
-        });
+        let device = &args.device;
+        return crate::out::json(&serde_json::json!({ "device": device, "stopped": stopped }));
     }
     let line = match stopped {
         Stopped::ThroughHost { pid, detail } => {
