@@ -16,6 +16,8 @@
 //! * [`convert`]: one device sample frame (raw counts) into a [`SampleMsg`]
 //!   through the glove's [`HandModel`](exoglove_glove::HandModel).
 //! * [`hand`]: a message of one glove of two (its `hand`, its names).
+//! * [`json`]: checks of outside JSON a typed parse does not make
+//!   ([`json::reject_duplicate_keys`]: no object names a key twice).
 //!
 //! **Pure: no I/O, no clock.** Messages are built from values (the caller
 //! passes the capture and publish times) and serialised to strings; sending
@@ -23,6 +25,7 @@
 
 pub mod convert;
 pub mod hand;
+pub mod json;
 pub mod skeleton;
 
 pub use convert::SampleConverter;
