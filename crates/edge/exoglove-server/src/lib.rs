@@ -59,6 +59,7 @@ mod routes;
 pub mod runfile;
 pub mod security;
 mod worker;
+mod ws;
 
 pub use api::{
     CalibrateRequest, CalibrateResponse, Cancel, Commands, Control, ForcePauseRequest, Info,
@@ -309,7 +310,7 @@ fn serve_controls(
         clients: clients.clone(),
         policy: Arc::new(HostPolicy::for_bound(addr)),
         token: Arc::new(config.token.clone()),
-        ws_slots: Arc::new(tokio::sync::Semaphore::new(request::MAX_WS_CLIENTS)),
+        ws_slots: Arc::new(ws::Slots::new()),
         calibration: Arc::new(tokio::sync::Semaphore::new(1)),
     });
     let thread = std::thread::Builder::new()

@@ -4,6 +4,7 @@
 
 use crate::api::{self, CalibrateRequest, ForcePauseRequest, SaveProfileRequest, SimPlaceRequest};
 use serde::de::DeserializeOwned;
+use std::time::Duration;
 
 /// Largest request body of any `/api/*` route, bytes (413 beyond). The
 /// wizard's largest request, a finger's three joints at four postures of 40
@@ -25,8 +26,33 @@ pub const MAX_SAMPLES_PER_POSTURE: usize = 2000;
 pub const MAX_WS_MESSAGE_BYTES: usize = 4 * 1024;
 
 /// Most WebSocket clients at once (503 beyond): the dashboard is one or two
-/// tabs, a few programs; each client costs its buffers and a task.
+/// tabs, a few programs; each client costs its buffers and a task. The
+/// last of them is kept for a new page: a client that takes it must answer
+/// a ping within [`WS_RESERVE_PROBATION`], and moves to an ordinary slot
+/// once one is free. A client that stops reading is closed
+/// ([`WS_SEND_TIMEOUT`], [`WS_READ_TIMEOUT`]), so a slot is held only by a
+/// client that reads.
 pub const MAX_WS_CLIENTS: usize = 32;
+
+/// How often the server pings each WebSocket client (the first ping goes
+/// right after its `hello` and `status`).
+pub const WS_PING_INTERVAL: Duration = Duration::from_secs(5);
+
+/// A WebSocket client that has sent no frame for this long (no pong to
+/// the pings of [`WS_PING_INTERVAL`]: it does not read, or it holds a
+/// half-sent frame) is closed and its slot freed. Checked at each ping, so
+/// it is closed within one more interval.
+pub const WS_READ_TIMEOUT: Duration = Duration::from_secs(15);
+
+/// A message to a WebSocket client that cannot go out for this long (its
+/// send queue and socket buffers full: it does not read) closes the client
+/// and frees its slot.
+pub const WS_SEND_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// A client on the slot kept for a new page that has answered no ping this
+/// long after connecting is closed, so that the slot is there for the next
+/// page. Checked at each ping.
+pub const WS_RESERVE_PROBATION: Duration = WS_PING_INTERVAL;
 
 /// Largest `?max_rate_hz` of `/ws`: more than the glove's sample rate.
 pub const MAX_RATE_HZ: f64 = 10_000.0;
@@ -54,6 +80,15 @@ pub enum RequestError {
         route: &'static str,
         /// What the JSON parser said.
         message: String,
+    },
+    /// An object of the body names a key twice (400), as bad JSON is.
+    #[error("{route}: the body is not a valid request: {source}")]
+    DuplicateKey {
+        /// The route.
+        route: &'static str,
+        /// The key and where its object is.
+        #[source]
+        source: exoglove_schema::json::DuplicateKey,
     },
     /// A value is invalid (400): the message names the route and the value.
     #[error("{message}")]
@@ -90,19 +125,29 @@ impl RequestError {
             RequestError::TooLarge { .. } => 413,
             RequestError::OverCap { .. } => 422,
             RequestError::Malformed { .. }
+            | RequestError::DuplicateKey { .. }
             | RequestError::Invalid { .. }
             | RequestError::RateOutOfRange { .. } => 400,
         }
     }
 }
 
-/// Parses the JSON body of `route`, refusing it over [`MAX_BODY_BYTES`].
+/// Parses the JSON body of `route`, refusing it over [`MAX_BODY_BYTES`] or
+/// when an object of it names a key twice, at any depth
+/// ([`exoglove_schema::json::reject_duplicate_keys`]: `{"for_s":0,"for_s":30}`
+/// is a 400 naming `duplicate key "for_s"`, not a pause of 30 s).
 pub fn decode<T: DeserializeOwned>(route: &'static str, body: &[u8]) -> Result<T, RequestError> {
     if body.len() > MAX_BODY_BYTES {
         return Err(RequestError::TooLarge {
             route,
             limit_bytes: MAX_BODY_BYTES,
         });
+    }
+    // A repeated key is refused before the typed parse, which would keep
+    // the last one (in a map) or name it its own way (in a struct).
+    if let Ok(text) = std::str::from_utf8(body) {
+        exoglove_schema::json::reject_duplicate_keys(text)
+            .map_err(|source| RequestError::DuplicateKey { route, source })?;
     }
     serde_json::from_slice(body).map_err(|e| RequestError::Malformed {
         route,
@@ -163,6 +208,13 @@ pub fn decode_sim_place(body: &[u8]) -> Result<SimPlaceRequest, RequestError> {
     Ok(req)
 }
 
+/// `POST /api/rearm`'s body: a JSON object (`{}`), so that a malformed or
+/// truncated request never lifts a Stop.
+pub fn decode_rearm(body: &[u8]) -> Result<(), RequestError> {
+    let _: serde_json::Map<String, serde_json::Value> = decode("rearm", body)?;
+    Ok(())
+}
+
 /// `POST /api/force/pause`'s body.
 pub fn decode_force_pause(body: &[u8]) -> Result<ForcePauseRequest, RequestError> {
     let req: ForcePauseRequest = decode("force/pause", body)?;
@@ -172,16 +224,14 @@ pub fn decode_force_pause(body: &[u8]) -> Result<ForcePauseRequest, RequestError
 
 /// `?max_rate_hz` of `/ws`: the least interval between two samples sent to
 /// the client, `None` for every sample.
-pub fn rate_interval(
-    max_rate_hz: Option<f64>,
-) -> Result<Option<std::time::Duration>, RequestError> {
+pub fn rate_interval(max_rate_hz: Option<f64>) -> Result<Option<Duration>, RequestError> {
     let Some(r) = max_rate_hz else {
         return Ok(None);
     };
     if !(r.is_finite() && (MIN_RATE_HZ..=MAX_RATE_HZ).contains(&r)) {
         return Err(RequestError::RateOutOfRange { value: r });
     }
-    std::time::Duration::try_from_secs_f64(1.0 / r)
+    Duration::try_from_secs_f64(1.0 / r)
         .map(Some)
         .map_err(|_| RequestError::RateOutOfRange { value: r })
 }

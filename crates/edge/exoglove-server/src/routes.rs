@@ -1,32 +1,26 @@
 //! The HTTP routes: embedded assets, the WebSocket, the wizard's API.
 
 use crate::api::{Commands, Control, Info, SaveProfileResponse};
-use crate::hub::{Hub, Outgoing};
+use crate::hub::Hub;
 use crate::request::{self, MAX_BODY_BYTES, MAX_WS_CLIENTS, MAX_WS_MESSAGE_BYTES, RequestError};
 use crate::security::{HostPolicy, TOKEN_HEADER, Token};
+use crate::ws;
 use axum::Json;
 use axum::Router;
 use axum::body::Bytes;
 use axum::extract::rejection::{BytesRejection, FailedToBufferBody};
-use axum::extract::ws::{CloseFrame, Message, WebSocket, WebSocketUpgrade};
+use axum::extract::ws::WebSocketUpgrade;
 use axum::extract::{DefaultBodyLimit, Query, Request, State};
 use axum::http::{HeaderMap, StatusCode, header};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use exoglove_schema::Hand;
-use futures_util::{SinkExt, StreamExt};
 use serde::Deserialize;
 use serde_json::json;
 use std::sync::Arc;
-use std::time::{Duration, Instant};
-use tokio::sync::broadcast::error::RecvError;
 use tokio::sync::{Semaphore, watch};
 use tokio_util::task::TaskTracker;
-
-/// How long a client stopped by the server has to answer its close frame
-/// (the closing handshake) before its socket is closed anyway.
-const CLOSE_REPLY_WAIT: Duration = Duration::from_millis(250);
 
 #[derive(Clone)]
 pub(crate) struct AppState {
@@ -38,8 +32,8 @@ pub(crate) struct AppState {
     /// Who may drive the server: the Host allow-list and the run's token.
     pub policy: Arc<HostPolicy>,
     pub token: Arc<Token>,
-    /// One permit per WebSocket client ([`MAX_WS_CLIENTS`]).
-    pub ws_slots: Arc<Semaphore>,
+    /// The WebSocket clients' places ([`MAX_WS_CLIENTS`]).
+    pub ws_slots: Arc<ws::Slots>,
     /// One calibration at a time.
     pub calibration: Arc<Semaphore>,
 }
@@ -271,12 +265,22 @@ fn refuse(message: String) -> Response {
     error(StatusCode::FORBIDDEN, message)
 }
 
-/// The checks every request passes before its route: `Host` on the
-/// allow-list, `Origin` (when sent) a page of this server, the token on
-/// any state-changing method, and an announced body within the limit.
+/// The checks every request passes before its route: one `Host`, on the
+/// allow-list, and the same of a request line's own host (absolute form),
+/// `Origin` (when sent) a page of this server, the token on any
+/// state-changing method, and an announced body within the limit.
 async fn guard(State(app): State<AppState>, req: Request, next: Next) -> Response {
     let headers = req.headers();
-    let host = headers.get(header::HOST).map(|h| h.to_str());
+    // One Host, naming this server: with two, a proxy or a framework could
+    // read the other one.
+    let mut hosts = headers.get_all(header::HOST).iter();
+    let host = hosts.next().map(|h| h.to_str());
+    if hosts.next().is_some() {
+        return refuse(format!(
+            "refused: the request has more than one Host header (one is allowed: {})",
+            app.policy.allowed()
+        ));
+    }
     match host {
         Some(Ok(h)) if app.policy.allows_host(h) => {}
         Some(Ok(h)) => {
@@ -286,6 +290,18 @@ async fn guard(State(app): State<AppState>, req: Request, next: Next) -> Respons
             ));
         }
         _ => return refuse("refused: the request has no valid Host header".into()),
+    }
+    // An absolute-form target (`GET http://evil.example/ HTTP/1.1`) names
+    // its host in the request line, which HTTP puts before `Host`: it must
+    // be this server too.
+    if let Some(authority) = req.uri().authority()
+        && !app.policy.allows_host(authority.as_str())
+    {
+        return refuse(format!(
+            "refused: the request line names host {:?}, which is not this server (allowed: {})",
+            authority.as_str(),
+            app.policy.allowed()
+        ));
     }
     if let Some(origin) = headers.get(header::ORIGIN)
         && !origin.to_str().is_ok_and(|o| app.policy.allows_origin(o))
@@ -538,12 +554,16 @@ async fn stop(State(app): State<AppState>, Query(hand): Query<HandQuery>) -> Res
 async fn rearm(
     State(app): State<AppState>,
     Query(hand): Query<HandQuery>,
-    Json(_): Json<serde_json::Map<String, serde_json::Value>>,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
 ) -> Response {
     let control = match app.controls.pick("rearm", &hand) {
         Ok(c) => c,
         Err(r) => return r,
     };
+    if let Err(r) = decoded("rearm", &headers, body, request::decode_rearm) {
+        return r;
+    }
     match blocking(move || control.rearm()).await {
         Ok(detail) => Json(json!({ "ok": true, "detail": detail })).into_response(),
         Err(r) => r,
@@ -591,10 +611,13 @@ async fn ws(
         Ok(i) => i,
         Err(e) => return request_error(&e),
     };
-    let Ok(slot) = app.ws_slots.clone().try_acquire_owned() else {
+    let Some(slot) = app.ws_slots.take() else {
         return error(
             StatusCode::SERVICE_UNAVAILABLE,
-            format!("too many WebSocket clients (at most {MAX_WS_CLIENTS}); close one and retry"),
+            format!(
+                "too many WebSocket clients (at most {MAX_WS_CLIENTS}); close one and retry (a client that does not read is closed within {} s)",
+                (request::WS_READ_TIMEOUT + request::WS_PING_INTERVAL).as_secs()
+            ),
         );
     };
     // Tracked from here, not from inside the task: between this response
@@ -611,107 +634,21 @@ async fn ws(
                 NEXT_CLIENT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
             );
             let controls = Arc::clone(&app.controls);
-            client(socket, app, min_interval, &key).await;
-            // However the client ended, its haptics claim ends with it.
+            let client = ws::Client {
+                hub: &app.hub,
+                stop: app.stop.clone(),
+                min_interval,
+                key: &key,
+                haptics: |text: &str| controls.haptics(&key, text),
+                slot,
+            };
+            ws::run(socket, client).await;
+            // However the client ended, its haptics claim ends with it (and
+            // its slot was freed with it).
             controls.haptics_closed(&key);
-            drop(slot);
             drop(tracked);
         })
 }
 
 /// Numbers WebSocket clients (`ws #N`), for the haptics holder's name.
 static NEXT_CLIENT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
-
-/// One WebSocket client: `hello` and `status` first, then the stream.
-async fn client(socket: WebSocket, app: AppState, min_interval: Option<Duration>, key: &str) {
-    // Subscribe before reading the stored hello, so nothing falls between.
-    let mut rx = app.hub.subscribe();
-    let mut stop = app.stop.clone();
-    let (mut sink, mut incoming) = socket.split();
-    for text in app.hub.greeting() {
-        if sink.send(Message::Text(text)).await.is_err() {
-            return;
-        }
-    }
-    // Thinning: a sample goes out when it is due; the due time advances by
-    // the interval but never lags more than two intervals behind, so the
-    // average rate reaches max_rate_hz even when the pipeline publishes in
-    // bursts, and a pause never turns into a flood.
-    let mut next_due: Option<Instant> = None;
-    // The server may have been stopped while hello and status went out: the
-    // client is told so (below) rather than dropped without a close frame.
-    while !*stop.borrow_and_update() {
-        tokio::select! {
-            msg = rx.recv() => {
-                let text = match msg {
-                    Ok(Outgoing::Sample(text)) => {
-                        if let Some(min) = min_interval {
-                            let now = Instant::now();
-                            let due = next_due.unwrap_or(now);
-                            if now < due {
-                                continue;
-                            }
-                            next_due = Some((due + min).max(now.checked_sub(2 * min).unwrap_or(now)));
-                        }
-                        text
-                    }
-                    Ok(Outgoing::Hello(text) | Outgoing::Status(text)) => text,
-                    Err(RecvError::Lagged(n)) => {
-                        // Too slow: skipped n messages. Resend the state it may have missed.
-                        app.hub.count_lagged(n);
-                        let mut failed = false;
-                        for text in app.hub.greeting() {
-                            failed |= sink.send(Message::Text(text)).await.is_err();
-                        }
-                        if failed {
-                            return;
-                        }
-                        continue;
-                    }
-                    Err(RecvError::Closed) => break,
-                };
-                if sink.send(Message::Text(text)).await.is_err() {
-                    return;
-                }
-            }
-            msg = incoming.next() => match msg {
-                // Pings are answered by the library. A text message is a
-                // haptics command: it carries the run's token itself, the
-                // Host and Origin were checked at the upgrade, and its size
-                // is capped (MAX_WS_MESSAGE_BYTES). Anything else is ignored.
-                Some(Ok(Message::Close(_)) | Err(_)) | None => return,
-                Some(Ok(Message::Text(text))) => {
-                    let ack = app.controls.haptics(key, text.as_str());
-                    if sink.send(Message::Text(ack.into())).await.is_err() {
-                        return;
-                    }
-                }
-                Some(Ok(_)) => {}
-            },
-            changed = stop.changed() => {
-                // A closed channel means the server is gone too.
-                if changed.is_err() {
-                    break;
-                }
-            }
-        }
-    }
-    let sent = sink
-        .send(Message::Close(Some(CloseFrame {
-            code: 1001,
-            reason: "exoglove server stopping".into(),
-        })))
-        .await;
-    if sent.is_ok() {
-        // The closing handshake: read until the client's own close, so the
-        // socket is not closed on data it sent (which would reset it).
-        let _ = tokio::time::timeout(CLOSE_REPLY_WAIT, async {
-            while let Some(Ok(msg)) = incoming.next().await {
-                if matches!(msg, Message::Close(_)) {
-                    break;
-                }
-            }
-        })
-        .await;
-    }
-}

@@ -360,3 +360,35 @@ fn a_large_client_frame_closes_that_client_before_it_is_buffered() {
         }
     }
 }
+
+#[test]
+fn a_body_that_repeats_a_key_is_a_400_naming_it_like_bad_json() {
+    let control = Arc::new(Slow::default());
+    let server = start(Hub::new(), control.clone());
+    let addr = server.local_addr();
+    for (path, body, key) in [
+        ("/api/force/pause", r#"{"for_s":0,"for_s":30}"#, "for_s"),
+        ("/api/profile", r#"{"user":"ada","user":"bob"}"#, "user"),
+        (
+            "/api/calibrate",
+            r#"{"joints":{"a.j1":[{"theta_deg":0,"alpha_deg":[1]}],"a.j1":[]}}"#,
+            "a.j1",
+        ),
+        ("/api/rearm", r#"{"x":1,"x":1}"#, "x"),
+    ] {
+        let (code, answer) = post(addr, path, body);
+        assert_eq!(code, 400, "{path} {body}: {answer}");
+        let v: serde_json::Value = serde_json::from_str(&answer).unwrap();
+        let message = v["error"].as_str().unwrap();
+        assert!(
+            message.contains(&format!("duplicate key \"{key}\"")),
+            "{path}: {message}"
+        );
+        // Bad JSON: the same status and shape.
+        let (code, answer) = post(addr, path, "{\"x\":");
+        assert_eq!(code, 400, "{path}: {answer}");
+        let v: serde_json::Value = serde_json::from_str(&answer).unwrap();
+        assert!(v["error"].is_string(), "{answer}");
+    }
+    assert!(control.log.lock().unwrap().is_empty(), "no work was done");
+}

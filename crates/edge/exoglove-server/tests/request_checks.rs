@@ -98,3 +98,66 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_body_that_repeats_a_key_at_any_depth_is_refused_as_bad_json_is() {
+    type Decode = fn(&[u8]) -> Result<(), RequestError>;
+    let cases: &[(&str, Decode, &str, &str)] = &[
+        (
+            "force/pause",
+            |b| request::decode_force_pause(b).map(drop),
+            r#"{"for_s":0,"for_s":30}"#,
+            "for_s",
+        ),
+        (
+            "profile",
+            |b| request::decode_save_profile(b).map(drop),
+            r#"{"user":"ada","user":"../x"}"#,
+            "user",
+        ),
+        (
+            "sim/place",
+            |b| request::decode_sim_place(b).map(drop),
+            r#"{"block_deg":30,"block_deg":30}"#,
+            "block_deg",
+        ),
+        (
+            "calibrate",
+            |b| request::decode_calibrate(b).map(drop),
+            r#"{"joints":{"index.pip":[{"theta_deg":0,"alpha_deg":[34.4]}],"index.pip":[{"theta_deg":9,"alpha_deg":[40]}]}}"#,
+            "index.pip",
+        ),
+        (
+            "calibrate",
+            |b| request::decode_calibrate(b).map(drop),
+            r#"{"joints":{"index.pip":[{"theta_deg":0,"alpha_deg":[34.4],"theta_deg":5}]}}"#,
+            "theta_deg",
+        ),
+        ("rearm", request::decode_rearm, r#"{"a":{},"a":{}}"#, "a"),
+    ];
+    for (route, decode, body, key) in cases {
+        let e = decode(body.as_bytes()).unwrap_err();
+        assert!(
+            matches!(e, RequestError::DuplicateKey { .. }),
+            "{body}: {e:?}"
+        );
+        assert_eq!(e.status_code(), 400, "{body}");
+        let text = e.to_string();
+        assert!(
+            text.starts_with(&format!("{route}: the body is not a valid request: "))
+                && text.contains(&format!("duplicate key \"{key}\"")),
+            "{text}"
+        );
+        // The same shape as bad JSON's.
+        let bad = decode(b"{\"for_s\":").unwrap_err();
+        assert!(matches!(bad, RequestError::Malformed { .. }), "{bad:?}");
+        assert_eq!(bad.status_code(), 400);
+    }
+    // Without the repeat, each is accepted.
+    request::decode_force_pause(br#"{"for_s":30}"#).unwrap();
+    request::decode_rearm(b"{}").unwrap();
+    request::decode_calibrate(
+        br#"{"joints":{"index.pip":[{"theta_deg":0,"alpha_deg":[34.4]},{"theta_deg":0,"alpha_deg":[34.4]}]}}"#,
+    )
+    .unwrap();
+}

@@ -139,6 +139,120 @@ fn a_foreign_host_is_refused_on_every_route() {
     assert!(control.calls.lock().unwrap().is_empty());
 }
 
+/// One request written as is (its request line and headers, `\r\n` each),
+/// with `Connection: close`: (status code, body).
+fn exchange(addr: SocketAddr, head: &str, body: &str) -> (u16, String) {
+    let mut s = TcpStream::connect(addr).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    let req = format!(
+        "{head}Content-Length: {}\r\nConnection: close\r\n\r\n{body}",
+        body.len()
+    );
+    s.write_all(req.as_bytes()).unwrap();
+    let mut out = Vec::new();
+    let _ = s.read_to_end(&mut out);
+    let out = String::from_utf8_lossy(&out).into_owned();
+    let (head, body) = out.split_once("\r\n\r\n").unwrap_or((&out, ""));
+    let code = head
+        .split(' ')
+        .nth(1)
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(0);
+    (code, body.to_owned())
+}
+
+#[test]
+fn a_second_host_header_is_refused_whatever_it_names() {
+    let (server, control) = start();
+    let addr = server.local_addr();
+    let port = addr.port();
+    let json = format!(
+        "Content-Type: application/json\r\nX-Exoglove-Token: {}\r\n",
+        token().as_hex()
+    );
+    for (first, second) in [
+        (addr.to_string(), format!("evil.example:{port}")),
+        (format!("evil.example:{port}"), addr.to_string()),
+        (addr.to_string(), addr.to_string()),
+        (addr.to_string(), format!("localhost:{port}")),
+    ] {
+        let hosts = format!("Host: {first}\r\nHost: {second}\r\n");
+        for path in GETS {
+            let (code, body) = exchange(addr, &format!("GET {path} HTTP/1.1\r\n{hosts}"), "");
+            assert_eq!(
+                code, 403,
+                "GET {path} with Host {first} and {second}: {body}"
+            );
+            assert!(body.contains("Host") && !body.contains('\n'), "{body}");
+        }
+        for (path, req) in POSTS {
+            let (code, body) =
+                exchange(addr, &format!("POST {path} HTTP/1.1\r\n{hosts}{json}"), req);
+            assert_eq!(
+                code, 403,
+                "POST {path} with Host {first} and {second}: {body}"
+            );
+        }
+        let head = ws_head(addr, &hosts);
+        assert!(
+            head.starts_with("HTTP/1.1 403"),
+            "/ws with two Hosts: {head}"
+        );
+    }
+    assert!(control.calls.lock().unwrap().is_empty());
+    // One good Host still passes.
+    let (code, body) = exchange(addr, &format!("GET / HTTP/1.1\r\nHost: {addr}\r\n"), "");
+    assert_eq!(code, 200, "{body}");
+}
+
+#[test]
+fn a_request_line_naming_another_host_is_refused() {
+    let (server, control) = start();
+    let addr = server.local_addr();
+    let port = addr.port();
+    let host = format!("Host: {addr}\r\n");
+    let json = format!(
+        "{host}Content-Type: application/json\r\nX-Exoglove-Token: {}\r\n",
+        token().as_hex()
+    );
+    for authority in [
+        "evil.example".to_owned(),
+        format!("evil.example:{port}"),
+        format!("localhost:{}", port.wrapping_add(1)),
+        format!("127.0.0.1:{port}@evil.example"),
+        "localhost".to_owned(),
+    ] {
+        for path in GETS {
+            let line = format!("GET http://{authority}{path} HTTP/1.1\r\n");
+            let (code, body) = exchange(addr, &format!("{line}{host}"), "");
+            assert_eq!(code, 403, "{line}: {body}");
+            assert!(body.contains("host") && !body.contains('\n'), "{body}");
+        }
+        for (path, req) in POSTS {
+            let line = format!("POST http://{authority}{path} HTTP/1.1\r\n");
+            let (code, body) = exchange(addr, &format!("{line}{json}"), req);
+            assert_eq!(code, 403, "{line}: {body}");
+        }
+    }
+    assert!(control.calls.lock().unwrap().is_empty());
+    // The absolute form naming this server is this server.
+    for authority in [addr.to_string(), format!("localhost:{port}")] {
+        let (code, body) = exchange(
+            addr,
+            &format!("GET http://{authority}/api/info HTTP/1.1\r\n{host}"),
+            "",
+        );
+        assert_eq!(code, 200, "{authority}: {body}");
+        let (code, body) = exchange(
+            addr,
+            &format!("POST http://{authority}/api/force/pause HTTP/1.1\r\n{json}"),
+            r#"{"for_s":0}"#,
+        );
+        assert_eq!(code, 200, "{authority}: {body}");
+    }
+    assert_eq!(*control.calls.lock().unwrap(), ["pause", "pause"]);
+}
+
 #[test]
 fn the_loopback_names_are_allowed_and_a_foreign_origin_is_not() {
     let (server, control) = start();
