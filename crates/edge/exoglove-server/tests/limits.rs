@@ -3,7 +3,7 @@
 mod support;
 
 use exoglove_publish::message::sample_json;
-use exoglove_publish::{SampleMsg, StillnessMsg};
+use exoglove_publish::{HelloMsg, SampleMsg, StillnessMsg};
 use exoglove_server::request::{
     MAX_BODY_BYTES, MAX_POSTURES_PER_JOINT, MAX_SAMPLES_PER_POSTURE, MAX_WS_CLIENTS,
 };
@@ -391,4 +391,141 @@ fn a_body_that_repeats_a_key_is_a_400_naming_it_like_bad_json() {
         assert!(v["error"].is_string(), "{answer}");
     }
     assert!(control.log.lock().unwrap().is_empty(), "no work was done");
+}
+
+fn hello() -> HelloMsg {
+    HelloMsg {
+        schema_version: 1,
+        software_version: "test".into(),
+        device_id: None,
+        firmware: None,
+        joints: vec![],
+        phalanx_mm: BTreeMap::new(),
+        handedness: None,
+    }
+}
+
+/// Makes `client` hold a half-sent frame: the head of a masked text frame
+/// of 1000 bytes (under the message cap) and 10 of them, the rest never.
+fn hold_half_a_frame(client: &mut Ws) {
+    let tungstenite::stream::MaybeTlsStream::Plain(s) = client.get_mut() else {
+        unreachable!()
+    };
+    let mut frame = vec![0x81, 0x80 | 126];
+    frame.extend_from_slice(&1000u16.to_be_bytes());
+    frame.extend_from_slice(&[1, 2, 3, 4]);
+    frame.extend_from_slice(&[b'x'; 10]);
+    s.write_all(&frame).unwrap();
+}
+
+/// Reads `client` until the server closes it (a close frame, the end of
+/// the stream or an error), failing after `deadline`.
+fn until_closed(client: &mut Ws, deadline: Instant) {
+    loop {
+        assert!(Instant::now() < deadline, "the client was never closed");
+        match client.read() {
+            Ok(tungstenite::Message::Close(_)) | Err(_) => return,
+            Ok(_) => {}
+        }
+    }
+}
+
+#[test]
+fn clients_that_never_read_lose_their_slots_and_a_new_page_gets_its_hello() {
+    let hub = Hub::new();
+    hub.set_hello(hello());
+    let server = start(hub.clone(), Arc::new(Slow::default()));
+    let addr = server.local_addr();
+    // Every slot: clients that never read, two of them holding a half-sent
+    // frame, and a few more that never read (refused, as the slots are taken).
+    let mut idle: Vec<Ws> = (0..MAX_WS_CLIENTS)
+        .map(|_| try_ws(addr, "").unwrap())
+        .collect();
+    for client in idle.iter_mut().rev().take(2) {
+        hold_half_a_frame(client);
+    }
+    idle.extend((0..4).filter_map(|_| try_ws(addr, "").ok()));
+    // A new page (which retries, as the dashboard does) still connects and
+    // gets its hello.
+    let deadline = Instant::now() + Duration::from_secs(120);
+    let mut page = loop {
+        match try_ws(addr, "") {
+            Ok(page) => break page,
+            Err(tungstenite::Error::Http(resp)) => assert_eq!(resp.status(), 503),
+            Err(e) => panic!("{e:?}"),
+        }
+        assert!(Instant::now() < deadline, "no slot for a new page");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let first: serde_json::Value = support::next_json(&mut page);
+    assert_eq!(first["type"], "hello", "{first}");
+    // The page reads on (answering the server's pings); every client that
+    // does not read is closed and its slot freed.
+    while hub.clients() > 1 {
+        assert!(
+            Instant::now() < deadline,
+            "{} clients still hold their slots",
+            hub.clients()
+        );
+        page.read().unwrap();
+    }
+    for client in &mut idle {
+        until_closed(client, deadline);
+    }
+    // The slots are free for others, and the page is still served.
+    let mut other = loop {
+        if let Ok(c) = try_ws(addr, "") {
+            break c;
+        }
+        assert!(Instant::now() < deadline, "the slots never came back");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let first: serde_json::Value = support::next_json(&mut other);
+    assert_eq!(first["type"], "hello", "{first}");
+    hub.publish_json(sample_json(&sample(7)).into());
+    loop {
+        let v: serde_json::Value = support::next_json(&mut page);
+        if v["type"] == "sample" {
+            assert_eq!(v["seq"], 7);
+            break;
+        }
+    }
+}
+
+#[test]
+fn a_client_that_sends_but_never_reads_is_closed_once_its_queue_stays_full() {
+    let hub = Hub::new();
+    hub.set_hello(hello());
+    let server = start(hub.clone(), Arc::new(Slow::default()));
+    let addr = server.local_addr();
+    let mut client = try_ws(addr, "").unwrap();
+    // Large samples, streamed until the client is gone.
+    let done = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let publisher = {
+        let (hub, done) = (hub.clone(), done.clone());
+        std::thread::spawn(move || {
+            let mut big = sample(0);
+            big.forces_n = vec![1.25; 2000];
+            let json: Arc<str> = sample_json(&big).into();
+            while !done.load(std::sync::atomic::Ordering::Relaxed) {
+                hub.publish_json(json.clone());
+                std::thread::sleep(Duration::from_millis(1));
+            }
+        })
+    };
+    // The client keeps sending (unsolicited pongs, which keep it from
+    // looking silent) and reads nothing: what the server sends it piles up.
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while hub.clients() > 0 {
+        assert!(Instant::now() < deadline, "the client was never closed");
+        let _ = client.send(tungstenite::Message::Pong(Default::default()));
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    done.store(true, std::sync::atomic::Ordering::Relaxed);
+    publisher.join().unwrap();
+    until_closed(&mut client, deadline);
+    // Its slot is free: a new client gets its hello.
+    let mut other = try_ws(addr, "").unwrap();
+    let first: serde_json::Value = support::next_json(&mut other);
+    assert_eq!(first["type"], "hello", "{first}");
 }
