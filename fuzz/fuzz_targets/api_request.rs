@@ -19,6 +19,7 @@ fuzz_target!(|data: &[u8]| {
     let _ = request::decode_save_profile(data);
     let _ = request::decode_sim_place(data);
     let _ = request::decode_force_pause(data);
+    let _ = request::decode_rearm(data);
     if let Ok(text) = std::str::from_utf8(data) {
         for bound in ["127.0.0.1:8080", "0.0.0.0:8080", "[::1]:8080"] {
             let policy = HostPolicy::for_bound(bound.parse().unwrap());
