@@ -10,14 +10,15 @@
 //! | `POST /api/sim/release` | `{}` | `{"ok": true}` |
 //! | `POST /api/force/pause` | [`ForcePauseRequest`] | `{"ok": true}` |
 //! | `POST /api/stop` | | `{"ok": true, "detail": "..."}` |
-//! | `POST /api/rearm` | `{}` | `{"ok": true, "detail": "..."}` |
+//! | `POST /api/rearm` | `{}` (a JSON object) | `{"ok": true, "detail": "..."}` |
 //!
 //! In a two-glove run ([`crate::serve_hands`]) every `POST` that acts on a
 //! glove names its hand in the query, `?hand=left` or `?hand=right`, and is
 //! refused (400) without one, naming the hands; `POST /api/stop` without a
 //! hand stops both. [`Info::hands`] lists the hands.
 //!
-//! Errors answer `400` (the request is malformed, checked here), `413` (a
+//! Errors answer `400` (the request is malformed, checked here: bad JSON,
+//! a body that names a key twice in one object, a value out of range), `413` (a
 //! body over [`crate::request::MAX_BODY_BYTES`]), `422` (a list over its
 //! cap, or the pipeline refused it: [`Control`]'s message), `429` (a
 //! calibration is already running) or `403` (a foreign `Host` or `Origin`,

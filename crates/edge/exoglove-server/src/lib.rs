@@ -39,18 +39,23 @@
 //!   another origin is refused (403), so no other site can read the stream.
 //!   A text message from the client is a haptics command (docs/haptics.md,
 //!   carrying the run's token itself), answered with one text message by
-//!   [`Control::haptics`];
+//!   [`Control::haptics`]. The server pings every client; one that does
+//!   not read (no pong, or a send that cannot go out) is closed and its
+//!   slot freed, and one slot is kept for a new page
+//!   ([`request::MAX_WS_CLIENTS`]);
 //! - `/api/...` the wizard's JSON endpoints, listed in [`api`].
 //!
 //! ## Who may drive it
 //!
-//! Every request must name this server in `Host` (and in `Origin`, when
-//! sent), and every state-changing one must carry the run's [`Token`] in
+//! Every request must name this server in its one `Host` (in its request
+//! line too, when that names a host, and in `Origin`, when sent), and
+//! every state-changing one must carry the run's [`Token`] in
 //! `X-Exoglove-Token` ([`security`]); the token is in the page the server
 //! serves and in the run file ([`runfile`]). Work is bounded per request
-//! and per client ([`request`]): body size, postures and samples, one
-//! calibration at a time on its own thread, WebSocket message size and
-//! client count, `max_rate_hz` range.
+//! and per client ([`request`]): body size (and no body that repeats a
+//! key), postures and samples, one calibration at a time on its own
+//! thread, WebSocket message size, client count and how long a client may
+//! go without reading, `max_rate_hz` range.
 
 pub mod api;
 pub mod hub;

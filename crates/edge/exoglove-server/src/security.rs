@@ -5,7 +5,10 @@
 //!   must name this server in `Host`: the bound address, `localhost`,
 //!   `127.0.0.1` or `[::1]`, with the bound port ([`HostPolicy`]). A page of
 //!   another site whose DNS name is rebound to 127.0.0.1 sends its own name
-//!   (`Host: evil.example:8080`) and is refused with 403. When the server is
+//!   (`Host: evil.example:8080`) and is refused with 403. A request with
+//!   two `Host` headers is refused (whichever of them is good), and so is
+//!   one whose request line names a host of its own (absolute form, `GET
+//!   http://evil.example/ HTTP/1.1`) that is not allowed. When the server is
 //!   bound to every interface (`0.0.0.0`, `::`), any IP literal with the
 //!   port is accepted too: a browser sends an IP literal only for a page
 //!   whose origin is that IP, which no DNS record can rebind.
