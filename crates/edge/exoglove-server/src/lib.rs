@@ -39,10 +39,10 @@
 //!   another origin is refused (403), so no other site can read the stream.
 //!   A text message from the client is a haptics command (docs/haptics.md,
 //!   carrying the run's token itself), answered with one text message by
-//!   [`Control::haptics`]. The server pings every client; one that does
-//!   not read (no pong, or a send that cannot go out) is closed and its
-//!   slot freed, and one slot is kept for a new page
-//!   ([`request::MAX_WS_CLIENTS`]);
+//!   [`Control::haptics`]. A client that does not read (a send that
+//!   cannot go out, or, while the slots are scarce and the server pings
+//!   every client, no pong) is closed and its slot freed, and one slot is
+//!   kept for a new page ([`request::MAX_WS_CLIENTS`]);
 //! - `/api/...` the wizard's JSON endpoints, listed in [`api`].
 //!
 //! ## Who may drive it

@@ -34,14 +34,15 @@ pub const MAX_WS_MESSAGE_BYTES: usize = 4 * 1024;
 /// client that reads.
 pub const MAX_WS_CLIENTS: usize = 32;
 
-/// How often the server pings each WebSocket client (the first ping goes
-/// right after its `hello` and `status`).
+/// How often the server pings each WebSocket client while the slots are
+/// scarce (every ordinary one of [`MAX_WS_CLIENTS`] taken): a client of a
+/// server with room is sent no ping.
 pub const WS_PING_INTERVAL: Duration = Duration::from_secs(5);
 
-/// A WebSocket client that has sent no frame for this long (no pong to
-/// the pings of [`WS_PING_INTERVAL`]: it does not read, or it holds a
-/// half-sent frame) is closed and its slot freed. Checked at each ping, so
-/// it is closed within one more interval.
+/// A WebSocket client that has answered none of its pings for this long
+/// (it does not read, or it holds a half-sent frame) is closed and its
+/// slot freed. Checked every [`WS_PING_INTERVAL`], so it is closed within
+/// one more interval.
 pub const WS_READ_TIMEOUT: Duration = Duration::from_secs(15);
 
 /// A message to a WebSocket client that cannot go out for this long (its
@@ -49,9 +50,9 @@ pub const WS_READ_TIMEOUT: Duration = Duration::from_secs(15);
 /// and frees its slot.
 pub const WS_SEND_TIMEOUT: Duration = Duration::from_secs(10);
 
-/// A client on the slot kept for a new page that has answered no ping this
-/// long after connecting is closed, so that the slot is there for the next
-/// page. Checked at each ping.
+/// A client on the slot kept for a new page is pinged at once; one that
+/// has answered no ping this long after connecting is closed, so that the
+/// slot is there for the next page. Checked every [`WS_PING_INTERVAL`].
 pub const WS_RESERVE_PROBATION: Duration = WS_PING_INTERVAL;
 
 /// Largest `?max_rate_hz` of `/ws`: more than the glove's sample rate.

@@ -7,9 +7,11 @@
 //! full) and a ping that is not answered (a client answers one only when
 //! it reads up to it; one holding a half-sent frame cannot answer at all).
 //! Either, for a bounded time ([`WS_SEND_TIMEOUT`], [`WS_READ_TIMEOUT`]),
-//! closes the client and frees its slot, with a line on stderr. One slot
-//! of the [`MAX_WS_CLIENTS`] is kept for a new page: a client that gets it
-//! must answer its first ping within [`WS_RESERVE_PROBATION`], and moves
+//! closes the client and frees its slot, with a line on stderr. Pings go
+//! out only while slots are scarce (every ordinary one is taken), so a
+//! client of a server with room never sees one. One slot of the
+//! [`MAX_WS_CLIENTS`] is kept for a new page: a client that gets it is
+//! pinged at once, must answer within [`WS_RESERVE_PROBATION`], and moves
 //! to an ordinary slot as soon as one is free.
 
 use crate::hub::{Hub, Outgoing};
@@ -79,6 +81,12 @@ pub(crate) struct Slot {
 }
 
 impl Slot {
+    /// True while the slots are scarce: this client is on the kept one, or
+    /// every ordinary one is taken. Clients are pinged then.
+    fn scarce(&self) -> bool {
+        self.reserved || self.open.available_permits() == 0
+    }
+
     /// Moves a client on the kept slot to an ordinary one, if one is free,
     /// so that the kept one is there for the next page.
     fn settle(&mut self) {
@@ -134,8 +142,8 @@ pub(crate) async fn run<H: Fn(&str) -> String>(socket: WebSocket, client: Client
     let (mut sink, mut incoming) = socket.split();
     let mut feed = Feed {
         client,
-        heard: None,
-        last_heard: Instant::now(),
+        answered: false,
+        pinged: None,
     };
     match feed.run(&mut sink, &mut incoming).await {
         End::Gone => {}
@@ -178,10 +186,10 @@ pub(crate) async fn run<H: Fn(&str) -> String>(socket: WebSocket, client: Client
 
 struct Feed<'a, H> {
     client: Client<'a, H>,
-    /// When the client's first frame arrived (`None`: none yet).
-    heard: Option<Instant>,
-    /// When its latest frame arrived (connect time before the first).
-    last_heard: Instant,
+    /// The client has answered a ping.
+    answered: bool,
+    /// When the first of the pings it has not answered went out.
+    pinged: Option<Instant>,
 }
 
 impl<H: Fn(&str) -> String> Feed<'_, H> {
@@ -193,7 +201,8 @@ impl<H: Fn(&str) -> String> Feed<'_, H> {
     }
 
     /// `hello` and `status` first, then the stream, the client's messages
-    /// and a ping every [`WS_PING_INTERVAL`]; `Ok` when the server stops.
+    /// and, while slots are scarce, a ping every [`WS_PING_INTERVAL`]; `Ok`
+    /// when the server stops.
     async fn feed(&mut self, sink: &mut Sink, incoming: &mut Incoming) -> Result<(), End> {
         let connected = Instant::now();
         // Subscribe before reading the stored hello, so nothing falls between.
@@ -201,7 +210,8 @@ impl<H: Fn(&str) -> String> Feed<'_, H> {
         for text in self.client.hub.greeting() {
             send(sink, Message::Text(text)).await?;
         }
-        // The first tick is at once: a client is pinged right after its greeting.
+        // The first tick is at once: a client on the kept slot is pinged
+        // right after its greeting.
         let mut ping = tokio::time::interval(WS_PING_INTERVAL);
         ping.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
         // Thinning: a sample goes out when it is due; the due time advances by
@@ -253,7 +263,7 @@ impl<H: Fn(&str) -> String> Feed<'_, H> {
         Ok(())
     }
 
-    /// A frame from the client: it reads (a pong answers our ping), and a
+    /// A frame from the client: a pong answers our ping (it reads), and a
     /// text message is a haptics command. Pings are answered by the
     /// library. A text message carries the run's token itself, the Host
     /// and Origin were checked at the upgrade, and its size is capped
@@ -267,20 +277,25 @@ impl<H: Fn(&str) -> String> Feed<'_, H> {
             Some(Ok(Message::Close(_)) | Err(_)) | None => return Err(End::Gone),
             Some(Ok(msg)) => msg,
         };
-        let now = Instant::now();
-        self.heard.get_or_insert(now);
-        self.last_heard = now;
-        self.client.slot.settle();
-        if let Message::Text(text) = msg {
-            let ack = (self.client.haptics)(text.as_str());
-            send(sink, Message::Text(ack.into())).await?;
+        match msg {
+            Message::Pong(_) => {
+                self.answered = true;
+                self.pinged = None;
+                self.client.slot.settle();
+            }
+            Message::Text(text) => {
+                let ack = (self.client.haptics)(text.as_str());
+                send(sink, Message::Text(ack.into())).await?;
+            }
+            _ => {}
         }
         Ok(())
     }
 
-    /// At every ping: the frames already received count (however long the
-    /// server's own sends took), then a client silent for too long is
-    /// closed, and the others are pinged.
+    /// At every tick: the frames already received count (however long the
+    /// server's own sends took), then a client that has not answered a
+    /// ping for too long is closed, and, while slots are scarce, the
+    /// others are pinged.
     async fn check(
         &mut self,
         connected: Instant,
@@ -295,7 +310,7 @@ impl<H: Fn(&str) -> String> Feed<'_, H> {
         }
         self.client.slot.settle();
         if self.client.slot.reserved
-            && self.heard.is_none()
+            && !self.answered
             && connected.elapsed() >= WS_RESERVE_PROBATION
         {
             return Err(End::NotReading(format!(
@@ -303,12 +318,19 @@ impl<H: Fn(&str) -> String> Feed<'_, H> {
                 WS_RESERVE_PROBATION.as_secs()
             )));
         }
-        if self.last_heard.elapsed() >= WS_READ_TIMEOUT {
+        if self
+            .pinged
+            .is_some_and(|at| at.elapsed() >= WS_READ_TIMEOUT)
+        {
             return Err(End::NotReading(format!(
                 "it answered no ping for {} s (it does not read, or holds a half-sent frame)",
                 WS_READ_TIMEOUT.as_secs()
             )));
         }
+        if !self.client.slot.scarce() {
+            return Ok(());
+        }
+        self.pinged.get_or_insert_with(Instant::now);
         send(sink, Message::Ping(Default::default())).await
     }
 }

@@ -459,15 +459,31 @@ fn clients_that_never_read_lose_their_slots_and_a_new_page_gets_its_hello() {
     };
     let first: serde_json::Value = support::next_json(&mut page);
     assert_eq!(first["type"], "hello", "{first}");
-    // The page reads on (answering the server's pings); every client that
-    // does not read is closed and its slot freed.
+    // The page reads on (answering the server's pings while slots are
+    // scarce; once they are not, it may be sent nothing for a while); every
+    // client that does not read is closed and its slot freed.
+    if let tungstenite::stream::MaybeTlsStream::Plain(s) = page.get_ref() {
+        s.set_read_timeout(Some(Duration::from_millis(500)))
+            .unwrap();
+    }
     while hub.clients() > 1 {
         assert!(
             Instant::now() < deadline,
             "{} clients still hold their slots",
             hub.clients()
         );
-        page.read().unwrap();
+        match page.read() {
+            Ok(_) => {}
+            Err(tungstenite::Error::Io(e))
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                ) => {}
+            Err(e) => panic!("the page was closed: {e}"),
+        }
+    }
+    if let tungstenite::stream::MaybeTlsStream::Plain(s) = page.get_ref() {
+        s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
     }
     for client in &mut idle {
         until_closed(client, deadline);
@@ -513,8 +529,8 @@ fn a_client_that_sends_but_never_reads_is_closed_once_its_queue_stays_full() {
             }
         })
     };
-    // The client keeps sending (unsolicited pongs, which keep it from
-    // looking silent) and reads nothing: what the server sends it piles up.
+    // The client keeps sending (unsolicited pongs, as if it answered every
+    // ping) and reads nothing: what the server sends it piles up.
     let deadline = Instant::now() + Duration::from_secs(120);
     while hub.clients() > 0 {
         assert!(Instant::now() < deadline, "the client was never closed");
