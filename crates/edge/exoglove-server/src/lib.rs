@@ -57,6 +57,15 @@
 //! thread, WebSocket message size, client count and how long a client may
 //! go without reading, `max_rate_hz` range.
 
+/// A line on stderr that never panics: a closed stderr (`exoglove run ...
+/// 2>&1 | head`) must not end the server's thread, and with it the run.
+macro_rules! log {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
 pub mod api;
 pub mod hub;
 pub mod request;
@@ -325,7 +334,7 @@ fn serve_controls(
                 let listener = match tokio::net::TcpListener::from_std(listener) {
                     Ok(l) => l,
                     Err(e) => {
-                        eprintln!("exoglove-server: {e}");
+                        log!("exoglove-server: {e}");
                         return;
                     }
                 };
@@ -336,7 +345,7 @@ fn serve_controls(
                     })
                     .await;
                 if let Err(e) = result {
-                    eprintln!("exoglove-server: {e}");
+                    log!("exoglove-server: {e}");
                 }
                 // No new client can start now; wait for the connected ones
                 // to close (they saw the stop signal too).

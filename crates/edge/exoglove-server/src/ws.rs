@@ -148,7 +148,7 @@ pub(crate) async fn run<H: Fn(&str) -> String>(socket: WebSocket, client: Client
     match feed.run(&mut sink, &mut incoming).await {
         End::Gone => {}
         End::NotReading(why) => {
-            eprintln!(
+            log!(
                 "exoglove-server: closed WebSocket client {}: {why}; its slot is free again",
                 feed.client.key
             );
