@@ -204,6 +204,9 @@ pub struct OptimizeArgs {
     /// Machine-readable output on stdout (unit-suffixed keys).
     #[arg(long)]
     pub json: bool,
+    /// No progress bar (it is drawn only on a terminal anyway).
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// Most curves one sweep may draw (beyond this the legend is unreadable).

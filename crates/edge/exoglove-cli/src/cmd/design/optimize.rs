@@ -36,8 +36,8 @@ impl LateBar {
         }
     }
 
-    fn update(&mut self, p: Progress) {
-        if !self.shown && self.start.elapsed() > Duration::from_secs(1) {
+    fn update(&mut self, p: Progress, quiet: bool) {
+        if !quiet && !self.shown && self.start.elapsed() > Duration::from_secs(1) {
             self.bar
                 .set_draw_target(indicatif::ProgressDrawTarget::stderr());
             self.shown = true;
@@ -52,7 +52,7 @@ pub fn run(args: &OptimizeArgs) -> Result<()> {
     let spec = args.search()?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
     let mut bar = LateBar::new();
-    let front = optimize::search(&spec, &mut rng, &mut |p| bar.update(p))?;
+    let front = optimize::search(&spec, &mut rng, &mut |p| bar.update(p, args.quiet))?;
     bar.bar.finish_and_clear();
     let shown = report::shown(&front, args.points);
     let figure = exoglove_plot::design::front_figure(&title(args), &front, &shown);
