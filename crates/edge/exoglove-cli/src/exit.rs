@@ -20,11 +20,6 @@ impl fmt::Display for RuntimeFailure {
 }
 impl std::error::Error for RuntimeFailure {}
 
-/// A runtime error as the binary's error (its failures exit with 1).
-pub fn from_runtime(e: exoglove_runtime::RuntimeError) -> anyhow::Error {
-    anyhow::Error::new(e)
-}
-
 /// Prints an error on one line to stderr and picks the exit status.
 pub fn report(result: anyhow::Result<()>) -> ExitCode {
     match result {

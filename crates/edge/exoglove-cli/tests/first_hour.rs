@@ -140,7 +140,9 @@ fn stop_answers_in_json_when_asked() {
         v["confirmed"] == "acked" || v["confirmed"] == "latched_in_sample",
         "{v}"
     );
-    assert!(v["waited_ms"].as_f64().unwrap() >= 0.0);
+    // Straight to the simulator's UDP port: no run owns it.
+    assert_eq!(v["link"].as_str(), Some(device.as_str()), "{v}");
+    assert!(v["waited_ms"].as_f64().is_some(), "{v}");
 }
 
 #[test]

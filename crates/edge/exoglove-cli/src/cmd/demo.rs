@@ -62,11 +62,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         plan.gloves = exoglove_runtime::plan::two_simulated_gloves();
     }
     plan.dashboard = Some(exoglove_runtime::plan::dashboard_on(args.bind, args.port));
-    plan.duration = match args.duration_s {
-        None => None,
-        Some(x) if x.is_finite() && x > 0.0 => Some(std::time::Duration::from_secs_f64(x)),
-        Some(x) => anyhow::bail!("--duration must be a positive number of seconds, got {x}"),
-    };
+    plan.duration = crate::cmd::run::duration(args.duration_s)?;
     plan.sim = SimPlan {
         seed: args.seed,
         script: exoglove_runtime::simulator::parse_script(

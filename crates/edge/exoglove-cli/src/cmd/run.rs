@@ -158,9 +158,7 @@ pub struct Shown {
 /// path of `run` and `demo`.
 pub fn execute(plan: Plan, shown: Shown, stop: Arc<std::sync::atomic::AtomicBool>) -> Result<()> {
     let console = Console::new(shown.quiet, plan.force.is_some()).table_on_stderr(shown.json);
-    let session = Session::build(plan, Arc::new(console))
-        .map_err(crate::exit::from_runtime)?
-        .with_stop_flag(stop);
+    let session = Session::build(plan, Arc::new(console))?.with_stop_flag(stop);
     let outcomes = session.run();
     if exoglove_runtime::signals::panicked() {
         return Err(RuntimeFailure(
@@ -179,7 +177,7 @@ pub fn execute(plan: Plan, shown: Shown, stop: Arc<std::sync::atomic::AtomicBool
         }
         let mut error = None;
         if let Err(e) = o.into_result() {
-            let e = crate::exit::from_runtime(e);
+            let e = anyhow::Error::new(e);
             error = Some(format!("{e:#}"));
             match hand.filter(|_| named) {
                 Some(h) => {
@@ -266,7 +264,8 @@ pub fn plan(args: &RunArgs) -> Result<Plan> {
     Ok(plan)
 }
 
-fn duration(s: Option<f64>) -> Result<Option<Duration>> {
+/// `--duration`: a positive number of seconds, or until stopped.
+pub fn duration(s: Option<f64>) -> Result<Option<Duration>> {
     match s {
         None => Ok(None),
         Some(x) if x.is_finite() && x > 0.0 => Ok(Some(Duration::from_secs_f64(x))),
